@@ -1,0 +1,20 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>mrm_common</name>
+  <version>0.1.0</version>
+  <description>Shared ROS-free pieces of mrm: errors, signal types, scenario schema, bag I/O, safety supervisor.</description>
+  <maintainer email="mrm-dev@example.org">mrm developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-mcap</exec_depend>
+  <exec_depend>rosbags</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

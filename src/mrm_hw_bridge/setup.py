@@ -1,0 +1,27 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "mrm_hw_bridge"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/mrm_hw_bridge']),
+        ('share/mrm_hw_bridge', ['package.xml']),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="mrm developers",
+    maintainer_email="mrm-dev@example.org",
+    description="python-can bridge to joint-torque-sensor modules and a CAN module emulator.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            'can_bridge = mrm_hw_bridge.nodes.can_bridge:main',
+            'module_emulator = mrm_hw_bridge.nodes.module_emulator:main'
+        ],
+    },
+)
