@@ -1,0 +1,189 @@
+"""Scenario files (contract: "Scenarios and bags"), validated field by field.
+
+A scenario fixes the robot (module chain), the human, the controller and its
+parameters, the control rate, the duration and the seed. ``docs/scenarios.md``
+documents every field; :data:`SCENARIO_SCHEMA` is the single source of truth.
+Unknown keys and bad values raise :class:`~mrm_common.errors.ScenarioError`
+naming the key.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from mrm_common.errors import ScenarioError
+from mrm_common.schema import Field, validate
+
+CONTROLLERS = ("fuzzy_nzsg", "actor_critic", "pd", "pd_comp")
+
+SCENARIO_SCHEMA = {
+    "name": Field("str", doc="scenario name, used in file names and reports"),
+    "description": Field("str", default=""),
+    "robot": Field("str", doc="module-chain YAML, relative to the scenario file or to config/"),
+    "duration_s": Field("float", default=22.0, low=0.01, high=3600.0, doc="run length [s]"),
+    "settle_s": Field("float", default=2.0, low=0.0, high=3600.0, doc="initial time excluded from metrics [s]"),
+    "seed": Field("int", default=1, low=0, high=2**31 - 1),
+    "initial_q": Field("floats", default=None, nullable=True, doc="initial joint positions [rad]; default: the robot's home"),
+    "control": {
+        "rate_hz": Field("float", default=1000.0, low=50.0, high=10000.0, doc="control rate [Hz]"),
+        "substeps": Field("int", default=2, low=1, high=100, doc="plant integrator steps per control period"),
+        "effort_limit_scale": Field("float", default=1.0, low=0.01, high=1.0, doc="fraction of each module's torque limit allowed"),
+    },
+    "human": {
+        "damping": Field("floats", default=[20.0, 20.0, 20.0], low=0.0, high=1e4, length=3, doc="C_H diagonal [N·s/m]"),
+        "stiffness": Field("floats", default=[300.0, 300.0, 300.0], low=0.0, high=1e5, length=3, doc="G_H diagonal [N/m]"),
+        "force_bound_n": Field("float", default=2.6, low=0.01, high=1000.0, doc="b_f, assumed bound on the human force [N]"),
+        "force_source": Field("str", default="measured", choices=("measured", "estimated"),
+                              doc="handle force sensor, or f̂ = J⁻ᵀ(τ_s − model)"),
+        "handshake": {
+            "centre": Field("floats", default=None, nullable=True, length=3, low=-5.0, high=5.0,
+                            doc="centre of the hand's motion in base_link [m]; default: handle at initial_q"),
+            "amplitude": Field("floats", default=[0.0, 0.03, 0.0], length=3, low=-1.0, high=1.0,
+                               doc="amplitude per axis of base_link [m]"),
+            "frequency_hz": Field("float", default=1.0, low=0.0, high=5.0, doc="handshake frequency [Hz]"),
+            "frequency_variation": Field("float", default=0.1, low=0.0, high=0.9, doc="± fraction, seeded, per cycle"),
+            "amplitude_variation": Field("float", default=0.2, low=0.0, high=0.9, doc="± fraction, seeded, per cycle"),
+            "ramp_s": Field("float", default=1.0, low=0.0, high=60.0, doc="amplitude ramp-in time [s]"),
+        },
+    },
+    "controller": {
+        "name": Field("str", default="fuzzy_nzsg", choices=CONTROLLERS),
+        "params": Field("map", default={}, doc="controller parameters; validated by the controller"),
+        "weights_file": Field("str", default=None, nullable=True, doc="critic weights to start from (.npz)"),
+    },
+    "estimator": {
+        "params": Field("map", default={}, doc="intention-estimator parameters; validated by the estimator"),
+    },
+    "plant": {
+        "friction_scale": Field("floats", default=None, nullable=True, low=0.0, high=10.0,
+                                doc="multiply each module's true friction (per joint)"),
+        "friction_estimate_error": Field("float", default=0.0, low=-0.9, high=5.0,
+                                         doc="controllers' friction estimates = true × (1 + this)"),
+        "dbc_quantisation": Field("bool", default=False, doc="quantise all signals as the CAN DBC does"),
+        "sensor_noise": Field("bool", default=True, doc="sensor noise and delay on"),
+    },
+}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario.
+
+    Attributes:
+        data: the validated mapping, defaults filled in (same shape as the file).
+        path: the file it was read from, or None.
+        robot_path: the module-chain YAML resolved to an absolute path.
+    """
+
+    data: dict[str, Any]
+    path: Path | None
+    robot_path: Path
+
+    def __getitem__(self, key: str) -> Any:
+        return self.data[key]
+
+    @property
+    def name(self) -> str:
+        return self.data["name"]
+
+    @property
+    def rate_hz(self) -> float:
+        return self.data["control"]["rate_hz"]
+
+    @property
+    def period_s(self) -> float:
+        return 1.0 / self.data["control"]["rate_hz"]
+
+    @property
+    def n_cycles(self) -> int:
+        return int(round(self.data["duration_s"] * self.rate_hz))
+
+    def to_yaml(self) -> str:
+        return yaml.safe_dump(self.data, sort_keys=False)
+
+
+def config_dir() -> Path:
+    """The repository's ``config/`` folder (or ``$MRM_CONFIG_DIR``)."""
+    import os
+
+    env = os.environ.get("MRM_CONFIG_DIR")
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        if (parent / "config" / "robots").is_dir():
+            return parent / "config"
+    raise ScenarioError("", "cannot find the config/ folder; set MRM_CONFIG_DIR")
+
+
+def resolve_config_path(name: str, relative_to: Path | None, sub: str) -> Path:
+    """Resolve a config reference: absolute, relative to a file, or under ``config/<sub>``."""
+    p = Path(name)
+    candidates = [p] if p.is_absolute() else []
+    if relative_to is not None:
+        candidates.append(relative_to.parent / p)
+    candidates += [config_dir() / p, config_dir() / sub / p]
+    for c in candidates:
+        if c.is_file():
+            return c.resolve()
+    raise ScenarioError(sub.rstrip("s"), f"file {name!r} not found (looked in {', '.join(str(c.parent) for c in candidates)})")
+
+
+def apply_overrides(data: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """Return a copy of ``data`` with dotted-key overrides applied (``controller.name: pd``)."""
+    out = copy.deepcopy(data)
+    for dotted, value in overrides.items():
+        if value is None:
+            continue
+        node = out
+        parts = dotted.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+    return out
+
+
+def scenario_from_dict(data: Any, path: Path | None = None, overrides: dict[str, Any] | None = None) -> Scenario:
+    """Validate a scenario mapping (and optional dotted overrides)."""
+    if overrides:
+        data = apply_overrides(data or {}, overrides)
+    src = str(path) if path else None
+
+    def err(key: str, msg: str) -> ScenarioError:
+        return ScenarioError(key, msg, src)
+
+    valid = validate(data, SCENARIO_SCHEMA, err=err)
+    if valid["settle_s"] >= valid["duration_s"]:
+        raise err("settle_s", f"must be shorter than duration_s ({valid['duration_s']} s)")
+    robot_path = resolve_config_path(valid["robot"], path, "robots")
+    return Scenario(valid, path, robot_path)
+
+
+def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
+    """Read and validate a scenario file.
+
+    Args:
+        path: a YAML file, or a name under ``config/scenarios/`` (``nominal`` or ``nominal.yaml``).
+        overrides: dotted keys to replace, e.g. ``{"controller.name": "pd", "seed": 3}``.
+
+    Raises:
+        ScenarioError: unreadable file, bad YAML, unknown key or bad value (the key is named).
+    """
+    p = Path(path)
+    if not p.is_file():
+        for cand in (config_dir() / "scenarios" / p, config_dir() / "scenarios" / f"{p}.yaml"):
+            if cand.is_file():
+                p = cand
+                break
+        else:
+            raise ScenarioError("", f"scenario file {str(path)!r} not found")
+    try:
+        data = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as exc:
+        raise ScenarioError("", f"not valid YAML: {exc}", str(p)) from exc
+    return scenario_from_dict(data, p.resolve(), overrides)
