@@ -1,0 +1,92 @@
+"""Contract topics (``../shared/design/contract.md``): names, types and QoS in one place.
+
+Every node, the recorder, replay and the tests read topic names from here.
+QoS is described ROS-free (:class:`QosSpec`); ``mrm_common.ros`` turns it
+into rclpy profiles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+NAMESPACE = "/mrm"
+
+
+@dataclass(frozen=True)
+class QosSpec:
+    """A ROS 2 QoS profile, ROS-free.
+
+    Attributes:
+        reliability: ``reliable`` or ``best_effort``.
+        durability: ``volatile`` or ``transient_local``.
+        depth: keep-last history depth.
+    """
+
+    reliability: str = "reliable"
+    durability: str = "volatile"
+    depth: int = 10
+
+
+DEFAULT_QOS = QosSpec()
+LATCHED_QOS = QosSpec(durability="transient_local", depth=1)
+"""estop / enable: transient-local, depth 1 on both ends (contract)."""
+
+
+@dataclass(frozen=True)
+class TopicInfo:
+    """One contract topic.
+
+    Attributes:
+        name: fully qualified name.
+        msgtype: ROS type name, ``pkg/msg/Type``.
+        qos: the QoS both ends use.
+        per_joint: True for ``joint_<i>/...`` topics (``name`` holds ``{i}``).
+    """
+
+    name: str
+    msgtype: str
+    qos: QosSpec = DEFAULT_QOS
+    per_joint: bool = False
+
+    def for_joint(self, i: int) -> "TopicInfo":
+        """The concrete topic of joint ``i`` (1-based)."""
+        return TopicInfo(self.name.format(i=i), self.msgtype, self.qos, False)
+
+
+JOINT_STATES = TopicInfo(f"{NAMESPACE}/joint_states", "sensor_msgs/msg/JointState")
+WRENCH = TopicInfo(f"{NAMESPACE}/wrench", "geometry_msgs/msg/WrenchStamped")
+INTENTION = TopicInfo(f"{NAMESPACE}/intention", "trajectory_msgs/msg/JointTrajectory")
+INTENTION_CARTESIAN = TopicInfo(f"{NAMESPACE}/intention_cartesian", "geometry_msgs/msg/PointStamped")
+PLAYER_STATE = TopicInfo(NAMESPACE + "/joint_{i}/player_state", "trajectory_msgs/msg/JointTrajectory", per_joint=True)
+EFFORT_COMMAND = TopicInfo(NAMESPACE + "/joint_{i}/effort_command", "sensor_msgs/msg/JointState", per_joint=True)
+CRITIC = TopicInfo(NAMESPACE + "/joint_{i}/critic", "std_msgs/msg/Float64MultiArray", per_joint=True)
+ESTOP = TopicInfo(f"{NAMESPACE}/estop", "std_msgs/msg/Bool", LATCHED_QOS)
+ENABLE = TopicInfo(f"{NAMESPACE}/enable", "std_msgs/msg/Bool", LATCHED_QOS)
+ROBOT_DESCRIPTION = TopicInfo(f"{NAMESPACE}/robot_description", "std_msgs/msg/String", QosSpec(durability="transient_local", depth=1))
+RUN_INFO = TopicInfo(f"{NAMESPACE}/run_info", "std_msgs/msg/String", QosSpec(durability="transient_local", depth=1))
+DIAGNOSTICS = TopicInfo("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray")
+CLOCK = TopicInfo("/clock", "rosgraph_msgs/msg/Clock")
+HUMAN_INTENTION_TRUE = TopicInfo(f"{NAMESPACE}/human/intention_true", "geometry_msgs/msg/PointStamped")
+
+GLOBAL_TOPICS = (
+    JOINT_STATES, WRENCH, INTENTION, INTENTION_CARTESIAN, ESTOP, ENABLE,
+    ROBOT_DESCRIPTION, RUN_INFO, DIAGNOSTICS, CLOCK, HUMAN_INTENTION_TRUE,
+)
+PER_JOINT_TOPICS = (PLAYER_STATE, EFFORT_COMMAND, CRITIC)
+
+# Never replayed by default: they would act on a live robot (issue 6).
+UNSAFE_TO_REPLAY = (ESTOP.name, ENABLE.name, CLOCK.name)
+UNSAFE_TO_REPLAY_SUFFIX = ("/effort_command",)
+
+
+def joint_name(i: int) -> str:
+    """``joint_<i>``, 1-based (contract)."""
+    return f"joint_{i}"
+
+
+def contract_topics(n_joints: int, lockstep: bool = True) -> list[TopicInfo]:
+    """Every contract topic of an ``n_joints`` robot (``/clock`` only in lockstep)."""
+    topics = [t for t in GLOBAL_TOPICS if lockstep or t is not CLOCK]
+    for i in range(1, n_joints + 1):
+        topics += [t.for_joint(i) for t in PER_JOINT_TOPICS]
+    return topics

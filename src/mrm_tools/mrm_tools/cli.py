@@ -1,0 +1,40 @@
+"""The ``mrm`` command line (contract: "Commands"). ROS-free entry point.
+
+Each subcommand lives in ``mrm_tools.commands.<name>`` and registers itself
+with :func:`register`; this file only lists them.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from mrm_common.errors import MrmError
+
+app = typer.Typer(
+    name="mrm",
+    help="mrm: fuzzy nonzero-sum-game control of modular robot manipulators (sim, graph, CAN bench, bags).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+from mrm_tools.commands import bench as _bench  # noqa: E402
+from mrm_tools.commands import sim as _sim  # noqa: E402
+
+_sim.register(app)
+_bench.register(app)
+
+
+def main() -> None:
+    """Console-script entry point: MrmError → one clear line and exit code 2."""
+    try:
+        app()
+    except MrmError as exc:
+        typer.secho(f"mrm: error: {exc}", fg="red", err=True)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()

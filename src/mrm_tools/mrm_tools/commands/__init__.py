@@ -1,0 +1,1 @@
+"""Subcommands of ``mrm``; each module has ``register(app)``."""
