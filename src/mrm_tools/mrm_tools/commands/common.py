@@ -1,0 +1,51 @@
+"""Options and helpers shared by the run commands (sim, launch, can-bench)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from mrm_common.scenario import Scenario, load_scenario
+from mrm_tools.metrics import metrics_table_rows
+
+console = Console()
+
+ControllerOpt = typer.Option(None, "--controller", help="override the scenario's controller (fuzzy_nzsg, actor_critic, pd, pd_comp)")
+SeedOpt = typer.Option(None, "--seed", help="override the scenario's seed")
+DurationOpt = typer.Option(None, "--duration", help="override the scenario's duration [s]")
+
+
+def scenario_with_overrides(path: str, controller: Optional[str], seed: Optional[int], duration: Optional[float]) -> Scenario:
+    """Load a scenario applying the common run-command overrides (validated like the file)."""
+    over: dict = {"controller.name": controller, "seed": seed, "duration_s": duration}
+    sc = load_scenario(path, overrides=over)
+    return sc
+
+
+def default_out_dir(sc: Scenario, kind: str) -> Path:
+    """``runs/<scenario>_<controller>_<kind>`` under the current directory."""
+    return Path("runs") / f"{sc.name}_{sc['controller']['name']}_{kind}"
+
+
+def print_metrics(metrics: list[dict], title: str = "metrics (after settle)") -> None:
+    """Print the standard metrics table."""
+    head, rows = metrics_table_rows(metrics)
+    table = Table(title=title)
+    for h in head:
+        table.add_column(h, justify="left" if h == "run" else "right")
+    for r in rows:
+        table.add_row(*r)
+    console.print(table)
+
+
+def write_metrics_json(path: Path, metrics: dict, extra: dict | None = None) -> None:
+    """``metrics.json`` next to the bag."""
+    data = dict(metrics)
+    if extra:
+        data.update(extra)
+    path.write_text(json.dumps(data, indent=2, allow_nan=True))

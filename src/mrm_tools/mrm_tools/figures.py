@@ -1,0 +1,117 @@
+"""PNG figures of one or more runs, laid out like the paper's Figs. 3-7.
+
+Every function takes a list of :class:`~mrm_tools.series.RunSeries` so runs
+(e.g. ``fuzzy_nzsg`` vs ``actor_critic``) appear side by side in one figure.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from mrm_tools.series import RunSeries  # noqa: E402
+
+
+def _joint_axes(n: int, title: str):
+    fig, axes = plt.subplots(n, 1, figsize=(9, 2.4 * n + 0.6), sharex=True, squeeze=False)
+    fig.suptitle(title)
+    return fig, axes[:, 0]
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def fig_intention(runs: list[RunSeries], path: Path) -> Path:
+    """Fig. 3: joint position q, estimated intention q̂ and true intention ξ⁻¹(z_Hd)."""
+    n = runs[0].n
+    fig, axes = _joint_axes(n, "Motion intention and position tracking (joint space)")
+    for i, ax in enumerate(axes):
+        for r in runs:
+            ax.plot(r.t, r.q[:, i], lw=1.0, label=f"q ({r.label})")
+            ax.plot(r.t, r.q_hat[:, i], lw=0.8, ls="--", label=f"q̂ ({r.label})")
+        if runs[0].q_true is not None:
+            ax.plot(runs[0].t, runs[0].q_true[:, i], lw=0.8, ls=":", color="k", label="true intention")
+        ax.set_ylabel(f"joint {i + 1} [rad]")
+    axes[0].legend(fontsize=7, ncol=3, loc="upper right")
+    axes[-1].set_xlabel("t [s]")
+    return _save(fig, path)
+
+
+def fig_tracking_error(runs: list[RunSeries], path: Path) -> Path:
+    """Fig. 4: tracking error q − q̂ [mrad]."""
+    n = runs[0].n
+    fig, axes = _joint_axes(n, "Position tracking error q − q̂")
+    for i, ax in enumerate(axes):
+        for r in runs:
+            ax.plot(r.t, 1e3 * (r.q[:, i] - r.q_hat[:, i]), lw=0.8, label=r.label)
+        ax.set_ylabel(f"e{i + 1} [mrad]")
+        ax.axvspan(runs[0].t[0], runs[0].t[0] + runs[0].settle_s, color="0.9", zorder=-1)
+    axes[0].legend(fontsize=7)
+    axes[-1].set_xlabel("t [s]")
+    return _save(fig, path)
+
+
+def fig_torque(runs: list[RunSeries], path: Path) -> Path:
+    """Fig. 5: joint-side torque command γ·u and measured τ_s [N·m]."""
+    n = runs[0].n
+    fig, axes = _joint_axes(n, "Joint torque: command γ·u (solid) and sensor τ_s (dotted)")
+    for i, ax in enumerate(axes):
+        for r in runs:
+            (line,) = ax.plot(r.t, r.effort[:, i], lw=0.8, label=f"γu ({r.label})")
+            ax.plot(r.t, r.tau_s[:, i], lw=0.6, ls=":", color=line.get_color())
+        ax.set_ylabel(f"joint {i + 1} [N·m]")
+    axes[0].legend(fontsize=7)
+    axes[-1].set_xlabel("t [s]")
+    return _save(fig, path)
+
+
+def fig_force(runs: list[RunSeries], path: Path) -> Path:
+    """Fig. 6: interaction force |f| and its components [N]."""
+    fig, ax = plt.subplots(1, 1, figsize=(9, 3.2))
+    for r in runs:
+        ax.plot(r.t, np.linalg.norm(r.force, axis=1), lw=0.8, label=f"|f| ({r.label})")
+    ax.axhline(0.1, color="k", lw=0.6, ls="--", label="0.1 N")
+    ax.set_ylabel("force [N]")
+    ax.set_xlabel("t [s]")
+    ax.set_title("Interaction force on the handle")
+    ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def fig_weights(runs: list[RunSeries], path: Path) -> Path | None:
+    """Fig. 7: critic weight vectors Ŵ_ic over time (runs with a critic only)."""
+    with_w = [r for r in runs if r.weights]
+    if not with_w:
+        return None
+    n = with_w[0].n
+    fig, axes = plt.subplots(n, len(with_w), figsize=(6 * len(with_w), 2.4 * n + 0.6), squeeze=False, sharex=True)
+    fig.suptitle("Critic weights Ŵ_ic")
+    for c, r in enumerate(with_w):
+        for i in range(n):
+            ax = axes[i, c]
+            ax.plot(r.t, r.weights[i], lw=0.6)
+            ax.set_title(f"{r.label}: joint {i + 1}", fontsize=8)
+        axes[-1, c].set_xlabel("t [s]")
+    return _save(fig, path)
+
+
+def write_figures(runs: list[RunSeries], out_dir: Path, prefix: str = "") -> list[Path]:
+    """All figures into ``out_dir``; returns the PNG paths written."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = [
+        fig_intention(runs, out_dir / f"{prefix}intention.png"),
+        fig_tracking_error(runs, out_dir / f"{prefix}tracking_error.png"),
+        fig_torque(runs, out_dir / f"{prefix}torque.png"),
+        fig_force(runs, out_dir / f"{prefix}force.png"),
+    ]
+    w = fig_weights(runs, out_dir / f"{prefix}critic_weights.png")
+    return paths + ([w] if w else [])

@@ -1,0 +1,145 @@
+"""The in-process lockstep closed loop (``mrm sim``): the twin of the node graph.
+
+One tick k, exactly as the graph runs it (contract: "The cycle")::
+
+    js, wr = plant.measure(t_k)                       # bridge samples, stamps t_k
+    intent_k = estimator.update(js, wr)               # intention_estimator answers
+    out_i = player_i.update(own(js), intent_{k-1},    # each player, own joint only,
+                            {j: state_j(k-1)})        #   neighbours from k-1
+    plant.step(supervisor(effort_1..n))               # bridge applies over [t_k, t_k+T)
+
+so a lockstep graph run with the same scenario and seed records the same
+commands. A :class:`CycleObserver` (e.g. the bag recorder) sees every tick.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from mrm_common.scenario import Scenario
+from mrm_common.signals import ControlOutput, IntentionSample, JointMeasurement, JointStateSample, WrenchSample
+from mrm_tools.series import RunSeries
+
+
+class CycleObserver(Protocol):
+    """Receives every tick of a lockstep run (used by the bag recorder)."""
+
+    def on_cycle(self, k: int, js: JointStateSample, wr: WrenchSample, intent: IntentionSample,
+                 outs: list[ControlOutput], truth: object) -> None: ...
+
+
+@dataclass
+class LockstepRun:
+    """What :func:`run_scenario` returns: the series, its metrics and the wall time."""
+
+    series: RunSeries
+    metrics: dict
+    wall_s: float
+    realtime_factor: float
+    players: list
+    estimator: object
+
+
+def _progress(k: int, n: int, t0: float, every: int) -> None:
+    if k % every == 0 or k == n:
+        el = time.perf_counter() - t0
+        print(f"\r  cycle {k}/{n} ({100 * k / n:5.1f} %), {el:6.1f} s wall", end="", file=sys.stderr, flush=True)
+
+
+def build(scenario: Scenario):
+    """Robot spec, plant, players and estimator of a scenario (imports kept local: heavy)."""
+    from mrm_control.estimator_factory import make_estimator
+    from mrm_control.factory import make_players
+    from mrm_sim.plant import make_plant
+    from mrm_sim.robot_spec import load_robot
+
+    robot = load_robot(scenario.robot_path)
+    plant = make_plant(scenario)
+    players = make_players(scenario, robot)
+    estimator = make_estimator(scenario, robot)
+    return robot, plant, players, estimator
+
+
+def run_scenario(scenario: Scenario, *, observer: CycleObserver | None = None, progress: bool = False,
+                 components=None, true_intention_ik=None) -> LockstepRun:
+    """Run a scenario in lockstep in this process.
+
+    Args:
+        scenario: the validated scenario (duration, rate, seed, controller...).
+        observer: called every tick (e.g. the bag recorder).
+        progress: print progress to stderr.
+        components: ``(robot, plant, players, estimator)`` to use instead of :func:`build`.
+        true_intention_ik: ``f(z_hd, q_guess) -> q`` for the joint-space ground truth; default
+            the estimator's inverse kinematics.
+    """
+    from mrm_tools.metrics import compute_metrics
+
+    robot, plant, players, estimator = components or build(scenario)
+    if true_intention_ik is None:
+        true_intention_ik = getattr(estimator, "inverse_kinematics", None)
+    n = len(players)
+    K = scenario.n_cycles
+    period_ns = int(round(1e9 / scenario.rate_hz))
+    gear = np.array([m.gear_ratio for m in robot.modules], dtype=float)
+
+    q = np.zeros((K, n)); dq = np.zeros((K, n)); q_hat = np.zeros((K, n)); q_true = np.full((K, n), np.nan)
+    effort = np.zeros((K, n)); u = np.zeros((K, n)); tau_s = np.zeros((K, n)); force = np.zeros((K, 3))
+    z = np.zeros((K, 3)); z_hat = np.zeros((K, 3)); z_true = np.zeros((K, 3)); fallback = np.zeros(K, dtype=int)
+    weights: list[list[np.ndarray]] = [[] for _ in range(n)]
+
+    prev_intent: IntentionSample | None = None
+    prev_states: dict = {}
+    t0 = time.perf_counter()
+    every = max(1, K // 50)
+    for k in range(K):
+        t_ns = k * period_ns
+        js, wr = plant.measure(t_ns)
+        intent = estimator.update(js, wr)
+        outs = []
+        for p in players:
+            i = p.joint_index - 1
+            meas = JointMeasurement(t_ns, float(js.position[i]), float(js.velocity[i]), float(js.effort[i]))
+            nb = {j: prev_states[j] for j in p.neighbours if j in prev_states}
+            outs.append(p.update(meas, prev_intent, nb))
+        cmd = np.array([o.command.effort for o in outs])
+        truth = plant.truth
+        if observer is not None:
+            observer.on_cycle(k, js, wr, intent, outs, truth)
+        q[k] = truth.q; dq[k] = truth.dq; tau_s[k] = truth.tau_s; force[k] = truth.force
+        z[k] = truth.z; z_true[k] = truth.z_hd
+        q_hat[k] = intent.position; z_hat[k] = intent.cartesian
+        effort[k] = cmd
+        u[k] = [o.motor_torque for o in outs]
+        fallback[k] = sum(o.status == "fallback" for o in outs)
+        for i, o in enumerate(outs):
+            if o.critic is not None:
+                weights[i].append(np.asarray(o.critic.weights, dtype=float).copy())
+        plant.step(cmd)
+        prev_intent = intent
+        prev_states = {o.player_state.joint_index: o.player_state for o in outs}
+        if progress:
+            _progress(k + 1, K, t0, every)
+    wall = time.perf_counter() - t0
+    if progress:
+        print(file=sys.stderr)
+    if true_intention_ik is not None:
+        guess = q[0].copy()
+        for k in range(K):
+            guess = q_true[k] = true_intention_ik(z_true[k], guess)
+    series = RunSeries(
+        label=f"{scenario.name}/{scenario['controller']['name']}",
+        t=np.arange(K) * period_ns * 1e-9, q=q, dq=dq, q_hat=q_hat, effort=effort, tau_s=tau_s, force=force,
+        gear_ratio=gear, q_true=q_true if true_intention_ik is not None else None, u_motor=u, z=z, z_hat=z_hat,
+        z_true=z_true, weights=[np.array(w) for w in weights if w], fallback=fallback,
+        settle_s=scenario["settle_s"],
+        meta={"scenario": scenario.name, "controller": scenario["controller"]["name"], "seed": scenario["seed"],
+              "rate_hz": scenario.rate_hz},
+    )
+    sim_s = K * period_ns * 1e-9
+    return LockstepRun(series, compute_metrics(series), wall, sim_s / wall if wall > 0 else float("inf"),
+                       players, estimator)
