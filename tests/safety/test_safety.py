@@ -1,0 +1,194 @@
+"""SafetySupervisor: state machine, watchdog, limits, force monitor; outputs always within limits."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mrm_common.errors import ConfigError, SafetyError
+from mrm_common.safety import (
+    COMPLIANT_STOP, DISABLED, ENABLED, ESTOP, MODE_COMMAND, MODE_DAMPING, MODE_OFF,
+    JointLimits, SafetyConfig, SafetySupervisor,
+)
+
+T = 2_000_000  # 500 Hz
+
+
+def make(n: int = 2, **cfg) -> SafetySupervisor:
+    lim = JointLimits(effort=np.full(n, 5.0), velocity=np.full(n, 3.0), position_low=np.full(n, -2.0),
+                      position_high=np.full(n, 2.0), damping=np.full(n, 1.5))
+    return SafetySupervisor(lim, SafetyConfig(period_ns=T, force_bound_n=cfg.pop("force_bound_n", 2.6), **cfg))
+
+
+def feed(s: SafetySupervisor, k: int, efforts) -> None:
+    for j, e in enumerate(efforts, start=1):
+        assert s.offer_command(j, e, k * T, k * T) is None
+
+
+def test_starts_disabled_torque_off_until_enable():
+    s = make()
+    feed(s, 0, [1.0, -1.0])
+    out = s.output(T, [0, 0], [0.5, 0.5])
+    assert s.state == DISABLED and out.modes == [MODE_OFF] * 2 and np.all(out.effort == 0)
+    s.set_enable(True, T)
+    out = s.output(T, [0, 0], [0.5, 0.5])
+    assert out.modes == [MODE_COMMAND] * 2
+    np.testing.assert_array_equal(out.effort, [1.0, -1.0])
+
+
+def test_no_command_yet_gives_damping_not_zero():
+    s = make()
+    s.set_enable(True, 0)
+    out = s.output(T, [0, 0], [0.4, -2.0])
+    assert out.modes == [MODE_DAMPING] * 2
+    np.testing.assert_allclose(out.effort, [-1.5 * 0.4, -1.5 * -2.0])
+
+
+def test_stale_detected_at_second_missed_cycle_and_latched_until_enable():
+    s = make()
+    s.set_enable(True, 0)
+    for k in range(5):
+        feed(s, k, [1.0, 1.0])
+        assert s.output((k + 1) * T, [0, 0], [0, 0]).modes == [MODE_COMMAND] * 2
+    # joint 2 dies after its command for k = 4; joint 1 goes on
+    assert s.offer_command(1, 1.0, 5 * T, 5 * T) is None
+    out = s.output(6 * T, [0, 0], [1.0, 1.0])  # first missed cycle: hold cmd(4), age 2T
+    assert out.modes == [MODE_COMMAND, MODE_COMMAND]
+    assert s.offer_command(1, 1.0, 6 * T, 6 * T) is None
+    out = s.output(7 * T, [0, 0], [1.0, 1.0])  # second missed cycle: stale -> damping
+    assert out.modes == [MODE_COMMAND, MODE_DAMPING] and out.reasons[1] == "stale"
+    assert out.effort[1] == pytest.approx(-1.5)
+    assert s.level() == 2 and s.stale_joints == [2] and s.stale_at_ns[2] == 7 * T
+    # the controller comes back: commands accepted but not applied until enable
+    feed(s, 7, [1.0, 2.0])
+    assert s.output(8 * T, [0, 0], [0, 0]).modes == [MODE_COMMAND, MODE_DAMPING]
+    s.set_enable(True, 8 * T)
+    feed(s, 8, [1.0, 2.0])
+    out = s.output(9 * T, [0, 0], [0, 0])
+    assert out.modes == [MODE_COMMAND] * 2 and out.effort[1] == 2.0 and s.level() == 0
+
+
+def test_estop_torque_off_next_tick_latched_and_refuses_enable():
+    s = make()
+    s.set_enable(True, 0)
+    feed(s, 0, [3.0, 3.0])
+    assert np.all(s.output(T, [0, 0], [0, 0]).effort == 3.0)
+    s.set_estop(True, T + 10)
+    out = s.output(2 * T, [0, 0], [1, 1])
+    assert s.state == ESTOP and np.all(out.effort == 0) and out.modes == [MODE_OFF] * 2
+    assert s.torque_off_at_ns - s.estop_at_ns <= T
+    with pytest.raises(SafetyError):
+        s.set_enable(True, 3 * T)
+    assert s.counters.refused_enables == 1 and s.state == ESTOP
+    s.set_estop(False, 4 * T)
+    assert s.state == DISABLED  # clearing the latch does not re-enable
+    s.set_enable(True, 4 * T)
+    assert s.state == ENABLED
+
+
+def test_force_monitor_compliant_stop_after_trip_cycles():
+    s = make(force_trip_cycles=3)
+    s.set_enable(True, 0)
+    for k in range(3):
+        s.observe_force([0.0, 3.0, 0.0])  # |f| = 3 N > b_f = 2.6 N
+        feed(s, k, [2.0, 2.0])
+        out = s.output((k + 1) * T, [0, 0], [0.2, 0.2])
+    assert s.state == COMPLIANT_STOP and out.modes == [MODE_DAMPING] * 2
+    np.testing.assert_allclose(out.effort, [-0.3, -0.3])
+    s.observe_force([0.0, 0.0, 0.0])
+    assert s.state == COMPLIANT_STOP  # latched
+    s.set_enable(True, 4 * T)
+    assert s.state == ENABLED
+
+
+def test_force_below_bound_or_interrupted_never_trips():
+    s = make(force_trip_cycles=3)
+    s.set_enable(True, 0)
+    for f in ([0, 3, 0], [0, 3, 0], [0, 1, 0], [0, 3, 0], [0, 3, 0], [0, 2.5, 0]):
+        s.observe_force(f)
+    assert s.state == ENABLED
+
+
+def test_torque_velocity_and_position_limits():
+    s = make()
+    s.set_enable(True, 0)
+    feed(s, 0, [50.0, -50.0])
+    out = s.output(T, [0, 0], [0, 0])
+    np.testing.assert_array_equal(out.effort, [5.0, -5.0])
+    feed(s, 1, [1.0, 1.0])
+    out = s.output(2 * T, [0, 0], [4.0, 0.0])  # joint 1 too fast
+    assert out.modes[0] == MODE_DAMPING and out.effort[0] == pytest.approx(-5.0)  # -1.5*4 clipped
+    feed(s, 2, [1.0, -1.0])
+    out = s.output(3 * T, [2.5, -2.5], [0.0, 0.0])  # both beyond the range, commands push outwards
+    np.testing.assert_array_equal(out.effort, [0.0, 0.0])
+    feed(s, 3, [-1.0, 1.0])
+    out = s.output(4 * T, [2.5, -2.5], [0.0, 0.0])  # pushing back inwards is allowed
+    np.testing.assert_array_equal(out.effort, [-1.0, 1.0])
+
+
+@pytest.mark.parametrize("stamp,reason", [(3 * T + 1, "off_grid"), (6 * T, "future"), (3 * T, "stale"), (4 * T, "old")])
+def test_command_stamp_checks(stamp, reason):
+    s = make()
+    assert s.offer_command(1, 1.0, 4 * T, 5 * T) is None
+    assert s.offer_command(1, 1.0, stamp, 5 * T) == reason
+    assert s.counters.rejected[reason] == 1
+
+
+@pytest.mark.parametrize("effort", [math.nan, math.inf, -math.inf])
+def test_non_finite_command_dropped(effort):
+    s = make()
+    s.set_enable(True, 0)
+    assert s.offer_command(1, effort, 0, 0) == "not_finite"
+    assert s.offer_command(3, 1.0, 0, 0) == "joint"
+    assert s.output(T, [0, 0], [0, 0]).reasons[0] == "no_command"
+
+
+def test_bad_limits_named():
+    with pytest.raises(ConfigError, match="safety.damping"):
+        JointLimits(np.ones(2), np.ones(2), -np.ones(2), np.ones(2), -np.ones(2))
+    with pytest.raises(ConfigError, match="safety.velocity"):
+        JointLimits(np.ones(2), np.ones(3), -np.ones(2), np.ones(2), np.ones(2))
+
+
+floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
+arrays = st.lists(floats, min_size=0, max_size=4)
+op = st.one_of(
+    st.tuples(st.just("cmd"), st.integers(0, 3), floats, st.integers(-3, 12)),
+    st.tuples(st.just("enable"), st.booleans()),
+    st.tuples(st.just("estop"), st.booleans()),
+    st.tuples(st.just("force"), arrays),
+    st.tuples(st.just("tick"), arrays, arrays),
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(op, max_size=40))
+def test_output_never_exceeds_limits_for_arbitrary_inputs(ops):
+    """Property: any sequence of commands, enables, estops, forces and states (incl. NaN/inf,
+    wrong lengths) yields finite outputs within ±effort limits, and zero while disabled or estopped."""
+    s = make(n=3)
+    k = 1
+    for o in ops:
+        if o[0] == "cmd":
+            s.offer_command(o[1], o[2], (k - o[3] % 3) * T + (o[3] // 10), k * T)
+        elif o[0] == "enable":
+            try:
+                s.set_enable(o[1], k * T)
+            except SafetyError:
+                assert s.estop_latched
+        elif o[0] == "estop":
+            s.set_estop(o[1], k * T)
+        elif o[0] == "force":
+            s.observe_force(np.array(o[1]))
+        else:
+            k += 1
+            out = s.output(k * T, np.array(o[1]), np.array(o[2]))
+            assert out.effort.shape == (3,)
+            assert np.all(np.isfinite(out.effort))
+            assert np.all(np.abs(out.effort) <= s.limits.effort)
+            if out.state in (DISABLED, ESTOP):
+                assert np.all(out.effort == 0)
