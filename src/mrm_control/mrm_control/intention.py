@@ -1,0 +1,236 @@
+"""Human motion-intention estimator, eqs. (8)-(11) of the paper in a stable residual form.
+
+Per learning axis a of ``base_link`` (default: the axes the handle can move along):
+
+    ẑ_Hd,a = z_a + W_aᵀ S(f_a, z_a − z_ref,a, ż_a)                        (9, residual form)
+    W_a ← Π[(1 − T λ) W_a + T α_A f_a S⁻ / (ε + S⁻ᵀS⁻)]                    (10)-(11), discrete
+
+S are normalised Gaussian RBFs (:mod:`mrm_control.rbf`), S⁻ the features of the
+previous step (the ones that produced the command the force now answers), λ a
+leakage [1/s] and Π the projection onto |W| ≤ ``max_offset_m`` (so |ẑ − z| is
+bounded). The sign is +f S: gradient descent on E = ½|f|² when f = G_H(z_Hd − z) − C_H ż
+and the robot follows ẑ (the paper's −α_A f S diverges). The normalised step makes the
+offset rate α_A·f independent of where the features are.
+
+Then q̂ = ξ⁻¹(ẑ_Hd) (:mod:`mrm_control.ik`), and with δ = q̂ − q and a critically damped
+state-variable filter D at ``filter_bandwidth_hz`` (:mod:`mrm_control.filters`):
+
+    q̂̇ = q̇ + D[δ]',   q̂̈ = D[q̇]' + D[δ]''
+
+so only the small residual δ is filtered (the measured motion is not delayed) and the
+tracking error a player sees is e = −δ, ė ≈ −δ̇. NaN/inf inputs hold the last good
+estimate and are counted; nothing non-finite is ever published.
+"""
+
+from __future__ import annotations
+
+import math
+from operator import mul
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from mrm_common.errors import ParameterError
+from mrm_common.schema import Field, validate
+from mrm_common.signals import IntentionSample, JointStateSample, WrenchSample
+from mrm_control.base import IntentionEstimatorBase
+from mrm_control.filters import CriticalSvf
+from mrm_control.ik import HandleKinematics
+from mrm_control.rbf import AxisRbf
+
+PARAMS: dict[str, Field] = {
+    "learning_rate": Field("float", default=0.05, low=0.0, high=100.0,
+                           doc="α_A: offset rate per newton of force [m/(N·s)]"),
+    "leakage_per_s": Field("float", default=0.05, low=0.0, high=1000.0, doc="λ: weight leakage [1/s]"),
+    "max_offset_m": Field("float", default=0.05, low=1e-6, high=1.0, doc="projection bound on each weight = max |ẑ − z| per axis [m]"),
+    "normalised_gradient": Field("bool", default=True, doc="divide the step by (ε + SᵀS)"),
+    "rbf_centres": Field("floats", default=[-1.0, 0.0, 1.0], low=-100.0, high=100.0,
+                         doc="RBF centres per input, normalised units"),
+    "rbf_width": Field("float", default=1.0, low=1e-3, high=100.0, doc="RBF width, normalised units"),
+    "force_scale_n": Field("float", default=5.0, low=1e-6, high=1e4, doc="f normalisation [N]"),
+    "position_scale_m": Field("float", default=0.03, low=1e-6, high=10.0, doc="z − z_ref normalisation [m]"),
+    "velocity_scale_mps": Field("float", default=0.2, low=1e-6, high=100.0, doc="ż normalisation [m/s]"),
+    "force_clip_n": Field("float", default=20.0, low=1e-3, high=1e4, doc="|f_a| used for learning is clipped here [N]"),
+    "axes": Field("str", default="auto", choices=("auto", "x", "y", "z", "xy", "xz", "yz", "xyz"),
+                  doc="base_link axes that learn; auto = those the handle can move along"),
+    "filter_bandwidth_hz": Field("float", default=30.0, low=0.1, high=5000.0,
+                                 doc="corner of the derivative filters (group delay 2/ω) [Hz]"),
+    "residual_derivative": Field("str", default="difference", choices=("difference", "filter"),
+                                 doc="δ̇ by backward difference (no lag) or from the filter (lag 2/ω)"),
+    "ik": Field("str", default="auto", choices=("auto", "analytic", "dls"),
+                doc="ξ⁻¹: closed form (2-joint planar only), damped least squares, or auto"),
+    "ik_damping_m": Field("float", default=1e-3, low=0.0, high=1.0, doc="DLS damping λ [m]"),
+    "ik_iterations": Field("int", default=4, low=1, high=100, doc="DLS steps per cycle"),
+    "ik_tolerance_m": Field("float", default=1e-7, low=0.0, high=1e-2, doc="DLS stop tolerance [m]"),
+}
+
+_EPS = 1e-9
+_AXIS = {"x": 0, "y": 1, "z": 2}
+
+
+def _floats(values: Any) -> list[float]:
+    """A float64 numpy vector (fast path) or any sequence of numbers, as a list of floats."""
+    if isinstance(values, np.ndarray) and values.dtype == np.float64 and values.ndim == 1:
+        return values.tolist()
+    return [float(v) for v in values]
+
+
+def validate_params(params: Mapping[str, Any] | None, prefix: str = "") -> dict[str, Any]:
+    """Fill defaults and check ranges; raises ParameterError naming the (prefixed) key."""
+    return validate(params or {}, PARAMS, prefix=prefix, err=ParameterError)
+
+
+class IntentionEstimator(IntentionEstimatorBase):
+    """Residual-form RBF intention estimator with q̂ = ξ⁻¹(ẑ_Hd).
+
+    Args:
+        kinematics: ξ, its Jacobian and inverse (``Planar2Link`` or ``DampedLeastSquaresIK``).
+        params: see :data:`PARAMS` (validated here).
+        period_s: control period T [s].
+        initial_position: q published before the first good input (default zeros).
+        param_prefix: prefix for error messages (e.g. ``estimator.params.``).
+
+    Attributes:
+        counts: ``rejected_inputs`` (non-finite/malformed, estimate held), ``missing_force``,
+            ``clipped_force``, ``stamp_mismatch``, ``offset_saturated`` (projection active).
+    """
+
+    def __init__(
+        self,
+        kinematics: HandleKinematics,
+        params: Mapping[str, Any] | None = None,
+        period_s: float = 1e-3,
+        initial_position: Sequence[float] | None = None,
+        param_prefix: str = "",
+    ) -> None:
+        p = validate_params(params, param_prefix)
+        if not (period_s > 0.0 and math.isfinite(period_s)):
+            raise ParameterError(param_prefix + "period_s", f"must be > 0, got {period_s!r}")
+        self.params = p
+        self.kin = kinematics
+        self.n = kinematics.n_joints
+        self.period_s = float(period_s)
+        self.rbf = AxisRbf(p["rbf_centres"], p["rbf_width"],
+                           (p["force_scale_n"], p["position_scale_m"], p["velocity_scale_mps"]))
+        self._alpha_t = p["learning_rate"] * self.period_s
+        self._decay = max(0.0, 1.0 - p["leakage_per_s"] * self.period_s)
+        self._wmax = p["max_offset_m"]
+        self._fclip = p["force_clip_n"]
+        self._normalised = p["normalised_gradient"]
+        self._fixed_axes = None if p["axes"] == "auto" else tuple(_AXIS[c] for c in p["axes"])
+        self._difference = p["residual_derivative"] == "difference"
+        self._svf_delta = CriticalSvf(self.n, p["filter_bandwidth_hz"], self.period_s)
+        self._svf_rate = CriticalSvf(self.n, p["filter_bandwidth_hz"], self.period_s)
+        if initial_position is not None and len(initial_position) != self.n:
+            raise ParameterError(param_prefix + "initial_position", f"needs {self.n} values, got {len(initial_position)}")
+        q0 = [float(v) for v in initial_position] if initial_position is not None else [0.0] * self.n
+        z0 = self.kin.position(q0)
+        zeros = np.zeros(self.n)
+        self._last = IntentionSample(0, np.array(q0), zeros, zeros.copy(), np.array(z0, dtype=float))
+        self.counts = {"rejected_inputs": 0, "missing_force": 0, "clipped_force": 0,
+                       "stamp_mismatch": 0, "offset_saturated": 0}
+        self.reset()
+
+    # ------------------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget weights and filter state; the next good input starts everything again from there."""
+        self._started = False
+        self.axes: tuple[int, ...] = ()
+        self.weights: dict[int, list[float]] = {}
+        self._features: dict[int, tuple[list[float], float]] = {}
+        self._z_ref = [0.0, 0.0, 0.0]
+        self._q_hat = list(self._last.position.tolist())
+        self.offset = [0.0, 0.0, 0.0]
+        self._svf_delta.reset()
+        self._svf_rate.reset()
+        self._delta_prev: list[float] | None = None
+
+    def _start(self, q: list[float], z: list[float]) -> None:
+        if self._fixed_axes is not None:
+            axes = self._fixed_axes
+        else:
+            jac = self.kin.jacobian(q)
+            axes = tuple(a for a in range(3) if math.sqrt(sum(v * v for v in jac[a])) > 1e-6)
+        self.axes = axes
+        self.weights = {a: [0.0] * self.rbf.size for a in axes}
+        self._features = {}
+        self._z_ref = list(z)
+        self._q_hat = list(q)
+        self._started = True
+
+    def _hold(self, stamp_ns: int) -> IntentionSample:
+        self.counts["rejected_inputs"] += 1
+        last = self._last
+        return IntentionSample(stamp_ns, last.position, last.velocity, last.acceleration, last.cartesian)
+
+    # ------------------------------------------------------------------------------------------
+    def update(self, joint_state: JointStateSample, wrench: WrenchSample | None) -> IntentionSample:
+        """One step at t_k (see the module docstring); returns q̂, q̂̇, q̂̈, ẑ_Hd stamped t_k."""
+        stamp = joint_state.stamp_ns
+        try:
+            q = _floats(joint_state.position)
+            dq = _floats(joint_state.velocity)
+            f = [0.0, 0.0, 0.0] if wrench is None else _floats(wrench.force)
+        except (TypeError, ValueError):
+            return self._hold(stamp)
+        if len(q) != self.n or len(dq) != self.n or len(f) != 3:
+            return self._hold(stamp)
+        if not math.isfinite(sum(q) + sum(dq) + sum(f)) or not math.isfinite(sum(map(abs, f))):
+            return self._hold(stamp)
+        if wrench is None:
+            self.counts["missing_force"] += 1
+        elif wrench.stamp_ns != stamp:
+            self.counts["stamp_mismatch"] += 1
+
+        kin = self.kin
+        z = kin.position(q)
+        zd = kin.velocity(q, dq)
+        if not self._started:
+            self._start(q, z)
+        zhat = list(z)
+        wmax, fclip = self._wmax, self._fclip
+        for a in self.axes:
+            fa = f[a]
+            if fa > fclip or fa < -fclip:
+                self.counts["clipped_force"] += 1
+                fa = fclip if fa > 0.0 else -fclip
+            w = self.weights[a]
+            prev = self._features.get(a)
+            if prev is not None:
+                s_prev, nrm = prev
+                g = self._alpha_t * fa / (_EPS + nrm) if self._normalised else self._alpha_t * fa
+                d = self._decay
+                w = [d * wj + g * sj for wj, sj in zip(w, s_prev)]
+                if max(w) > wmax or min(w) < -wmax:
+                    self.counts["offset_saturated"] += 1
+                    w = [wmax if v > wmax else (-wmax if v < -wmax else v) for v in w]
+                self.weights[a] = w
+            s, nrm = self.rbf.features(fa, z[a] - self._z_ref[a], zd[a])
+            self._features[a] = (s, nrm)
+            o = sum(map(mul, w, s))
+            self.offset[a] = o
+            zhat[a] = z[a] + o
+
+        q_hat = kin.inverse(zhat, q)  # branch / warm start: the current q
+        if not math.isfinite(sum(q_hat)):
+            return self._hold(stamp)
+        self._q_hat = q_hat
+        n = self.n
+        delta = [q_hat[i] - q[i] for i in range(n)]
+        ddq = self._svf_rate.update(dq)
+        if self._difference:
+            prev = self._delta_prev if self._delta_prev is not None else delta
+            inv_t = 1.0 / self.period_s
+            ddelta = [(delta[i] - prev[i]) * inv_t for i in range(n)]
+            self._delta_prev = delta
+            self._svf_delta.update(ddelta)
+            acc_delta = self._svf_delta.v
+        else:
+            ddelta = self._svf_delta.update(delta)
+            acc_delta = self._svf_delta.a
+        vel = [dq[i] + ddelta[i] for i in range(n)]
+        acc = [ddq[i] + acc_delta[i] for i in range(n)]
+        out = IntentionSample(stamp, np.array(q_hat), np.array(vel), np.array(acc), np.array(zhat))
+        self._last = out
+        return out
