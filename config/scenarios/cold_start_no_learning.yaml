@@ -1,0 +1,23 @@
+# Cold start with learning off (α = 0): the reference for cold_start.
+name: cold_start_no_learning
+description: >
+  As cold_start, but the learning rate is 0, so the 0.3 × optimum policy stays.
+robot: ../robots/planar2.yaml
+duration_s: 22.0
+settle_s: 2.0
+seed: 1
+control:
+  rate_hz: 1000.0
+human:
+  damping: [20.0, 20.0, 20.0]
+  stiffness: [300.0, 300.0, 300.0]
+  handshake:
+    amplitude: [0.0, 0.03, 0.0]
+    frequency_hz: 1.0
+    frequency_variation: 0.1
+    amplitude_variation: 0.2
+controller:
+  name: fuzzy_nzsg
+  params:
+    initial_weight_scale: 0.3
+    learning_rate: 0.0

@@ -1,0 +1,112 @@
+"""Pieces every joint player shares: parameter validation, the desired trajectory, saturation, output."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from mrm_common.errors import ParameterError
+from mrm_common.schema import Field, validate
+from mrm_common.signals import ControlOutput, CriticState, EffortCommand, IntentionSample, PlayerState
+
+#: Parameters shared by every controller (the LQR design of the error loop).
+DESIGN_PARAMS: dict[str, Field] = {
+    "bandwidth_rad_s": Field("float", default=100.0, low=1.0, high=2000.0,
+                             doc="ω_n of the nominal error loop [rad/s]"),
+    "damping_ratio": Field("float", default=0.8, low=0.71, high=5.0,
+                           doc="ζ of the nominal error loop (> 1/√2 so that Q_v >= 0)"),
+}
+
+#: Parameters of the eq. (24) compensator.
+COMPENSATOR_PARAMS: dict[str, Field] = {
+    "friction_sign_velocity_rad_s": Field("float", default=0.01, low=1e-5, high=10.0,
+                                          doc="ε of the smoothed sign tanh(q̇_d/ε) [rad/s]"),
+    "tau_s_feedforward_gain": Field("float", default=1.0, low=0.0, high=1.0, doc="k_τ: fraction of τ_s/γ fed forward"),
+    "tau_s_filter_hz": Field("float", default=0.0, low=0.0, high=10000.0,
+                             doc="low-pass corner on τ_s before feed-forward [Hz] (0 = none)"),
+    "coupling_compensation": Field("bool", default=True, doc="add Î_c from the neighbours' states"),
+}
+
+
+def check_params(name: str, params: Mapping[str, Any] | None, schema: Mapping[str, Field]) -> dict[str, Any]:
+    """Validate controller parameters; raises ParameterError naming the key and the range."""
+
+    def err(key: str, msg: str) -> ParameterError:
+        return ParameterError(f"controller.params.{key}" if key else "controller.params", f"{msg} [{name}]")
+
+    return validate(dict(params or {}), schema, err=err)
+
+
+class DesiredTrajectory:
+    """q_d, q̇_d, q̈_d of one joint from the intention of the previous cycle (hold before the first)."""
+
+    __slots__ = ("index", "hold")
+
+    def __init__(self, joint_index: int) -> None:
+        self.index = joint_index - 1
+        self.hold: float | None = None
+
+    def reset(self) -> None:
+        self.hold = None
+
+    def __call__(self, intention: IntentionSample | None, position: float) -> tuple[float, float, float]:
+        if self.hold is None:
+            self.hold = position
+        if intention is None:
+            return self.hold, 0.0, 0.0
+        i = self.index
+        qd = float(intention.position[i])
+        vd = float(intention.velocity[i])
+        ad = float(intention.acceleration[i])
+        if not (math.isfinite(qd) and math.isfinite(vd) and math.isfinite(ad)):
+            return self.hold, 0.0, 0.0
+        self.hold = qd
+        return qd, vd, ad
+
+    def joint(self, intention: IntentionSample | None, m: int) -> tuple[float, float]:
+        """q̂_m, q̂̇_m of another joint m (1-based); NaN if unknown."""
+        if intention is None:
+            return math.nan, math.nan
+        return float(intention.position[m - 1]), float(intention.velocity[m - 1])
+
+
+def saturate(u: float, limit: float) -> tuple[float, bool]:
+    """Clip u to ±limit; returns (u, clipped). A non-finite u becomes 0 and counts as clipped."""
+    if not math.isfinite(u):
+        return 0.0, True
+    if u > limit:
+        return limit, True
+    if u < -limit:
+        return -limit, True
+    return u, False
+
+
+def build_output(stamp_ns: int, joint_index: int, gear_ratio: float, u: float, q: float, dq: float,
+                 acceleration: float, u2: float, status: str, critic: CriticState | None = None,
+                 extras: dict[str, float] | None = None) -> ControlOutput:
+    """Assemble the ControlOutput (effort = γ u on the joint output side)."""
+    return ControlOutput(
+        command=EffortCommand(stamp_ns, joint_index, gear_ratio * u),
+        player_state=PlayerState(stamp_ns, joint_index, q, dq, acceleration, u2),
+        critic=critic,
+        motor_torque=u,
+        status=status,
+        extras=extras if extras is not None else {},
+    )
+
+
+def critic_state(stamp_ns: int, joint_index: int, weights: list[float], cost: float, residual: float,
+                 labels: tuple[tuple[str, int], ...]) -> CriticState:
+    return CriticState(stamp_ns, joint_index, np.array(weights), cost, residual, labels)
+
+
+def safe_output(stamp_ns: int, joint_index: int, gear_ratio: float, dq: float, damping: float,
+                limit: float, q: float = math.nan) -> ControlOutput:
+    """Damping torque −d q̇ within limits (0 if q̇ is not finite), status ``fallback``."""
+    u = -damping * dq if math.isfinite(dq) else 0.0
+    u, _ = saturate(u, limit)
+    return build_output(stamp_ns, joint_index, gear_ratio, u, q if math.isfinite(q) else 0.0,
+                        dq if math.isfinite(dq) else 0.0, 0.0, 0.0, "fallback")
