@@ -1,0 +1,1 @@
+"""Emulated joint-torque-sensor modules and force sensor on a CAN bus (ROS-free)."""
