@@ -5,11 +5,13 @@ one independent channel per joint::
 
     ẍ_f = ω² (u − x_f) − 2 ω ẋ_f,        H(s) = X_f/U = ω² / (s + ω)²
 
-Its states are the filtered signal x_f, its derivative ẋ_f and (from the state
-equation) its second derivative ẍ_f. It is discretised exactly for a
-zero-order-hold input (matrix exponential of the repeated pole −ω), so it is
-stable for every ω·T > 0. Low-frequency group delay of all three outputs:
-2/ω [s] (e.g. 10.6 ms at 30 Hz).
+Its states are the filtered signal x_f and its derivative ẋ_f; the second
+derivative is reported as the mean of ẍ_f over the last period, (ẋ_f,k+1 − ẋ_f,k)/T
+(the instantaneous ẍ_f jumps by ω²Δu at every sample of a held input). It is
+discretised exactly for a zero-order-hold input (matrix exponential of the
+repeated pole −ω), so it is stable for every ω·T > 0. Low-frequency group delay of
+all outputs: 2/ω [s] (e.g. 10.6 ms at 30 Hz), x_f and ẋ_f being sampled at the end
+of the period and the mean ẍ_f half a period earlier.
 
 Plain Python floats: for 1-7 channels that is faster than numpy.
 """
@@ -78,8 +80,7 @@ class CriticalSvf:
             self.reset(u)
             return self.v
         p11, p12, p21, p22, g1, g2 = self._p11, self._p12, self._p21, self._p22, self._g1, self._g2
-        w = self.omega
-        w2 = w * w
+        inv_t = 1.0 / self.period_s
         x, v, a = self.x, self.v, self.a
         for i in range(self.n):
             ui = u[i]
@@ -89,7 +90,7 @@ class CriticalSvf:
             vn = p21 * xi + p22 * vi + g2 * ui
             x[i] = xn
             v[i] = vn
-            a[i] = w2 * (ui - xn) - 2.0 * w * vn
+            a[i] = (vn - vi) * inv_t
         return v
 
 

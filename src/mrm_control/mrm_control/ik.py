@@ -162,7 +162,10 @@ class Planar2Link:
                 comparing ξ at random configurations with the model).
         """
         qa, qb = np.array([0.3, 0.9]), np.array([-0.7, 1.6])
-        za, ja = np.asarray(position(qa), float), np.asarray(jacobian(qa), float)[:3]
+        try:
+            za, ja = np.asarray(position(qa), float), np.asarray(jacobian(qa), float)[:3]
+        except (ValueError, RuntimeError, IndexError) as exc:
+            raise ModelError(f"Planar2Link needs a 2-joint chain: {exc}") from exc
         zb, jb = np.asarray(position(qb), float), np.asarray(jacobian(qb), float)[:3]
         if ja.shape != (3, 2):
             raise ModelError(f"Planar2Link needs a 2-joint chain, got a Jacobian of shape {ja.shape}")

@@ -159,6 +159,10 @@ class IntentionEstimator(IntentionEstimatorBase):
         self._q_hat = list(q)
         self._started = True
 
+    def inverse_kinematics(self, z: Sequence[float], q_guess: Sequence[float]) -> np.ndarray:
+        """ξ⁻¹(z) near ``q_guess`` (used to map the true z_Hd to joint space for evaluation)."""
+        return np.array(self.kin.inverse([float(v) for v in z], [float(v) for v in q_guess]))
+
     def _hold(self, stamp_ns: int) -> IntentionSample:
         self.counts["rejected_inputs"] += 1
         last = self._last

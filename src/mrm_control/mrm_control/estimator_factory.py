@@ -1,0 +1,58 @@
+"""Build the intention estimator of a scenario (``estimator.params``) for a module chain."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from mrm_common.errors import ModelError, ParameterError
+from mrm_control.base import IntentionEstimatorBase
+from mrm_control.ik import DampedLeastSquaresIK, Planar2Link
+from mrm_control.intention import IntentionEstimator, validate_params
+
+PREFIX = "estimator.params."
+
+
+def make_kinematics(model: Any, params: dict[str, Any]):
+    """ξ and ξ⁻¹ for ``model`` (a ``mrm_sim.model.RobotModel``) per ``params["ik"]``.
+
+    ``auto``: the closed form for a 2-joint chain with parallel axes, else damped least squares.
+
+    Raises:
+        ParameterError: ``ik: analytic`` on a chain that is not a planar 2-joint arm.
+    """
+    choice = params["ik"]
+    if choice in ("auto", "analytic") and model.n == 2:
+        try:
+            return Planar2Link.from_model(model.handle_position, model.handle_jacobian)
+        except ModelError as exc:
+            if choice == "analytic":
+                raise ParameterError(PREFIX + "ik", f"analytic IK needs a planar 2-joint arm: {exc}") from exc
+    elif choice == "analytic":
+        raise ParameterError(PREFIX + "ik", f"analytic IK needs a planar 2-joint arm, the chain has {model.n} joints")
+    return DampedLeastSquaresIK(model.handle_position, model.handle_jacobian, model.n,
+                                damping_m=params["ik_damping_m"], iterations=params["ik_iterations"],
+                                tolerance_m=params["ik_tolerance_m"])
+
+
+def make_estimator(scenario, robot_spec, model: Any | None = None) -> IntentionEstimatorBase:
+    """The scenario's intention estimator.
+
+    Args:
+        scenario: a validated ``mrm_common.scenario.Scenario`` (uses ``estimator.params``,
+            ``control.rate_hz`` and ``initial_q``).
+        robot_spec: the module chain (``mrm_sim.robot_spec.RobotSpec``).
+        model: an existing ``RobotModel`` of that chain (built here if None).
+
+    Raises:
+        ParameterError: a bad ``estimator.params`` key (named with its full dotted path).
+    """
+    params = validate_params(scenario["estimator"]["params"], PREFIX)
+    if model is None:
+        from mrm_sim.model import RobotModel
+
+        model = RobotModel(robot_spec)
+    kin = make_kinematics(model, params)
+    q0 = scenario["initial_q"]
+    if q0 is None:
+        q0 = list(robot_spec.home_q)
+    return IntentionEstimator(kin, params, scenario.period_s, initial_position=q0, param_prefix=PREFIX)
