@@ -56,7 +56,7 @@ def memberships(s: float) -> list[tuple[int, float, float]]:
     """
     if s >= 1.0:
         return [(0, 1.0, 0.0)]
-    if s <= -1.0:
+    if s < -1.0:
         return [(2, 1.0, 0.0)]
     if s >= 0.0:
         return [(0, s, 1.0), (1, 1.0 - s, -1.0)]
