@@ -72,7 +72,7 @@ class EmulatorBus(can.BusABC):
         receive_own_messages: also return sent frames from ``recv``.
     """
 
-    def __init__(self, channel: Any = "mrm_emulator", emulator: ModuleEmulator | None = None,
+    def __init__(self, channel: Any = "mrm0", emulator: ModuleEmulator | None = None,
                  clock: Callable[[], float] | None = None, log_path: str | None = None,
                  receive_own_messages: bool = False, scenario: Any = None, **kwargs: Any) -> None:
         emu_keys = ("module_ids", "force_id", "faults", "command_timeout_s", "stale_cycles")
@@ -85,6 +85,7 @@ class EmulatorBus(can.BusABC):
         self.emulator = emulator
         self.clock = clock or time.monotonic
         self.channel_info = f"mrm module emulator ({len(emulator.modules)} modules)"
+        self.frame_channel = str(channel).replace(" ", "_") or "mrm0"
         self.receive_own_messages = receive_own_messages
         self._rx: collections.deque[can.Message] = collections.deque()
         self._error_pending = False
@@ -110,7 +111,7 @@ class EmulatorBus(can.BusABC):
             raise can.CanOperationError("mrm_emulator: bus-off")
         out = can.Message(arbitration_id=msg.arbitration_id, data=bytes(msg.data), dlc=msg.dlc,
                           is_extended_id=msg.is_extended_id, is_remote_frame=msg.is_remote_frame,
-                          is_error_frame=msg.is_error_frame, timestamp=now, is_rx=False, channel=self.channel_info)
+                          is_error_frame=msg.is_error_frame, timestamp=now, is_rx=False, channel=self.frame_channel)
         self.sent += 1
         self._log(out)
         if self.receive_own_messages:
@@ -121,7 +122,7 @@ class EmulatorBus(can.BusABC):
         for f in frames:
             f.timestamp = max(f.timestamp or 0.0, now) if f.timestamp else now
             f.is_rx = True
-            f.channel = self.channel_info
+            f.channel = self.frame_channel
             self._log(f)
             self._rx.append(f)
 

@@ -60,7 +60,8 @@ class ModuleEmulator:
             raise ParameterError("rated_torque", f"needs {len(module_ids)} values, got {len(rated_torque)}")
         self.plant = plant
         self.codec = ModuleCodec(list(module_ids), force_id, accept=("sync", "command"))
-        self.modules = [EmulatedModule(int(n), float(r), command_timeout_s, stale_cycles)
+        timeout_cycles = max(stale_cycles + 1, math.ceil(command_timeout_s / period_s - 1e-9))
+        self.modules = [EmulatedModule(int(n), float(r), command_timeout_s, stale_cycles, timeout_cycles)
                         for n, r in zip(module_ids, rated_torque)]
         self._by_node = {m.node: m for m in self.modules}
         self.force_id = force_id
@@ -154,7 +155,7 @@ class ModuleEmulator:
         cfg = self.faults.config
         for node, at in cfg.reset_at_cycle.items():
             if node in self._by_node and (prev is None or prev < at) and at <= k:
-                self._by_node[node].reboot(now_s)
+                self._by_node[node].reboot(now_s, k)
         at = cfg.bus_off_at_cycle
         if at is not None and (prev is None or prev < at) and at <= k:
             return self._enter_bus_off(now_s)
@@ -233,9 +234,9 @@ class ModuleEmulator:
                     c = self._err_counter.get(m.node, -1) + 1
                     self._err_counter[m.node] = c
                     out.append(self.codec.encode("error", m.node, {
-                        "ErrorCode": int(ev.code), "State": int(m.state), "Counter": c % COUNTER_MODULO,
+                        "ErrorCode": int(ev.code), "State": int(ev.state), "Counter": c % COUNTER_MODULO,
                         "ErrorData": 0}, now_s))
-                out.append(self._heartbeat(m.node, m.state, now_s))
+                out.append(self._heartbeat(m.node, ev.state, now_s))
             self._event_mark[i] = len(m.events)
         return out
 

@@ -32,6 +32,7 @@ class ModuleEvent:
     what: str
     code: ErrorCode = ErrorCode.NONE
     detail: str = ""
+    state: ModuleState = ModuleState.BOOT
 
 
 @dataclass
@@ -42,13 +43,16 @@ class EmulatedModule:
         node: CAN node id.
         rated_torque: the module's own torque limit at the output [N·m].
         command_timeout_s: wall-clock timeout of the last valid command [s].
-        stale_cycles: a command for a cycle this many SYNCs old (or older) is ignored/timed out.
+        stale_cycles: a command for a cycle this many SYNCs old (or older) is ignored.
+        timeout_cycles: the same timeout in SYNC cycles (emulated time): no valid command for
+            this many cycles → torque off.
     """
 
     node: int
     rated_torque: float
     command_timeout_s: float = 0.02
     stale_cycles: int = 2
+    timeout_cycles: int = 20
     state: ModuleState = ModuleState.BOOT
     torque: float = 0.0
     command_cycle: int | None = None
@@ -58,6 +62,7 @@ class EmulatedModule:
     rejected_commands: int = 0
     clipped_commands: int = 0
     boot_count: int = 1
+    boot_cycle: int | None = None
     timeouts: list[tuple[float, float]] = field(default_factory=list)
     """(time of the last valid command [s] or NaN, time the watchdog turned torque off [s])."""
 
@@ -65,14 +70,15 @@ class EmulatedModule:
         if what == "timeout":
             self.timeouts.append((self.last_command_s if self.last_command_s is not None else math.nan, now_s))
         if new != self.state or code != ErrorCode.NONE:
-            self.events.append(ModuleEvent(now_s, self.node, what, code, f"{self.state.name}->{new.name}"))
+            self.events.append(ModuleEvent(now_s, self.node, what, code, f"{self.state.name}->{new.name}", new))
         self.state = new
         if new != ModuleState.ENABLED:
             self.torque = 0.0
 
-    def reboot(self, now_s: float) -> None:
-        """Power-cycle / watchdog reset: back to BOOT, torque off, command forgotten."""
+    def reboot(self, now_s: float, cycle: int | None = None) -> None:
+        """Power-cycle / watchdog reset at SYNC ``cycle``: BOOT (for that cycle), torque off, command forgotten."""
         self.boot_count += 1
+        self.boot_cycle = cycle
         self.command_cycle = None
         self.last_command_s = None
         self._set_state(ModuleState.BOOT, now_s, ErrorCode.RESET, "boot")
@@ -83,15 +89,17 @@ class EmulatedModule:
 
     def on_sync(self, cycle: int, now_s: float) -> None:
         """A SYNC for ``cycle`` arrived: finish booting, time out an old command."""
-        if self.state == ModuleState.BOOT:
+        if self.state == ModuleState.BOOT and (self.boot_cycle is None or cycle > self.boot_cycle):
             self._set_state(ModuleState.READY, now_s)
         if self.state == ModuleState.ENABLED and (
-                self.command_cycle is None or cycle - self.command_cycle >= self.stale_cycles + 1):
+                self.command_cycle is None or cycle - self.command_cycle > self.timeout_cycles):
             self._set_state(ModuleState.READY, now_s, ErrorCode.COMMAND_TIMEOUT, "timeout")
 
     def on_command(self, values: dict[str, float], cycle: int, now_s: float) -> None:
         """A decoded command (counters already checked); ``cycle`` is the module's current SYNC cycle."""
         age = (cycle - int(values["CycleEcho"])) % CYCLE_ECHO_MODULO
+        if age >= CYCLE_ECHO_MODULO // 2:
+            age = 0  # for a cycle whose SYNC this module missed: it is the newest command
         if age >= self.stale_cycles:
             self.rejected_commands += 1
             return

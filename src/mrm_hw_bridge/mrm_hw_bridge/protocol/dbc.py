@@ -13,6 +13,7 @@ Signal resolutions and ranges are those of :mod:`mrm_common.can_scaling`.
 from __future__ import annotations
 
 import sys
+from functools import lru_cache
 from collections import OrderedDict
 from enum import IntEnum
 from pathlib import Path
@@ -159,8 +160,13 @@ def default_dbc_path() -> Path:
 
 
 def load_database(path: str | Path | None = None) -> Database:
-    """Read the module DBC (default: the shipped one) with cantools."""
+    """Read the module DBC (default: the shipped one) with cantools (cached per file; do not mutate)."""
     p = Path(path) if path else default_dbc_path()
+    return _load(str(p.resolve()))
+
+
+@lru_cache(maxsize=8)
+def _load(p: str) -> Database:
     try:
         return cantools.database.load_file(str(p), strict=True)
     except (OSError, cantools.database.errors.Error) as exc:

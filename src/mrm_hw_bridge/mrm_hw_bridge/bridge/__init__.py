@@ -1,0 +1,1 @@
+"""The CAN bridge core (ROS-free): frames ↔ cycle samples, commands through the safety supervisor."""
