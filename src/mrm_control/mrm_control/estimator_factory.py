@@ -29,9 +29,9 @@ def make_kinematics(model: Any, params: dict[str, Any]):
                 raise ParameterError(PREFIX + "ik", f"analytic IK needs a planar 2-joint arm: {exc}") from exc
     elif choice == "analytic":
         raise ParameterError(PREFIX + "ik", f"analytic IK needs a planar 2-joint arm, the chain has {model.n} joints")
-    return DampedLeastSquaresIK(model.handle_position, model.handle_jacobian, model.n,
-                                damping_m=params["ik_damping_m"], iterations=params["ik_iterations"],
-                                tolerance_m=params["ik_tolerance_m"])
+    return DampedLeastSquaresIK.from_robot_model(model, damping_m=params["ik_damping_m"],
+                                                 iterations=params["ik_iterations"],
+                                                 tolerance_m=params["ik_tolerance_m"])
 
 
 def make_estimator(scenario, robot_spec, model: Any | None = None) -> IntentionEstimatorBase:

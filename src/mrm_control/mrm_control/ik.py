@@ -29,6 +29,25 @@ from mrm_common.errors import ModelError, ParameterError
 TWO_PI = 2.0 * math.pi
 
 
+def solve3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x = A⁻¹ b for a 3×3 A by the adjugate (fast for one tiny system; falls back to lstsq if singular)."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a.tolist()
+    c00 = a11 * a22 - a12 * a21
+    c01 = a12 * a20 - a10 * a22
+    c02 = a10 * a21 - a11 * a20
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    scale = abs(a00) + abs(a11) + abs(a22)
+    if not abs(det) > 1e-14 * scale**3:
+        return np.linalg.lstsq(a, b, rcond=None)[0]
+    b0, b1, b2 = b.tolist()
+    inv = 1.0 / det
+    return np.array([
+        (c00 * b0 + (a02 * a21 - a01 * a22) * b1 + (a01 * a12 - a02 * a11) * b2) * inv,
+        (c01 * b0 + (a00 * a22 - a02 * a20) * b1 + (a02 * a10 - a00 * a12) * b2) * inv,
+        (c02 * b0 + (a01 * a20 - a00 * a21) * b1 + (a00 * a11 - a01 * a10) * b2) * inv,
+    ])
+
+
 class HandleKinematics(Protocol):
     """What the intention estimator needs of a chain."""
 
@@ -227,6 +246,9 @@ class DampedLeastSquaresIK:
         if iterations < 1:
             raise ParameterError("ik_iterations", f"must be >= 1, got {iterations!r}")
         self._pos, self._jac = position, jacobian
+        self._cache_q: tuple[float, ...] | None = None
+        self._cache: tuple[np.ndarray, np.ndarray] | None = None
+        self.evaluate = self._evaluate_separately
         self.n_joints = n_joints
         self.lam2 = damping_m * damping_m
         self.iterations = iterations
@@ -234,27 +256,57 @@ class DampedLeastSquaresIK:
         self.last_error_m = 0.0
         self.last_iterations = 0
 
+    @classmethod
+    def from_robot_model(cls, model, **kwargs) -> DampedLeastSquaresIK:
+        """DLS on a ``mrm_sim.model.RobotModel``, with ξ and J from one Pinocchio pass per q."""
+        import pinocchio as pin
+
+        lm = model.link_model
+        data = lm.createData()
+        fid = model.tool_frame_link
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+        def evaluate(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            jac = pin.computeFrameJacobian(lm, data, q, fid, lwa)[:3].copy()
+            return data.oMf[fid].translation.copy(), jac  # placement updated by the same call
+
+        self = cls(model.handle_position, model.handle_jacobian, model.n, **kwargs)
+        self.evaluate = evaluate
+        return self
+
+    def _evaluate_separately(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return np.asarray(self._pos(q), dtype=float), np.asarray(self._jac(q), dtype=float)[:3]
+
+    def _at(self, q: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+        """(ξ(q), J(q)), cached for the last q (the estimator asks several times per cycle)."""
+        key = tuple(q.tolist()) if isinstance(q, np.ndarray) else tuple(q)
+        if key != self._cache_q:
+            self._cache = self.evaluate(np.array(key, dtype=float))
+            self._cache_q = key
+        return self._cache
+
     def position(self, q: Sequence[float]) -> list[float]:
-        return np.asarray(self._pos(np.asarray(q, dtype=float)), dtype=float).tolist()
+        return self._at(q)[0].tolist()
 
     def jacobian(self, q: Sequence[float]) -> list[list[float]]:
-        return np.asarray(self._jac(np.asarray(q, dtype=float)), dtype=float)[:3].tolist()
+        return self._at(q)[1].tolist()
 
     def velocity(self, q: Sequence[float], dq: Sequence[float]) -> list[float]:
         """ż = J(q) q̇ [m/s]."""
-        j = np.asarray(self._jac(np.asarray(q, dtype=float)), dtype=float)[:3]
-        return (j @ np.asarray(dq, dtype=float)).tolist()
+        return (self._at(q)[1] @ np.asarray(dq, dtype=float)).tolist()
 
     def inverse(self, z: Sequence[float], q_ref: Sequence[float]) -> list[float]:
         target = np.asarray(z, dtype=float)
         q = np.array(q_ref, dtype=float)
         eye = np.eye(3) * self.lam2
         it = 0
-        err = target - np.asarray(self._pos(q), dtype=float)
-        while it < self.iterations and float(err @ err) > self.tolerance_m**2:
-            j = np.asarray(self._jac(q), dtype=float)[:3]
-            q += j.T @ np.linalg.solve(j @ j.T + eye, err)
-            err = target - np.asarray(self._pos(q), dtype=float)
+        pos, jac = self._at(q)
+        err = target - pos
+        tol2 = self.tolerance_m**2
+        while it < self.iterations and float(err @ err) > tol2:
+            q = q + jac.T @ solve3(jac @ jac.T + eye, err)
+            pos, jac = self._at(q)
+            err = target - pos
             it += 1
         self.last_error_m = float(np.sqrt(err @ err))
         self.last_iterations = it

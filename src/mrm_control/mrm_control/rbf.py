@@ -59,6 +59,12 @@ class AxisRbf:
         elif x > self._hi:
             x = self._hi
         k = self.inv_two_w2
+        if self.m == 3:  # unrolled: the default grid, on the hot path
+            d0, d1, d2 = x - cs[0], x - cs[1], x - cs[2]
+            e0, e1, e2 = exp(-d0 * d0 * k), exp(-d1 * d1 * k), exp(-d2 * d2 * k)
+            tot = 1.0 / (e0 + e1 + e2)
+            e0, e1, e2 = e0 * tot, e1 * tot, e2 * tot
+            return [e0, e1, e2], e0 * e0 + e1 * e1 + e2 * e2
         g = [exp(-(x - c) * (x - c) * k) for c in cs]
         tot = 1.0 / sum(g)
         g = [v * tot for v in g]
