@@ -23,5 +23,10 @@ setup(
             'can_bridge = mrm_hw_bridge.nodes.can_bridge:main',
             'module_emulator = mrm_hw_bridge.nodes.module_emulator:main'
         ],
+        # python-can backend: can.Bus(interface="mrm_emulator", scenario=..., ...)
+        "can.interface": [
+            "mrm_emulator = mrm_hw_bridge.emulator.bus:EmulatorBus",
+            "mrm_loopback = mrm_hw_bridge.loopback_bus:LoopbackUdpBus",
+        ],
     },
 )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,7 +44,9 @@ def make_rig(faults: dict | None = None, n: int = 2, timeout_s: float = 0.02, lo
     limits = JointLimits(np.full(n, LIMIT), np.full(n, 5.0), np.full(n, -3.0), np.full(n, 3.0), np.full(n, 0.5))
     sup = SafetySupervisor(limits, SafetyConfig(period_ns=int(T * 1e9)))
     core = CanBridgeCore(BridgeConfig(nodes, FORCE_ID, int(T * 1e9)), sup)
-    return Rig(plant, emu, bus, clock, sup, core, CanLoop(core, bus, clock))
+    rig = Rig(plant, emu, bus, clock, sup, core, CanLoop(core, bus, clock))
+    weakref.finalize(rig, bus.shutdown)
+    return rig
 
 
 def pd(target: np.ndarray, kp: float = 20.0, kd: float = 2.0):
