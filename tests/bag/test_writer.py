@@ -11,6 +11,8 @@ import pytest
 import yaml
 from bag_cases import contract_cases, same_values
 from mcap.reader import make_reader
+from mcap.records import Footer, Message
+from mcap.stream_reader import StreamReader
 
 from mrm_common.bag import BagWriter, TopicSpec, iter_raw, read_bag
 from mrm_common.bag import _file as bag_file
@@ -122,13 +124,26 @@ def test_mcap_layout_matches_rosbag2(full_bag):
 @pytest.mark.parametrize("threaded", [False, True])
 def test_compression_and_threaded_modes(tmp_path, compression, threaded):
     path = tmp_path / "bag"
-    with BagWriter(path, [TopicSpec("/mrm/joint_states", "sensor_msgs/JointState")], chunk_size=4096,
+    topics = [TopicSpec("/mrm/joint_states", "sensor_msgs/JointState"), TopicSpec("/mrm/estop", BOOL)]
+    with BagWriter(path, topics, chunk_size=4096,
                    compression=compression, threaded=threaded) as writer:
         for k in range(2000):
             writer.write("/mrm/joint_states", k * 1_000_000, encode_joint_state(k, ("joint_1",), (k,), (), ()))
+        writer.write("/mrm/estop", 5, encode_bool(True))  # out of log-time order, other channel
     with rosbags_highlevel.AnyReader([path], default_typestore=_typestore()) as reader:
-        positions = [reader.deserialize(raw, c.msgtype).position[0] for c, _, raw in reader.messages()]
+        positions = [reader.deserialize(raw, c.msgtype).position[0] for c, _, raw in reader.messages()
+                     if c.topic == "/mrm/joint_states"]
     assert positions == [float(k) for k in range(2000)]
+    mcap_file = next(path.glob("*.mcap"))
+    with open(mcap_file, "rb") as stream:  # seeking reader: summary, chunk indexes, message indexes
+        reader = make_reader(stream)
+        assert reader.get_summary().statistics.chunk_count > 10
+        times = [m.log_time for _, _, m in reader.iter_messages(log_time_order=True)]
+        assert times == sorted(times) and times[:2] == [0, 5] and len(times) == 2001
+        assert [m.log_time for _, _, m in reader.iter_messages(topics=["/mrm/estop"])] == [5]
+    with open(mcap_file, "rb") as stream:  # streaming reader with CRC checks, to the footer
+        records = list(StreamReader(stream, validate_crcs=True).records)
+    assert sum(isinstance(r, Message) for r in records) == 2001 and isinstance(records[-1], Footer)
 
 
 def test_bad_paths_and_topics(tmp_path):

@@ -40,6 +40,8 @@ CDR encoding of the contract messages: :mod:`mrm_common.messages`.
 """
 
 from mrm_common.bag.reader import BagMessage, McapScan, RawMessage, iter_raw, mcap_files, read_bag
+from mrm_common.bag.series import TopicSeries, read_series
 from mrm_common.bag.writer import BagWriter, TopicSpec
 
-__all__ = ["BagMessage", "BagWriter", "McapScan", "RawMessage", "TopicSpec", "iter_raw", "mcap_files", "read_bag"]
+__all__ = ["BagMessage", "BagWriter", "McapScan", "RawMessage", "TopicSeries", "TopicSpec", "iter_raw",
+           "mcap_files", "read_bag", "read_series"]

@@ -14,19 +14,17 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
-from mcap.records import DataEnd, Footer
 from mcap.data_stream import RecordBuilder
-from mcap.writer import CompressionType, Writer
+from mcap.records import DataEnd, Footer, Metadata
 
 from mrm_common.bag import metadata as meta
 from mrm_common.bag._file import DirectFile
+from mrm_common.bag.mcap_file import MAGIC, McapFileWriter
 from mrm_common.bag.msgdefs import message_definition, normalise_msgtype, type_hash
 from mrm_common.bag.qos import qos_profile, qos_yaml
 from mrm_common.errors import BagError
 
-_MAGIC = b"\x89MCAP0\r\n"
-_COMPRESSION = {None: CompressionType.NONE, "none": CompressionType.NONE, "zstd": CompressionType.ZSTD,
-                "lz4": CompressionType.LZ4}
+_COMPRESSION = {None: "", "none": "", "zstd": "zstd", "lz4": "lz4"}
 _U64_END = 2**64
 
 
@@ -84,8 +82,7 @@ class BagWriter:
         self._file = self._create(min_free_bytes)
         self._channels: dict[str, _Channel] = {}
         self._schemas: dict[str, int] = {}
-        self._start_ns, self._end_ns = _U64_END, 0
-        self._committed: tuple[dict[str, int], int, int] = ({}, _U64_END, 0)
+        self._committed: tuple[dict[str, int], int, int] = ({}, 0, 0)
         self._max_age_s = max_chunk_age_s
         self._chunk_started = time.monotonic()
         self._lock = threading.Lock()
@@ -93,8 +90,8 @@ class BagWriter:
         self._busy = False
         self.pending_signal: int | None = None
         try:
-            self._mcap = Writer(self._file, chunk_size=chunk_size, compression=_COMPRESSION[compression])  # type: ignore[arg-type]
-            self._mcap.start(profile="ros2", library="mrm-bag (mcap-python)")
+            self._mcap = McapFileWriter(self._file, chunk_size, _COMPRESSION[compression])
+            self._mcap.start(profile="ros2", library="mrm_common.bag")
             for spec in topics:
                 self.add_topic(spec)
         except (OSError, BagError) as exc:
@@ -102,7 +99,7 @@ class BagWriter:
             if isinstance(exc, BagError):
                 raise
             raise BagError(f"cannot start bag {self.path}: {exc}") from exc
-        self._file.commit()
+        self._commit()
         self._queue: queue.SimpleQueue[tuple[_Channel, int, bytes, int] | None] | None = None
         self._thread: threading.Thread | None = None
         if threaded:
@@ -199,15 +196,10 @@ class BagWriter:
         self._busy = True
         try:
             channel.count += 1
-            self._mcap.add_message(channel.id, log_time_ns, cdr, publish, channel.count)
-            if log_time_ns < self._start_ns:
-                self._start_ns = log_time_ns
-            if log_time_ns > self._end_ns:
-                self._end_ns = log_time_ns
-            if self._file.position != self._file.good_offset:
+            if self._mcap.add_message(channel.id, log_time_ns, publish, channel.count, cdr):
                 self._commit()
             elif time.monotonic() - self._chunk_started > self._max_age_s:
-                self._mcap.flush()
+                self._mcap.close_chunk()
                 self._commit()
         except OSError as exc:
             self._fail(exc)
@@ -215,9 +207,11 @@ class BagWriter:
             self._busy = False
 
     def _commit(self) -> None:
+        """Right after a chunk went to the file: remember the offset and what it holds."""
         self._file.commit()
         self._chunk_started = time.monotonic()
-        self._committed = ({c.spec.name: c.count for c in self._channels.values()}, self._start_ns, self._end_ns)
+        counts = {c.spec.name: self._mcap.channel_counts[c.id] for c in self._channels.values()}
+        self._committed = (counts, self._mcap.start_time, self._mcap.end_time)
 
     def _fail(self, exc: OSError) -> None:
         self._file.rollback()
@@ -233,7 +227,7 @@ class BagWriter:
         with self._lock:
             if self.error is None and not self._closed:
                 try:
-                    self._mcap.flush()
+                    self._mcap.close_chunk()
                     self._commit()
                 except OSError as exc:
                     self._fail(exc)
@@ -283,8 +277,11 @@ class BagWriter:
         return meta.bagfile_information(self.mcap_path.name, topics, start_ns, end_ns, self.custom_data)
 
     def _finish_complete(self) -> None:
-        info = self._info({n: c.count for n, c in self._channels.items()}, self._start_ns, self._end_ns)
         try:
+            self._mcap.close_chunk()
+            self._commit()
+            counts, start_ns, end_ns = self._committed
+            info = self._info(counts, start_ns, end_ns)
             self._mcap.add_metadata(meta.RECORD_NAME, meta.record_data(info))
             self._mcap.finish()
             self._file.sync()
@@ -297,14 +294,17 @@ class BagWriter:
             raise self.error from exc
 
     def _finish_broken(self) -> None:
+        """End a failed file validly without a summary (readers scan it), where space allows."""
         counts, start_ns, end_ns = self._committed
+        info = self._info(counts, start_ns, end_ns)
         builder = RecordBuilder()
-        DataEnd(0).write(builder)
+        Metadata(name=meta.RECORD_NAME, metadata=meta.record_data(info)).write(builder)
+        DataEnd(data_section_crc=0).write(builder)
         Footer(summary_start=0, summary_offset_start=0, summary_crc=0).write(builder)
         try:
-            self._file.write(builder.end() + _MAGIC)
+            self._file.write(builder.end() + MAGIC)
             self._file.sync()
-            meta.write_metadata_file(self.path, self._info(counts, start_ns, end_ns))
+            meta.write_metadata_file(self.path, info)
         except OSError:
             self._file.rollback()  # leave a clean prefix for 'mrm bag repair'
 
