@@ -46,9 +46,12 @@ class LockstepRun:
 
 
 def _progress(k: int, n: int, t0: float, every: int) -> None:
-    if k % every == 0 or k == n:
+    """Progress on stderr: a live line on a terminal, a line per 10 % otherwise."""
+    tty = sys.stderr.isatty()
+    if k % (every if tty else max(1, n // 10)) == 0 or k == n:
         el = time.perf_counter() - t0
-        print(f"\r  cycle {k}/{n} ({100 * k / n:5.1f} %), {el:6.1f} s wall", end="", file=sys.stderr, flush=True)
+        line = f"  cycle {k}/{n} ({100 * k / n:5.1f} %), {el:6.1f} s wall"
+        print(("\r" + line) if tty else line, end="" if tty else "\n", file=sys.stderr, flush=True)
 
 
 def build(scenario: Scenario):
@@ -110,7 +113,7 @@ def run_scenario(scenario: Scenario, *, observer: CycleObserver | None = None, p
         truth = plant.truth
         if observer is not None:
             observer.on_cycle(k, js, wr, intent, outs, truth)
-        q[k] = truth.q; dq[k] = truth.dq; tau_s[k] = truth.tau_s; force[k] = truth.force
+        q[k] = truth.q; dq[k] = truth.dq; tau_s[k] = truth.tau_s; force[k] = truth.f
         z[k] = truth.z; z_true[k] = truth.z_hd
         q_hat[k] = intent.position; z_hat[k] = intent.cartesian
         effort[k] = cmd
@@ -125,7 +128,7 @@ def run_scenario(scenario: Scenario, *, observer: CycleObserver | None = None, p
         if progress:
             _progress(k + 1, K, t0, every)
     wall = time.perf_counter() - t0
-    if progress:
+    if progress and sys.stderr.isatty():
         print(file=sys.stderr)
     if true_intention_ik is not None:
         guess = q[0].copy()

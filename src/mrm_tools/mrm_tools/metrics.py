@@ -75,21 +75,45 @@ def windowed_rms_mrad(s: RunSeries, window_s: float = 2.0) -> list[float]:
     return out
 
 
-def metrics_table_rows(metrics: list[dict]) -> tuple[list[str], list[list[str]]]:
-    """Header and rows (strings) of the standard metrics table, one row per run."""
-    def j(v: list[float]) -> str:
-        return " / ".join(f"{x:.2f}" for x in v)
+METRIC_ROWS = (
+    ("track_rms_mrad", "tracking RMS vs q̂", "mrad"),
+    ("track_peak_mrad", "tracking peak vs q̂", "mrad"),
+    ("true_rms_mrad", "tracking RMS vs true intention", "mrad"),
+    ("true_peak_mrad", "tracking peak vs true intention", "mrad"),
+    ("motor_torque_peak_nm", "motor torque u peak", "N·m"),
+    ("tau_s_peak_nm", "joint torque τ_s peak", "N·m"),
+    ("force_peak_n", "interaction force peak", "N"),
+    ("force_rms_n", "interaction force RMS", "N"),
+    ("force_comfort_fraction", "time with |f| ≤ 0.1 N", "%"),
+    ("chattering_nm_per_s", "chattering (TV of γu per s)", "N·m/s"),
+    ("weight_drift_percent", "critic-weight drift, last quarter", "%"),
+    ("fallback_cycles", "cycles in fallback", "-"),
+)
 
-    head = ["run", "RMS q̂ [mrad]", "peak q̂ [mrad]", "RMS true [mrad]", "u peak [N·m]",
-            "τ_s peak [N·m]", "|f| peak [N]", "|f| RMS [N]", "≤0.1 N", "chatter [N·m/s]", "W drift [%]"]
+
+def _fmt(v) -> str:
+    if isinstance(v, list):
+        return " / ".join(_fmt(x) for x in v) if v else "-"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else f"{v:.3g}"
+    return str(v)
+
+
+def metrics_table_rows(metrics: list[dict]) -> tuple[list[str], list[list[str]]]:
+    """Header and rows (strings) of the metrics table: one row per metric, one column per run.
+
+    Per-joint values are shown as ``joint 1 / joint 2 / …``.
+    """
+    head = ["metric", "unit"] + [mt["label"] for mt in metrics]
     rows = []
-    for mt in metrics:
-        rows.append([
-            mt["label"], j(mt["track_rms_mrad"]), j(mt["track_peak_mrad"]),
-            j(mt["true_rms_mrad"]) if "true_rms_mrad" in mt else "-",
-            j(mt["motor_torque_peak_nm"]), j(mt["tau_s_peak_nm"]),
-            f"{mt['force_peak_n']:.3f}", f"{mt['force_rms_n']:.3f}", f"{100 * mt['force_comfort_fraction']:.0f} %",
-            j(mt["chattering_nm_per_s"]),
-            j(mt["weight_drift_percent"]) if mt["weight_drift_percent"] else "-",
-        ])
+    for key, name, unit in METRIC_ROWS:
+        if not any(key in mt for mt in metrics):
+            continue
+        vals = []
+        for mt in metrics:
+            v = mt.get(key, "-")
+            if key == "force_comfort_fraction" and isinstance(v, float):
+                v = 100.0 * v
+            vals.append(_fmt(v))
+        rows.append([name, unit] + vals)
     return head, rows

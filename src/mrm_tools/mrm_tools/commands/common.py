@@ -13,7 +13,7 @@ from rich.table import Table
 from mrm_common.scenario import Scenario, load_scenario
 from mrm_tools.metrics import metrics_table_rows
 
-console = Console()
+console = Console(width=None if Console().is_terminal else 140)
 
 ControllerOpt = typer.Option(None, "--controller", help="override the scenario's controller (fuzzy_nzsg, actor_critic, pd, pd_comp)")
 SeedOpt = typer.Option(None, "--seed", help="override the scenario's seed")
@@ -23,8 +23,12 @@ DurationOpt = typer.Option(None, "--duration", help="override the scenario's dur
 def scenario_with_overrides(path: str, controller: Optional[str], seed: Optional[int], duration: Optional[float]) -> Scenario:
     """Load a scenario applying the common run-command overrides (validated like the file)."""
     over: dict = {"controller.name": controller, "seed": seed, "duration_s": duration}
-    sc = load_scenario(path, overrides=over)
-    return sc
+    base = load_scenario(path)
+    if duration is not None and duration <= base["settle_s"]:
+        over["settle_s"] = 0.25 * duration
+        console.print(f"[yellow]--duration {duration:g} s is not longer than the scenario's settle time "
+                      f"({base['settle_s']:g} s): metrics start at {0.25 * duration:g} s[/yellow]")
+    return load_scenario(path, overrides=over)
 
 
 def default_out_dir(sc: Scenario, kind: str) -> Path:
@@ -37,7 +41,7 @@ def print_metrics(metrics: list[dict], title: str = "metrics (after settle)") ->
     head, rows = metrics_table_rows(metrics)
     table = Table(title=title)
     for h in head:
-        table.add_column(h, justify="left" if h == "run" else "right")
+        table.add_column(h, justify="left" if h in ("metric", "unit") else "right")
     for r in rows:
         table.add_row(*r)
     console.print(table)

@@ -1,0 +1,95 @@
+"""Records an in-process lockstep run (``mrm sim``) as the contract bag.
+
+It writes the same topics, types, stamps and QoS as the node graph's recorder,
+through the one bag writer (:class:`mrm_common.bag.BagWriter`), so a sim bag
+and a graph bag are read, replayed and reported the same way.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from mrm_common import messages as msg
+from mrm_common import topics as T
+from mrm_common.bag import BagWriter, TopicSpec
+from mrm_common.scenario import Scenario
+from mrm_common.signals import ControlOutput, IntentionSample, JointStateSample, WrenchSample
+from mrm_tools.run_info import make_run_info, run_info_yaml
+
+DIAGNOSTICS_PERIOD_S = 1.0
+"""/diagnostics is written once per simulated second (the nodes publish at 1 Hz)."""
+
+
+def topic_spec(info: T.TopicInfo) -> TopicSpec:
+    """BagWriter topic of a contract topic, with the contract QoS."""
+    qos = "transient_local" if info.qos.durability == "transient_local" else "default"
+    return TopicSpec(info.name, info.msgtype, qos, info.qos.depth)
+
+
+class SimRecorder:
+    """Cycle observer of :func:`mrm_tools.lockstep.run_scenario` writing every contract topic.
+
+    Args:
+        path: bag directory to create (must not exist).
+        scenario: the run's scenario (goes into ``run_info``).
+        components: ``(robot, plant, players, estimator)`` of the run.
+        mode: run_info mode string.
+    """
+
+    def __init__(self, path: Path, scenario: Scenario, components, mode: str = "sim") -> None:
+        robot, _plant, players, _est = components
+        self.n = len(players)
+        self.names = msg.joint_names(self.n)
+        info = make_run_info(scenario, players, mode)
+        self.run_info = run_info_yaml(info)
+        self.writer = BagWriter(path, [topic_spec(t) for t in T.contract_topics(self.n, lockstep=True)],
+                                run_info=self.run_info)
+        self._diag_every = max(1, int(round(DIAGNOSTICS_PERIOD_S * scenario.rate_hz)))
+        self._per_joint = [
+            (T.PLAYER_STATE.for_joint(i).name, T.EFFORT_COMMAND.for_joint(i).name, T.CRITIC.for_joint(i).name)
+            for i in range(1, self.n + 1)
+        ]
+        w = self.writer.write
+        w(T.RUN_INFO.name, 0, msg.encode_string(self.run_info))
+        w(T.ROBOT_DESCRIPTION.name, 0, msg.encode_string(robot.to_urdf()))
+        w(T.ESTOP.name, 0, msg.encode_bool(False))
+        w(T.ENABLE.name, 0, msg.encode_bool(True))
+
+    def on_cycle(self, k: int, js: JointStateSample, wr: WrenchSample, intent: IntentionSample,
+                 outs: list[ControlOutput], truth) -> None:
+        t = js.stamp_ns
+        w = self.writer.write
+        w(T.CLOCK.name, t, msg.encode_clock(t))
+        w(T.JOINT_STATES.name, t, msg.joint_state_to_cdr(js, self.names))
+        w(T.WRENCH.name, t, msg.wrench_to_cdr(wr))
+        w(T.HUMAN_INTENTION_TRUE.name, t, msg.encode_point_stamped(t, truth.z_hd))
+        w(T.INTENTION.name, t, msg.intention_to_cdr(intent, self.names))
+        w(T.INTENTION_CARTESIAN.name, t, msg.intention_cartesian_to_cdr(intent))
+        for (ps_topic, cmd_topic, critic_topic), o in zip(self._per_joint, outs):
+            w(ps_topic, t, msg.player_state_to_cdr(o.player_state))
+            w(cmd_topic, t, msg.effort_command_to_cdr(o.command))
+            if o.critic is not None:
+                w(critic_topic, t, msg.critic_to_cdr(o.critic))
+        if k % self._diag_every == 0:
+            w(T.DIAGNOSTICS.name, t, msg.encode_diagnostic_array(t, self._diagnostics(outs)))
+
+    def _diagnostics(self, outs: list[ControlOutput]) -> list[msg.DiagnosticStatusEntry]:
+        entries = []
+        for o in outs:
+            i = o.command.joint_index
+            level = 1 if o.status == "fallback" else 0
+            entries.append(msg.DiagnosticStatusEntry(
+                level, f"joint_{i}_controller", o.status, f"joint_{i}",
+                {"motor_torque_nm": f"{o.motor_torque:.6g}", "effort_nm": f"{o.command.effort:.6g}"}))
+        return entries
+
+    def close(self) -> None:
+        """Finalise the bag (metadata.yaml + MCAP summary)."""
+        self.writer.close()
+
+
+def critic_matrix(outs: list[ControlOutput]) -> list[np.ndarray]:
+    """Critic weights of each player with a critic (helper for tests)."""
+    return [np.asarray(o.critic.weights) for o in outs if o.critic is not None]

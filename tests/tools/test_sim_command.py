@@ -1,0 +1,55 @@
+"""`mrm sim` end to end: bag (read back with rosbags), metrics.json, figures; commands equal the run."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+
+from mrm_common.scenario import load_scenario
+from mrm_tools.lockstep import run_scenario
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def sim_out(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("sim") / "run"
+    cmd = [sys.executable, "-m", "mrm_tools.cli", "sim", "nominal", "--duration", "1.0", "--out", str(out)]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr + res.stdout
+    assert "tracking RMS vs q̂" in res.stdout and "× real time" in res.stdout
+    return out
+
+
+def test_outputs_exist(sim_out: Path):
+    m = json.loads((sim_out / "metrics.json").read_text())
+    assert m["finite"] and len(m["track_rms_mrad"]) == 2
+    assert (sim_out / "bag" / "metadata.yaml").is_file()
+    pngs = sorted(p.name for p in (sim_out / "figures").glob("*.png"))
+    assert {"intention.png", "tracking_error.png", "torque.png", "force.png"} <= set(pngs)
+
+
+def test_bag_has_every_contract_topic_and_the_run_commands(sim_out: Path):
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    with AnyReader([sim_out / "bag"], default_typestore=ts) as reader:
+        topics = {c.topic: c for c in reader.connections}
+        for name in ["/mrm/joint_states", "/mrm/wrench", "/mrm/intention", "/mrm/intention_cartesian",
+                     "/mrm/joint_1/player_state", "/mrm/joint_2/effort_command", "/mrm/joint_1/critic",
+                     "/mrm/estop", "/mrm/enable", "/mrm/robot_description", "/mrm/run_info", "/diagnostics",
+                     "/clock", "/mrm/human/intention_true"]:
+            assert name in topics, name
+        cmds = [[], []]
+        for conn, _t, raw in reader.messages([topics["/mrm/joint_1/effort_command"], topics["/mrm/joint_2/effort_command"]]):
+            m = reader.deserialize(raw, conn.msgtype)
+            cmds[int(m.name[0].split("_")[1]) - 1].append(m.effort[0])
+    # An independent in-process run with the same scenario and seed commands the same torques.
+    sc = load_scenario("nominal", overrides={"duration_s": 1.0, "settle_s": 0.25})
+    run = run_scenario(sc, true_intention_ik=lambda z, q: q)
+    np.testing.assert_allclose(np.array(cmds).T, run.series.effort, rtol=0, atol=1e-12)
