@@ -53,3 +53,18 @@ def test_bag_has_every_contract_topic_and_the_run_commands(sim_out: Path):
     sc = load_scenario("nominal", overrides={"duration_s": 1.0, "settle_s": 0.25})
     run = run_scenario(sc, true_intention_ik=lambda z, q: q)
     np.testing.assert_allclose(np.array(cmds).T, run.series.effort, rtol=0, atol=1e-12)
+
+
+def test_bag_series_reproduces_the_run_metrics(sim_out: Path):
+    """Metrics from the bag (measured signals) agree with the in-process metrics (true signals)."""
+    from mrm_tools.bag_series import series_from_bag
+    from mrm_tools.metrics import compute_metrics
+
+    direct = json.loads((sim_out / "metrics.json").read_text())
+    s = series_from_bag(sim_out / "bag")
+    assert s.n == 2 and s.q_true is not None and len(s.weights) == 2
+    m = compute_metrics(s)
+    np.testing.assert_allclose(m["chattering_nm_per_s"], direct["chattering_nm_per_s"], rtol=1e-9)
+    np.testing.assert_allclose(m["track_rms_mrad"], direct["track_rms_mrad"], rtol=0.05, atol=0.02)
+    np.testing.assert_allclose(m["true_rms_mrad"], direct["true_rms_mrad"], rtol=0.05, atol=0.05)
+    assert abs(m["force_rms_n"] - direct["force_rms_n"]) < 0.03
