@@ -15,8 +15,12 @@ which ignores the carried rotors' reactions, ≈ I_m γ q̈ per carried rotor). 
 (damped least squares; a planar arm gets f̂ = 0 along its axis). The sign is the
 opposite of the brief's "τ_s − model" because τ_s here is the torque *on* the link.
 q̈ is the derivative of q̇ through a critically damped state-variable filter
-(:class:`~mrm_control.filters.CriticalSvf`); ``delay_cycles`` aligns q, q̇ with a
-τ_s reading that is that many periods old.
+(:class:`~mrm_control.filters.CriticalSvf`). By default (``consistent=True``) q, q̇ and τ_s
+pass through the same filter, so every term of r carries the same delay 2/ω and f̂ is a
+smoothed, 2/ω-late copy of f (measured: far smaller error than mixing raw q̇, τ_s with a
+delayed q̈, whose mismatch is M·Δq̈). ``delay_cycles`` aligns q, q̇ with a τ_s reading that
+is that many periods old; on the plant's one-period-old τ_s it made no measurable
+difference (q̈ from differenced q̇ is itself half a period late), so the default is 0.
 """
 
 from __future__ import annotations
@@ -43,6 +47,7 @@ class ForceEstimator:
         damping_m: λ of the damped pseudo-inverse [m].
         delay_cycles: age of the τ_s reading in periods (q, q̇, q̈ are delayed to match).
         model_terms: ``"links+rotors"`` (exact for the plant) or ``"links"``.
+        consistent: filter q, q̇, τ_s like q̈ (same delay) instead of using them raw.
 
     Attributes:
         rejected_inputs: non-finite or mis-sized inputs (the last estimate was returned).
@@ -56,6 +61,7 @@ class ForceEstimator:
         damping_m: float = 1e-3,
         delay_cycles: int = 0,
         model_terms: str = "links+rotors",
+        consistent: bool = True,
     ) -> None:
         if model_terms not in MODEL_TERMS:
             raise ParameterError("model_terms", f"must be one of {', '.join(MODEL_TERMS)}; got {model_terms!r}")
@@ -68,7 +74,8 @@ class ForceEstimator:
         self.model_terms = model_terms
         self.lam2 = damping_m * damping_m
         self.delay_cycles = int(delay_cycles)
-        self._svf = CriticalSvf(self.n, acceleration_bandwidth_hz, period_s)
+        self.consistent = bool(consistent)
+        self._svf = CriticalSvf(3 * self.n if consistent else self.n, acceleration_bandwidth_hz, period_s)
         self._history: deque[tuple[np.ndarray, np.ndarray, np.ndarray]] = deque(maxlen=self.delay_cycles + 1)
         self._exact = model_terms == "links+rotors" and all(
             hasattr(model, a) for a in ("aug_model", "S", "link_v"))
@@ -107,7 +114,13 @@ class ForceEstimator:
                 np.isfinite(q).all() and np.isfinite(dq).all() and np.isfinite(tau_s).all()):
             self.rejected_inputs += 1
             return self.last.copy()
-        ddq = np.array(self._svf.update(dq.tolist()))
+        if self.consistent:
+            rates = self._svf.update(q.tolist() + dq.tolist() + tau_s.tolist())
+            xs = self._svf.x
+            ddq = np.array(rates[n:2 * n])
+            q, dq, tau_s = np.array(xs[:n]), np.array(xs[n:2 * n]), np.array(xs[2 * n:])
+        else:
+            ddq = np.array(self._svf.update(dq.tolist()))
         self._history.append((q, dq, ddq))
         qd, dqd, ddqd = self._history[0]
         f = self.solve(qd, self.link_torque(qd, dqd, ddqd) - tau_s)
@@ -117,10 +130,3 @@ class ForceEstimator:
         self.last = f
         return f.copy()
 
-
-def make_force_estimator(model, robot_spec=None, period_s: float = 1e-3, **kwargs) -> ForceEstimator:
-    """A :class:`ForceEstimator` with ``delay_cycles`` from the robot's torque-sensor delay (if given)."""
-    if robot_spec is not None and "delay_cycles" not in kwargs:
-        delays = {m.sensors.torque_delay_cycles for m in robot_spec.modules}
-        kwargs["delay_cycles"] = max(delays) if delays else 0
-    return ForceEstimator(model, period_s=period_s, **kwargs)
