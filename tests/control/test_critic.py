@@ -63,8 +63,8 @@ def test_design_gains_are_the_requested_bandwidth_and_damping():
 def _run_double_integrator(alpha: float, scale: float, seconds: float):
     """Player on q̈ = g u + d(t), regulation to 0; d is a multi-sine acceleration (excitation)."""
     est = JointEstimate(1, 1, 100.0, 1.2e-5, 0.0, 0.0, 0.0, 0.0, 10.0)
-    p = FuzzyNzsgPlayer(est, {"learning_rate": alpha, "initial_weight_scale": scale, "tau_s_feedforward_gain": 0.0},
-                        1e-3)
+    p = FuzzyNzsgPlayer(est, {"learning_rate": alpha, "initial_weight_scale": scale, "tau_s_feedforward_gain": 0.0,
+                              "bandwidth_rad_s": 100.0, "damping_ratio": 0.8}, 1e-3)
     g, T = est.g, 1e-3
     intent = IntentionSample(0, np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(3))
     freqs = (0.7, 1.9, 3.1, 5.3, 8.9, 13.7)

@@ -14,6 +14,7 @@ from mrm_common.signals import ControlOutput, IntentionSample, JointMeasurement,
 from mrm_control.base import JointPlayer
 from mrm_control.compensator import Compensator, JointEstimate
 from mrm_control.critic import CostDesign
+from mrm_control.observer import NominalObserver
 from mrm_control.player_common import (COMPENSATOR_PARAMS, DESIGN_PARAMS, DesiredTrajectory, build_output,
                                        check_params, safe_output, saturate)
 
@@ -42,9 +43,13 @@ class PdPlayer(JointPlayer):
                                         p["tau_s_filter_hz"], p["coupling_compensation"])
                             if self.with_compensator else None)
         self.desired = DesiredTrajectory(est.joint_index)
+        obs_hz = p.get("velocity_observer_hz", 0.0)
+        self.observer = NominalObserver(obs_hz, period_s) if obs_hz > 0 else None
         self._last_tau = 0.0
 
     def reset(self) -> None:
+        if self.observer is not None:
+            self.observer.reset()
         self.desired.reset()
         self._last_tau = 0.0
         if self.compensator is not None:
@@ -61,11 +66,15 @@ class PdPlayer(JointPlayer):
         else:
             tau = self._last_tau
         qd, vd, ad = self.desired(intention, q)
+        if self.observer is not None:
+            q, dq = self.observer.correct(q, dq)
         e, de = q - qd, dq - vd
         u1 = self.compensator(vd, ad, tau, neighbour_states) if self.compensator is not None else 0.0
         a2 = -(self._kp * e + self._kd * de)
         u, clipped = saturate(u1 + a2 / self._g, self._limit)
         u2 = u - u1
+        if self.observer is not None:
+            self.observer.predict(ad + self._g * u2)
         return build_output(m.stamp_ns, self.joint_index, self._gamma, u, q, dq, ad + self._g * u2, u2,
                             "saturated" if clipped else "ok", None, {"e": e, "de": de, "u1": u1, "u2": u2})
 

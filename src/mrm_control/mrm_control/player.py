@@ -27,6 +27,7 @@ from mrm_common.signals import ControlOutput, IntentionSample, JointMeasurement,
 from mrm_control.base import JointPlayer
 from mrm_control.compensator import Compensator, JointEstimate
 from mrm_control.critic import CostDesign, Critic
+from mrm_control.observer import NominalObserver
 from mrm_control.fuzzy import N_RULES, FuzzyQuadraticBasis, quadratic_weights
 from mrm_control.guard import DivergenceGuard
 from mrm_control.player_common import (COMPENSATOR_PARAMS, DESIGN_PARAMS, DesiredTrajectory, build_output,
@@ -34,7 +35,7 @@ from mrm_control.player_common import (COMPENSATOR_PARAMS, DESIGN_PARAMS, Desire
 from mrm_control.weights import load_joint_weights, save_joint_weights
 
 LEARNING_PARAMS: dict[str, Field] = {
-    "learning_rate": Field("float", default=20.0, low=0.0, high=1e5, doc="α of eq. (33) [1/s] (0 = learning off)"),
+    "learning_rate": Field("float", default=3.72, low=0.0, high=1e5, doc="α of eq. (33) [1/s] (0 = learning off)"),
     "initial_weight_scale": Field("float", default=1.0, low=0.0, high=100.0,
                                   doc="initial critic = this × the nominal optimum (cold start < 1)"),
     "neighbour_cost_weight": Field("float", default=1.0, low=0.0, high=1e3, doc="ρ: R_im = ρ R_mm"),
@@ -104,15 +105,20 @@ class FuzzyNzsgPlayer(JointPlayer):
                                      p["guard_weight_radius"], p["guard_max_residual"], self.optimum)
         self.guard.check_weights(self.critic.w, N_RULES)
         self.desired = DesiredTrajectory(est.joint_index)
+        self.observer = NominalObserver(p["velocity_observer_hz"], period_s) if p["velocity_observer_hz"] > 0 else None
         self._last_tau = 0.0
         self._cycles = 0
+        self._prev_intention: IntentionSample | None = None
 
     # -- JointPlayer -------------------------------------------------------------------------
     def reset(self) -> None:
+        if self.observer is not None:
+            self.observer.reset()
         self.compensator.reset()
         self.desired.reset()
         self._last_tau = 0.0
         self._cycles = 0
+        self._prev_intention = None
 
     @property
     def meta(self) -> str:
@@ -138,6 +144,8 @@ class FuzzyNzsgPlayer(JointPlayer):
         else:
             tau = self._last_tau
         qd, vd, ad = self.desired(intention, q)
+        if self.observer is not None:
+            q, dq = self.observer.correct(q, dq)
         e, de = q - qd, dq - vd
         u1 = self.compensator(vd, ad, tau, neighbour_states)
         guard = self.guard
@@ -159,7 +167,7 @@ class FuzzyNzsgPlayer(JointPlayer):
                 slot = self._slot.get(j)
                 if slot is None:
                     continue
-                qj, vj = self.desired.joint(intention, j)
+                qj, vj = self.desired.joint(self._prev_intention, j)  # what player j used at k−1
                 aj = self.est.g_of(j) * st.u2
                 ej, dej = st.position - qj, st.velocity - vj
                 if not (math.isfinite(ej) and math.isfinite(dej) and math.isfinite(aj)):
@@ -176,6 +184,9 @@ class FuzzyNzsgPlayer(JointPlayer):
                 status = "saturated" if clipped else "ok"
         else:
             status = "fallback"
+        self._prev_intention = intention
+        if self.observer is not None:
+            self.observer.predict(ad + a2)
         cstate = critic_state(m.stamp_ns, self.joint_index, critic.w, critic.value * self._j0, critic.residual,
                               critic.labels)
         return build_output(m.stamp_ns, self.joint_index, self._gamma, u, q, dq, ad + a2, u2, status, cstate,

@@ -14,20 +14,22 @@ from mrm_common.signals import ControlOutput, CriticState, EffortCommand, Intent
 
 #: Parameters shared by every controller (the LQR design of the error loop).
 DESIGN_PARAMS: dict[str, Field] = {
-    "bandwidth_rad_s": Field("float", default=100.0, low=1.0, high=2000.0,
+    "bandwidth_rad_s": Field("float", default=200.0, low=1.0, high=2000.0,
                              doc="ω_n of the nominal error loop [rad/s]"),
-    "damping_ratio": Field("float", default=0.8, low=0.71, high=5.0,
+    "damping_ratio": Field("float", default=0.75, low=0.71, high=5.0,
                            doc="ζ of the nominal error loop (> 1/√2 so that Q_v >= 0)"),
 }
 
 #: Parameters of the eq. (24) compensator.
 COMPENSATOR_PARAMS: dict[str, Field] = {
-    "friction_sign_velocity_rad_s": Field("float", default=0.01, low=1e-5, high=10.0,
+    "friction_sign_velocity_rad_s": Field("float", default=0.03, low=1e-5, high=10.0,
                                           doc="ε of the smoothed sign tanh(q̇_d/ε) [rad/s]"),
     "tau_s_feedforward_gain": Field("float", default=1.0, low=0.0, high=1.0, doc="k_τ: fraction of τ_s/γ fed forward"),
-    "tau_s_filter_hz": Field("float", default=0.0, low=0.0, high=10000.0,
+    "tau_s_filter_hz": Field("float", default=30.0, low=0.0, high=10000.0,
                              doc="low-pass corner on τ_s before feed-forward [Hz] (0 = none)"),
     "coupling_compensation": Field("bool", default=True, doc="add Î_c from the neighbours' states"),
+    "velocity_observer_hz": Field("float", default=0.0, low=0.0, high=10000.0,
+                                  doc="bandwidth of the nominal-model (q, q̇) observer [Hz] (0 = use q, q̇ as measured)"),
 }
 
 
