@@ -28,7 +28,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
+
+_SCALAR_MAX_JOINTS = 6  # below this, per-joint math calls beat numpy's per-call overhead
 
 
 @dataclass(frozen=True)
@@ -103,6 +107,9 @@ class FrictionModel:
         if not self.exact and np.any(self.width <= 0.0):
             raise ValueError("friction sign width must be > 0 for every joint or 0 for all")
         self._inv_width = np.zeros(n) if self.exact else 1.0 / self.width
+        self._rows = list(zip(self.f_b.tolist(), self.f_c.tolist(), self.f_s.tolist(), self.f_tau.tolist(),
+                              self.a_p.tolist(), self.k_p.tolist(), self._inv_width.tolist()))
+        self._scalar = n <= _SCALAR_MAX_JOINTS
         self._s = np.empty(n)
         self._a = np.empty(n)
         self.out = np.empty(n)
@@ -116,7 +123,9 @@ class FrictionModel:
         return self.f_s + self.f_c + self.a_p
 
     def __call__(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """Motor-side friction torque per joint [N·m]; returns an internal buffer (copy to keep)."""
+        """Motor-side friction torque per joint [N·m]; may return an internal buffer (copy to keep)."""
+        if self._scalar:
+            return self._scalar_call(q, dq)
         s, a, out = self._s, self._a, self.out
         if self.exact:
             np.sign(dq, out=s)
@@ -137,3 +146,16 @@ class FrictionModel:
         np.multiply(dq, self.f_b, out=a)
         np.add(out, a, out=out)
         return out
+
+    def _scalar_call(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """The same formula joint by joint with ``math`` (faster for a few joints)."""
+        tanh, exp, sin = math.tanh, math.exp, math.sin
+        if self.exact:
+            return np.array([
+                b * v + (s * exp(-t * v * v) + c + a * sin(k * x)) * ((v > 0.0) - (v < 0.0))
+                for (b, c, s, t, a, k, _), x, v in zip(self._rows, q.tolist(), dq.tolist())
+            ])
+        return np.array([
+            b * v + (s * exp(-t * v * v) + c + a * sin(k * x)) * tanh(v * w)
+            for (b, c, s, t, a, k, w), x, v in zip(self._rows, q.tolist(), dq.tolist())
+        ])

@@ -121,7 +121,33 @@ class RobotModel:
         S[self.rotor_v, np.arange(n)] = self.gear_ratios
         self.S = S
         self.ST = np.ascontiguousarray(S.T)
-        self._data_hot = am.createData()
+        self._build_mimic(lm, tf)
+
+    def _build_mimic(self, lm: pin.Model, tf: pin.Frame) -> None:
+        """The same constrained system as Pinocchio mimic joints (rotor_i mimics joint_i × γ_i).
+
+        Pinocchio's crba/nle then return M and h directly in the n coordinates, without
+        the S projection: the plant's hot path uses it; tests check it equals Sᵀ(·)S.
+        Order: all link joints, then the rotors outermost first (a valid depth-first
+        order in which every mimic joint comes after the joint it mimics).
+        """
+        n = self.n
+        fm = pin.Model()
+        fm.gravity = lm.gravity
+        for j in range(1, n + 1):
+            jid = fm.addJoint(lm.parents[j], lm.joints[j], lm.jointPlacements[j], lm.names[j])
+            fm.appendBodyToJoint(jid, lm.inertias[j], pin.SE3.Identity())
+        for j in range(n, 0, -1):
+            a = self.rotor_axes_local[j - 1]
+            rid = fm.addJoint(lm.parents[j], pin.JointModelRevoluteUnaligned(a), lm.jointPlacements[j], f"rotor_{j}")
+            fm.appendBodyToJoint(rid, pin.Inertia(0.0, np.zeros(3), self.rotor_inertias[j - 1] * np.outer(a, a)),
+                                 pin.SE3.Identity())
+        fid = fm.addFrame(pin.Frame("tool0", tf.parentJoint, tf.placement, pin.FrameType.OP_FRAME))
+        for j in range(1, n + 1):
+            fm = pin.transformJointIntoMimic(fm, j, fm.getJointId(f"rotor_{j}"), float(self.gear_ratios[j - 1]), 0.0)
+        if fm.nv != n:
+            raise ModelError("building the mimic-joint model failed")
+        self._fast_model, self._fast_data, self._fast_frame = fm, fm.createData(), fid
 
     # ------------------------------------------------------------- dynamics
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
@@ -158,7 +184,11 @@ class RobotModel:
         return np.linalg.solve(self.mass_matrix(q), tau - self.bias(q, dq))
 
     def rotor_torque(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
-        """I_m ω̇_ri·v_mi = I_m(γ q̈_i + Σ D q̈ + Σ Θ q̇ q̇): torque spinning rotor i up [N·m], motor side."""
+        """I_m ω̇_ri·v_mi = I_m(γ q̈_i + Σ D q̈ + Σ Θ q̇ q̇): torque spinning rotor i up [N·m], motor side.
+
+        The rotor rows of the augmented inverse dynamics rnea_aug(Sq, Sq̇, Sq̈) (rotors are
+        massless, so gravity does not enter).
+        """
         tau = pin.rnea(self.aug_model, self.aug_data, self.S @ q, self.S @ dq, self.S @ ddq)
         return tau[self.rotor_v]
 
@@ -175,16 +205,19 @@ class RobotModel:
 
     # ------------------------------------------------------ hot path (plant)
     def terms(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """M, h, handle position z [m] and handle Jacobian J_z (3, n) in one Pinocchio pass.
+        """M, h, handle position z [m] and handle Jacobian J_z (3, n) in one pass (copies)."""
+        M, h, z, J = self.hot_terms(q, dq)
+        return M.copy(), h.copy(), z.copy(), J.copy()
 
-        The arrays are fresh (safe to keep); used by the plant's integrator.
-        """
-        am, d = self.aug_model, self._data_hot
-        pin.computeAllTerms(am, d, self.S @ q, self.S @ dq)
-        M = self.ST @ d.M @ self.S
-        h = self.ST @ d.nle
-        z = pin.updateFramePlacement(am, d, self.tool_frame_aug).translation
-        J = pin.getFrameJacobian(am, d, self.tool_frame_aug, _LWA)[:3, self.link_v]
+    def hot_terms(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """As :meth:`terms` from the mimic-joint model, without copies: the arrays are only
+        valid until the next call (plant integrator hot path)."""
+        fm, d = self._fast_model, self._fast_data
+        M = pin.crba(fm, d, q)
+        h = pin.nonLinearEffects(fm, d, q, dq)
+        pin.computeJointJacobians(fm, d, q)       # joint placements and Jacobians for the frame
+        z = pin.updateFramePlacement(fm, d, self._fast_frame).translation
+        J = pin.getFrameJacobian(fm, d, self._fast_frame, _LWA)[:3]
         return M, h, z, J
 
     # ------------------------------------------------------------ kinematics

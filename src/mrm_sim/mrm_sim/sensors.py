@@ -1,0 +1,120 @@
+"""Emulated sensors of the joint modules and the handle force sensor.
+
+Per joint, once per control period T:
+
+* encoder: q_m = δ_q · round(q / δ_q) (δ_q = resolution [rad]; 0 = exact);
+* velocity: backward difference of the *quantised* positions, then a first-order
+  low-pass y ← y + α (x − y), α = 1 − exp(−2π f_c T) (f_c = cutoff [Hz]);
+* joint torque sensor: τ_s + N(0, σ_τ²), read ``delay`` periods late (ring
+  buffer; the reading at t_k is the sample taken at t_{k−delay});
+* handle force sensor: f + N(0, σ_f²) per axis.
+
+Optional DBC quantisation rounds and clips every signal to the CAN resolutions
+of :mod:`mrm_common.can_scaling`, so a run here matches one through the CAN path.
+All noise comes from one seeded ``numpy.random.Generator``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mrm_common import can_scaling
+
+
+def quantise_array(x: np.ndarray, scale: tuple[float, float, float]) -> np.ndarray:
+    """Round to the resolution and clip to the range of a CAN signal (vectorised)."""
+    res, lo, hi = scale
+    return np.clip(np.round(np.asarray(x) / res) * res, lo, hi)
+
+
+class JointSensors:
+    """Encoders, velocity filters and joint torque sensors of n modules.
+
+    Args:
+        encoder_resolution: δ_q per joint [rad] (0 = no quantisation).
+        velocity_cutoff_hz: f_c per joint [Hz].
+        torque_noise_std: σ_τ per joint [N·m].
+        torque_delay_cycles: τ_s reading age per joint [periods].
+        period_s: control period T [s].
+        rng: noise source.
+        noise: False = no noise and no delay (quantisation and filter stay).
+        dbc_quantisation: also quantise q, q̇, τ_s to the CAN DBC resolutions.
+    """
+
+    def __init__(self, encoder_resolution, velocity_cutoff_hz, torque_noise_std, torque_delay_cycles,
+                 period_s: float, rng: np.random.Generator, noise: bool = True, dbc_quantisation: bool = False) -> None:
+        self.resolution = np.asarray(encoder_resolution, dtype=float)
+        self.n = n = self.resolution.size
+        self.cutoff_hz = np.broadcast_to(np.asarray(velocity_cutoff_hz, dtype=float), (n,)).copy()
+        self.alpha = 1.0 - np.exp(-2.0 * np.pi * self.cutoff_hz * period_s)
+        self.period_s = float(period_s)
+        self.noise = bool(noise)
+        self.torque_std = np.broadcast_to(np.asarray(torque_noise_std, dtype=float), (n,)).copy() if noise else np.zeros(n)
+        delay = np.broadcast_to(np.asarray(torque_delay_cycles, dtype=int), (n,)).copy()
+        self.delay = delay if noise else np.zeros(n, dtype=int)
+        self.dbc = bool(dbc_quantisation)
+        self.rng = rng
+        self._hist = np.zeros((int(self.delay.max()) + 1, n))
+        self._head = 0
+        self._cols = np.arange(n)
+        self._q_prev = np.zeros(n)
+        self._v = np.zeros(n)
+        self._quantise = self.resolution > 0.0
+        self._all_quantised = bool(np.all(self._quantise))
+        self._res_safe = np.where(self._quantise, self.resolution, 1.0)
+        self._inv_res = 1.0 / self._res_safe
+        self._inv_T = 1.0 / self.period_s
+        self._L = self._hist.shape[0]
+
+    def quantise_position(self, q: np.ndarray) -> np.ndarray:
+        """Encoder reading [rad]."""
+        if self._all_quantised:
+            return np.round(q * self._inv_res) * self._res_safe
+        return np.where(self._quantise, np.round(q * self._inv_res) * self._res_safe, q)
+
+    def reset(self, q: np.ndarray, tau_s: np.ndarray) -> None:
+        """Start at rest at q [rad]; the τ_s history holds ``tau_s`` [N·m] (noise-free)."""
+        self._q_prev = self.quantise_position(np.asarray(q, dtype=float))
+        self._v = np.zeros(self.n)
+        self._hist[:] = np.asarray(tau_s, dtype=float)
+        self._head = 0
+
+    def sample(self, q: np.ndarray, tau_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One period's readings from the true q [rad] and τ_s [N·m]: (q_m, q̇_m, τ_m)."""
+        qm = self.quantise_position(q)
+        self._v += self.alpha * ((qm - self._q_prev) * self._inv_T - self._v)
+        self._q_prev = qm
+        L = self._L
+        self._head = head = (self._head + 1) % L
+        row = self._hist[head]
+        row[:] = tau_s
+        if self.noise:
+            row += self.torque_std * self.rng.standard_normal(self.n)
+        tau_m = self._hist[(head - self.delay) % L, self._cols] if L > 1 else row.copy()
+        vm = self._v.copy()
+        if self.dbc:
+            return (quantise_array(qm, can_scaling.POSITION), quantise_array(vm, can_scaling.VELOCITY),
+                    quantise_array(tau_m, can_scaling.JOINT_TORQUE))
+        return qm, vm, tau_m
+
+
+class ForceSensor:
+    """Handle force sensor: f + N(0, σ²) per axis [N] (optionally DBC-quantised).
+
+    Args:
+        noise_std: σ [N].
+        rng: noise source.
+        noise: False = exact.
+        dbc_quantisation: round and clip to the CAN FORCE signal.
+    """
+
+    def __init__(self, noise_std: float, rng: np.random.Generator, noise: bool = True, dbc_quantisation: bool = False) -> None:
+        self.noise_std = float(noise_std) if noise else 0.0
+        self.rng = rng
+        self.dbc = bool(dbc_quantisation)
+
+    def sample(self, f: np.ndarray) -> np.ndarray:
+        out = np.array(f, dtype=float)
+        if self.noise_std > 0.0:
+            out += self.noise_std * self.rng.standard_normal(3)
+        return quantise_array(out, can_scaling.FORCE) if self.dbc else out
