@@ -41,6 +41,7 @@ class CanLoop:
 
     def __init__(self, core: CanBridgeCore, bus: can.BusABC, clock=None, feedback_timeout_s: float = 0.5) -> None:
         self.core, self.bus, self.clock = core, bus, clock
+        core.clock = self._now
         self.feedback_timeout_s = feedback_timeout_s
         self.period_s = core.config.period_ns * 1e-9
 

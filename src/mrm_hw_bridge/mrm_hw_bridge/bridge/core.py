@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from collections import Counter, deque
 from dataclasses import dataclass, field
+from typing import Callable
 
 import can
 import numpy as np
@@ -80,7 +81,7 @@ class CanBridgeCore:
     """Frames ↔ samples and commands for one bus (see module docstring)."""
 
     def __init__(self, config: BridgeConfig, supervisor: SafetySupervisor, codec: ModuleCodec | None = None,
-                 origin_ns: int = 0) -> None:
+                 origin_ns: int = 0, clock: Callable[[], float] | None = None) -> None:
         self.config = config
         self.supervisor = supervisor
         if supervisor.limits.n != len(config.module_ids):
@@ -92,6 +93,8 @@ class CanBridgeCore:
         self.n = len(self.modules)
         self.origin_ns = int(origin_ns)
         supervisor.set_origin(self.origin_ns)
+        self.clock = clock or (lambda: self.stamp() * 1e-9)
+        """Time base [s] of frame timestamps and the bus load (default: the cycle stamps)."""
         self.cycle = -1
         self.force = np.full(3, np.nan)
         self.force_fresh_cycle: int | None = None
@@ -141,13 +144,14 @@ class CanBridgeCore:
                 self.counters["lost_force"] += 1
         self.cycle += 1
         self._commanded.clear()
-        msg = self.codec.sync(self.cycle, self.stamp() * 1e-9)
-        self._account(msg, self.stamp() * 1e-9)
+        now = self.clock()
+        msg = self.codec.sync(self.cycle, now)
+        self._account(msg, now)
         return msg
 
     def on_frame(self, msg: can.Message, now_s: float | None = None) -> Decoded | None:
         """Handle one received frame (any kind); returns the decoded frame or None if rejected."""
-        now_s = self.stamp() * 1e-9 if now_s is None else now_s
+        now_s = self.clock() if now_s is None else now_s
         if msg.is_error_frame:
             self.counters["error_frames"] += 1
         else:
@@ -223,7 +227,7 @@ class CanBridgeCore:
         out = self.supervisor.output(self.stamp(), q, dq)
         self.last_output = out
         frames = []
-        now_s = self.stamp() * 1e-9
+        now_s = self.clock()
         for i, m in enumerate(self.modules):
             tau = float(out.effort[i])
             if m.fault_reset_pending and not self.bus_off:
@@ -245,8 +249,10 @@ class CanBridgeCore:
         for m in self.modules:
             m.sent_enable = False
             self._cmd_counter = (self._cmd_counter + 1) % COUNTER_MODULO
-            frames.append(self.codec.command(m.node, 0.0, False, Mode.OFF, self._cmd_counter, self.cycle,
-                                             self.stamp() * 1e-9))
+            msg = self.codec.command(m.node, 0.0, False, Mode.OFF, self._cmd_counter, max(self.cycle, 0),
+                                     self.clock())
+            self._account(msg, msg.timestamp)
+            frames.append(msg)
         return frames
 
     # ------------------------------------------------------------------ operator and bus

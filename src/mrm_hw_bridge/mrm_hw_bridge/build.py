@@ -1,0 +1,71 @@
+"""Build the bridge core and the emulator from validated node parameters (ROS-free, used by the nodes)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from mrm_common.errors import ParameterError
+import numpy as np
+
+from mrm_common.safety import JointLimits, SafetyConfig, SafetySupervisor, limits_from_robot
+from mrm_common.scenario import Scenario, load_scenario
+from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
+from mrm_hw_bridge.emulator.core import ModuleEmulator
+from mrm_hw_bridge.emulator.faults import FaultConfig
+from mrm_hw_bridge.settings import fault_dict, module_ids
+
+
+def scenario_of(values: dict[str, Any]) -> Scenario:
+    """The scenario named by the ``scenario`` parameter (required)."""
+    if not values["scenario"]:
+        raise ParameterError("scenario", "a scenario file (or name under config/scenarios) is required")
+    return load_scenario(values["scenario"])
+
+
+def period_ns(values: dict[str, Any], scenario: Scenario) -> int:
+    rate = values["rate_hz"] or scenario.rate_hz
+    if rate < 50.0:
+        raise ParameterError("rate_hz", f"must be in [50, 10000] Hz, got {rate}")
+    return int(round(1e9 / rate))
+
+
+def supervisor_for(scenario: Scenario, robot: Any, period: int, stale_periods: int = 2) -> SafetySupervisor:
+    """The one safety supervisor, configured as for sim_bridge from the scenario and robot."""
+    limits = limits_from_robot(robot, effort_scale=scenario["control"]["effort_limit_scale"])
+    if np.all(np.isinf(limits.position_low)):  # ModuleSpec names them lower/upper
+        lo = np.array([getattr(m, "lower", -math.inf) for m in robot.modules], dtype=float)
+        hi = np.array([getattr(m, "upper", math.inf) for m in robot.modules], dtype=float)
+        limits = JointLimits(limits.effort, limits.velocity, lo, hi, limits.damping)
+    cfg = SafetyConfig(period_ns=period, stale_periods=stale_periods,
+                       force_bound_n=float(scenario["human"]["force_bound_n"]))
+    return SafetySupervisor(limits, cfg)
+
+
+def make_bridge(values: dict[str, Any], clock=None) -> tuple[Scenario, Any, CanBridgeCore]:
+    """(scenario, robot spec, CanBridgeCore) for the can_bridge parameters."""
+    from mrm_sim.robot_spec import load_robot
+
+    sc = scenario_of(values)
+    robot = load_robot(sc.robot_path)
+    T = period_ns(values, sc)
+    ids = module_ids(values, len(robot.modules))
+    force = values["force_node_id"] or None
+    cfg = BridgeConfig(ids, force, T, values["bitrate"], values["feedback_loss_cycles"])
+    return sc, robot, CanBridgeCore(cfg, supervisor_for(sc, robot, T, values["stale_periods"]), clock=clock)
+
+
+def make_emulator(values: dict[str, Any]) -> tuple[Scenario, ModuleEmulator]:
+    """(scenario, ModuleEmulator on mrm_sim.plant.make_plant(scenario)) for the module_emulator parameters."""
+    from mrm_sim.plant import make_plant
+    from mrm_sim.robot_spec import load_robot
+
+    sc = scenario_of(values)
+    robot = load_robot(sc.robot_path)
+    T = period_ns(values, sc)
+    ids = module_ids(values, len(robot.modules))
+    rated = [float(m.effort_limit) for m in robot.modules]
+    emu = ModuleEmulator(make_plant(sc), ids, values["force_node_id"] or None, T * 1e-9, rated,
+                         values["command_timeout_s"], values["stale_cycles"], values["heartbeat_period_s"],
+                         FaultConfig.from_dict(fault_dict(values)))
+    return sc, emu

@@ -1,0 +1,140 @@
+"""``module_emulator``: emulated joint modules and handle force sensor on a CAN bus (python-can, any interface).
+
+A reader thread hands every frame to the ModuleEmulator core and sends its
+answers; the module-side watchdogs run on the wall clock. Publishes
+``human/intention_true`` (ground truth z_Hd, evaluation only) after each SYNC and
+``/diagnostics`` (module states, injected faults, watchdog trips). Each
+module-side timeout is logged with the time since the last valid command.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+
+import can
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PointStamped
+from rclpy.node import Node
+
+from mrm_common import topics
+from mrm_common.errors import MrmError
+from mrm_hw_bridge.build import make_emulator
+from mrm_hw_bridge.nodes._ros import declare_and_validate, diagnostics, qos, to_time
+from mrm_hw_bridge.settings import EMULATOR_PARAMS
+from mrm_hw_bridge.transport import open_bus
+
+
+class ModuleEmulatorNode(Node):
+    """The module_emulator node (see module docstring)."""
+
+    def __init__(self) -> None:
+        super().__init__("module_emulator")
+        self.p = declare_and_validate(self, EMULATOR_PARAMS)
+        self.scenario, self.emu = make_emulator(self.p)
+        self.bus = open_bus(self.p["interface"], self.p["channel"], self.p["bitrate"], **self.p["interface_args"])
+        self.pub_truth = self.create_publisher(PointStamped, topics.HUMAN_INTENTION_TRUE.name,
+                                               qos(topics.HUMAN_INTENTION_TRUE.qos))
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name, qos(topics.DIAGNOSTICS.qos))
+        self.create_timer(1.0, self._diagnostics)
+        self.lock = threading.Lock()
+        self.stop = threading.Event()
+        self.error: str | None = None
+        self._reported = 0
+        self.thread = threading.Thread(target=self._run, name="can_rx", daemon=True)
+        self.thread.start()
+        self.get_logger().info(f"module_emulator: modules {[m.node for m in self.emu.modules]}, force sensor "
+                               f"{self.emu.force_id}, T = {self.emu.period_s * 1e3:.3f} ms, command timeout "
+                               f"{self.p['command_timeout_s'] * 1e3:.1f} ms, bus {self.bus.channel_info}")
+
+    def _send_all(self, frames: list[can.Message]) -> None:
+        for f in frames:
+            try:
+                self.bus.send(f)
+            except can.CanError as exc:
+                self.get_logger().warning(f"send failed: {exc}")
+
+    def _run(self) -> None:
+        while not self.stop.is_set():
+            msg = self.bus.recv(0.001)
+            now = time.monotonic()
+            with self.lock:
+                try:
+                    before = self.emu.cycle
+                    out = self.emu.receive(msg, now) if msg is not None else []
+                    out += self.emu.poll(now)
+                except MrmError as exc:  # the plant diverged: nothing sensible to emulate any more
+                    self.error = str(exc)
+                    for m in self.emu.modules:
+                        m.torque = 0.0
+                    self.get_logger().error(f"emulation stopped: {exc}")
+                    return
+                synced = self.emu.cycle != before
+            self._send_all(out)
+            if synced:
+                self._publish_truth()
+            self._report_timeouts()
+
+    def _publish_truth(self) -> None:
+        z = self.emu.truth.z_hd
+        msg = PointStamped()
+        stamp = self.emu.stamp_ns if self.p["lockstep"] else self.get_clock().now().nanoseconds
+        msg.header.stamp, msg.header.frame_id = to_time(stamp), "base_link"
+        msg.point.x, msg.point.y, msg.point.z = (float(v) for v in z[:3])
+        self.pub_truth.publish(msg)
+
+    def _report_timeouts(self) -> None:
+        trips = self.emu.timeouts
+        for node, cmd_s, off_s in trips[self._reported:]:
+            self.get_logger().warning(f"module {node}: command timeout, torque off "
+                                      f"{1e3 * (off_s - cmd_s):.1f} ms after its last valid command "
+                                      f"(timeout {1e3 * self.p['command_timeout_s']:.1f} ms)")
+        self._reported = len(trips)
+
+    def _diagnostics(self) -> None:
+        with self.lock:
+            emu = self.emu
+            kv = {f"joint_{i + 1}_module": f"node {m.node} {m.state.name} torque {m.torque:.3f}"
+                  for i, m in enumerate(emu.modules)}
+            kv.update({"cycle": str(emu.cycle), "timeouts": str(len(emu.timeouts)),
+                       "dropped_in": str(emu.faults.dropped_in), "dropped_out": str(emu.faults.dropped_out),
+                       "corrupted": str(emu.faults.corrupted), "unknown_sent": str(emu.faults.unknown_sent),
+                       "bus_off_events": str(emu.stats["bus_off"])})
+            kv.update({f"rejected_{k}": str(v) for k, v in emu.codec.stats.rejected.items()})
+            level = 2 if self.error else (1 if emu.timeouts or emu.stats["bus_off"] else 0)
+        self.pub_diag.publish(diagnostics(self, "module_emulator", level, self.error or "emulating", kv))
+
+    def close(self) -> None:
+        self.stop.set()
+        self.thread.join(timeout=1.0)
+        self.bus.shutdown()
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = ModuleEmulatorNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    except RuntimeError:  # e.g. a publish racing the SIGINT shutdown of the context
+        if rclpy.ok():
+            raise
+    except MrmError as exc:
+        print(f"module_emulator: error: {exc}", file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    sys.exit(code)
+
+
+if __name__ == "__main__":
+    main()
