@@ -20,11 +20,13 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
+from mrm_tools.commands import bag as _bag  # noqa: E402
 from mrm_tools.commands import bench as _bench  # noqa: E402
 from mrm_tools.commands import sim as _sim  # noqa: E402
 
 _sim.register(app)
 _bench.register(app)
+_bag.register(app)
 
 
 def main() -> None:

@@ -1,4 +1,4 @@
-"""The one rosbag2 bag module of mrm: writing, reading (and, later, repairing) contract bags.
+"""The one rosbag2 bag module of mrm: writing, reading, finalising and repairing contract bags.
 
 Writing (``mrm_common.bag.writer``)::
 
@@ -36,12 +36,28 @@ Reading (``mrm_common.bag.reader``, ``mrm_common.bag.series``)::
         publish_time_ns, data, channel, schema)]
     read_series(path, topics=None) -> dict[topic, TopicSeries]   numpy time series per topic
 
+Trust (``mrm_common.bag.finaliser``, ``mrm_common.bag.repair``)::
+
+    install_signal_finaliser(writer, signals=(SIGINT, SIGTERM), exit_after=True, on_close=None)
+        -> previous handlers; on the signal: writer.close(), then the previous Python handler
+        (SIGINT: KeyboardInterrupt) or SystemExit(128 + signum). A signal during write()/close()
+        is deferred to the end of that call. Main thread only; with rclpy install it before
+        rclpy.init() (or use SignalHandlerOptions.NO). restore_signal_handlers(previous).
+    repair(path, *, keep_original=False, chunk_size=256 KiB, force=False) -> RepairReport
+        rewrites a bag cut short (SIGKILL, full disk) from every complete chunk: new MCAP with
+        summary + rosbag2 record, new metadata.yaml. RepairReport: repaired, was_complete,
+        messages_recovered, chunks_recovered, bytes_dropped, messages_expected, messages_lost,
+        per_topic, backup, summary(). CLI: ``mrm bag repair BAG``, ``mrm bag info BAG``.
+
 CDR encoding of the contract messages: :mod:`mrm_common.messages`.
 """
 
+from mrm_common.bag.finaliser import install_signal_finaliser, restore_signal_handlers
 from mrm_common.bag.reader import BagMessage, McapScan, RawMessage, iter_raw, mcap_files, read_bag
+from mrm_common.bag.repair import RepairReport, repair
 from mrm_common.bag.series import TopicSeries, read_series
 from mrm_common.bag.writer import BagWriter, TopicSpec
 
-__all__ = ["BagMessage", "BagWriter", "McapScan", "RawMessage", "TopicSeries", "TopicSpec", "iter_raw",
-           "mcap_files", "read_bag", "read_series"]
+__all__ = ["BagMessage", "BagWriter", "McapScan", "RawMessage", "RepairReport", "TopicSeries", "TopicSpec",
+           "install_signal_finaliser", "iter_raw", "mcap_files", "read_bag", "read_series", "repair",
+           "restore_signal_handlers"]

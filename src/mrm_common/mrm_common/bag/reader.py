@@ -62,7 +62,7 @@ class McapScan:
     """Sequential scan of one MCAP file that stops cleanly at the first incomplete or corrupt record.
 
     After iterating :meth:`messages`: ``header``, ``schemas``, ``channels``, ``metadata`` (name → dict),
-    ``complete`` (footer reached), ``stop_reason`` (why the scan ended early, or None) and
+    ``complete`` (footer reached), ``has_summary``, ``stop_reason`` (why the scan ended early, or None) and
     ``good_offset`` (bytes of the file that form complete records) are filled in.
     """
 
@@ -73,6 +73,7 @@ class McapScan:
         self.channels: dict[int, Channel] = {}
         self.metadata: dict[str, dict[str, str]] = {}
         self.complete = False
+        self.has_summary = False
         self.stop_reason: str | None = None
         self.good_offset = 0
         self.chunks = 0
@@ -102,6 +103,8 @@ class McapScan:
                 self.good_offset = stream.tell()
                 if isinstance(record, Footer):
                     self.complete = True
+                    self.has_summary = record.summary_start != 0
+                    self.good_offset += 8  # the closing magic
                     break
         if not self.complete and self.stop_reason is None:
             self.stop_reason = "file ends without a footer"

@@ -89,6 +89,7 @@ class BagWriter:
         self._closed = False
         self._busy = False
         self.pending_signal: int | None = None
+        self.signal_hook: Any = None  # set by install_signal_finaliser: called with the pending signal
         try:
             self._mcap = McapFileWriter(self._file, chunk_size, _COMPRESSION[compression])
             self._mcap.start(profile="ros2", library="mrm_common.bag")
@@ -246,8 +247,16 @@ class BagWriter:
             except BagError:
                 pass
 
+    @property
+    def busy(self) -> bool:
+        """True while this thread-unsafe moment (a write or close in progress) must not be interrupted."""
+        return self._busy
+
     def _on_pending_signal(self) -> None:
-        """Hook for :func:`install_signal_finaliser` (a signal arrived while a write was running)."""
+        """A signal arrived during a write or close: let :func:`install_signal_finaliser` act now."""
+        signum, self.pending_signal = self.pending_signal, None
+        if signum is not None and self.signal_hook is not None:
+            self.signal_hook(signum)
 
     # ------------------------------------------------------------------ closing
     def close(self) -> None:
@@ -262,7 +271,10 @@ class BagWriter:
             self._queue.put(None)
             self._thread.join()
         with self._lock:
+            if self._closed:
+                return
             self._closed = True
+            self._busy = True
             try:
                 if self.error is None:
                     self._finish_complete()
@@ -270,6 +282,9 @@ class BagWriter:
                     self._finish_broken()
             finally:
                 self._file.close()
+                self._busy = False
+        if self.pending_signal is not None:
+            self._on_pending_signal()
 
     def _info(self, counts: Mapping[str, int], start_ns: int, end_ns: int) -> dict[str, Any]:
         topics = [meta.TopicRecord(c.spec.name, c.msgtype, c.profiles, type_hash(c.msgtype), counts.get(name, 0))
