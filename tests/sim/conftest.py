@@ -2,19 +2,12 @@
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Callable
 
 import pytest
-import yaml
+from sim_helpers import robot_dict
 
-from mrm_common.scenario import config_dir
 from mrm_sim.robot_spec import RobotSpec, robot_from_dict
-
-
-def robot_dict(name: str) -> dict:
-    """The raw mapping of config/robots/<name>.yaml (a fresh copy)."""
-    return copy.deepcopy(yaml.safe_load((config_dir() / "robots" / f"{name}.yaml").read_text()))
 
 
 @pytest.fixture

@@ -10,40 +10,7 @@ import pytest
 from mrm_sim.model import RobotModel
 from mrm_sim.robot_spec import load_robot
 
-from test_urdf import rpy_matrix
-
-
-def rodrigues(axis: np.ndarray, angle: float) -> np.ndarray:
-    k = np.asarray(axis, dtype=float)
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
-
-
-def own_fk(spec, q):
-    """Independent forward kinematics from the YAML: per joint origin p_i, world axis v_li,
-    world rotor axis v_mi, link rotation R_i; and the tool0 position."""
-    R, p = np.eye(3), np.zeros(3)
-    out = []
-    for m, qi in zip(spec.modules, q):
-        p = p + R @ m.origin_xyz
-        Rf = R @ rpy_matrix(*m.origin_rpy)          # joint frame before the joint turns
-        v_l, v_m = Rf @ m.axis, Rf @ m.rotor_axis
-        R = Rf @ rodrigues(m.axis, qi)
-        out.append((p.copy(), v_l, v_m, R.copy()))
-    tool = p + R @ spec.handle_xyz
-    return out, tool
-
-
-def own_D_Theta(spec, q):
-    fk, _ = own_fk(spec, q)
-    n = spec.n
-    D, T = np.zeros((n, n)), np.zeros((n, n, n))
-    for i in range(n):
-        for j in range(i):
-            D[i, j] = fk[i][2] @ fk[j][1]
-            for k in range(j):
-                T[i, k, j] = fk[i][2] @ np.cross(fk[k][1], fk[j][1])
-    return D, T
+from sim_helpers import own_D_Theta, own_fk
 
 
 # ----------------------------------------------------------------- analytic 2-link

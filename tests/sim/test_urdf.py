@@ -11,15 +11,7 @@ import pytest
 from mrm_sim.model import RobotModel
 from mrm_sim.robot_spec import load_robot
 from mrm_sim.urdf import read_rotors
-
-
-def rpy_matrix(r: float, p: float, y: float) -> np.ndarray:
-    """URDF fixed-axis roll-pitch-yaw: R = Rz(y) Ry(p) Rx(r), written out independently."""
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    return Rz @ Ry @ Rx
+from sim_helpers import rpy_matrix
 
 
 @pytest.fixture(params=["planar2", "chain3", "chain7"])
