@@ -40,6 +40,7 @@ class ActorCriticPlayer(JointPlayer):
     """Single-joint actor–critic without fuzzy logic and without compensation."""
 
     name = "actor_critic"
+    has_critic = True
     PARAMS = PARAMS
 
     def __init__(self, est: JointEstimate, params: Mapping | None, period_s: float,

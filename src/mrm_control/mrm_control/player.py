@@ -71,6 +71,7 @@ class FuzzyNzsgPlayer(JointPlayer):
     """
 
     name = "fuzzy_nzsg"
+    has_critic = True
     PARAMS = PARAMS
 
     def __init__(self, est: JointEstimate, params: Mapping | None, period_s: float,

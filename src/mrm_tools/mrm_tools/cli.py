@@ -22,11 +22,13 @@ app = typer.Typer(
 
 from mrm_tools.commands import bag as _bag  # noqa: E402
 from mrm_tools.commands import bench as _bench  # noqa: E402
+from mrm_tools.commands import results as _results  # noqa: E402
 from mrm_tools.commands import sim as _sim  # noqa: E402
 
 _sim.register(app)
 _bench.register(app)
 _bag.register(app)
+_results.register(app)
 
 
 def main() -> None:

@@ -1,0 +1,91 @@
+"""``mrm results``: run every scenario × controller in lockstep and write ``docs/results.md``.
+
+The table per scenario and controller: tracking RMS/peak vs q̂ and vs the true intention,
+peak motor torque, peak τ_s, interaction-force peak/RMS/fraction ≤ 0.1 N, chattering
+(total variation of the joint-side torque command per second), critic-weight drift over
+the last quarter, guard fallbacks and the lockstep speed; then the issue-3 acceptance
+checks and the learning study (cold start, 2 s windows). Also writes ``results.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import typer
+
+from mrm_tools.results_report import CONTROLLERS, SCENARIOS, render_markdown
+
+
+def run_one(scenario: str, controller: str, duration: float | None) -> dict:
+    """One lockstep run → metrics + per-2 s window RMS + last-5 s RMS (JSON-ready)."""
+    from mrm_common.scenario import load_scenario
+    from mrm_tools.lockstep import run_scenario
+    from mrm_tools.metrics import windowed_rms_mrad
+
+    over = {"controller.name": controller}
+    if duration is not None:
+        over["duration_s"] = duration
+        over["settle_s"] = min(2.0, 0.25 * duration)
+    sc = load_scenario(scenario, over)
+    run = run_scenario(sc)
+    s = run.series
+    t = s.t
+    last = t >= t[-1] - 5.0
+    e_last = (s.q - s.q_hat)[last]
+    return {
+        "scenario": sc.name, "controller": controller, "metrics": run.metrics,
+        "windows_mrad": windowed_rms_mrad(s, 2.0),
+        "last5_rms_mrad": float(1e3 * np.sqrt(np.mean(np.square(e_last)))) if e_last.size else float("nan"),
+        "realtime_factor": run.realtime_factor, "duration_s": sc["duration_s"], "rate_hz": sc.rate_hz,
+        "description": sc["description"].strip(),
+    }
+
+
+def _git_commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("results")
+    def results(
+        out: Path = typer.Option(Path("docs/results.md"), "--out", help="Markdown file to write"),
+        only: Optional[str] = typer.Option(None, help="comma-separated scenario names (default: all)"),
+        duration: Optional[float] = typer.Option(None, "--duration", help="override every run's duration [s] (smoke)"),
+        jobs: int = typer.Option(1, "--jobs", min=1, max=16, help="runs in parallel (processes)"),
+    ) -> None:
+        """Run every scenario × controller (lockstep) and regenerate docs/results.md (+ results.json)."""
+        wanted = [s.strip() for s in only.split(",")] if only else list(SCENARIOS)
+        unknown = [s for s in wanted if s not in SCENARIOS]
+        if unknown:
+            raise typer.BadParameter(f"unknown scenario(s) {', '.join(unknown)}; choose from {', '.join(SCENARIOS)}")
+        todo = [(s, c) for s in wanted for c in SCENARIOS[s]]
+        typer.echo(f"mrm results: {len(todo)} runs ({', '.join(wanted)}), {jobs} job(s)")
+        t0 = time.perf_counter()
+        rows: list[dict] = []
+        if jobs == 1:
+            for s, c in todo:
+                rows.append(run_one(s, c, duration))
+                typer.echo(f"  {s:<24} {c:<13} {rows[-1]['realtime_factor']:5.1f}× real time")
+        else:
+            with ProcessPoolExecutor(max_workers=jobs) as pool:
+                futs = [pool.submit(run_one, s, c, duration) for s, c in todo]
+                for (s, c), f in zip(todo, futs):
+                    rows.append(f.result())
+                    typer.echo(f"  {s:<24} {c:<13} {rows[-1]['realtime_factor']:5.1f}× real time")
+        wall = time.perf_counter() - t0
+        meta = {"commit": _git_commit(), "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+                "wall_s": wall, "duration_override_s": duration, "controllers": list(CONTROLLERS)}
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(render_markdown(rows, meta))
+        out.with_suffix(".json").write_text(json.dumps({"meta": meta, "runs": rows}, indent=1, allow_nan=True))
+        typer.echo(f"wrote {out} and {out.with_suffix('.json')} in {wall:.0f} s")

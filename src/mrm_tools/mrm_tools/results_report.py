@@ -1,0 +1,166 @@
+"""Markdown for ``docs/results.md`` (``mrm results``): tables, acceptance checks, learning study."""
+
+from __future__ import annotations
+
+import math
+
+CONTROLLERS = ("fuzzy_nzsg", "actor_critic", "pd_comp", "pd")
+_ALL = CONTROLLERS
+#: scenario → controllers run on it (the cold starts only matter for learning controllers)
+SCENARIOS: dict[str, tuple[str, ...]] = {
+    "nominal": _ALL, "stiff_fast": _ALL, "friction_off": _ALL, "friction_under": _ALL, "rate500": _ALL,
+    "chain3": _ALL, "cold_start": ("fuzzy_nzsg", "actor_critic"),
+    "cold_start_no_learning": ("fuzzy_nzsg", "actor_critic"),
+}
+
+
+def _j(v, fmt: str = "{:.2f}") -> str:
+    if not v:
+        return "–"
+    return " / ".join("NaN" if not math.isfinite(x) else fmt.format(x) for x in v)
+
+
+def _get(rows: list[dict], scenario: str, controller: str) -> dict | None:
+    for r in rows:
+        if r["scenario"] == scenario and r["controller"] == controller:
+            return r
+    return None
+
+
+def _table(rows: list[dict], scenario: str) -> list[str]:
+    head = ("controller", "RMS vs q̂ [mrad]", "peak vs q̂ [mrad]", "RMS vs true [mrad]", "peak vs true [mrad]",
+            "peak u [N·m]", "peak τ_s [N·m]", "|f| peak [N]", "|f| RMS [N]", "|f| ≤ 0.1 N", "chatter [N·m/s]",
+            "W drift [%]", "fallback", "× real time")
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        if r["scenario"] != scenario:
+            continue
+        m = r["metrics"]
+        out.append("| " + " | ".join([
+            f"`{r['controller']}`", _j(m["track_rms_mrad"]), _j(m["track_peak_mrad"]),
+            _j(m.get("true_rms_mrad"), "{:.1f}"), _j(m.get("true_peak_mrad"), "{:.1f}"),
+            _j(m["motor_torque_peak_nm"], "{:.3f}"), _j(m["tau_s_peak_nm"]), f"{m['force_peak_n']:.3f}",
+            f"{m['force_rms_n']:.3f}", f"{100 * m['force_comfort_fraction']:.0f} %",
+            _j(m["chattering_nm_per_s"], "{:.0f}"), _j(m["weight_drift_percent"]),
+            str(m.get("fallback_cycles", "–")), f"{r['realtime_factor']:.1f}",
+        ]) + " |")
+    return out
+
+
+def _check(ok: bool) -> str:
+    return "PASS" if ok else "**FAIL**"
+
+
+def acceptance(rows: list[dict]) -> list[str]:
+    """The issue-3 acceptance criteria, evaluated on these runs (missing runs are skipped)."""
+    out = ["| criterion | measured | result |", "|---|---|---|"]
+
+    def add(name: str, measured: str, ok: bool) -> None:
+        out.append(f"| {name} | {measured} | {_check(ok)} |")
+
+    fz, ac = _get(rows, "nominal", "fuzzy_nzsg"), _get(rows, "nominal", "actor_critic")
+    if fz:
+        m = fz["metrics"]
+        add("nominal: RMS vs q̂ ≤ 1 mrad per joint", _j(m["track_rms_mrad"]) + " mrad",
+            max(m["track_rms_mrad"]) <= 1.0)
+        add("nominal: peak vs q̂ ≤ 4 mrad per joint", _j(m["track_peak_mrad"]) + " mrad",
+            max(m["track_peak_mrad"]) <= 4.0)
+        add("nominal: peak τ_s ≤ 4.5 N·m (goal < 4)", _j(m["tau_s_peak_nm"]) + " N·m", max(m["tau_s_peak_nm"]) <= 4.5)
+        add("nominal: force RMS ≤ 0.15 N", f"{m['force_rms_n']:.3f} N", m["force_rms_n"] <= 0.15)
+        add("nominal: force peak ≤ 1 N", f"{m['force_peak_n']:.3f} N", m["force_peak_n"] <= 1.0)
+        add("nominal: |f| ≤ 0.1 N at least 80 % of the time", f"{100 * m['force_comfort_fraction']:.1f} %",
+            m["force_comfort_fraction"] >= 0.8)
+        add("nominal: weight drift < 5 % (last quarter)", _j(m["weight_drift_percent"]) + " %",
+            bool(m["weight_drift_percent"]) and max(m["weight_drift_percent"]) < 5.0)
+        if ac:
+            ratio = [a / b for a, b in zip(m["chattering_nm_per_s"], ac["metrics"]["chattering_nm_per_s"])]
+            add("nominal: chattering ≤ 1.0 × actor_critic", "ratio " + _j(ratio), max(ratio) <= 1.0)
+    sf = _get(rows, "stiff_fast", "fuzzy_nzsg")
+    if sf:
+        m = sf["metrics"]
+        add("stiff/fast: RMS ≤ 2 mrad, peak ≤ 8 mrad",
+            f"RMS {_j(m['track_rms_mrad'])}, peak {_j(m['track_peak_mrad'])} mrad",
+            max(m["track_rms_mrad"]) <= 2.0 and max(m["track_peak_mrad"]) <= 8.0)
+    bad = [f"{r['scenario']}/{r['controller']}" for r in rows if not r["metrics"]["finite"]]
+    add("every run reaches the end without NaN", f"{len(rows) - len(bad)}/{len(rows)} finite" +
+        (f" (not: {', '.join(bad)})" if bad else ""), not bad)
+    for s in SCENARIOS:
+        f, a = _get(rows, s, "fuzzy_nzsg"), _get(rows, s, "actor_critic")
+        if not (f and a):
+            continue
+        fr, ar = f["metrics"], a["metrics"]
+        better = all(x < y for x, y in zip(fr["track_rms_mrad"], ar["track_rms_mrad"]))
+        force_ok = fr["force_rms_n"] <= 1.05 * ar["force_rms_n"]
+        add(f"{s}: fuzzy_nzsg RMS < actor_critic, force RMS ≤ 1.05×",
+            f"RMS {_j(fr['track_rms_mrad'])} vs {_j(ar['track_rms_mrad'])} mrad; force {fr['force_rms_n']:.3f} vs "
+            f"{ar['force_rms_n']:.3f} N", better and force_ok)
+    cold, warm = _get(rows, "cold_start", "fuzzy_nzsg"), _get(rows, "nominal", "fuzzy_nzsg")
+    off = _get(rows, "cold_start_no_learning", "fuzzy_nzsg")
+    if cold:
+        w = cold["windows_mrad"]
+        falls = bool(w) and w[-1] < w[0] and max(w) == w[0]
+        add("cold start: RMS per 2 s window falls", " → ".join(f"{x:.2f}" for x in w) + " mrad", falls)
+        if warm:
+            r = cold["last5_rms_mrad"] / warm["last5_rms_mrad"]
+            add("cold start: last 5 s within 1.25× warm start",
+                f"{cold['last5_rms_mrad']:.3f} vs {warm['last5_rms_mrad']:.3f} mrad ({r:.2f}×)", r <= 1.25)
+        if off:
+            r = off["last5_rms_mrad"] / cold["last5_rms_mrad"]
+            add("cold start: last 5 s ≥ 2× better than learning off (α = 0)",
+                f"{cold['last5_rms_mrad']:.3f} vs {off['last5_rms_mrad']:.3f} mrad ({r:.2f}×)", r >= 2.0)
+    return out
+
+
+def learning_vs_pd_comp(rows: list[dict]) -> list[str]:
+    out = ["| scenario | fuzzy_nzsg RMS [mrad] | pd_comp RMS [mrad] | fuzzy / pd_comp |", "|---|---|---|---|"]
+    for s in SCENARIOS:
+        f, p = _get(rows, s, "fuzzy_nzsg"), _get(rows, s, "pd_comp")
+        if f and p:
+            a, b = f["metrics"]["track_rms_mrad"], p["metrics"]["track_rms_mrad"]
+            out.append(f"| {s} | {_j(a)} | {_j(b)} | {_j([x / y for x, y in zip(a, b)], '{:.3f}')} |")
+    return out
+
+
+def render_markdown(rows: list[dict], meta: dict) -> str:
+    lines = [
+        "# Results: the handshake scenarios, every controller",
+        "",
+        "Generated by `mrm results` (`.venv/bin/mrm results [--jobs 2]`) — do not edit by hand.",
+        f"Commit `{meta['commit']}`, {meta['date']}, {meta['wall_s']:.0f} s wall"
+        + (f", every run shortened to {meta['duration_override_s']:g} s" if meta.get("duration_override_s") else "")
+        + ". Lockstep runner (`mrm_tools.lockstep.run_scenario`), emulated plant with sensor noise, quantisation",
+        "and delay. Metrics after the settle time; per-joint values are `joint 1 / joint 2 [/ joint 3]`.",
+        "Tracking vs q̂ is against the estimated intention the players track; vs true is against the IK of the",
+        "human's true z_Hd (includes the ≈ C_H/G_H lag of a force-only estimator, see paper-notes).",
+        "Chattering = total variation of the joint-side torque command per second. Drift = ‖W(end) − W(¾)‖/‖W(¾)‖.",
+        "",
+        "## Acceptance (issue 3)",
+        "",
+        *acceptance(rows),
+        "",
+        "## Learning vs the same loop without learning (`pd_comp` = PD + eq. 24 at the nominal LQR gains)",
+        "",
+        "`fuzzy_nzsg` learns with the nominal error model (ë = g u₂), whose Riccati solution is the PD the",
+        "critic starts from: from a warm start it equals `pd_comp` (ratio 1.000). Learning pays where the start",
+        "is poor (cold start) — see the acceptance rows above and the 2 s windows below.",
+        "",
+        *learning_vs_pd_comp(rows),
+        "",
+    ]
+    cold_rows = [r for r in rows if r["scenario"] in ("cold_start", "cold_start_no_learning", "nominal")
+                 and r["controller"] in ("fuzzy_nzsg", "actor_critic")]
+    if cold_rows:
+        lines += ["### Tracking RMS per 2 s window [mrad] (joints pooled)", "",
+                  "| run | windows | last 5 s |", "|---|---|---|"]
+        for r in cold_rows:
+            lines.append(f"| {r['scenario']}/`{r['controller']}` | {' → '.join(f'{x:.2f}' for x in r['windows_mrad'])}"
+                         f" | {r['last5_rms_mrad']:.3f} |")
+        lines.append("")
+    lines += ["## Per scenario", ""]
+    for s in SCENARIOS:
+        sel = [r for r in rows if r["scenario"] == s]
+        if not sel:
+            continue
+        lines += [f"### `{s}`", "", sel[0]["description"].replace("\n", " "), "",
+                  f"{sel[0]['rate_hz']:g} Hz control, {sel[0]['duration_s']:g} s.", "", *_table(rows, s), ""]
+    return "\n".join(lines) + "\n"
