@@ -350,20 +350,19 @@ class SafetySupervisor:
         return kv
 
 
-def limits_from_robot(robot, damping_scale: float = 1.0, effort_scale: float = 1.0) -> JointLimits:
-    """JointLimits from a :class:`mrm_sim.robot_spec.RobotSpec`-like object (duck-typed modules).
+def limits_from_robot(robot, damping: float | None = None, effort_scale: float = 1.0) -> JointLimits:
+    """JointLimits from a :class:`mrm_sim.robot_spec.RobotSpec` (duck-typed ``modules``).
 
-    Uses each module's ``effort_limit`` (or ``torque_limit``) [N·m], ``velocity_limit`` [rad/s],
-    ``position_limits`` (low, high) [rad] and ``safe_damping`` [N·m·s/rad] when present;
-    missing velocity/position/damping fall back to 10 rad/s, ±inf and 5 % of the effort limit per rad/s.
+    Uses each module's ``effort_limit`` [N·m] (× ``effort_scale``), ``velocity_limit`` [rad/s] and
+    ``lower``/``upper`` [rad]. The safe-torque damping is ``damping`` [N·m·s/rad] when given, else
+    the module's ``safe_damping`` if it has one, else 5 % of its effort limit per rad/s.
     """
     eff, vel, lo, hi, d = [], [], [], [], []
     for m in robot.modules:
-        e = float(getattr(m, "effort_limit", getattr(m, "torque_limit", math.nan)))
-        eff.append(e * effort_scale)
+        e = float(m.effort_limit) * effort_scale
+        eff.append(e)
         vel.append(float(getattr(m, "velocity_limit", 10.0)))
-        low, high = getattr(m, "position_limits", (-math.inf, math.inf))
-        lo.append(float(low))
-        hi.append(float(high))
-        d.append(float(getattr(m, "safe_damping", 0.05 * e)) * damping_scale)
+        lo.append(float(getattr(m, "lower", -math.inf)))
+        hi.append(float(getattr(m, "upper", math.inf)))
+        d.append(float(damping) if damping is not None else float(getattr(m, "safe_damping", 0.05 * e)))
     return JointLimits(np.array(eff), np.array(vel), np.array(lo), np.array(hi), np.array(d))
