@@ -1,8 +1,10 @@
 """ModuleEmulator: n joint modules and the handle force sensor on one CAN bus, from the mrm_sim plant.
 
-The emulated time base is the bridge's SYNC: each SYNC ``k`` first advances the
-plant by one control period per cycle since the previous SYNC (with the torque
-each module applied over it), then samples ``plant.measure(k·T)`` and answers
+The emulated time base is the bridge's SYNC: the plant advances one control
+period per cycle, with the torque each module applies. The period [t_k, t_k+T)
+is stepped as soon as every module has its command for cycle k (so the next
+SYNC is answered at once), else when SYNC k+1 arrives (a period whose SYNC was
+lost is stepped then too). Each SYNC ``k`` then samples ``plant.measure(k·T)`` and answers
 with one feedback frame per module and one force frame, the rolling counters
 equal to ``k mod 16``. Physics is the same as sim_bridge's
 (``mrm_sim.plant.make_plant(scenario)``); signals are quantised and clipped as
@@ -28,7 +30,7 @@ from mrm_common.errors import ParameterError
 from mrm_hw_bridge.emulator.faults import FaultConfig, FaultInjector
 from mrm_hw_bridge.emulator.module import EmulatedModule, ModuleEvent
 from mrm_hw_bridge.protocol.codec import ModuleCodec
-from mrm_hw_bridge.protocol.dbc import COUNTER_MODULO, SYNC_MODULO, ErrorCode, ModuleState
+from mrm_hw_bridge.protocol.dbc import COUNTER_MODULO, CYCLE_ECHO_MODULO, SYNC_MODULO, ErrorCode, ModuleState
 
 MAX_CATCH_UP_CYCLES = 1000
 """A SYNC counter jump larger than this restarts the emulated time base instead of stepping."""
@@ -71,6 +73,8 @@ class ModuleEmulator:
         self.heartbeat_period_s = float(heartbeat_period_s)
         self.faults = FaultInjector(faults or FaultConfig())
         self.cycle: int | None = None
+        self._stepped_cycle: int | None = None
+        self._commanded: set[int] = set()
         self.stamp_ns: int | None = None
         self.stats: Counter = Counter()
         self.bus_off_until: float | None = None
@@ -131,6 +135,10 @@ class ModuleEmulator:
                 mod.rejected_commands += 1
             else:
                 mod.on_command(dec.values, self.cycle, now_s)
+                if int(dec.values["CycleEcho"]) == self.cycle % CYCLE_ECHO_MODULO:
+                    self._commanded.add(dec.node)
+                if len(self._commanded) == len(self.modules) and self._stepped_cycle != self.cycle:
+                    self._step_plant()
             return self._emit(self._event_frames(now_s), now_s)
         return self._on_sync(int(dec.values["SyncCounter"]), now_s)
 
@@ -148,9 +156,12 @@ class ModuleEmulator:
                 steps = 0
         self.stats["lost_sync"] += max(0, steps - 1)
         prev = self.cycle
+        if steps and self._stepped_cycle == prev:
+            steps -= 1  # the period after the previous SYNC was stepped when its last command arrived
         for _ in range(steps):
             self.plant.step(self.applied_torque)
         self.cycle = k
+        self._commanded = set()
         self.stamp_ns = k * self.period_ns
         cfg = self.faults.config
         for node, at in cfg.reset_at_cycle.items():
@@ -196,6 +207,12 @@ class ModuleEmulator:
         for m in self.modules:
             m.bus_lost(now_s)
         return [can.Message(is_error_frame=True, timestamp=now_s)]
+
+    def _step_plant(self) -> None:
+        """Every module has its command for this cycle: advance [t_k, t_k+T) now, so SYNC k+1 is answered at once."""
+        self.plant.step(self.applied_torque)
+        self._stepped_cycle = self.cycle
+        self.stats["early_steps"] += 1
 
     # ------------------------------------------------------------------ frames out
     def poll(self, now_s: float) -> list[can.Message]:

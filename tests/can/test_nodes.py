@@ -1,0 +1,157 @@
+"""Process level (few, < 60 s): can_bridge ↔ mrm_loopback ↔ module_emulator as real rclpy nodes.
+
+Checks joint_states flow, estop → torque-off frames on the bus in the next cycle, and that after
+SIGKILL of can_bridge the emulated modules go torque-off within their command timeout (reported).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import can
+import pytest
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+PY = sys.executable
+TIMEOUT_MS = 20.0
+
+
+def _start(module: str, params: dict, log: Path, env: dict) -> subprocess.Popen:
+    args = [PY, "-m", module, "--ros-args"]
+    for k, v in params.items():
+        args += ["-p", f"{k}:={v}"]
+    return subprocess.Popen(args, stdout=open(log, "w"), stderr=subprocess.STDOUT, env=env)
+
+
+def test_graph_estop_and_killed_bridge(tmp_path, ros_env) -> None:
+    import rclpy
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Bool
+
+    from mrm_common import topics
+    from mrm_hw_bridge.nodes._ros import qos
+
+    port = 47000 + (os.getpid() % 500) * 4
+    common = {"scenario": "nominal", "rate_hz": 250.0, "channel": f"127.0.0.1:{port}"}
+    can_log = tmp_path / "bus.log"
+    emu = _start("mrm_hw_bridge.nodes.module_emulator",
+                 {**common, "interface_args": '"index=1, size=2"', "command_timeout_s": TIMEOUT_MS / 1e3},
+                 tmp_path / "emu.log", ros_env)
+    bridge = _start("mrm_hw_bridge.nodes.can_bridge",
+                    {**common, "interface_args": '"index=0, size=2"', "can_log": str(can_log)},
+                    tmp_path / "bridge.log", ros_env)
+    rclpy.init()
+    node = Node("can_test_player")
+    try:
+        cmd_pubs = [node.create_publisher(JointState, topics.EFFORT_COMMAND.for_joint(i).name, 10) for i in (1, 2)]
+        enable = node.create_publisher(Bool, topics.ENABLE.name, qos(topics.ENABLE.qos))
+        estop = node.create_publisher(Bool, topics.ESTOP.name, qos(topics.ESTOP.qos))
+        got = []
+
+        def on_js(m):
+            got.append(m)
+            for i in range(2):
+                c = JointState()
+                c.header.stamp, c.name, c.effort = m.header.stamp, [f"joint_{i + 1}"], [0.5 - m.velocity[i]]
+                cmd_pubs[i].publish(c)
+
+        node.create_subscription(JointState, topics.JOINT_STATES.name, on_js, 10)
+
+        def spin(seconds: float) -> None:
+            end = time.monotonic() + seconds
+            while time.monotonic() < end:
+                rclpy.spin_once(node, timeout_sec=0.01)
+
+        deadline = time.monotonic() + 30
+        while len(got) < 20 and time.monotonic() < deadline:
+            spin(0.2)
+        assert len(got) >= 20, (tmp_path / "bridge.log").read_text()[-2000:]
+        enable.publish(Bool(data=True))
+        spin(1.5)
+        n_before = len(got)
+        estop.publish(Bool(data=True))
+        estop_wall = time.time()
+        spin(0.5)
+        assert len(got) > n_before
+        os.kill(bridge.pid, signal.SIGKILL)  # the bridge dies without a word
+        bridge.wait(10)
+        spin(0.2)
+        enable.publish(Bool(data=False))
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    # estop: the bridge sends torque-off frames when it gets the estop; every later frame is off
+    frames = [f for f in can.LogReader(str(can_log)) if 0x200 < f.arbitration_id < 0x280]
+    enabled_before = [f for f in frames if f.timestamp < estop_wall and f.data[2] & 1]
+    assert enabled_before, "the modules were never enabled"
+    after = [f for f in frames if f.timestamp >= estop_wall]
+    first_off = next(i for i, f in enumerate(after) if f.data[2] & 1 == 0)
+    assert all(f.data[2] & 1 == 0 and f.data[0] == f.data[1] == 0 for f in after[first_off:])
+    print(f"estop: first torque-off frame {1e3 * (after[first_off].timestamp - estop_wall):.2f} ms after the "
+          f"estop publish (T = 4 ms), {first_off} enabled command frames in between")
+    assert first_off <= 2 * 2, "more than one cycle of enabled frames after the estop"
+    emu.send_signal(signal.SIGINT)
+    emu.wait(10)
+    log = (tmp_path / "emu.log").read_text()
+    assert "Traceback" not in log, log[-3000:]
+
+
+def test_killed_bridge_leaves_no_torque(tmp_path, ros_env) -> None:
+    import rclpy
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Bool
+
+    from mrm_common import topics
+    from mrm_hw_bridge.nodes._ros import qos
+
+    port = 47000 + (os.getpid() % 500) * 4 + 2
+    common = {"scenario": "nominal", "rate_hz": 250.0, "channel": f"127.0.0.1:{port}"}
+    emu = _start("mrm_hw_bridge.nodes.module_emulator",
+                 {**common, "interface_args": '"index=1, size=2"', "command_timeout_s": TIMEOUT_MS / 1e3},
+                 tmp_path / "emu.log", ros_env)
+    bridge = _start("mrm_hw_bridge.nodes.can_bridge", {**common, "interface_args": '"index=0, size=2"'},
+                    tmp_path / "bridge.log", ros_env)
+    rclpy.init()
+    node = Node("can_test_player2")
+    try:
+        cmd_pubs = [node.create_publisher(JointState, topics.EFFORT_COMMAND.for_joint(i).name, 10) for i in (1, 2)]
+        enable = node.create_publisher(Bool, topics.ENABLE.name, qos(topics.ENABLE.qos))
+        got = []
+
+        def on_js(m):
+            got.append(m)
+            for i in range(2):
+                c = JointState()
+                c.header.stamp, c.name, c.effort = m.header.stamp, [f"joint_{i + 1}"], [0.3]
+                cmd_pubs[i].publish(c)
+
+        node.create_subscription(JointState, topics.JOINT_STATES.name, on_js, 10)
+        deadline = time.monotonic() + 30
+        while len(got) < 20 and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        enable.publish(Bool(data=True))
+        end = time.monotonic() + 1.5
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.01)
+        os.kill(bridge.pid, signal.SIGKILL)
+        bridge.wait(10)
+        time.sleep(0.5)
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    emu.send_signal(signal.SIGINT)
+    emu.wait(10)
+    log = (tmp_path / "emu.log").read_text()
+    trips = [float(x) for x in re.findall(r"torque off ([0-9.]+) ms after its last valid command", log)]
+    print("killed can_bridge: module torque off after", trips, f"ms (timeout {TIMEOUT_MS} ms)")
+    assert len(trips) == 2, log[-3000:]
+    assert all(TIMEOUT_MS <= t <= 2 * TIMEOUT_MS for t in trips)
