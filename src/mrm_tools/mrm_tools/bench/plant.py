@@ -1,0 +1,66 @@
+"""Plant step times (``mrm bench``, section ``plant``): p50/p99 µs per control period.
+
+Each case builds the nominal scenario's plant (human, friction, sensors on) for a robot
+and runs it in a loop with a joint PD command on the measured state, timing one
+``step`` (all RK4 substeps of one control period) and, separately, one ``measure``.
+``cpu_p50_us``/``cpu_p99_us`` are thread CPU times (on a loaded machine the wall-clock
+p99 shows the scheduler, not the code). Goal: a planar2 step < 100 µs (10 % of 1 ms).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from mrm_common.scenario import load_scenario
+
+CASES = (("planar2", 2), ("planar2", 1), ("chain3", 2), ("chain7", 2))
+
+
+def _pct(ns: list[int]) -> tuple[float, float]:
+    a = np.array(ns, dtype=float) * 1e-3
+    return float(np.percentile(a, 50)), float(np.percentile(a, 99))
+
+
+def plant_case(robot: str, substeps: int, steps: int, with_measure: bool = True) -> list[dict]:
+    """Time ``step`` (and ``measure``) of one plant; returns the bench rows."""
+    from mrm_sim.plant import make_plant
+
+    sc = load_scenario("nominal", {"robot": f"../robots/{robot}.yaml", "control.substeps": substeps})
+    plant = make_plant(sc)
+    n, q_ref = plant.n, plant.initial_q.copy()
+    kp, kd = 40.0, 2.0
+    clock, cpu_clock = time.perf_counter_ns, time.thread_time_ns
+    wall, cpu, wall_m = [], [], []
+    for k in range(steps):
+        t0 = clock()
+        js, _ = plant.measure(k * 1_000_000)
+        wall_m.append(clock() - t0)
+        cmd = plant.model.gravity(js.position) - kp * (js.position - q_ref) - kd * js.velocity
+        c0, t0 = cpu_clock(), clock()
+        plant.step(cmd)
+        wall.append(clock() - t0)
+        cpu.append(cpu_clock() - c0)
+    skip = steps // 10
+    p50, p99 = _pct(wall[skip:])
+    c50, c99 = _pct(cpu[skip:])
+    m50, m99 = _pct(wall_m[skip:])
+    rate = sc.rate_hz
+    rows = [
+        {"section": "plant", "case": f"{robot} step ({rate / 1000:g} kHz, substeps={substeps})", "p50_us": p50,
+         "p99_us": p99, "cpu_p50_us": c50, "cpu_p99_us": c99,
+         "note": f"{n} joints, RK4 h={1e6 / rate / substeps:g} µs; {100 * p50 * rate * 1e-6:.0f} % of the period (p50)"},
+        {"section": "plant", "case": f"{robot} measure (sensors)", "p50_us": m50, "p99_us": m99,
+         "note": "encoder, velocity filter, τ_s noise + delay, force sensor"},
+    ]
+    return rows if with_measure else rows[:1]
+
+
+def run(quick: bool = False) -> list[dict]:
+    """All plant cases (``quick``: fewer steps)."""
+    steps = 400 if quick else 3000
+    rows: list[dict] = []
+    for robot, substeps in CASES:
+        rows.extend(plant_case(robot, substeps, steps, with_measure=substeps == 2))
+    return rows
