@@ -179,3 +179,12 @@ def test_seeded_runs_are_reproducible():
     p.reset()
     second = [p.measure(0)[0].effort.copy()] + [p.step(np.zeros(2)) or p.measure(k)[0].effort.copy() for k in range(1, 20)]
     assert np.array_equal(np.array(first), np.array(second))     # reset replays the same noise
+
+
+def test_dbc_quantisation_of_command_and_measurements():
+    p = Plant(load_robot("planar2"), human=None, dbc_quantisation=True)
+    p.step(np.array([1.23456789, -0.0004]))
+    assert p.truth.effort.tolist() == pytest.approx([1.235, -0.0])
+    js, _ = p.measure(0)
+    assert np.allclose(np.round(js.position / 1e-6) * 1e-6, js.position, atol=1e-12)
+    assert np.allclose(np.round(js.effort / 1e-3) * 1e-3, js.effort, atol=1e-12)

@@ -34,18 +34,21 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
+from mrm_common import can_scaling
 from mrm_common.errors import DivergenceError, ModelError, ScenarioError
 from mrm_common.signals import JointStateSample, WrenchSample
 from mrm_sim.friction import FrictionModel, FrictionParams
 from mrm_sim.human import HandshakeIntention, HumanLimb
 from mrm_sim.model import RobotModel
 from mrm_sim.robot_spec import RobotSpec, load_robot
-from mrm_sim.sensors import ForceSensor, JointSensors
+from mrm_sim.sensors import ForceSensor, JointSensors, quantise_array
 
 SIGN_WIDTH_MIN = 1e-3      # rad/s, floor of the friction sign regularisation
 SIGN_STABILITY_GAIN = 1.5  # λ_max·h kept ≤ this (RK4 real-axis limit 2.78)
 _TABLE_PERIODS = 1000      # z_Hd table length [control periods]
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 @dataclass(frozen=True)
@@ -101,7 +104,7 @@ class Plant:
         friction_scale: multiply each joint's true friction, (n,) or None.
         friction_estimate_error: controllers' estimate = nominal estimate × (1 + this).
         sensor_noise: False = no sensor noise and no τ_s delay.
-        dbc_quantisation: quantise measured signals to the CAN DBC resolutions.
+        dbc_quantisation: quantise measured signals and the effort command to the CAN DBC resolutions.
         effort_limit_scale: fraction of each torque limit allowed.
         seed: seeds the sensor noise (and nothing else; the human brings its own).
         initial_q: default reset posture [rad] (None = the robot's home).
@@ -135,6 +138,7 @@ class Plant:
         self._friction_out = FrictionModel([p.scaled(g) for p, g in zip(self._friction_true, self.gamma)], width)
         self._v_diverged = 50.0 * spec.velocity_limits
         self._zt0, self._ztable = 0, np.zeros((0, 3))
+        self._accel = self._make_accel()
         self.initial_q = spec.home_q.copy() if initial_q is None else self._check_q(initial_q, "initial_q")
         self._seed = int(seed)
         self._sensor_noise, self._dbc = bool(sensor_noise), bool(dbc_quantisation)
@@ -221,17 +225,31 @@ class Plant:
             self._ztable = self.human.intention.positions(js * (0.5 * self.h))
         return self._ztable[j - self._zt0]
 
-    def _accel(self, q: np.ndarray, dq: np.ndarray, gu: np.ndarray, z_hd) -> np.ndarray:
-        """q̈ under the output-side motor torque gu = γu and the human's intention z_hd (hot path)."""
-        M, tau_bias, z, J = self.model.hot_terms(q, dq)
-        tau = gu - tau_bias
-        if self.friction_on:
-            tau -= self._friction_out(q, dq)
-        if z_hd is not None:
-            hm = self.human
-            f = hm.stiffness * (z_hd - z) - hm.damping * (J @ dq)
-            tau += J.T @ f
-        return _solve(M, tau)
+    def _make_accel(self):
+        """q̈(q, q̇, γu, z_Hd) for the integrator: one closure with everything bound (hot path)."""
+        m = self.model
+        fm, fd, fid = m._fast_model, m._fast_data, m._fast_frame
+        crba, nle, joint_jacobians = pin.crba, pin.nonLinearEffects, pin.computeJointJacobians
+        frame_placement, frame_jacobian, lwa = pin.updateFramePlacement, pin.getFrameJacobian, _LWA
+        fr = self._friction_out
+        friction = (fr._scalar_call if fr._scalar else fr) if self.friction_on else None
+        G = self.human.stiffness if self.human is not None else None
+        C = self.human.damping if self.human is not None else None
+        solve = _solve
+
+        def accel(q: np.ndarray, dq: np.ndarray, gu: np.ndarray, z_hd) -> np.ndarray:
+            M = crba(fm, fd, q)
+            tau = gu - nle(fm, fd, q, dq)
+            if friction is not None:
+                tau -= friction(q, dq)
+            if z_hd is not None:
+                joint_jacobians(fm, fd, q)
+                z = frame_placement(fm, fd, fid).translation
+                J = frame_jacobian(fm, fd, fid, lwa)[:3]
+                tau += J.T @ (G * (z_hd - z) - C * (J @ dq))
+            return solve(M, tau)
+
+        return accel
 
     def _evaluate_truth(self) -> PlantTruth:
         """Everything at the current state under the current command (once per period)."""
@@ -265,6 +283,8 @@ class Plant:
         gu = np.clip(effort, -self.effort_limits, self.effort_limits)
         if np.any(gu != effort):
             self.saturated_cycles += 1
+        if self._dbc:  # the command travels as the CAN EFFORT_COMMAND signal
+            gu = np.clip(quantise_array(gu, can_scaling.EFFORT_COMMAND), -self.effort_limits, self.effort_limits)
         self._u = gu / self.gamma
         q, dq = self._q, self._dq
         h, h2, h6 = self.h, 0.5 * self.h, self.h / 6.0
