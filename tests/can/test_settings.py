@@ -40,3 +40,13 @@ def test_fault_parameters_build_a_fault_config() -> None:
         FaultConfig.from_dict({"drop_rate": 2.0})
     with pytest.raises(ParameterError, match="module_ids"):
         module_ids(validate({"module_ids": [1, 2]}, BRIDGE_PARAMS), 3)
+
+
+def test_shipped_params_file_is_valid() -> None:
+    from pathlib import Path
+
+    import yaml
+
+    d = yaml.safe_load((Path(__file__).resolve().parents[2] / "config" / "can" / "params.yaml").read_text())
+    assert set(validate(d["can_bridge"]["ros__parameters"], BRIDGE_PARAMS)) == {p.name for p in BRIDGE_PARAMS}
+    assert set(validate(d["module_emulator"]["ros__parameters"], EMULATOR_PARAMS)) == {p.name for p in EMULATOR_PARAMS}
