@@ -37,12 +37,12 @@ import numpy as np
 import pinocchio as pin
 
 from mrm_common import can_scaling
-from mrm_common.errors import DivergenceError, ModelError, ScenarioError
+from mrm_common.errors import DivergenceError, ModelError
 from mrm_common.signals import JointStateSample, WrenchSample
 from mrm_sim.friction import FrictionModel, FrictionParams
-from mrm_sim.human import HandshakeIntention, HumanLimb
+from mrm_sim.human import HumanLimb
 from mrm_sim.model import RobotModel
-from mrm_sim.robot_spec import RobotSpec, load_robot
+from mrm_sim.robot_spec import RobotSpec
 from mrm_sim.sensors import ForceSensor, JointSensors, quantise_array
 
 SIGN_WIDTH_MIN = 1e-3      # rad/s, floor of the friction sign regularisation
@@ -330,37 +330,8 @@ class Plant:
 def make_plant(scenario, seed: int | None = None) -> Plant:
     """The plant a scenario describes (robot, human, sensors, friction options, seed).
 
-    The handshake centre defaults to the handle position at the initial posture.
-    The human's per-cycle variation and the sensor noise are seeded from ``seed``
-    (default: the scenario's ``seed``) through independent streams.
-
-    Raises:
-        ScenarioError: ``initial_q`` or ``plant.friction_scale`` of the wrong length.
+    See :func:`mrm_sim.scenario_plant.plant_from_scenario`.
     """
-    spec = load_robot(scenario.robot_path)
-    seed = int(scenario["seed"] if seed is None else seed)
-    n = spec.n
-    q0 = scenario["initial_q"]
-    if q0 is not None and len(q0) != n:
-        raise ScenarioError("initial_q", f"must have {n} elements for robot {spec.name!r}, got {len(q0)}")
-    pl = scenario["plant"]
-    fs = pl["friction_scale"]
-    if fs is not None:
-        if len(fs) == 1:
-            fs = list(fs) * n
-        if len(fs) != n:
-            raise ScenarioError("plant.friction_scale", f"must have 1 or {n} elements, got {len(fs)}")
-    q_init = spec.home_q if q0 is None else np.asarray(q0, dtype=float)
-    hs = scenario["human"]["handshake"]
-    human_ss, sensor_ss = np.random.SeedSequence(seed).spawn(2)
-    model = RobotModel(spec)
-    centre = model.handle_position(q_init) if hs["centre"] is None else hs["centre"]
-    intention = HandshakeIntention(centre, hs["amplitude"], hs["frequency_hz"], hs["frequency_variation"],
-                                   hs["amplitude_variation"], hs["ramp_s"], rng=np.random.default_rng(human_ss))
-    human = HumanLimb(scenario["human"]["damping"], scenario["human"]["stiffness"], intention)
-    ctl = scenario["control"]
-    return Plant(spec, rate_hz=ctl["rate_hz"], substeps=ctl["substeps"], human=human, friction=True,
-                 friction_scale=fs, friction_estimate_error=pl["friction_estimate_error"],
-                 sensor_noise=pl["sensor_noise"], dbc_quantisation=pl["dbc_quantisation"],
-                 effort_limit_scale=ctl["effort_limit_scale"], seed=int(sensor_ss.generate_state(1)[0]),
-                 initial_q=q_init)
+    from mrm_sim.scenario_plant import plant_from_scenario
+
+    return plant_from_scenario(scenario, seed)
