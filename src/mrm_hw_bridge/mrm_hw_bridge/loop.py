@@ -76,8 +76,8 @@ class CanLoop:
         elif self.core.bus_off and state == can.BusState.ACTIVE:
             self.core.set_bus_off(False)
 
-    def cycle(self, controller: Controller | None) -> CycleResult:
-        """SYNC → feedback → controller → command frames, then let half a period pass (timers)."""
+    def start(self) -> tuple[JointStateSample, WrenchSample, bool]:
+        """First half of a cycle: SYNC(k) → feedback → the cycle's samples (and whether all feedback came)."""
         k = self.core.cycle + 1
         if self.clock is not None:
             self.clock.set(self.core.origin_ns * 1e-9 + k * self.period_s)
@@ -85,15 +85,24 @@ class CanLoop:
         self.drain(wait_for_sample=True)
         complete = self.core.sample_complete()
         js, wr = self.core.sample()
-        if controller is not None:
-            for cmd in controller(js, wr) or []:
-                self.core.offer_command(cmd)
+        return js, wr, complete
+
+    def finish(self, commands: list[EffortCommand]) -> list[can.Message]:
+        """Second half: offer the commands, send the supervisor's command frames, let half a period pass."""
+        for cmd in commands:
+            self.core.offer_command(cmd)
         frames = self.core.command_frames()
         sent = [f for f in frames if self._send(f)]
         if self.clock is not None:
             self.clock.advance(0.5 * self.period_s)
         self.drain()
-        return CycleResult(js, wr, sent, complete)
+        return sent
+
+    def cycle(self, controller: Controller | None) -> CycleResult:
+        """SYNC → feedback → controller → command frames, then let half a period pass (timers)."""
+        js, wr, complete = self.start()
+        cmds = (controller(js, wr) or []) if controller is not None else []
+        return CycleResult(js, wr, self.finish(cmds), complete)
 
     def estop(self) -> list[can.Message]:
         """estop now: latch it and send torque-off frames at once."""

@@ -1,0 +1,45 @@
+"""Lockstep through CAN equals mrm sim when the plant's DBC quantisation is on (same scenario, seed)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mrm_common.scenario import load_scenario
+
+
+@pytest.mark.parametrize("controller", ["pd_comp", "fuzzy_nzsg"])
+def test_can_lockstep_commands_equal_sim(controller, tmp_path) -> None:
+    from mrm_hw_bridge.inprocess_bench import can_components
+    from mrm_tools.lockstep import run_scenario
+
+    over = {"duration_s": 0.4, "settle_s": 0.1, "plant.dbc_quantisation": True, "controller.name": controller}
+    sc = load_scenario("nominal", over)
+    ref = run_scenario(sc)
+    rig = can_components(sc, can_log=str(tmp_path / "can.asc"))
+    try:
+        got = run_scenario(sc, components=rig.components)
+    finally:
+        rig.close()
+    assert rig.components[1].incomplete == 0
+    diff = np.abs(got.series.effort - ref.series.effort).max()
+    print(f"{controller}: max |effort_CAN − effort_sim| = {diff:.3g} N·m over {len(ref.series.t)} cycles")
+    assert diff <= 1e-9
+    assert np.abs(got.series.q - ref.series.q).max() <= 1e-9
+    assert (tmp_path / "can.asc").stat().st_size > 0
+
+
+def test_without_dbc_quantisation_the_can_path_differs() -> None:
+    """The same comparison can fail: without the plant's quantisation only the CAN path rounds to the DBC."""
+    from mrm_hw_bridge.inprocess_bench import can_components
+    from mrm_tools.lockstep import run_scenario
+
+    sc = load_scenario("nominal", {"duration_s": 0.2, "settle_s": 0.05, "controller.name": "pd_comp"})
+    ref = run_scenario(sc)
+    rig = can_components(sc)
+    try:
+        got = run_scenario(sc, components=rig.components)
+    finally:
+        rig.close()
+    diff = np.abs(got.series.effort - ref.series.effort).max()
+    assert 0 < diff < 0.05
