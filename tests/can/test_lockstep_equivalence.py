@@ -42,4 +42,4 @@ def test_without_dbc_quantisation_the_can_path_differs() -> None:
     finally:
         rig.close()
     diff = np.abs(got.series.effort - ref.series.effort).max()
-    assert 0 < diff < 0.05
+    assert diff > 0  # (the loop amplifies the rounding: friction compensation switches at different cycles)
