@@ -22,6 +22,8 @@ app = typer.Typer(
 
 from mrm_tools.commands import bag as _bag  # noqa: E402
 from mrm_tools.commands import bench as _bench  # noqa: E402
+from mrm_tools.commands import replay as _replay  # noqa: E402
+from mrm_tools.commands import report as _report  # noqa: E402
 from mrm_tools.commands import results as _results  # noqa: E402
 from mrm_tools.commands import sim as _sim  # noqa: E402
 
@@ -29,6 +31,8 @@ _sim.register(app)
 _bench.register(app)
 _bag.register(app)
 _results.register(app)
+_replay.register(app)
+_report.register(app)
 
 
 def main() -> None:

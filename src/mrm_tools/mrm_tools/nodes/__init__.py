@@ -1,0 +1,1 @@
+"""rclpy nodes of mrm_tools (the only place rclpy is imported in this package)."""

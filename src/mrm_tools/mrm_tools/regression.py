@@ -1,0 +1,216 @@
+"""Regression of a recorded run: fresh cores, the bag's inputs, the same commands? (ROS-free)
+
+``regress_bag(path)`` rebuilds the intention estimator and the joint players from the
+bag's ``run_info`` (scenario with its parameters, seed, initial critic weights), feeds
+them the recorded ``joint_states`` and ``wrench`` of every cycle, open loop, exactly in
+the order of the cycle (contract: "The cycle")::
+
+    intent_k = estimator.update(js_k, wrench_k)
+    u_i(k)   = player_i.update(js_k[i], intent_{k-1}, {j: state_j(k-1)})
+
+and compares every ``γ_i·u_i(k)`` with the recorded ``joint_<i>/effort_command`` at
+t_k (and q̂(k) with the recorded ``intention``). A lockstep bag (``mrm sim``, or
+``mrm launch --lockstep``) must reproduce to round-off; a real-time graph bag need not
+(a late message there changes what a player saw).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from mrm_common import messages as msg
+from mrm_common import topics as T
+from mrm_common.bag import iter_raw
+from mrm_common.errors import BagError
+from mrm_common.scenario import Scenario, scenario_from_dict
+from mrm_common.signals import JointMeasurement, JointStateSample, WrenchSample
+
+DEFAULT_TOLERANCE = 1e-9
+"""Largest |Δ effort| [N·m] accepted as 'the same command'."""
+
+
+@dataclass
+class JointResult:
+    """Comparison of one joint's recorded and recomputed commands."""
+
+    joint: int
+    compared: int
+    max_abs_diff_nm: float
+    worst_stamp_ns: int | None
+    missing_in_bag: int = 0
+
+
+@dataclass
+class RegressionReport:
+    """What :func:`regress_bag` found.
+
+    Attributes:
+        bag: the bag path; controller: the run's controller name; cycles: joint_states cycles fed.
+        joints: per-joint command comparison; intention_max_abs_diff_rad: max |Δq̂| (NaN if
+            the bag has no intention); tolerance: the bound [N·m]; notes: caveats found.
+    """
+
+    bag: str
+    controller: str
+    mode: str | None
+    cycles: int
+    joints: list[JointResult]
+    intention_max_abs_diff_rad: float
+    tolerance: float
+    used_initial_weights: bool
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def max_abs_diff_nm(self) -> float:
+        return max((j.max_abs_diff_nm for j in self.joints), default=float("nan"))
+
+    @property
+    def passed(self) -> bool:
+        """Every joint compared at least once and within tolerance."""
+        return bool(self.joints) and all(j.compared > 0 and j.max_abs_diff_nm <= self.tolerance for j in self.joints)
+
+    def summary(self) -> str:
+        """One line per joint plus the verdict."""
+        lines = [f"regression of {self.bag} ({self.controller}, mode {self.mode}, {self.cycles} cycles, "
+                 f"tolerance {self.tolerance:g} N·m)"]
+        for j in self.joints:
+            lines.append(f"  joint {j.joint}: {j.compared} commands, max |Δ| = {j.max_abs_diff_nm:.3g} N·m"
+                         + (f" (worst at t = {j.worst_stamp_ns * 1e-9:.3f} s)" if j.worst_stamp_ns is not None else "")
+                         + (f", {j.missing_in_bag} cycles without a recorded command" if j.missing_in_bag else ""))
+        lines.append(f"  intention: max |Δq̂| = {self.intention_max_abs_diff_rad:.3g} rad")
+        lines += [f"  note: {n}" for n in self.notes]
+        lines.append("  PASS" if self.passed else "  FAIL")
+        return "\n".join(lines)
+
+
+@dataclass
+class RecordedRun:
+    """The inputs and outputs of a bag needed for regression, keyed by stamp t_k [ns]."""
+
+    run_info: dict
+    joint_states: list[JointStateSample]
+    wrench: dict[int, WrenchSample]
+    commands: dict[int, dict[int, float]]          # joint → stamp → effort [N·m]
+    intention: dict[int, np.ndarray]
+
+
+def read_recorded_run(path: Path | str) -> RecordedRun:
+    """Decode run_info, joint_states, wrench, intention and every effort_command of a bag."""
+    info: dict = {}
+    js: dict[int, JointStateSample] = {}
+    wrench: dict[int, WrenchSample] = {}
+    commands: dict[int, dict[int, float]] = {}
+    intention: dict[int, np.ndarray] = {}
+    for raw in iter_raw(path):
+        topic = raw.topic
+        if topic == T.JOINT_STATES.name:
+            s = msg.joint_state_from_cdr(raw.data)
+            js.setdefault(s.stamp_ns, s)
+        elif topic == T.WRENCH.name:
+            w = msg.wrench_from_cdr(raw.data)
+            wrench.setdefault(w.stamp_ns, w)
+        elif topic.endswith(T.UNSAFE_TO_REPLAY_SUFFIX) and topic.startswith(T.NAMESPACE + "/joint_"):
+            c = msg.effort_command_from_cdr(raw.data)
+            commands.setdefault(c.joint_index, {}).setdefault(c.stamp_ns, c.effort)
+        elif topic == T.INTENTION.name:
+            i = msg.intention_from_cdr(raw.data)
+            intention.setdefault(i.stamp_ns, i.position)
+        elif topic == T.RUN_INFO.name:
+            info = yaml.safe_load(msg.decode(msg.STRING, raw.data).data) or {}
+    if not js:
+        raise BagError(f"{path}: no {T.JOINT_STATES.name} messages; nothing to regress")
+    if not info.get("scenario"):
+        raise BagError(f"{path}: no {T.RUN_INFO.name} with a scenario; the run cannot be rebuilt")
+    return RecordedRun(info, [js[k] for k in sorted(js)], wrench, commands, intention)
+
+
+def make_cores(scenario: Scenario, initial_weights: dict | None):
+    """Fresh (estimator, players) of a scenario; ``initial_weights`` (run_info form) override the defaults."""
+    from mrm_control.estimator_factory import make_estimator
+    from mrm_control.factory import CONTROLLER_CLASSES, controller_params, joint_estimates, make_player
+    from mrm_sim.robot_spec import load_robot
+
+    robot = load_robot(scenario.robot_path)
+    ests = joint_estimates(scenario, robot)
+    ctrl = scenario["controller"]
+    players = []
+    for i, est in enumerate(ests, start=1):
+        w = (initial_weights or {}).get(f"joint_{i}")
+        if w is not None:
+            cls = CONTROLLER_CLASSES[ctrl["name"]]
+            players.append(cls(est, controller_params(ctrl["name"], ctrl["params"]), scenario.period_s,
+                               weights=[float(x) for x in w]))
+        else:
+            players.append(make_player(scenario, robot, i, est))
+    return make_estimator(scenario, robot), players
+
+
+def _latest_before(table: dict[int, WrenchSample], stamps: list[int], t: int) -> WrenchSample | None:
+    import bisect
+
+    k = bisect.bisect_right(stamps, t) - 1
+    return table[stamps[k]] if k >= 0 else None
+
+
+def regress_bag(path: Path | str, tolerance: float = DEFAULT_TOLERANCE) -> RegressionReport:
+    """Recompute a recorded run's commands open loop from its joint_states and wrench.
+
+    Raises:
+        BagError: the bag has no joint_states or no run_info scenario.
+    """
+    rec = read_recorded_run(path)
+    info = rec.run_info
+    scenario = scenario_from_dict(info["scenario"])
+    weights = info.get("initial_weights") or None
+    notes: list[str] = []
+    if not weights and scenario["controller"].get("weights_file"):
+        notes.append("run_info has no initial weights but the scenario names a weights_file: "
+                     "the fresh players may start from other weights")
+    estimator, players = make_cores(scenario, weights)
+    n = len(players)
+    w_stamps = sorted(rec.wrench)
+    diffs = {p.joint_index: (0, 0.0, None, 0) for p in players}   # compared, max, worst stamp, missing
+    intent_diff = float("nan")
+    prev_intent = None
+    prev_states: dict = {}
+    for js in rec.joint_states:
+        t = js.stamp_ns
+        wr = rec.wrench.get(t) or _latest_before(rec.wrench, w_stamps, t)
+        intent = estimator.update(js, wr)
+        recorded_q_hat = rec.intention.get(t)
+        if recorded_q_hat is not None:
+            d = float(np.max(np.abs(np.asarray(intent.position) - recorded_q_hat))) if n else 0.0
+            intent_diff = d if math.isnan(intent_diff) else max(intent_diff, d)
+        outs = []
+        for p in players:
+            i = p.joint_index - 1
+            meas = JointMeasurement(t, float(js.position[i]), float(js.velocity[i]), float(js.effort[i]))
+            nb = {j: prev_states[j] for j in p.neighbours if j in prev_states}
+            out = p.update(meas, prev_intent, nb)
+            outs.append(out)
+            compared, worst, worst_t, missing = diffs[p.joint_index]
+            recorded = rec.commands.get(p.joint_index, {}).get(t)
+            if recorded is None:
+                diffs[p.joint_index] = (compared, worst, worst_t, missing + 1)
+                continue
+            fresh = float(out.command.effort)
+            same_nan = math.isnan(fresh) and math.isnan(recorded)
+            d = 0.0 if same_nan else abs(fresh - recorded)
+            if math.isnan(d):
+                d = math.inf
+            if worst_t is None or d > worst:
+                worst, worst_t = d, t
+            diffs[p.joint_index] = (compared + 1, worst, worst_t, missing)
+        prev_intent = intent
+        prev_states = {o.player_state.joint_index: o.player_state for o in outs}
+    joints = [JointResult(j, c, w if c else float("nan"), wt, m) for j, (c, w, wt, m) in sorted(diffs.items())]
+    extra = sorted(set(rec.commands) - set(diffs))
+    if extra:
+        notes.append(f"the bag has commands of joints {extra} the scenario's robot does not have")
+    return RegressionReport(str(path), scenario["controller"]["name"], info.get("mode"), len(rec.joint_states),
+                            joints, intent_diff, tolerance, bool(weights), notes)
