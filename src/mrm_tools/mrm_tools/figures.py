@@ -30,19 +30,32 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def _run_columns(n: int, runs: list[RunSeries], title: str):
+    """n joint rows × one column per run, shared axes (runs side by side)."""
+    cols = len(runs)
+    fig, axes = plt.subplots(n, cols, figsize=(max(9.0, 5.5 * cols), 2.4 * n + 0.6), sharex=True, sharey="row",
+                             squeeze=False)
+    fig.suptitle(title)
+    for c, r in enumerate(runs):
+        axes[0, c].set_title(r.label, fontsize=9)
+        axes[-1, c].set_xlabel("t [s]")
+    return fig, axes
+
+
 def fig_intention(runs: list[RunSeries], path: Path) -> Path:
-    """Fig. 3: joint position q, estimated intention q̂ and true intention ξ⁻¹(z_Hd)."""
+    """Fig. 3: joint position q, estimated intention q̂ and true intention ξ⁻¹(z_Hd); one column per run."""
     n = runs[0].n
-    fig, axes = _joint_axes(n, "Motion intention and position tracking (joint space)")
-    for i, ax in enumerate(axes):
-        for r in runs:
-            ax.plot(r.t, r.q[:, i], lw=1.0, label=f"q ({r.label})")
-            ax.plot(r.t, r.q_hat[:, i], lw=0.8, ls="--", label=f"q̂ ({r.label})")
-        if runs[0].q_true is not None:
-            ax.plot(runs[0].t, runs[0].q_true[:, i], lw=0.8, ls=":", color="k", label="true intention")
-        ax.set_ylabel(f"joint {i + 1} [rad]")
-    axes[0].legend(fontsize=7, ncol=3, loc="upper right")
-    axes[-1].set_xlabel("t [s]")
+    fig, axes = _run_columns(n, runs, "Motion intention and position tracking (joint space)")
+    for c, r in enumerate(runs):
+        for i in range(n):
+            ax = axes[i, c]
+            ax.plot(r.t, r.q[:, i], lw=1.0, color="C0", label="q")
+            ax.plot(r.t, r.q_hat[:, i], lw=0.8, ls="--", color="C3", label="q̂ (estimated intention)")
+            if r.q_true is not None:
+                ax.plot(r.t, r.q_true[:, i], lw=0.8, ls=":", color="k", label="true intention ξ⁻¹(z_Hd)")
+            if c == 0:
+                ax.set_ylabel(f"joint {i + 1} [rad]")
+    axes[0, 0].legend(fontsize=7, loc="upper right")
     return _save(fig, path)
 
 
@@ -60,17 +73,25 @@ def fig_tracking_error(runs: list[RunSeries], path: Path) -> Path:
     return _save(fig, path)
 
 
+PAPER_TORQUE_BOUND_NM = 4.0
+"""The paper's Fig. 5 claim: joint torque restrained to no more than 4 N·m."""
+
+
 def fig_torque(runs: list[RunSeries], path: Path) -> Path:
-    """Fig. 5: joint-side torque command γ·u and measured τ_s [N·m]."""
+    """Fig. 5: joint-side torque command γ·u and measured τ_s [N·m]; one column per run."""
     n = runs[0].n
-    fig, axes = _joint_axes(n, "Joint torque: command γ·u (solid) and sensor τ_s (dotted)")
-    for i, ax in enumerate(axes):
-        for r in runs:
-            (line,) = ax.plot(r.t, r.effort[:, i], lw=0.8, label=f"γu ({r.label})")
-            ax.plot(r.t, r.tau_s[:, i], lw=0.6, ls=":", color=line.get_color())
-        ax.set_ylabel(f"joint {i + 1} [N·m]")
-    axes[0].legend(fontsize=7)
-    axes[-1].set_xlabel("t [s]")
+    fig, axes = _run_columns(n, runs, "Joint torque: command γ·u and torque sensor τ_s")
+    for c, r in enumerate(runs):
+        for i in range(n):
+            ax = axes[i, c]
+            ax.plot(r.t, r.effort[:, i], lw=0.6, color="C0", label="γ·u (command)")
+            ax.plot(r.t, r.tau_s[:, i], lw=0.6, color="C1", label="τ_s (sensor)")
+            for sign in (1, -1):
+                ax.axhline(sign * PAPER_TORQUE_BOUND_NM, color="k", lw=0.5, ls="--",
+                           label="paper: ±4 N·m" if sign > 0 else None)
+            if c == 0:
+                ax.set_ylabel(f"joint {i + 1} [N·m]")
+    axes[0, 0].legend(fontsize=7, loc="upper right")
     return _save(fig, path)
 
 
@@ -100,6 +121,9 @@ def fig_weights(runs: list[RunSeries], path: Path) -> Path | None:
             ax = axes[i, c]
             ax.plot(r.t, r.weights[i], lw=0.6)
             ax.set_title(f"{r.label}: joint {i + 1}", fontsize=8)
+            drift = float(np.max(np.abs(r.weights[i] - r.weights[i][:1]))) if len(r.weights[i]) else 0.0
+            ax.text(0.99, 0.02, f"max |Ŵ(t) − Ŵ(0)| = {drift:.3g}", transform=ax.transAxes, ha="right",
+                    va="bottom", fontsize=7)
         axes[-1, c].set_xlabel("t [s]")
     return _save(fig, path)
 
