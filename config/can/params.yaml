@@ -1,34 +1,37 @@
-# can_bridge and module_emulator parameters (ROS 2 --params-file form; mrm launch / mrm can-bench read the same).
-# Every parameter is documented in docs/can.md and validated at start-up.
-can_bridge:
+# can_bridge and module_emulator parameters (ROS 2 --params-file form; `mrm can-bench` passes the same).
+# Use together with config/params/mrm.yaml (the graph's common parameters: scenario, robot, controller,
+# seed, duration, lockstep, diagnostics_period_s). Every parameter is documented in docs/can.md
+# and validated at start-up (a bad value stops the node naming the parameter and its range).
+/**:
   ros__parameters:
     scenario: nominal
-    rate_hz: 0.0               # 0 = the scenario's control rate
     lockstep: false
+
+can_bridge:
+  ros__parameters:
     interface: mrm_loopback    # real bus: socketcan (channel can0), pcan, kvaser, slcan, ...
     channel: "127.0.0.1:47500"
     bitrate: 1000000
     interface_args: "index=0, size=2"
-    module_ids: [0]            # [0] = node ids 1..n in joint order
-    force_node_id: 16
+    module_ids: ""             # "" = node ids 1..n in joint order, else e.g. "1, 2, 3"
+    force_node_id: 16          # 0 = no force sensor
+    rate_hz: 0.0               # 0 = the scenario's control rate
     feedback_deadline: 0.5
     feedback_loss_cycles: 10
     stale_periods: 2
     lockstep_timeout_s: 10.0
     can_log: ""
-    diagnostics_period_s: 1.0
+    exit_when_done: true
 
 module_emulator:
   ros__parameters:
-    scenario: nominal
-    rate_hz: 0.0
-    lockstep: false
     interface: mrm_loopback
     channel: "127.0.0.1:47500"
     bitrate: 1000000
     interface_args: "index=1, size=2"
-    module_ids: [0]
+    module_ids: ""
     force_node_id: 16
+    rate_hz: 0.0
     command_timeout_s: 0.02
     stale_cycles: 2
     heartbeat_period_s: 0.1

@@ -37,7 +37,7 @@ def test_graph_estop_and_killed_bridge(tmp_path, ros_env) -> None:
     from std_msgs.msg import Bool
 
     from mrm_common import topics
-    from mrm_hw_bridge.nodes._ros import qos
+    from mrm_common.ros.qos import topic_qos
 
     port = 47000 + (os.getpid() % 500) * 4
     common = {"scenario": "nominal", "rate_hz": 250.0, "channel": f"127.0.0.1:{port}"}
@@ -52,8 +52,8 @@ def test_graph_estop_and_killed_bridge(tmp_path, ros_env) -> None:
     node = Node("can_test_player")
     try:
         cmd_pubs = [node.create_publisher(JointState, topics.EFFORT_COMMAND.for_joint(i).name, 10) for i in (1, 2)]
-        enable = node.create_publisher(Bool, topics.ENABLE.name, qos(topics.ENABLE.qos))
-        estop = node.create_publisher(Bool, topics.ESTOP.name, qos(topics.ESTOP.qos))
+        enable = node.create_publisher(Bool, topics.ENABLE.name, topic_qos(topics.ENABLE))
+        estop = node.create_publisher(Bool, topics.ESTOP.name, topic_qos(topics.ESTOP))
         got = []
 
         def on_js(m):
@@ -70,11 +70,11 @@ def test_graph_estop_and_killed_bridge(tmp_path, ros_env) -> None:
             while time.monotonic() < end:
                 rclpy.spin_once(node, timeout_sec=0.01)
 
+        enable.publish(Bool(data=True))  # latched: the bridge starts the run when it sees it
         deadline = time.monotonic() + 30
         while len(got) < 20 and time.monotonic() < deadline:
             spin(0.2)
         assert len(got) >= 20, (tmp_path / "bridge.log").read_text()[-2000:]
-        enable.publish(Bool(data=True))
         spin(1.5)
         n_before = len(got)
         estop.publish(Bool(data=True))
@@ -111,7 +111,7 @@ def test_killed_bridge_leaves_no_torque(tmp_path, ros_env) -> None:
     from std_msgs.msg import Bool
 
     from mrm_common import topics
-    from mrm_hw_bridge.nodes._ros import qos
+    from mrm_common.ros.qos import topic_qos
 
     port = 47000 + (os.getpid() % 500) * 4 + 2
     common = {"scenario": "nominal", "rate_hz": 250.0, "channel": f"127.0.0.1:{port}"}
@@ -124,7 +124,7 @@ def test_killed_bridge_leaves_no_torque(tmp_path, ros_env) -> None:
     node = Node("can_test_player2")
     try:
         cmd_pubs = [node.create_publisher(JointState, topics.EFFORT_COMMAND.for_joint(i).name, 10) for i in (1, 2)]
-        enable = node.create_publisher(Bool, topics.ENABLE.name, qos(topics.ENABLE.qos))
+        enable = node.create_publisher(Bool, topics.ENABLE.name, topic_qos(topics.ENABLE))
         got = []
 
         def on_js(m):
@@ -135,10 +135,10 @@ def test_killed_bridge_leaves_no_torque(tmp_path, ros_env) -> None:
                 cmd_pubs[i].publish(c)
 
         node.create_subscription(JointState, topics.JOINT_STATES.name, on_js, 10)
+        enable.publish(Bool(data=True))
         deadline = time.monotonic() + 30
         while len(got) < 20 and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
-        enable.publish(Bool(data=True))
         end = time.monotonic() + 1.5
         while time.monotonic() < end:
             rclpy.spin_once(node, timeout_sec=0.01)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from mrm_common.errors import ParameterError
+from mrm_common.errors import MrmError, ParameterError
 import numpy as np
 
 from mrm_common.safety import JointLimits, SafetyConfig, SafetySupervisor, limits_from_robot
@@ -23,8 +23,23 @@ def scenario_of(values: dict[str, Any]) -> Scenario:
     return load_scenario(values["scenario"])
 
 
+def with_rate(values: dict[str, Any], scenario: Scenario) -> Scenario:
+    """The scenario with ``rate_hz`` (if set) as its control rate, so plant and SYNC agree."""
+    from mrm_common.scenario import scenario_from_dict
+
+    rate = values.get("rate_hz") or 0.0
+    if not rate or rate == scenario.rate_hz:
+        return scenario
+    data = dict(scenario.data)
+    data["control"] = {**data["control"], "rate_hz": float(rate)}
+    try:
+        return scenario_from_dict(data, scenario.path)
+    except MrmError as exc:
+        raise ParameterError("rate_hz", str(exc)) from None
+
+
 def period_ns(values: dict[str, Any], scenario: Scenario) -> int:
-    rate = values["rate_hz"] or scenario.rate_hz
+    rate = values.get("rate_hz") or scenario.rate_hz
     if rate < 50.0:
         raise ParameterError("rate_hz", f"must be in [50, 10000] Hz, got {rate}")
     return int(round(1e9 / rate))
@@ -42,11 +57,12 @@ def supervisor_for(scenario: Scenario, robot: Any, period: int, stale_periods: i
     return SafetySupervisor(limits, cfg)
 
 
-def make_bridge(values: dict[str, Any], clock=None) -> tuple[Scenario, Any, CanBridgeCore]:
-    """(scenario, robot spec, CanBridgeCore) for the can_bridge parameters."""
+def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
+                clock=None) -> tuple[Scenario, Any, CanBridgeCore]:
+    """(scenario, robot spec, CanBridgeCore) for the can_bridge parameters (scenario default: ``values``')."""
     from mrm_sim.robot_spec import load_robot
 
-    sc = scenario_of(values)
+    sc = with_rate(values, scenario or scenario_of(values))
     robot = load_robot(sc.robot_path)
     T = period_ns(values, sc)
     ids = module_ids(values, len(robot.modules))
@@ -55,12 +71,12 @@ def make_bridge(values: dict[str, Any], clock=None) -> tuple[Scenario, Any, CanB
     return sc, robot, CanBridgeCore(cfg, supervisor_for(sc, robot, T, values["stale_periods"]), clock=clock)
 
 
-def make_emulator(values: dict[str, Any]) -> tuple[Scenario, ModuleEmulator]:
+def make_emulator(values: dict[str, Any], scenario: Scenario | None = None) -> tuple[Scenario, ModuleEmulator]:
     """(scenario, ModuleEmulator on mrm_sim.plant.make_plant(scenario)) for the module_emulator parameters."""
     from mrm_sim.plant import make_plant
     from mrm_sim.robot_spec import load_robot
 
-    sc = scenario_of(values)
+    sc = with_rate(values, scenario or scenario_of(values))
     robot = load_robot(sc.robot_path)
     T = period_ns(values, sc)
     ids = module_ids(values, len(robot.modules))

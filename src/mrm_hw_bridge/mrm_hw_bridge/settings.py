@@ -1,106 +1,102 @@
-"""Parameters of ``can_bridge`` and ``module_emulator`` (ROS-free): declaration table, validation, builders.
+"""Parameters of ``can_bridge`` and ``module_emulator`` (ROS-free): field tables, validation, helpers.
 
-The nodes declare every entry of :data:`BRIDGE_PARAMS` / :data:`EMULATOR_PARAMS`
-with its description and range; :func:`validate` raises
-:class:`~mrm_common.errors.ParameterError` naming the parameter and the allowed
-range, so a bad value stops the node at start-up.
+The nodes declare the graph's common parameters (``scenario``, ``robot``, ``controller``,
+``seed``, ``duration``, ``lockstep``, ``diagnostics_period_s``: ``mrm_common.ros.run_params``)
+plus the fields here, each with its description and range; a bad value is a
+:class:`~mrm_common.errors.ParameterError` naming the parameter and the allowed range, so
+the node stops at start-up. :func:`validate` does the same without ROS (tests, benches).
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from typing import Any
 
 import yaml
 
 from mrm_common.errors import ParameterError
+from mrm_common.schema import Field
+from mrm_common.schema import validate as _validate
+
+BUS_FIELDS: dict[str, Field] = {
+    "interface": Field("str", default="mrm_loopback", doc="python-can interface: socketcan, pcan, kvaser, slcan, "
+                       "udp_multicast, remote, virtual, mrm_loopback, mrm_emulator, ..."),
+    "channel": Field("str", default="127.0.0.1:47500", doc="python-can channel (can0, PCAN_USBBUS1, 127.0.0.1:47500)"),
+    "bitrate": Field("int", default=1_000_000, low=10_000, high=1_000_000, doc="nominal bitrate [bit/s], classic CAN"),
+    "interface_args": Field("str", default="", doc="extra python-can keyword arguments: 'key=value, key=value' "
+                            "(e.g. 'index=1, size=2') or a YAML mapping string"),
+    "module_ids": Field("str", default="", doc="CAN node ids of the modules in joint order, e.g. '1, 2, 3' "
+                        "('' = 1..n)"),
+    "force_node_id": Field("int", default=16, low=0, high=127, doc="CAN node id of the handle force sensor (0 = none)"),
+    "rate_hz": Field("float", default=0.0, low=0.0, high=10_000.0, doc="control rate [Hz] (0 = the scenario's)"),
+}
+
+BRIDGE_FIELDS: dict[str, Field] = {
+    **BUS_FIELDS,
+    "lockstep_timeout_s": Field("float", default=10.0, low=0.01, high=3600.0,
+                                doc="lockstep: longest wait for a cycle's commands before the run stops [s]"),
+    "feedback_deadline": Field("float", default=0.5, low=0.05, high=0.95,
+                               doc="real time: wait for a cycle's feedback at most this fraction of T"),
+    "feedback_loss_cycles": Field("int", default=10, low=1, high=10_000,
+                                  doc="cycles without a module's feedback before it counts as lost"),
+    "stale_periods": Field("int", default=2, low=1, high=100, doc="a command older than this many periods is stale"),
+    "can_log": Field("str", default="", doc="write the bus as a python-can log (.asc, .blf, .log); '' = off"),
+    "exit_when_done": Field("bool", default=True, doc="stop the node after the scenario's duration"),
+}
+
+EMULATOR_FIELDS: dict[str, Field] = {
+    **BUS_FIELDS,
+    "command_timeout_s": Field("float", default=0.02, low=0.001, high=60.0,
+                               doc="module-side command timeout [s]: no valid command → torque off"),
+    "stale_cycles": Field("int", default=2, low=1, high=100, doc="commands for a cycle this many SYNCs old are ignored"),
+    "heartbeat_period_s": Field("float", default=0.1, low=0.01, high=10.0, doc="heartbeat period [s]"),
+    "fault_drop_rate": Field("float", default=0.0, low=0.0, high=1.0, doc="fraction of frames lost, each direction"),
+    "fault_delay_s": Field("float", default=0.0, low=0.0, high=10.0, doc="extra latency of every module frame [s]"),
+    "fault_corrupt_rate": Field("float", default=0.0, low=0.0, high=1.0, doc="fraction of feedback/force frames corrupted"),
+    "fault_unknown_rate": Field("float", default=0.0, low=0.0, high=1.0,
+                                doc="probability per cycle of a frame with an unknown id"),
+    "fault_reset_node": Field("int", default=0, low=0, high=127, doc="node id that reboots at fault_reset_cycle (0 = none)"),
+    "fault_reset_cycle": Field("int", default=0, low=0, high=2**31 - 1, doc="SYNC cycle of the injected module reset"),
+    "fault_bus_off_cycle": Field("int", default=-1, low=-1, high=2**31 - 1,
+                                 doc="SYNC cycle at which the bus goes off (-1 = never)"),
+    "fault_bus_off_s": Field("float", default=0.05, low=0.0, high=10.0, doc="bus-off duration [s]"),
+    "fault_seed": Field("int", default=0, low=0, high=2**31 - 1, doc="seed of the fault generator"),
+}
+
+RUN_FIELDS: dict[str, Field] = {
+    "scenario": Field("str", default="nominal", doc="scenario YAML path, or a name under config/scenarios/"),
+    "lockstep": Field("bool", default=False, doc="lockstep SYNC"),
+}
+"""The common graph parameters this package reads (declared by ``mrm_common.ros.run_params`` in the nodes)."""
 
 
-@dataclass(frozen=True)
-class Param:
-    """One node parameter: default (its type is the parameter type), range, description with unit."""
-
-    name: str
-    default: Any
-    description: str
-    low: float | None = None
-    high: float | None = None
+def _err(key: str, msg: str) -> ParameterError:
+    return ParameterError(key, msg)
 
 
-_BUS = [
-    Param("interface", "mrm_loopback", "python-can interface: socketcan, pcan, kvaser, slcan, udp_multicast, "
-          "remote, virtual, mrm_loopback, mrm_emulator, ..."),
-    Param("channel", "127.0.0.1:47500", "python-can channel (e.g. can0, PCAN_USBBUS1, 127.0.0.1:47500)"),
-    Param("bitrate", 1_000_000, "nominal bitrate [bit/s] (classic CAN)", 10_000, 1_000_000),
-    Param("interface_args", "", "extra python-can keyword arguments, 'key=value, key=value' "
-          "(e.g. 'index=1, size=2') or a YAML mapping string"),
-    Param("module_ids", [0], "CAN node ids of the modules in joint order; [0] = 1..n", 0, 127),
-    Param("force_node_id", 16, "CAN node id of the handle force sensor (0 = none)", 0, 127),
-    Param("scenario", "", "scenario YAML (path or name under config/scenarios): robot, rate, limits, physics"),
-    Param("rate_hz", 0.0, "control rate [Hz]; 0 = the scenario's", 0.0, 10_000.0),
-    Param("lockstep", False, "lockstep SYNC: one cycle only when every command of the previous one arrived"),
-]
-
-BRIDGE_PARAMS = _BUS + [
-    Param("lockstep_timeout_s", 10.0, "lockstep: longest wait for the cycle's commands before the run stops [s]",
-          0.01, 3600.0),
-    Param("feedback_deadline", 0.5, "real time: wait for the cycle's feedback at most this fraction of T", 0.05, 0.95),
-    Param("feedback_loss_cycles", 10, "cycles without a module's feedback before it counts as lost", 1, 10_000),
-    Param("stale_periods", 2, "a command older than this many periods is stale (safe torque)", 1, 100),
-    Param("can_log", "", "also write the bus as a python-can log (.asc, .blf, .log); empty = off"),
-    Param("diagnostics_period_s", 1.0, "/diagnostics period [s]", 0.05, 60.0),
-]
-
-EMULATOR_PARAMS = _BUS + [
-    Param("command_timeout_s", 0.02, "module-side command timeout [s]: no valid command → torque off", 0.001, 60.0),
-    Param("stale_cycles", 2, "commands for a cycle this many SYNCs old are ignored", 1, 100),
-    Param("heartbeat_period_s", 0.1, "heartbeat period [s]", 0.01, 10.0),
-    Param("fault_drop_rate", 0.0, "fraction of frames lost each direction", 0.0, 1.0),
-    Param("fault_delay_s", 0.0, "extra latency of every module frame [s]", 0.0, 10.0),
-    Param("fault_corrupt_rate", 0.0, "fraction of feedback/force frames corrupted", 0.0, 1.0),
-    Param("fault_unknown_rate", 0.0, "probability per cycle of a frame with an unknown id", 0.0, 1.0),
-    Param("fault_reset_node", 0, "node id that reboots at fault_reset_cycle (0 = none)", 0, 127),
-    Param("fault_reset_cycle", 0, "SYNC cycle of the injected module reset", 0, 2**31 - 1),
-    Param("fault_bus_off_cycle", -1, "SYNC cycle at which the bus goes off (-1 = never)", -1, 2**31 - 1),
-    Param("fault_bus_off_s", 0.05, "bus-off duration [s]", 0.0, 10.0),
-    Param("fault_seed", 0, "seed of the fault generator", 0, 2**31 - 1),
-]
+def validate(values: dict[str, Any], fields: dict[str, Field]) -> dict[str, Any]:
+    """ROS-free: defaults filled in, each value checked (unknown names are errors), derived values parsed."""
+    return finish(_validate(values, {**RUN_FIELDS, **fields}, err=_err))
 
 
-def _check(p: Param, value: Any) -> Any:
-    kind = type(p.default)
-    if kind is bool:
-        if not isinstance(value, bool):
-            raise ParameterError(p.name, f"must be true or false, got {value!r}")
-        return value
-    if kind is list:
-        if not isinstance(value, (list, tuple)) or not all(isinstance(v, int) and not isinstance(v, bool)
-                                                           for v in value):
-            raise ParameterError(p.name, f"must be a list of integers, got {value!r}")
-        for v in value:
-            if not p.low <= v <= p.high:
-                raise ParameterError(p.name, f"elements must be in [{p.low}, {p.high}], got {v}")
-        return [int(v) for v in value]
-    if kind is str:
-        if not isinstance(value, str):
-            raise ParameterError(p.name, f"must be a string, got {value!r}")
-        return value
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or (kind is int and not float(value).is_integer()):
-        raise ParameterError(p.name, f"must be {'an integer' if kind is int else 'a number'}, got {value!r}")
-    if not math.isfinite(value) or (p.low is not None and value < p.low) or (p.high is not None and value > p.high):
-        raise ParameterError(p.name, f"must be in [{p.low}, {p.high}], got {value!r}")
-    return kind(value)
+def finish(values: dict[str, Any]) -> dict[str, Any]:
+    """Parse ``interface_args`` into a mapping and ``module_ids`` into a list (raises ParameterError)."""
+    out = dict(values)
+    out["interface_args"] = parse_interface_args(out.get("interface_args", ""))
+    out["module_ids"] = parse_ids(out.get("module_ids", ""))
+    return out
 
 
-def validate(values: dict[str, Any], specs: list[Param]) -> dict[str, Any]:
-    """Defaults filled in, each value checked; unknown names are errors."""
-    known = {p.name: p for p in specs}
-    bad = sorted(set(values) - set(known))
-    if bad:
-        raise ParameterError(bad[0], f"unknown parameter (known: {', '.join(sorted(known))})")
-    out = {p.name: _check(p, values.get(p.name, p.default)) for p in specs}
-    out["interface_args"] = parse_interface_args(out["interface_args"])
+def parse_ids(text: str) -> list[int]:
+    """``"1, 2, 5"`` → [1, 2, 5]; ``""`` → [] (meaning 1..n)."""
+    out = []
+    for item in filter(None, (t.strip() for t in str(text).strip("[]").split(","))):
+        try:
+            v = int(item)
+        except ValueError:
+            raise ParameterError("module_ids", f"expected integers like '1, 2, 3', got {item!r}") from None
+        if not 1 <= v <= 127:
+            raise ParameterError("module_ids", f"node ids must be in [1, 127], got {v}")
+        out.append(v)
     return out
 
 
@@ -125,9 +121,9 @@ def parse_interface_args(text: str) -> dict[str, Any]:
 
 
 def module_ids(values: dict[str, Any], n: int) -> list[int]:
-    """The node ids of an ``n``-module robot ([0] = 1..n)."""
+    """The node ids of an ``n``-module robot (empty = 1..n)."""
     ids = values["module_ids"]
-    if ids in ([0], []):
+    if not ids:
         return list(range(1, n + 1))
     if len(ids) != n:
         raise ParameterError("module_ids", f"the robot has {n} modules, got {len(ids)} node ids {ids}")

@@ -216,6 +216,11 @@ class CanBridgeCore:
             self._commanded.add(cmd.joint_index)
         return reason
 
+    @property
+    def commanded(self) -> set[int]:
+        """Joints (1-based) whose command stamped t_k arrived."""
+        return set(self._commanded)
+
     def commands_complete(self) -> bool:
         """Every joint's command stamped t_k arrived (lockstep)."""
         return len(self._commanded) == self.n

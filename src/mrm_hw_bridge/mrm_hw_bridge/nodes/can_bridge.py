@@ -1,14 +1,14 @@
 """``can_bridge``: python-can to the joint modules (contract: joint_states, wrench, robot_description,
-effort_command, enable, estop, /diagnostics).
+effort_command, enable, estop, /diagnostics; /clock in lockstep).
 
-Real time: a timer at the control rate sends SYNC(k), waits up to
-``feedback_deadline``·T for the modules' feedback, publishes ``joint_states`` and
-``wrench`` stamped t_k; the command frames go out as soon as every player's t_k
-command is in, at the latest at the next tick (the supervisor then applies the
-newest command, or the safe torque for a stale one). Lockstep: cycle 0 starts once
-``enable`` arrived and the players subscribed; the next SYNC is sent only once every command of the cycle arrived; waiting longer than
-``lockstep_timeout_s`` stops the node with an error. estop sends torque-off
-frames at once. Only data movement here: the logic is in CanBridgeCore.
+The run starts at the first ``enable = true`` (cycle 0), as sim_bridge's. Real time: a timer
+at the control rate sends SYNC(k), waits up to ``feedback_deadline``·T for the feedback and
+publishes ``joint_states``/``wrench`` stamped t_k; the command frames go out as soon as every
+player's t_k command is in, at the latest at the next tick (the supervisor then applies the
+newest command, or the safe torque for a stale one). Lockstep: SYNC(k+1) only once every command
+of cycle k arrived; waiting longer than ``lockstep_timeout_s`` stops the run (exit code 3, torque
+off). ``estop`` sends torque-off frames at once. The node stops after the scenario's duration
+(``exit_when_done``). Only data movement here: the logic is in CanBridgeCore.
 """
 
 from __future__ import annotations
@@ -17,61 +17,63 @@ import sys
 import time
 
 import can
-import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 
-from mrm_common import topics
-from mrm_common.errors import MrmError, SafetyError
-from mrm_common.signals import EffortCommand
+from mrm_common import topics as T
+from mrm_common.errors import SafetyError
+from mrm_common.messages import joint_names
+from mrm_common.ros import convert
+from mrm_common.ros.diagnostics import Diagnostics, DropCounter, RateMeter
+from mrm_common.ros.node import MrmNode, run_node
+from mrm_common.ros.qos import topic_qos
+from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_hw_bridge.build import make_bridge
-from mrm_hw_bridge.nodes._ros import declare_and_validate, diagnostics, from_time, qos, to_time
-from mrm_hw_bridge.settings import BRIDGE_PARAMS
+from mrm_hw_bridge.settings import BRIDGE_FIELDS, finish
 from mrm_hw_bridge.transport import open_bus
 
 
-class CanBridgeNode(Node):
+class CanBridgeNode(MrmNode):
     """The can_bridge node (see module docstring)."""
 
     def __init__(self) -> None:
         super().__init__("can_bridge")
-        self.p = declare_and_validate(self, BRIDGE_PARAMS)
-        self.scenario, self.robot, self.core = make_bridge(self.p, clock=time.monotonic)
-        self.n = self.core.n
-        self.T_ns = self.core.config.period_ns
-        self.lockstep = self.p["lockstep"]
+        self.p = finish(declare_common(self, BRIDGE_FIELDS))
+        self.scenario, self.robot, self.core = make_bridge(self.p, load_node_scenario(self.p), clock=time.monotonic)
+        self.n, self.T_ns = self.core.n, self.core.config.period_ns
+        self.n_cycles = int(round(self.scenario["duration_s"] * 1e9 / self.T_ns))
+        self.names = joint_names(self.n)
+        self.lockstep = bool(self.p["lockstep"])
         self.bus = open_bus(self.p["interface"], self.p["channel"], self.p["bitrate"], **self.p["interface_args"])
         self.log = can.Logger(self.p["can_log"]) if self.p["can_log"] else None
-        self.core.origin_ns = 0 if self.lockstep else self.get_clock().now().nanoseconds
-        self.core.supervisor.set_origin(self.core.origin_ns)
+        self.started = False
+        self.done = False
         self.sent_this_cycle = True
-        self.failed: str | None = None
-        self.pub_js = self.create_publisher(JointState, topics.JOINT_STATES.name, qos(topics.JOINT_STATES.qos))
-        self.pub_wr = self.create_publisher(WrenchStamped, topics.WRENCH.name, qos(topics.WRENCH.qos))
-        self.pub_rd = self.create_publisher(String, topics.ROBOT_DESCRIPTION.name, qos(topics.ROBOT_DESCRIPTION.qos))
-        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name, qos(topics.DIAGNOSTICS.qos))
-        self.pub_clock = self.create_publisher(Clock, topics.CLOCK.name, 10) if self.lockstep else None
-        self.dropped: dict[str, int] = {}
+        self.wait_since = time.monotonic()
+        self.drops = DropCounter()
+        self.rate = RateMeter()
+        self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.name, topic_qos(T.JOINT_STATES))
+        self.pub_wr = self.create_publisher(WrenchStamped, T.WRENCH.name, topic_qos(T.WRENCH))
+        self.pub_rd = self.create_publisher(String, T.ROBOT_DESCRIPTION.name, topic_qos(T.ROBOT_DESCRIPTION))
+        self.pub_clock = self.create_publisher(Clock, T.CLOCK.name, topic_qos(T.CLOCK)) if self.lockstep else None
+        self.pub_rd.publish(String(data=self.robot.to_urdf()))
         for i in range(1, self.n + 1):
-            t = topics.EFFORT_COMMAND.for_joint(i)
-            self.create_subscription(JointState, t.name, lambda m, i=i: self._on_command(i, m), qos(t.qos))
-        self.create_subscription(Bool, topics.ENABLE.name, self._on_enable, qos(topics.ENABLE.qos))
-        self.create_subscription(Bool, topics.ESTOP.name, self._on_estop, qos(topics.ESTOP.qos))
-        self._publish_description()
-        self.create_timer(self.p["diagnostics_period_s"], self._diagnostics)
+            t = T.EFFORT_COMMAND.for_joint(i)
+            self.create_subscription(JointState, t.name, self.guard(lambda m, i=i: self.on_command(i, m)), topic_qos(t))
+        self.create_subscription(Bool, T.ENABLE.name, self.guard(self.on_enable), topic_qos(T.ENABLE))
+        self.create_subscription(Bool, T.ESTOP.name, self.guard(self.on_estop), topic_qos(T.ESTOP))
+        self.diag = Diagnostics(self, self.collect, self.p["diagnostics_period_s"])
         if self.lockstep:
-            self.waiting_since = time.monotonic()
-            self.create_timer(0.05, self._lockstep_watchdog)
-            self.create_timer(0.2, self._lockstep_start)
+            self.create_timer(0.05, self.guard(self.check_timeout))
         else:
-            self.create_timer(self.T_ns * 1e-9, self._tick)
-        self.get_logger().info(f"can_bridge: {self.n} modules {self.core.config.module_ids}, force sensor "
-                               f"{self.core.config.force_id}, {1e9 / self.T_ns:.0f} Hz, "
-                               f"{'lockstep' if self.lockstep else 'real time'}, bus {self.bus.channel_info}")
+            self.create_timer(self.T_ns * 1e-9, self.guard(self.on_timer))
+        self.create_timer(0.1, self.guard(lambda: self._drain(None)))  # heartbeats, errors while idle
+        self.get_logger().info(f"{self.scenario.name}: {self.n} modules {self.core.config.module_ids}, force sensor "
+                               f"{self.core.config.force_id}, {1e9 / self.T_ns:g} Hz, "
+                               f"{'lockstep' if self.lockstep else 'real time'}, bus {self.bus.channel_info}; "
+                               "waiting for enable")
 
     # ------------------------------------------------------------------ bus
     def _send(self, msg: can.Message) -> None:
@@ -89,119 +91,129 @@ class CanBridgeNode(Node):
     def _drain(self, until: float | None) -> None:
         """Feed received frames to the core until the sample is complete or ``until`` (monotonic) passes."""
         while True:
-            timeout = 0.0 if until is None else max(0.0, until - time.monotonic())
-            if until is not None and self.core.sample_complete():
-                timeout = 0.0
-            msg = self.bus.recv(timeout)
+            wait = 0.0 if until is None or self.core.sample_complete() else max(0.0, until - time.monotonic())
+            msg = self.bus.recv(wait)
             if msg is None:
                 if until is None or self.core.sample_complete() or time.monotonic() >= until:
                     break
                 continue
             if self.log is not None:
                 self.log(msg)
-            self.core.on_frame(msg, time.monotonic())
+            self.core.on_frame(msg)
         if getattr(self.bus, "state", can.BusState.ACTIVE) == can.BusState.ERROR:
             self.core.set_bus_off(True)
 
-    def _start_cycle(self, wait_s: float) -> None:
+    # ------------------------------------------------------------------ the cycle
+    def start_cycle(self, wait_s: float) -> None:
         self._drain(None)
         self._send(self.core.begin_cycle())
         self.sent_this_cycle = False
         self._drain(time.monotonic() + wait_s)
         js, wr = self.core.sample()
-        stamp = to_time(js.stamp_ns)
         if self.pub_clock is not None:
-            self.pub_clock.publish(Clock(clock=stamp))
-        msg = JointState()
-        msg.header.stamp = stamp
-        msg.name = [topics.joint_name(i) for i in range(1, self.n + 1)]
-        msg.position, msg.velocity, msg.effort = (js.position.tolist(), js.velocity.tolist(), js.effort.tolist())
-        self.pub_js.publish(msg)
-        w = WrenchStamped()
-        w.header.stamp, w.header.frame_id = stamp, "base_link"
-        w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = (float(v) for v in wr.force)
-        self.pub_wr.publish(w)
+            self.pub_clock.publish(convert.clock_msg(js.stamp_ns))
+        self.pub_js.publish(convert.joint_state_msg(js, self.names))
+        self.pub_wr.publish(convert.wrench_msg(wr))
+        self.rate.tick()
+        self.wait_since = time.monotonic()
 
-    def _send_commands(self) -> None:
+    def send_commands(self) -> None:
         if self.sent_this_cycle or self.core.cycle < 0:
             return
         for f in self.core.command_frames():
             self._send(f)
         self.sent_this_cycle = True
 
-    # ------------------------------------------------------------------ real time
-    def _tick(self) -> None:
-        self._send_commands()  # deadline: whatever arrived (newest or stale → safe torque)
-        self._start_cycle(self.p["feedback_deadline"] * self.T_ns * 1e-9)
+    def finished(self) -> bool:
+        if self.core.cycle + 1 >= self.n_cycles:
+            if not self.done:
+                self.done = True
+                self.send_commands()
+                self.get_logger().info(f"run complete: {self.n_cycles} cycles")
+                if self.p["exit_when_done"]:
+                    self.request_stop(0)
+            return True
+        return False
 
-    # ------------------------------------------------------------------ lockstep
-    def _lockstep_start(self) -> None:
-        if self.core.cycle < 0 and self.core.supervisor.state == "enabled" and \
-                self.count_subscribers(topics.JOINT_STATES.name) >= self.n:
-            self._lockstep_next()
+    def start_run(self) -> None:
+        self.started = True
+        self.core.origin_ns = 0 if self.lockstep else self.get_clock().now().nanoseconds
+        self.core.supervisor.set_origin(self.core.origin_ns)
+        self.start_cycle(self.p["lockstep_timeout_s"] if self.lockstep else self.p["feedback_deadline"] * self.T_ns * 1e-9)
 
-    def _lockstep_next(self) -> None:
-        self._start_cycle(self.p["lockstep_timeout_s"])
+    def on_timer(self) -> None:
+        if not self.started or self.done:
+            return
+        self.send_commands()  # deadline: whatever arrived (newest or stale → safe torque)
+        if not self.finished():
+            self.start_cycle(self.p["feedback_deadline"] * self.T_ns * 1e-9)
+
+    def step_lockstep(self) -> None:
+        self.send_commands()
+        if self.finished():
+            return
+        self.start_cycle(self.p["lockstep_timeout_s"])
         if not self.core.sample_complete():
-            self._fail(f"lockstep: feedback of cycle {self.core.cycle} incomplete after {self.p['lockstep_timeout_s']} s")
-        self.waiting_since = time.monotonic()
+            self.stop_with_error(f"lockstep: feedback of cycle {self.core.cycle} incomplete after "
+                                 f"{self.p['lockstep_timeout_s']} s ({self.core.diagnostics(time.monotonic()).message})")
 
-    def _lockstep_watchdog(self) -> None:
-        if self.core.cycle >= 0 and not self.sent_this_cycle and \
-                time.monotonic() - self.waiting_since > self.p["lockstep_timeout_s"]:
-            missing = sorted(set(range(1, self.n + 1)) - self.core._commanded)
-            self._fail(f"lockstep: no command for cycle {self.core.cycle} from joints {missing} "
-                       f"within {self.p['lockstep_timeout_s']} s")
+    def check_timeout(self) -> None:
+        if self.started and not self.done and not self.sent_this_cycle and \
+                time.monotonic() - self.wait_since > self.p["lockstep_timeout_s"]:
+            missing = sorted(set(range(1, self.n + 1)) - self.core.commanded)
+            self.stop_with_error(f"lockstep timeout: no command for cycle {self.core.cycle} from "
+                                 f"{', '.join(f'joint_{j}' for j in missing)} after {self.p['lockstep_timeout_s']} s")
 
-    def _fail(self, why: str) -> None:
-        self.failed = why
-        self.get_logger().error(why + " — stopping (torque off)")
+    def stop_with_error(self, why: str) -> None:
         self.core.set_estop(True)
         for f in self.core.off_frames():
             self._send(f)
-        raise SystemExit(3)
+        self.request_stop(3, why + "; torque off, stopping the run")
 
     # ------------------------------------------------------------------ inputs
-    def _on_command(self, i: int, msg: JointState) -> None:
-        reason = None
-        if len(msg.effort) != 1:
-            reason = "length"
-        elif msg.name and list(msg.name) != [topics.joint_name(i)]:
-            reason = "joint_name"
-        if reason:
-            self.dropped[reason] = self.dropped.get(reason, 0) + 1
+    def on_command(self, i: int, msg: JointState) -> None:
+        topic = T.EFFORT_COMMAND.name.format(i=i)
+        cmd, reason = convert.effort_command_in(msg, i)
+        if cmd is None:
+            self.drops.drop(topic, reason)
             return
-        self.core.offer_command(EffortCommand(from_time(msg.header.stamp), i, float(msg.effort[0])))
+        if not self.started:
+            self.drops.drop(topic, "not_started")
+            return
+        reason = self.core.offer_command(cmd)
+        if reason is not None:
+            self.drops.drop(topic, "stale" if reason in ("off_grid", "future", "stale", "old") else reason)
+            return
         if self.core.commands_complete():
-            self._send_commands()
             if self.lockstep:
-                self._lockstep_next()
+                self.step_lockstep()
+            else:
+                self.send_commands()
 
-    def _on_enable(self, msg: Bool) -> None:
+    def on_enable(self, msg: Bool) -> None:
         try:
             self.core.set_enable(bool(msg.data))
-            self.get_logger().info(f"enable = {bool(msg.data)}")
         except SafetyError as exc:
-            self.get_logger().warning(str(exc))
+            self.get_logger().error(str(exc))
+            return
+        self.get_logger().info(f"enable = {bool(msg.data)} → {self.core.supervisor.state}")
+        if msg.data and not self.started:
+            self.start_run()
 
-    def _on_estop(self, msg: Bool) -> None:
+    def on_estop(self, msg: Bool) -> None:
         self.core.set_estop(bool(msg.data))
         if msg.data:
             for f in self.core.off_frames():
                 self._send(f)
-            self.get_logger().warning("estop: torque off frames sent")
+        (self.get_logger().error if msg.data else self.get_logger().warn)(
+            f"estop = {bool(msg.data)} → {self.core.supervisor.state}")
 
-    # ------------------------------------------------------------------ outputs
-    def _publish_description(self) -> None:
-        from mrm_sim.urdf import spec_to_urdf
-
-        self.pub_rd.publish(String(data=spec_to_urdf(self.robot)))
-
-    def _diagnostics(self) -> None:
+    # ------------------------------------------------------------------ diagnostics
+    def collect(self) -> tuple[int, str, dict[str, str]]:
         d = self.core.diagnostics(time.monotonic())
-        values = dict(d.values)
-        values.update({f"dropped_command_{k}": str(v) for k, v in self.dropped.items()})
-        self.pub_diag.publish(diagnostics(self, "can_bridge", d.level, d.message, values))
+        kv = {"mode": "lockstep" if self.lockstep else "realtime", "rate_hz": f"{self.rate.rate_hz():.1f}",
+              "cycles_total": str(self.n_cycles), **d.values, **self.drops.values()}
+        return d.level, d.message, kv
 
     def close(self) -> None:
         try:
@@ -214,29 +226,7 @@ class CanBridgeNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = CanBridgeNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    except RuntimeError:  # e.g. a publish racing the SIGINT shutdown of the context
-        if rclpy.ok():
-            raise
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    except MrmError as exc:
-        print(f"can_bridge: error: {exc}", file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    sys.exit(code)
+    sys.exit(run_node(CanBridgeNode, args, "can_bridge"))
 
 
 if __name__ == "__main__":

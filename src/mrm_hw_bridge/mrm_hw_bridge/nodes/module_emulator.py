@@ -14,31 +14,31 @@ import threading
 import time
 
 import can
-import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped
-from rclpy.node import Node
 
 from mrm_common import topics
 from mrm_common.errors import MrmError
+from mrm_common.ros import convert
+from mrm_common.ros.diagnostics import Diagnostics
+from mrm_common.ros.node import MrmNode, run_node
+from mrm_common.ros.qos import topic_qos
+from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_hw_bridge.build import make_emulator
-from mrm_hw_bridge.nodes._ros import declare_and_validate, diagnostics, qos, to_time
-from mrm_hw_bridge.settings import EMULATOR_PARAMS
+from mrm_hw_bridge.settings import EMULATOR_FIELDS, finish
 from mrm_hw_bridge.transport import open_bus
 
 
-class ModuleEmulatorNode(Node):
+class ModuleEmulatorNode(MrmNode):
     """The module_emulator node (see module docstring)."""
 
     def __init__(self) -> None:
         super().__init__("module_emulator")
-        self.p = declare_and_validate(self, EMULATOR_PARAMS)
-        self.scenario, self.emu = make_emulator(self.p)
+        self.p = finish(declare_common(self, EMULATOR_FIELDS))
+        self.scenario, self.emu = make_emulator(self.p, load_node_scenario(self.p))
         self.bus = open_bus(self.p["interface"], self.p["channel"], self.p["bitrate"], **self.p["interface_args"])
         self.pub_truth = self.create_publisher(PointStamped, topics.HUMAN_INTENTION_TRUE.name,
-                                               qos(topics.HUMAN_INTENTION_TRUE.qos))
-        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name, qos(topics.DIAGNOSTICS.qos))
-        self.create_timer(1.0, self._diagnostics)
+                                               topic_qos(topics.HUMAN_INTENTION_TRUE))
+        self.diag = Diagnostics(self, self._collect, self.p["diagnostics_period_s"])
         self.lock = threading.Lock()
         self.stop = threading.Event()
         self.error: str | None = None
@@ -78,12 +78,8 @@ class ModuleEmulatorNode(Node):
             self._report_timeouts()
 
     def _publish_truth(self) -> None:
-        z = self.emu.truth.z_hd
-        msg = PointStamped()
         stamp = self.emu.stamp_ns if self.p["lockstep"] else self.get_clock().now().nanoseconds
-        msg.header.stamp, msg.header.frame_id = to_time(stamp), "base_link"
-        msg.point.x, msg.point.y, msg.point.z = (float(v) for v in z[:3])
-        self.pub_truth.publish(msg)
+        self.pub_truth.publish(convert.point_msg(stamp, self.emu.truth.z_hd))
 
     def _report_timeouts(self) -> None:
         trips = self.emu.timeouts
@@ -93,7 +89,7 @@ class ModuleEmulatorNode(Node):
                                       f"(timeout {1e3 * self.p['command_timeout_s']:.1f} ms)")
         self._reported = len(trips)
 
-    def _diagnostics(self) -> None:
+    def _collect(self) -> tuple[int, str, dict[str, str]]:
         with self.lock:
             emu = self.emu
             kv = {f"joint_{i + 1}_module": f"node {m.node} {m.state.name} torque {m.torque:.3f}"
@@ -104,7 +100,7 @@ class ModuleEmulatorNode(Node):
                        "bus_off_events": str(emu.stats["bus_off"])})
             kv.update({f"rejected_{k}": str(v) for k, v in emu.codec.stats.rejected.items()})
             level = 2 if self.error else (1 if emu.timeouts or emu.stats["bus_off"] else 0)
-        self.pub_diag.publish(diagnostics(self, "module_emulator", level, self.error or "emulating", kv))
+        return level, self.error or "emulating", kv
 
     def close(self) -> None:
         self.stop.set()
@@ -113,27 +109,7 @@ class ModuleEmulatorNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = ModuleEmulatorNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    except RuntimeError:  # e.g. a publish racing the SIGINT shutdown of the context
-        if rclpy.ok():
-            raise
-    except MrmError as exc:
-        print(f"module_emulator: error: {exc}", file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    sys.exit(code)
+    sys.exit(run_node(ModuleEmulatorNode, args, "module_emulator"))
 
 
 if __name__ == "__main__":
