@@ -33,6 +33,7 @@ _bag.register(app)
 _results.register(app)
 _replay.register(app)
 _report.register(app)
+from mrm_tools.commands.launch import register as _register_launch; _register_launch(app)  # noqa: E402,E702
 
 
 def main() -> None:

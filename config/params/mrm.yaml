@@ -1,0 +1,49 @@
+# Parameters of the mrm node graph (contract: "Nodes and executables").
+# One file for both: `ros2 run <pkg> <exe> --ros-args -r __node:=<name> --params-file config/params/mrm.yaml`
+# on ROS 2 Jazzy, and `mrm launch` here (which writes a copy with its overrides next to the bag).
+# Every parameter is declared with a description and a validated range (`ros2 param describe`);
+# a value out of range stops the node at start-up naming the parameter and the allowed range.
+/**:
+  ros__parameters:
+    scenario: nominal          # scenario YAML path, or a name under config/scenarios/
+    robot: ""                  # module-chain YAML overriding the scenario's ('' = scenario's)
+    controller: ""             # fuzzy_nzsg | actor_critic | pd | pd_comp ('' = scenario's)
+    seed: -1                   # -1 = scenario's
+    duration: 0.0              # run length [s], 0 = scenario's
+    lockstep: false            # true: the bridge steps only when every command of the cycle arrived
+    diagnostics_period_s: 1.0  # /diagnostics period [s]
+
+sim_bridge:
+  ros__parameters:
+    lockstep_timeout_s: 10.0   # lockstep: longest wait for a cycle's commands [s]; then the run stops
+    stale_periods: 2           # a command older than this many periods is stale -> safe torque
+    safe_damping: 0.0          # safe-torque damping [N.m.s/rad]; 0 = 5 % of the effort limit per rad/s
+    force_trip_cycles: 3       # ticks with |f| > b_f before the compliant stop
+    exit_when_done: true       # stop after the scenario's duration
+    stats_file: ""             # timing statistics (JSON) at exit, '' = none
+
+recorder:
+  ros__parameters:
+    out: runs/graph/bag        # bag directory (must not exist yet)
+
+joint_1_controller:
+  ros__parameters:
+    joint_index: 1
+joint_2_controller:
+  ros__parameters:
+    joint_index: 2
+joint_3_controller:
+  ros__parameters:
+    joint_index: 3
+joint_4_controller:
+  ros__parameters:
+    joint_index: 4
+joint_5_controller:
+  ros__parameters:
+    joint_index: 5
+joint_6_controller:
+  ros__parameters:
+    joint_index: 6
+joint_7_controller:
+  ros__parameters:
+    joint_index: 7

@@ -1,0 +1,79 @@
+"""``/diagnostics`` from every node: one DiagnosticStatus per node with key values."""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Callable
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+from mrm_common.ros.qos import topic_qos
+from mrm_common.topics import DIAGNOSTICS
+
+OK, WARN, ERROR = 0, 1, 2
+LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
+
+
+class RateMeter:
+    """Counts events; :meth:`rate_hz` is the rate since the previous call [Hz]."""
+
+    def __init__(self) -> None:
+        self.count = 0
+        self._last_count = 0
+        self._last_t = time.monotonic()
+
+    def tick(self) -> None:
+        self.count += 1
+
+    def rate_hz(self) -> float:
+        now = time.monotonic()
+        dt = now - self._last_t
+        r = (self.count - self._last_count) / dt if dt > 0 else 0.0
+        self._last_t, self._last_count = now, self.count
+        return r
+
+
+class DropCounter:
+    """Dropped input messages per ``topic`` and reason; key values ``dropped_<topic>_<reason>``."""
+
+    def __init__(self) -> None:
+        self.counts: Counter = Counter()
+
+    def drop(self, topic: str, reason: str) -> None:
+        self.counts[(topic, reason)] += 1
+
+    def total(self, topic: str | None = None) -> int:
+        return sum(c for (t, _), c in self.counts.items() if topic is None or t == topic)
+
+    def values(self) -> dict[str, str]:
+        out = {"dropped_total": str(self.total())}
+        for (topic, reason), c in sorted(self.counts.items()):
+            out[f"dropped_{topic.strip('/').replace('/', '.')}_{reason}"] = str(c)
+        return out
+
+
+class Diagnostics:
+    """Publishes the node's status on ``/diagnostics`` every ``period_s``.
+
+    Args:
+        node: the rclpy node (its name is the status name).
+        collect: returns ``(level, message, key values)``.
+        period_s: publish period [s].
+    """
+
+    def __init__(self, node, collect: Callable[[], tuple[int, str, dict[str, str]]], period_s: float = 1.0) -> None:
+        self.node = node
+        self.collect = collect
+        self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS.name, topic_qos(DIAGNOSTICS))
+        self.timer = node.create_timer(period_s, node.guard(self.publish))
+
+    def publish(self) -> None:
+        level, message, values = self.collect()
+        status = DiagnosticStatus(level=bytes([level]), name=self.node.get_name(), message=message,
+                                  hardware_id=self.node.get_fully_qualified_name())
+        status.values = [KeyValue(key=str(k), value=str(v)) for k, v in values.items()]
+        arr = DiagnosticArray()
+        arr.header.stamp = self.node.get_clock().now().to_msg()
+        arr.status = [status]
+        self.pub.publish(arr)

@@ -1,0 +1,101 @@
+"""``intention_estimator`` node: q̂ (``intention``) and ẑ_Hd (``intention_cartesian``) at t_k.
+
+Pairs ``joint_states``(k) with ``wrench``(k) by stamp and calls the estimator core
+(:func:`mrm_control.estimator_factory.make_estimator`) once per tick, in stamp order.
+Bad inputs are dropped and counted; a ``joint_states`` whose wrench never comes is
+dropped (``unpaired``) once a newer complete pair has been processed.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from geometry_msgs.msg import PointStamped, WrenchStamped
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from mrm_common import topics as T
+from mrm_common.messages import joint_names
+from mrm_common.ros import convert
+from mrm_common.ros.diagnostics import OK, Diagnostics, DropCounter, RateMeter
+from mrm_common.ros.node import MrmNode, run_node
+from mrm_common.ros.qos import topic_qos
+from mrm_common.ros.run_params import declare_common, load_node_scenario
+
+
+class IntentionEstimatorNode(MrmNode):
+    """The intention estimator on the contract topics."""
+
+    def __init__(self) -> None:
+        super().__init__("intention_estimator")
+        p = declare_common(self)
+        sc = load_node_scenario(p)
+        from mrm_control.estimator_factory import make_estimator
+        from mrm_sim.robot_spec import load_robot
+
+        robot = load_robot(sc.robot_path)
+        self.n = robot.n
+        self.names = joint_names(self.n)
+        self.period_ns = int(round(1e9 / sc.rate_hz))
+        self.estimator = make_estimator(sc, robot)
+        self.drops = DropCounter()
+        self.rate = RateMeter()
+        self._js: dict[int, object] = {}
+        self._wr: dict[int, object] = {}
+        self.last_done: int | None = None
+        self.last_js: int | None = None
+        self.last_wr: int | None = None
+        self.pub_int = self.create_publisher(JointTrajectory, T.INTENTION.name, topic_qos(T.INTENTION))
+        self.pub_cart = self.create_publisher(PointStamped, T.INTENTION_CARTESIAN.name, topic_qos(T.INTENTION_CARTESIAN))
+        self.create_subscription(JointState, T.JOINT_STATES.name, self.guard(self.on_js), topic_qos(T.JOINT_STATES))
+        self.create_subscription(WrenchStamped, T.WRENCH.name, self.guard(self.on_wrench), topic_qos(T.WRENCH))
+        self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
+
+    def _stale(self, stamp: int, last: int | None) -> bool:
+        return last is not None and (stamp <= last or (stamp - last) % self.period_ns != 0)
+
+    def on_js(self, msg: JointState) -> None:
+        js, reason = convert.joint_state_in(msg, self.n)
+        if js is None or self._stale(js.stamp_ns, self.last_js):
+            self.drops.drop(T.JOINT_STATES.name, reason or convert.STALE)
+            return
+        self.last_js = js.stamp_ns
+        self._js[js.stamp_ns] = js
+        self.process()
+
+    def on_wrench(self, msg: WrenchStamped) -> None:
+        wr, reason = convert.wrench_in(msg)
+        if wr is None or self._stale(wr.stamp_ns, self.last_wr):
+            self.drops.drop(T.WRENCH.name, reason or convert.STALE)
+            return
+        self.last_wr = wr.stamp_ns
+        self._wr[wr.stamp_ns] = wr
+        self.process()
+
+    def process(self) -> None:
+        for stamp in sorted(set(self._js) & set(self._wr)):
+            js, wr = self._js.pop(stamp), self._wr.pop(stamp)
+            for old in [t for t in self._js if t < stamp]:
+                del self._js[old]
+                self.drops.drop(T.JOINT_STATES.name, "unpaired")
+            for old in [t for t in self._wr if t < stamp]:
+                del self._wr[old]
+                self.drops.drop(T.WRENCH.name, "unpaired")
+            s = self.estimator.update(js, wr)
+            self.pub_int.publish(convert.intention_msg(s, self.names))
+            self.pub_cart.publish(convert.point_msg(s.stamp_ns, s.cartesian))
+            self.rate.tick()
+            self.last_done = stamp
+
+    def collect(self):
+        kv = {"rate_hz": f"{self.rate.rate_hz():.1f}", "cycles": str(self.rate.count), **self.drops.values()}
+        return OK, "running" if self.rate.count else "waiting for joint_states and wrench", kv
+
+
+def main(args: list[str] | None = None) -> None:
+    """``ros2 run mrm_control intention_estimator``."""
+    sys.exit(run_node(IntentionEstimatorNode, args, "intention_estimator"))
+
+
+if __name__ == "__main__":
+    main()

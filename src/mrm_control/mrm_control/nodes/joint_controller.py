@@ -1,0 +1,143 @@
+"""``joint_<i>_controller`` node: game player i (one process per joint, parameter ``joint_index``).
+
+Moves data between messages and a :class:`~mrm_control.base.JointPlayer` built by
+:func:`mrm_control.factory.make_player`; when to compute a tick is
+:class:`~mrm_control.nodes.player_core.PlayerScheduler`'s business. The controller's own
+parameters (its ``PARAMS``) are declared as ``controller.<name>`` with their ranges, their
+defaults taken from the scenario. Inputs that are not finite, of the wrong length, of the
+wrong joint or stale are dropped and counted (``/diagnostics``).
+"""
+
+from __future__ import annotations
+
+import sys
+
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+
+from mrm_common import topics as T
+from mrm_common.errors import ParameterError
+from mrm_common.ros import convert
+from mrm_common.ros.diagnostics import OK, WARN, Diagnostics, DropCounter, RateMeter
+from mrm_common.ros.node import MrmNode, run_node
+from mrm_common.ros.params import declare_fields
+from mrm_common.ros.qos import topic_qos
+from mrm_common.ros.run_params import declare_common, load_node_scenario
+from mrm_common.schema import Field
+from mrm_common.signals import JointMeasurement
+from mrm_control.nodes.player_core import PlayerScheduler
+
+CONTROLLER_FIELDS = {
+    "joint_index": Field("int", default=1, low=1, high=64, doc="i: the joint this player drives (1-based)"),
+}
+
+
+class JointController(MrmNode):
+    """One game player on the contract topics."""
+
+    def __init__(self) -> None:
+        super().__init__("joint_controller")
+        p = declare_common(self, CONTROLLER_FIELDS)
+        self.p = p
+        i = self.i = p["joint_index"]
+        sc = load_node_scenario(p)
+        from mrm_control.factory import controller_params, controller_params_schema, make_player
+        from mrm_sim.robot_spec import load_robot
+
+        robot = load_robot(sc.robot_path)
+        self.n = robot.n
+        if i > self.n:
+            raise ParameterError("joint_index", f"must be in [1, {self.n}] for robot {robot.name!r}, got {i}")
+        name = sc["controller"]["name"]
+        own = controller_params(name, sc["controller"]["params"])
+        values = declare_fields(self, controller_params_schema(name), prefix="controller.", defaults=own)
+        values = {k: v for k, v in values.items() if v is not None}
+        sc = load_node_scenario(p, {"controller.params": {**own, **values}})
+        self.scenario = sc
+        self.player = make_player(sc, robot, i)
+        self.period_ns = int(round(1e9 / sc.rate_hz))
+        self.sched = PlayerScheduler(tuple(self.player.neighbours), bool(p["lockstep"]))
+        self.drops = DropCounter()
+        self.rate = RateMeter()
+        self.status_counts: dict[str, int] = {}
+        self.last_js_stamp: int | None = None
+        self.last_intent_stamp: int | None = None
+        self.last_state_stamp: dict[int, int] = {}
+
+        self.pub_cmd = self.create_publisher(JointState, T.EFFORT_COMMAND.for_joint(i).name, topic_qos(T.EFFORT_COMMAND))
+        self.pub_state = self.create_publisher(JointTrajectory, T.PLAYER_STATE.for_joint(i).name, topic_qos(T.PLAYER_STATE))
+        self.pub_critic = self.create_publisher(Float64MultiArray, T.CRITIC.for_joint(i).name, topic_qos(T.CRITIC))
+        self.create_subscription(JointState, T.JOINT_STATES.name, self.guard(self.on_joint_states), topic_qos(T.JOINT_STATES))
+        self.create_subscription(JointTrajectory, T.INTENTION.name, self.guard(self.on_intention), topic_qos(T.INTENTION))
+        for j in self.player.neighbours:
+            topic = T.PLAYER_STATE.for_joint(j)
+            self.create_subscription(JointTrajectory, topic.name, self.guard(lambda m, j=j: self.on_state(j, m)),
+                                     topic_qos(topic))
+        self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
+        self.get_logger().info(f"player {i}/{self.n}: {name}, neighbours {list(self.player.neighbours)}, "
+                               f"{'lockstep' if p['lockstep'] else 'real time'}")
+
+    # ---------------------------------------------------------------- inputs
+    def _stale(self, stamp: int, last: int | None) -> bool:
+        """Not newer than the last accepted stamp of the stream, or off the cycle grid."""
+        if last is not None and (stamp <= last or (stamp - last) % self.period_ns):
+            return True
+        return self.last_js_stamp is not None and stamp > self.last_js_stamp + 1000 * self.period_ns
+
+    def on_joint_states(self, msg: JointState) -> None:
+        js, reason = convert.joint_state_in(msg, self.n)
+        if js is None or self._stale(js.stamp_ns, self.last_js_stamp):
+            self.drops.drop(T.JOINT_STATES.name, reason or convert.STALE)
+            return
+        self.last_js_stamp = js.stamp_ns
+        k = self.i - 1
+        self.sched.add_measurement(JointMeasurement(js.stamp_ns, float(js.position[k]), float(js.velocity[k]),
+                                                    float(js.effort[k])))
+        self.compute()
+
+    def on_intention(self, msg: JointTrajectory) -> None:
+        s, reason = convert.intention_in(msg, self.n)
+        if s is None or self._stale(s.stamp_ns, self.last_intent_stamp):
+            self.drops.drop(T.INTENTION.name, reason or convert.STALE)
+            return
+        self.last_intent_stamp = s.stamp_ns
+        self.sched.add_intention(s)
+        self.compute()
+
+    def on_state(self, j: int, msg: JointTrajectory) -> None:
+        s, reason = convert.player_state_in(msg, j)
+        if s is None or self._stale(s.stamp_ns, self.last_state_stamp.get(j)):
+            self.drops.drop(T.PLAYER_STATE.name.format(i=j), reason or convert.STALE)
+            return
+        self.last_state_stamp[j] = s.stamp_ns
+        self.sched.add_state(s)
+        self.compute()
+
+    # ---------------------------------------------------------------- the tick
+    def compute(self) -> None:
+        for meas, intent, states in self.sched.ready():
+            out = self.player.update(meas, intent, states)
+            self.pub_cmd.publish(convert.effort_command_msg(out.command))
+            self.pub_state.publish(convert.player_state_msg(out.player_state))
+            if out.critic is not None:
+                self.pub_critic.publish(convert.critic_msg(out.critic))
+            self.rate.tick()
+            self.status_counts[out.status] = self.status_counts.get(out.status, 0) + 1
+
+    def collect(self) -> tuple[int, str, dict[str, str]]:
+        kv = {"joint_index": str(self.i), "controller": self.scenario["controller"]["name"],
+              "rate_hz": f"{self.rate.rate_hz():.1f}", "cycles": str(self.rate.count),
+              **{f"status_{k}": str(v) for k, v in sorted(self.status_counts.items())}, **self.drops.values()}
+        if self.status_counts.get("fallback"):
+            return WARN, "divergence guard tripped (fallback policy)", kv
+        return OK, "running" if self.rate.count else "waiting for joint_states", kv
+
+
+def main(args: list[str] | None = None) -> None:
+    """``ros2 run mrm_control joint_controller --ros-args -r __node:=joint_<i>_controller -p joint_index:=<i>``."""
+    sys.exit(run_node(JointController, args, "joint_controller"))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,93 @@
+"""When a player may compute tick k, ROS-free: buffers by stamp (contract "The cycle").
+
+Lockstep: tick k needs ``joint_states``(k), ``intention``(k−1) and every neighbour's
+``player_state``(k−1), where k−1 is the previous tick this player computed; its first tick
+uses no intention and no neighbour states (as the in-process run at k = 0). Real time: a
+tick is computed as soon as ``joint_states``(k) arrives, with the newest intention and
+neighbour states older than t_k (missing ones are simply absent).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+from mrm_common.signals import IntentionSample, JointMeasurement, PlayerState
+
+
+class PlayerScheduler:
+    """Buffers the inputs of one player and releases ready ticks in order.
+
+    Args:
+        neighbours: the joints whose player_state the player reads.
+        lockstep: wait for exact k−1 inputs (True) or use the newest (False).
+        keep: how many stamps of each input to keep.
+    """
+
+    def __init__(self, neighbours: tuple[int, ...], lockstep: bool, keep: int = 64) -> None:
+        self.neighbours = tuple(neighbours)
+        self.lockstep = lockstep
+        self.keep = keep
+        self.prev_stamp: int | None = None
+        self._meas: dict[int, JointMeasurement] = {}
+        self._intent: dict[int, IntentionSample] = {}
+        self._states: dict[int, dict[int, PlayerState]] = {j: {} for j in self.neighbours}
+
+    def add_measurement(self, m: JointMeasurement) -> None:
+        self._meas[m.stamp_ns] = m
+        self._prune(self._meas)
+
+    def add_intention(self, s: IntentionSample) -> None:
+        self._intent[s.stamp_ns] = s
+        self._prune(self._intent)
+
+    def add_state(self, s: PlayerState) -> None:
+        buf = self._states.get(s.joint_index)
+        if buf is not None:
+            buf[s.stamp_ns] = s
+            self._prune(buf)
+
+    def _prune(self, buf: dict) -> None:
+        while len(buf) > self.keep:
+            del buf[min(buf)]
+
+    def ready(self) -> Iterator[tuple[JointMeasurement, IntentionSample | None, dict[int, PlayerState]]]:
+        """Yield every tick that can be computed now, oldest first (each exactly once)."""
+        while self._meas:
+            stamp = min(self._meas)
+            if self.prev_stamp is not None and stamp <= self.prev_stamp:
+                del self._meas[stamp]
+                continue
+            if self.lockstep:
+                got = self._inputs_lockstep()
+                if got is None:
+                    return
+            else:
+                got = self._inputs_newest(stamp)
+            m = self._meas.pop(stamp)
+            self.prev_stamp = stamp
+            yield m, got[0], got[1]
+
+    def _inputs_lockstep(self):
+        prev = self.prev_stamp
+        if prev is None:
+            return None, {}
+        intent = self._intent.get(prev)
+        if intent is None:
+            return None
+        states = {}
+        for j in self.neighbours:
+            s = self._states[j].get(prev)
+            if s is None:
+                return None
+            states[j] = s
+        return intent, states
+
+    def _inputs_newest(self, stamp: int):
+        older = [t for t in self._intent if t < stamp]
+        intent = self._intent[max(older)] if older else None
+        states = {}
+        for j, buf in self._states.items():
+            ts = [t for t in buf if t < stamp]
+            if ts:
+                states[j] = buf[max(ts)]
+        return intent, states

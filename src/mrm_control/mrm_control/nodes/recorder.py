@@ -1,0 +1,110 @@
+"""``recorder`` node: every contract topic → the run's bag (rosbag2 v9, MCAP, cdr).
+
+Raw subscriptions (``raw=True``): the CDR bytes go straight to
+:class:`mrm_common.bag.BagWriter` (threaded: the callback only enqueues), nothing is
+deserialised on the hot path. Each topic is subscribed with its contract QoS, so the
+bag's ``offered_qos_profiles`` match the graph. Ctrl-C / SIGTERM (rclpy's handlers shut
+the context down) end the spin loop and :meth:`Recorder.close` finalises the bag.
+
+Jazzy equivalent (same topics and QoS, see docs/graph.md)::
+
+    ros2 bag record -s mcap -o BAG --qos-profile-overrides-path config/params/recorder_qos.yaml \
+        --regex '/mrm/.*' /diagnostics /clock
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from mrm_common import topics as T
+from mrm_common.bag import BagWriter, TopicSpec
+from mrm_common.errors import ParameterError
+from mrm_common.ros.diagnostics import ERROR, OK, Diagnostics
+from mrm_common.ros.node import MrmNode, run_node
+from mrm_common.ros.qos import topic_qos
+from mrm_common.ros.run_params import declare_common, load_node_scenario
+from mrm_common.schema import Field
+
+RECORDER_FIELDS = {
+    "out": Field("str", default="", doc="bag directory to create (must not exist)"),
+    "threaded": Field("bool", default=True, doc="write on a background thread (callbacks only enqueue)"),
+}
+
+_TYPES = {
+    "sensor_msgs/msg/JointState": ("sensor_msgs.msg", "JointState"),
+    "geometry_msgs/msg/WrenchStamped": ("geometry_msgs.msg", "WrenchStamped"),
+    "geometry_msgs/msg/PointStamped": ("geometry_msgs.msg", "PointStamped"),
+    "trajectory_msgs/msg/JointTrajectory": ("trajectory_msgs.msg", "JointTrajectory"),
+    "std_msgs/msg/Float64MultiArray": ("std_msgs.msg", "Float64MultiArray"),
+    "std_msgs/msg/Bool": ("std_msgs.msg", "Bool"),
+    "std_msgs/msg/String": ("std_msgs.msg", "String"),
+    "diagnostic_msgs/msg/DiagnosticArray": ("diagnostic_msgs.msg", "DiagnosticArray"),
+    "rosgraph_msgs/msg/Clock": ("rosgraph_msgs.msg", "Clock"),
+}
+
+
+def msg_class(msgtype: str):
+    """The rclpy message class of a ``pkg/msg/Type`` name."""
+    import importlib
+
+    mod, name = _TYPES[msgtype]
+    return getattr(importlib.import_module(mod), name)
+
+
+def topic_spec(info: T.TopicInfo) -> TopicSpec:
+    """BagWriter topic with the contract QoS."""
+    qos = "transient_local" if info.qos.durability == "transient_local" else "default"
+    return TopicSpec(info.name, info.msgtype, qos, info.qos.depth)
+
+
+class Recorder(MrmNode):
+    """Records every contract topic of the run (see module docstring)."""
+
+    def __init__(self) -> None:
+        super().__init__("recorder")
+        p = declare_common(self, RECORDER_FIELDS)
+        if not p["out"]:
+            raise ParameterError("out", "is required: the bag directory to create")
+        sc = load_node_scenario(p)
+        from mrm_sim.robot_spec import load_robot
+
+        n = load_robot(sc.robot_path).n
+        self.topics = T.contract_topics(n, lockstep=bool(p["lockstep"]))
+        self.writer = BagWriter(Path(p["out"]), [topic_spec(t) for t in self.topics], threaded=p["threaded"])
+        self.counts = {t.name: 0 for t in self.topics}
+        self._closed = False
+        write = self.writer.write
+        counts = self.counts
+        clock = time.time_ns
+        for info in self.topics:
+            def on_raw(data: bytes, name: str = info.name) -> None:
+                write(name, clock(), data)
+                counts[name] += 1
+            self.create_subscription(msg_class(info.msgtype), info.name, self.guard(on_raw), topic_qos(info), raw=True)
+        self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
+        self.get_logger().info(f"recording {len(self.topics)} topics to {p['out']}")
+
+    def collect(self):
+        err = self.writer.error if hasattr(self.writer, "error") else None
+        kv = {"messages": str(sum(self.counts.values())), "bag": str(self.writer.path)}
+        kv.update({f"count_{k.strip('/').replace('/', '.')}": str(v) for k, v in self.counts.items()})
+        if err:
+            return ERROR, f"bag write failed: {err}", kv
+        return OK, "recording", kv
+
+    def close(self) -> None:
+        if not self._closed:
+            self._closed = True
+            self.writer.close()
+            self.get_logger().info(f"bag finalised: {self.writer.path} ({sum(self.counts.values())} messages)")
+
+
+def main(args: list[str] | None = None) -> None:
+    """``ros2 run mrm_control recorder --ros-args -p out:=BAG``."""
+    sys.exit(run_node(Recorder, args, "recorder"))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,99 @@
+"""The sim bridge's cycle, ROS-free: plant + human behind the safety supervisor.
+
+Tick k (contract "The cycle"): the bridge publishes the sample of t_k; the players'
+commands stamped t_k are then applied over [t_k, t_k+T). :meth:`SimBridgeCore.advance`
+does that step and samples t_{k+1}: the supervisor chooses the torque at tick t_{k+1}
+from the newest commands (the watchdog counts their age against t_{k+1}), the plant
+integrates it over the period, and the new sample is returned. In lockstep the node
+calls ``advance`` once every command for t_k arrived, in real time once per timer tick
+(several times after a missed tick, so plant time keeps up with wall time).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mrm_common.safety import JointLimits, SafetyConfig, SafetyOutput, SafetySupervisor, limits_from_robot
+from mrm_common.scenario import Scenario
+from mrm_common.signals import JointStateSample, WrenchSample
+
+
+@dataclass
+class BridgeSample:
+    """What the bridge publishes for one tick."""
+
+    k: int
+    stamp_ns: int
+    joint_state: JointStateSample
+    wrench: WrenchSample
+    z_hd: np.ndarray
+
+
+def supervisor_for(scenario: Scenario, robot, period_ns: int, stale_periods: int = 2,
+                   damping: float | None = None, force_trip_cycles: int = 3) -> SafetySupervisor:
+    """The safety supervisor of a scenario's robot (limits × ``control.effort_limit_scale``, b_f)."""
+    limits: JointLimits = limits_from_robot(robot, damping=damping,
+                                            effort_scale=scenario["control"]["effort_limit_scale"])
+    cfg = SafetyConfig(period_ns=period_ns, stale_periods=stale_periods,
+                       force_bound_n=float(scenario["human"]["force_bound_n"]), force_trip_cycles=force_trip_cycles)
+    return SafetySupervisor(limits, cfg)
+
+
+class SimBridgeCore:
+    """Plant, human and supervisor of one run.
+
+    Args:
+        scenario: the validated scenario.
+        stale_periods, damping, force_trip_cycles: supervisor settings (damping None = module default).
+    """
+
+    def __init__(self, scenario: Scenario, stale_periods: int = 2, damping: float | None = None,
+                 force_trip_cycles: int = 3) -> None:
+        from mrm_sim.plant import make_plant
+        from mrm_sim.robot_spec import load_robot
+
+        self.scenario = scenario
+        self.robot = load_robot(scenario.robot_path)
+        self.n = self.robot.n
+        self.period_ns = int(round(1e9 / scenario.rate_hz))
+        self.plant = make_plant(scenario)
+        self.supervisor = supervisor_for(scenario, self.robot, self.period_ns, stale_periods, damping,
+                                         force_trip_cycles)
+        self.origin_ns = 0
+        self.k = -1
+        self.last: BridgeSample | None = None
+        self.last_output: SafetyOutput | None = None
+
+    @property
+    def n_cycles(self) -> int:
+        return self.scenario.n_cycles
+
+    def stamp(self, k: int) -> int:
+        """t_k [ns]."""
+        return self.origin_ns + k * self.period_ns
+
+    def start(self, origin_ns: int) -> BridgeSample:
+        """Tick 0 at ``origin_ns``: sample the initial state (the plant starts at its reset state)."""
+        self.origin_ns = int(origin_ns)
+        self.supervisor.set_origin(self.origin_ns)
+        self.k = 0
+        return self._sample()
+
+    def advance(self) -> BridgeSample:
+        """Apply the supervised commands over [t_k, t_k+T), then sample t_{k+1}."""
+        assert self.last is not None, "start() first"
+        js = self.last.joint_state
+        self.supervisor.observe_force(self.last.wrench.force)
+        out = self.supervisor.output(self.stamp(self.k + 1), js.position, js.velocity)
+        self.last_output = out
+        self.plant.step(out.effort)
+        self.k += 1
+        return self._sample()
+
+    def _sample(self) -> BridgeSample:
+        t = self.stamp(self.k)
+        js, wr = self.plant.measure(t)
+        self.last = BridgeSample(self.k, t, js, wr, np.asarray(self.plant.truth.z_hd, dtype=float))
+        return self.last

@@ -1,0 +1,61 @@
+"""Bridge-side sensor → command latency: publish of joint_states(k) → receipt of all commands for k."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class LatencyStats:
+    """Tracks per-cycle publish times and command receipts (perf_counter ns) for n players."""
+
+    def __init__(self, n: int, keep: int = 64) -> None:
+        self.n = n
+        self.keep = keep
+        self._pub: dict[int, int] = {}
+        self._got: dict[int, set[int]] = {}
+        self.samples_us: list[float] = []
+        self._window: list[float] = []
+        self.complete_cycles = 0
+
+    def published(self, k: int, t_ns: int) -> None:
+        self._pub[k] = t_ns
+        self._got[k] = set()
+        old = k - self.keep
+        if old in self._pub:
+            del self._pub[old]
+            self._got.pop(old, None)
+
+    def command(self, k: int, joint: int, t_ns: int) -> bool:
+        """Record a command; True when it completed cycle k (all n players answered)."""
+        got = self._got.get(k)
+        if got is None or joint in got:
+            return False
+        got.add(joint)
+        if len(got) == self.n:
+            dt = (t_ns - self._pub[k]) * 1e-3
+            self.samples_us.append(dt)
+            self._window.append(dt)
+            self.complete_cycles += 1
+            return True
+        return False
+
+    def missing(self, k: int) -> list[int]:
+        got = self._got.get(k, set())
+        return [j for j in range(1, self.n + 1) if j not in got]
+
+    def values(self) -> dict[str, str]:
+        """Key values for diagnostics over the cycles since the last call."""
+        w, self._window = self._window, []
+        if not w:
+            return {"latency_cycles": "0"}
+        p = np.percentile(w, [50, 99])
+        return {"latency_cycles": str(len(w)), "latency_p50_us": f"{p[0]:.1f}", "latency_p99_us": f"{p[1]:.1f}",
+                "latency_max_us": f"{max(w):.1f}"}
+
+    def summary(self) -> dict[str, float]:
+        if not self.samples_us:
+            return {"latency_samples": 0}
+        a = np.asarray(self.samples_us)
+        p50, p99, p999 = np.percentile(a, [50, 99, 99.9])
+        return {"latency_samples": int(a.size), "latency_p50_us": float(p50), "latency_p99_us": float(p99),
+                "latency_p999_us": float(p999), "latency_max_us": float(a.max())}

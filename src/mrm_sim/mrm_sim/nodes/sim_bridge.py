@@ -1,0 +1,228 @@
+"""``sim_bridge`` node: the Pinocchio plant and the emulated human on the contract topics.
+
+Only moves data between messages and :class:`~mrm_sim.nodes.bridge_core.SimBridgeCore`.
+The run starts at the first ``enable = true`` (tick 0). Real time: a timer at the control
+rate; each tick applies the newest commands (stale after ``stale_periods`` periods → safe
+torque) and publishes ``joint_states``/``wrench`` stamped on the tick grid. Lockstep: tick
+k+1 only once every player's command for t_k arrived; ``/clock`` carries t_k; waiting
+longer than ``lockstep_timeout_s`` stops the run with an error (exit code 3). The bridge
+exits by itself after the scenario's duration (``exit_when_done``).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+from geometry_msgs.msg import PointStamped, WrenchStamped
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, String
+
+from mrm_common.errors import SafetyError
+from mrm_common.messages import joint_names
+from mrm_common.ros import convert
+from mrm_common.ros.diagnostics import ERROR, OK, WARN, Diagnostics, DropCounter, RateMeter
+from mrm_common.ros.node import MrmNode, run_node
+from mrm_common.ros.qos import topic_qos
+from mrm_common.ros.run_params import declare_common, load_node_scenario
+from mrm_common.schema import Field
+from mrm_common import topics as T
+from mrm_sim.nodes.bridge_core import SimBridgeCore
+from mrm_sim.nodes.latency import LatencyStats
+
+BRIDGE_FIELDS = {
+    "lockstep_timeout_s": Field("float", default=10.0, low=0.05, high=3600.0,
+                                doc="lockstep: longest wait for a cycle's commands before the run stops [s]"),
+    "stale_periods": Field("int", default=2, low=1, high=1000,
+                           doc="a command older than this many periods is stale → safe torque"),
+    "safe_damping": Field("float", default=0.0, low=0.0, high=1e4,
+                          doc="safe-torque damping [N·m·s/rad]; 0 = 5 % of each module's effort limit per rad/s"),
+    "force_trip_cycles": Field("int", default=3, low=1, high=100000,
+                               doc="ticks with |f| > b_f before the compliant stop"),
+    "exit_when_done": Field("bool", default=True, doc="stop the node after the scenario's duration"),
+    "stats_file": Field("str", default="", doc="write timing statistics (JSON) here at exit ('' = none)"),
+}
+
+
+class SimBridge(MrmNode):
+    """The sim bridge node (see module docstring)."""
+
+    def __init__(self) -> None:
+        super().__init__("sim_bridge")
+        p = declare_common(self, BRIDGE_FIELDS)
+        self.p = p
+        self.scenario = load_node_scenario(p)
+        self.core = SimBridgeCore(self.scenario, p["stale_periods"], p["safe_damping"] or None, p["force_trip_cycles"])
+        self.n = self.core.n
+        self.names = joint_names(self.n)
+        self.lockstep = bool(p["lockstep"])
+        self.T = self.core.period_ns
+        self.sup = self.core.supervisor
+        self.drops = DropCounter()
+        self.rate = RateMeter()
+        self.latency = LatencyStats(self.n)
+        self.started = False
+        self.done = False
+        self.missed = 0
+        self.recent: deque[int] = deque(maxlen=8)
+        self.wait_since = 0.0
+        self.got: set[int] = set()
+
+        self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.name, topic_qos(T.JOINT_STATES))
+        self.pub_wr = self.create_publisher(WrenchStamped, T.WRENCH.name, topic_qos(T.WRENCH))
+        self.pub_true = self.create_publisher(PointStamped, T.HUMAN_INTENTION_TRUE.name, topic_qos(T.HUMAN_INTENTION_TRUE))
+        self.pub_desc = self.create_publisher(String, T.ROBOT_DESCRIPTION.name, topic_qos(T.ROBOT_DESCRIPTION))
+        self.pub_clock = (self.create_publisher(Clock, T.CLOCK.name, topic_qos(T.CLOCK)) if self.lockstep else None)
+        self.pub_desc.publish(String(data=self.core.robot.to_urdf()))
+        for i in range(1, self.n + 1):
+            topic = T.EFFORT_COMMAND.for_joint(i)
+            self.create_subscription(JointState, topic.name, self.guard(lambda m, i=i: self.on_command(i, m)),
+                                     topic_qos(topic))
+        self.create_subscription(Bool, T.ENABLE.name, self.guard(self.on_enable), topic_qos(T.ENABLE))
+        self.create_subscription(Bool, T.ESTOP.name, self.guard(self.on_estop), topic_qos(T.ESTOP))
+        self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
+        if self.lockstep:
+            self.create_timer(0.05, self.guard(self.check_timeout))
+        else:
+            self.timer = self.create_timer(self.T * 1e-9, self.guard(self.on_timer))
+        self.get_logger().info(f"{self.scenario.name}: {self.n} joints, {self.scenario.rate_hz:g} Hz, "
+                               f"{'lockstep' if self.lockstep else 'real time'}, {self.core.n_cycles} cycles; "
+                               "waiting for enable")
+
+    # ---------------------------------------------------------------- inputs
+    def now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def tick_ref_ns(self) -> int:
+        """Stamp of the newest published tick (commands are judged against it)."""
+        return self.core.stamp(max(self.core.k, 0)) if self.started else 0
+
+    def on_enable(self, msg: Bool) -> None:
+        ref = self.tick_ref_ns()
+        try:
+            self.sup.set_enable(bool(msg.data), ref)
+        except SafetyError as exc:
+            self.get_logger().error(str(exc))
+            return
+        self.get_logger().info(f"enable = {bool(msg.data)} → {self.sup.state}")
+        if msg.data and not self.started:
+            self.start_run()
+
+    def on_estop(self, msg: Bool) -> None:
+        at = self.now_ns() if not self.lockstep else self.tick_ref_ns()
+        self.sup.set_estop(bool(msg.data), at)
+        (self.get_logger().error if msg.data else self.get_logger().warn)(
+            f"estop = {bool(msg.data)} → {self.sup.state}")
+
+    def on_command(self, i: int, msg: JointState) -> None:
+        topic = T.EFFORT_COMMAND.name.format(i=i)
+        cmd, reason = convert.effort_command_in(msg, i)
+        if cmd is None:
+            self.drops.drop(topic, reason)
+            return
+        if not self.started:
+            self.drops.drop(topic, "not_started")
+            return
+        reason = self.sup.offer_command(i, cmd.effort, cmd.stamp_ns, self.tick_ref_ns())
+        if reason is not None:
+            self.drops.drop(topic, "stale" if reason in ("off_grid", "future", "stale", "old") else reason)
+            return
+        k = (cmd.stamp_ns - self.core.origin_ns) // self.T
+        if self.latency.command(k, i, time.perf_counter_ns()) and self.lockstep and k == self.core.k:
+            self.step_lockstep()
+
+    # ---------------------------------------------------------------- the cycle
+    def start_run(self) -> None:
+        self.started = True
+        origin = 0 if self.lockstep else self.now_ns()
+        self.publish(self.core.start(origin))
+        self.t_start = time.monotonic()
+
+    def publish(self, s) -> None:
+        if self.pub_clock is not None:
+            self.pub_clock.publish(convert.clock_msg(s.stamp_ns))
+        self.pub_js.publish(convert.joint_state_msg(s.joint_state, self.names))
+        self.pub_wr.publish(convert.wrench_msg(s.wrench))
+        self.latency.published(s.k, time.perf_counter_ns())
+        self.pub_true.publish(convert.point_msg(s.stamp_ns, s.z_hd))
+        self.rate.tick()
+        self.wait_since = time.monotonic()
+
+    def finished(self) -> bool:
+        if self.core.k + 1 >= self.core.n_cycles:
+            if not self.done:
+                self.done = True
+                self.get_logger().info(f"run complete: {self.core.n_cycles} cycles, {self.missed} missed")
+                if self.p["exit_when_done"]:
+                    self.request_stop(0)
+            return True
+        return False
+
+    def step_lockstep(self) -> None:
+        if self.finished():
+            return
+        self.publish(self.core.advance())
+
+    def check_timeout(self) -> None:
+        if not self.started or self.done or self.exit_code is not None:
+            return
+        waited = time.monotonic() - self.wait_since
+        if waited > self.p["lockstep_timeout_s"]:
+            missing = self.latency.missing(self.core.k)
+            self.diag.publish()
+            self.request_stop(3, f"lockstep timeout: no command for cycle {self.core.k} from "
+                                 f"{', '.join(f'joint_{j}' for j in missing)} after {waited:.2f} s; stopping the run")
+
+    def on_timer(self) -> None:
+        if not self.started or self.done:
+            return
+        due = (self.now_ns() - self.core.origin_ns) // self.T
+        if due <= self.core.k:
+            return
+        while self.core.k < due - 1 and not self.finished():
+            self.core.advance()  # a missed tick: the plant keeps wall time, nothing is published
+            self.missed += 1
+        if not self.finished():
+            self.publish(self.core.advance())
+
+    # ---------------------------------------------------------------- diagnostics
+    def collect(self) -> tuple[int, str, dict[str, str]]:
+        lvl = self.sup.level()
+        kv = {"mode": "lockstep" if self.lockstep else "realtime", "cycle": str(self.core.k),
+              "cycles_total": str(self.core.n_cycles), "rate_hz": f"{self.rate.rate_hz():.1f}",
+              "missed_cycles": str(self.missed), **self.sup.status(), **self.drops.values(),
+              **self.latency.values()}
+        if self.core.last_output is not None:
+            kv["applied_effort"] = ",".join(f"{x:.6g}" for x in self.core.last_output.effort)
+        if self.sup.estop_at_ns is not None and self.sup.torque_off_at_ns is not None:
+            kv["estop_to_torque_off_s"] = f"{(self.sup.torque_off_at_ns - self.sup.estop_at_ns) * 1e-9:.6f}"
+        if not self.started:
+            return WARN, "waiting for enable", kv
+        if self.done:
+            return max(lvl, OK), "run complete", kv
+        msg = {0: "running", 1: f"{self.sup.state}", 2: f"{self.sup.state}"}[lvl]
+        if self.sup.stale_joints:
+            msg = f"stale command on joint(s) {kv['stale_joints']}: damping"
+        return lvl if lvl in (OK, WARN, ERROR) else ERROR, msg, kv
+
+    def close(self) -> None:
+        if self.p["stats_file"]:
+            stats = {"n_joints": self.n, "rate_hz": self.scenario.rate_hz, "cycles": self.core.k + 1,
+                     "missed_cycles": self.missed, **self.latency.summary()}
+            if self.started:
+                stats["wall_s"] = time.monotonic() - self.t_start
+            Path(self.p["stats_file"]).write_text(json.dumps(stats, indent=1))
+
+
+def main(args: list[str] | None = None) -> None:
+    """``ros2 run mrm_sim sim_bridge``."""
+    sys.exit(run_node(SimBridge, args, "sim_bridge"))
+
+
+if __name__ == "__main__":
+    main()

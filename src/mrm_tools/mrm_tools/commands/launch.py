@@ -1,0 +1,54 @@
+"""``mrm launch SCENARIO [--lockstep] --out DIR``: the run as the node graph, recorded, with metrics."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from mrm_tools.commands.common import ControllerOpt, DurationOpt, SeedOpt, console, print_metrics, write_metrics_json
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("launch")
+    def launch_cmd(
+        scenario: str = typer.Argument(..., help="scenario YAML, or a name under config/scenarios/ (e.g. nominal)"),
+        out: Optional[Path] = typer.Option(None, "--out", help="output folder (default runs/<scenario>_<controller>_graph)"),
+        lockstep: bool = typer.Option(False, "--lockstep", help="the bridge steps only when every command arrived"),
+        controller: Optional[str] = ControllerOpt,
+        seed: Optional[int] = SeedOpt,
+        duration: Optional[float] = DurationOpt,
+        network: bool = typer.Option(False, "--network", help="opt out of the private network namespace and "
+                                     "localhost-only DDS (the graph becomes visible on the network)"),
+        domain_id: Optional[int] = typer.Option(None, "--domain-id", min=0, max=232, help="ROS_DOMAIN_ID (default random)"),
+        record: bool = typer.Option(True, help="run the recorder (bag in OUT/bag)"),
+    ) -> None:
+        """Run a scenario as the node graph (separate processes), recorded; Ctrl-C stops it cleanly."""
+        from mrm_common.ros.scenario_select import node_scenario
+        from mrm_tools.launcher import BAG_DIR, LaunchPlan, launch
+
+        sc = node_scenario(scenario, controller or "", -1 if seed is None else seed, duration or 0.0)
+        out_dir = out or Path("runs") / f"{sc.name}_{sc['controller']['name']}_graph{'_lockstep' * lockstep}"
+        if (out_dir / BAG_DIR).exists():
+            raise typer.BadParameter(f"{out_dir / BAG_DIR} exists already; choose another --out", param_hint="--out")
+        console.print(f"[bold]mrm launch[/bold] {sc.name}: controller {sc['controller']['name']}, "
+                      f"{sc.rate_hz:g} Hz, {sc['duration_s']:g} s, seed {sc['seed']}, "
+                      f"{'lockstep' if lockstep else 'real time'}")
+        plan = LaunchPlan(scenario=str(sc.path or scenario), out_dir=str(out_dir.resolve()), lockstep=lockstep,
+                          record=record, controller=controller or "", seed=-1 if seed is None else seed,
+                          duration=duration or 0.0, domain_id=domain_id, network=network)
+        code = launch(plan)
+        bag = out_dir / BAG_DIR
+        if record and (bag / "metadata.yaml").is_file():
+            from mrm_tools.bag_series import series_from_bag
+            from mrm_tools.metrics import compute_metrics
+
+            series = series_from_bag(bag)
+            metrics = compute_metrics(series)
+            print_metrics([metrics])
+            write_metrics_json(out_dir / "metrics.json", metrics, {"mode": "graph-lockstep" if lockstep else "graph-realtime"})
+            console.print(f"bag:     {bag}\nmetrics: {out_dir / 'metrics.json'}")
+        if code:
+            console.print(f"[red]mrm launch: the graph stopped with exit code {code} (logs in {out_dir / 'logs'})[/red]")
+            raise typer.Exit(code)

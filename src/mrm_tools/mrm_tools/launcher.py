@@ -1,0 +1,268 @@
+"""``mrm launch``: the node graph as separate processes, recorded (contract "Commands").
+
+Outer part (ROS-free, :func:`launch`): validates the scenario, writes the run's parameter
+file, and runs the inner part — by default inside a private network namespace
+(``unshare -n``, loopback up) with localhost-only discovery and a random ``ROS_DOMAIN_ID``;
+``network=True`` opts out. Inner part (``python -m mrm_tools.launcher PLAN.json``,
+:func:`run_plan`): starts every executable with the same parameter YAML, prefixes their
+logs by node name, publishes ``run_info`` (latched), enables the bridge once every node
+and topic match is up, and stops cleanly on Ctrl-C or when the bridge has run the
+duration (the recorder finalises the bag on SIGINT). Then the metrics come from the bag.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import yaml
+
+from mrm_common.scenario import Scenario, config_dir, load_scenario
+from mrm_tools.graph_procs import (LaunchError, ManagedProcess, cpu_seconds, graph_env, in_netns, netns_permitted,
+                                   resolve_executable)
+
+BAG_DIR = "bag"
+
+
+@dataclass
+class LaunchPlan:
+    """Everything the inner launcher needs (JSON-serialisable).
+
+    Attributes:
+        scenario: scenario path (or name); overrides: the common node parameters set.
+        out_dir: run folder (bag in ``out_dir/bag``, logs in ``out_dir/logs``).
+        lockstep, record: mode and whether the recorder runs.
+        domain_id: ROS_DOMAIN_ID (None = random); network: opt out of localhost-only.
+        install_dirs: colcon install folders to take the executables from first.
+        ready_timeout_s, stop_timeout_s: start-up gate and per-process stop timeouts.
+        bridge_params: extra sim_bridge parameters (e.g. stats_file).
+    """
+
+    scenario: str
+    out_dir: str
+    lockstep: bool = False
+    record: bool = True
+    controller: str = ""
+    seed: int = -1
+    duration: float = 0.0
+    domain_id: int | None = None
+    network: bool = False
+    install_dirs: list[str] = field(default_factory=list)
+    ready_timeout_s: float = 60.0
+    stop_timeout_s: float = 5.0
+    bridge_params: dict = field(default_factory=dict)
+    echo: bool = True
+
+    @property
+    def out(self) -> Path:
+        return Path(self.out_dir)
+
+
+def plan_scenario(plan: LaunchPlan) -> Scenario:
+    """The scenario the nodes will load (same overrides as :mod:`mrm_common.ros.run_params`)."""
+    from mrm_common.ros.scenario_select import node_scenario
+
+    return node_scenario(plan.scenario, plan.controller, plan.seed, plan.duration)
+
+
+def write_params(plan: LaunchPlan, n: int) -> Path:
+    """``out_dir/params.yaml``: config/params/mrm.yaml with this run's values (one file for every node)."""
+    base = yaml.safe_load((config_dir() / "params" / "mrm.yaml").read_text())
+    common = base["/**"]["ros__parameters"]
+    common.update(scenario=str(plan.scenario), controller=plan.controller, seed=int(plan.seed),
+                  duration=float(plan.duration), lockstep=bool(plan.lockstep))
+    base["sim_bridge"]["ros__parameters"].update(plan.bridge_params)
+    base["recorder"]["ros__parameters"]["out"] = str((plan.out / BAG_DIR).resolve())
+    for i in range(1, n + 1):
+        base[f"joint_{i}_controller"] = {"ros__parameters": {"joint_index": i}}
+    path = plan.out / "params.yaml"
+    path.write_text("# written by mrm launch from config/params/mrm.yaml\n" + yaml.safe_dump(base, sort_keys=False))
+    return path
+
+
+def node_argv(exe: str, node: str, params: Path, install_dirs: list[Path]) -> list[str]:
+    """How ``ros2 run <pkg> <exe> --ros-args -r __node:=<node> --params-file <params>`` runs here."""
+    return [*resolve_executable(exe, install_dirs), "--ros-args", "-r", f"__node:={node}", "--params-file", str(params)]
+
+
+class Graph:
+    """The graph's processes (tests use it directly to kill and restart nodes)."""
+
+    def __init__(self, plan: LaunchPlan, n: int, env: dict[str, str] | None = None) -> None:
+        self.plan = plan
+        self.n = n
+        plan.out.mkdir(parents=True, exist_ok=True)
+        self.params = write_params(plan, n)
+        self.env = env or graph_env(plan.domain_id, plan.network)
+        dirs = [Path(d) for d in plan.install_dirs]
+        self.specs: dict[str, list[str]] = {"sim_bridge": node_argv("sim_bridge", "sim_bridge", self.params, dirs)}
+        for i in range(1, n + 1):
+            self.specs[f"joint_{i}_controller"] = node_argv("joint_controller", f"joint_{i}_controller", self.params, dirs)
+        self.specs["intention_estimator"] = node_argv("intention_estimator", "intention_estimator", self.params, dirs)
+        if plan.record:
+            self.specs["recorder"] = node_argv("recorder", "recorder", self.params, dirs)
+        self.procs: dict[str, ManagedProcess] = {}
+        self.cpu: dict[str, float] = {}
+
+    def start(self, name: str) -> ManagedProcess:
+        p = ManagedProcess(name, self.specs[name], self.env, self.plan.out / "logs",
+                           sys.stdout if self.plan.echo else None).start()
+        self.procs[name] = p
+        return p
+
+    def start_all(self) -> None:
+        for name in ["recorder"] * self.plan.record + [k for k in self.specs if k != "recorder"]:
+            self.start(name)
+
+    def sample_cpu(self) -> None:
+        for name, p in self.procs.items():
+            if p.poll() is None:
+                self.cpu[name] = cpu_seconds(p.pid)
+
+    def stop_all(self) -> dict[str, int | None]:
+        """Bridge first (torque off), then players and estimator, the recorder last (bag finalised)."""
+        self.sample_cpu()
+        order = [k for k in self.procs if k == "sim_bridge"] + \
+                [k for k in self.procs if k not in ("sim_bridge", "recorder")] + [k for k in self.procs if k == "recorder"]
+        codes = {}
+        for name in order:
+            self.procs[name].signal(signal.SIGINT)
+            if name == "sim_bridge":
+                self.procs[name].wait(self.plan.stop_timeout_s)
+        for name in order:
+            codes[name] = self.procs[name].stop(self.plan.stop_timeout_s)
+        return codes
+
+    def expected(self, neighbours: dict[int, tuple[int, ...]]) -> tuple[list[str], dict[str, int], dict[str, int]]:
+        """Node names and minimum endpoint counts for the readiness gate."""
+        from mrm_common import topics as T
+
+        rec = 1 if self.plan.record else 0
+        subs = {T.JOINT_STATES.name: self.n + 1 + rec, T.WRENCH.name: 1 + rec, T.INTENTION.name: self.n + rec,
+                T.ENABLE.name: 1, T.ESTOP.name: 1}
+        for i in range(1, self.n + 1):
+            subs[T.EFFORT_COMMAND.for_joint(i).name] = 1 + rec
+            readers = sum(1 for j, nb in neighbours.items() if i in nb)
+            subs[T.PLAYER_STATE.for_joint(i).name] = readers + rec
+        pubs = {T.EFFORT_COMMAND.for_joint(i).name: 1 for i in range(1, self.n + 1)}
+        return list(self.specs), subs, pubs
+
+
+def run_plan(plan: LaunchPlan) -> int:
+    """The inner launcher (in the namespace): start, gate, enable, wait, stop. Returns the exit code."""
+    import rclpy
+
+    from mrm_tools.operator_node import OperatorNode
+    from mrm_tools.run_info import make_run_info, run_info_yaml
+
+    sc = plan_scenario(plan)
+    from mrm_control.factory import make_players
+    from mrm_sim.robot_spec import load_robot
+
+    robot = load_robot(sc.robot_path)
+    players = make_players(sc, robot)
+    graph = Graph(plan, robot.n)
+    mode = "graph-lockstep" if plan.lockstep else "graph-realtime"
+    info = make_run_info(sc, players, mode, {"parameters": yaml.safe_load(graph.params.read_text()),
+                                             "ros_domain_id": graph.env["ROS_DOMAIN_ID"],
+                                             "network": "host" if plan.network else "localhost"})
+    os.environ.update({k: graph.env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
+                                                  "FASTRTPS_DEFAULT_PROFILES_FILE") if k in graph.env})
+    rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    op = OperatorNode()
+    stop = {"sig": False}
+    signal.signal(signal.SIGINT, lambda *_: stop.__setitem__("sig", True))
+    signal.signal(signal.SIGTERM, lambda *_: stop.__setitem__("sig", True))
+    summary: dict = {"plan": asdict(plan), "domain_id": graph.env["ROS_DOMAIN_ID"]}
+    code = 0
+    t0 = time.monotonic()
+    try:
+        graph.start_all()
+        op.publish_run_info(run_info_yaml(info))
+        nodes, subs, pubs = graph.expected({p.joint_index: tuple(p.neighbours) for p in players})
+        missing: list[str] = []
+
+        def ready() -> bool:
+            nonlocal missing
+            missing = op.graph_ready(nodes, subs, pubs)
+            return not missing or stop["sig"] or any(p.poll() is not None for p in graph.procs.values())
+
+        op.spin_for(plan.ready_timeout_s, ready)
+        dead = {k: p.poll() for k, p in graph.procs.items() if p.poll() is not None}
+        if dead:
+            raise LaunchError(f"node(s) exited during start-up: {dead}")
+        if missing and not stop["sig"]:
+            raise LaunchError(f"graph not ready after {plan.ready_timeout_s:g} s: {'; '.join(missing)}")
+        op.spin_for(0.5)
+        summary["ready_s"] = time.monotonic() - t0
+        print(f"[mrm launch] graph up in {summary['ready_s']:.1f} s: enabling", flush=True)
+        op.estop(False)
+        op.enable(True)
+        bridge = graph.procs["sim_bridge"]
+        guard_s = None if plan.lockstep else sc["duration_s"] + 30.0
+        t_run = time.monotonic()
+        while not stop["sig"] and bridge.poll() is None:
+            op.spin_for(0.2)
+            graph.sample_cpu()
+            if guard_s is not None and time.monotonic() - t_run > guard_s:
+                print("[mrm launch] the bridge did not finish in time: stopping", flush=True)
+                break
+            others = {k: p.poll() for k, p in graph.procs.items() if k != "sim_bridge" and p.poll() is not None}
+            if others:
+                print(f"[mrm launch] node(s) stopped unexpectedly: {others}; stopping the run", flush=True)
+                code = 1
+                break
+        summary["run_s"] = time.monotonic() - t_run
+        if bridge.poll() is not None:
+            code = code or bridge.poll() or 0
+            op.spin_for(0.5)  # let the recorder take the last messages
+        if stop["sig"]:
+            print("[mrm launch] interrupted: stopping the graph", flush=True)
+    except LaunchError as exc:
+        print(f"[mrm launch] error: {exc}", flush=True)
+        code = 2
+    finally:
+        summary["exit_codes"] = graph.stop_all()
+        summary["cpu_s"] = graph.cpu
+        summary["exit_code"] = code
+        (plan.out / "launch.json").write_text(json.dumps(summary, indent=1, default=str))
+        op.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+def launch(plan: LaunchPlan) -> int:
+    """Run the plan, in a private network namespace unless ``plan.network`` (or already in one)."""
+    plan.out.mkdir(parents=True, exist_ok=True)
+    plan_file = plan.out / "plan.json"
+    plan_file.write_text(json.dumps(asdict(plan), indent=1))
+    argv = [sys.executable, "-m", "mrm_tools.launcher", str(plan_file)]
+    if not plan.network and os.environ.get("MRM_IN_NETNS") != "1":
+        if netns_permitted():
+            argv = in_netns(argv)
+        else:
+            print("[mrm launch] unshare -n not permitted: running with localhost-only DDS instead", flush=True)
+    import subprocess
+
+    env = graph_env(plan.domain_id, plan.network)
+    env["MRM_IN_NETNS"] = "1" if argv[0] == "unshare" else env.get("MRM_IN_NETNS", "0")
+    proc = subprocess.Popen(argv, env=env)
+    while True:
+        try:
+            return proc.wait()
+        except KeyboardInterrupt:
+            proc.send_signal(signal.SIGINT)
+
+
+def _main() -> None:
+    plan = LaunchPlan(**json.loads(Path(sys.argv[1]).read_text()))
+    sys.exit(run_plan(plan))
+
+
+if __name__ == "__main__":
+    _main()

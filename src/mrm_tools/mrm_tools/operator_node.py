@@ -1,0 +1,72 @@
+"""The launcher's own rclpy node: run_info, enable/estop (latched) and the readiness gate.
+
+Also the independent observer used by the graph tests: it can sample topics, read
+``/diagnostics`` and introspect publishers (types and QoS) without taking part in the cycle.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from std_msgs.msg import Bool, String
+
+from mrm_common import topics as T
+from mrm_common.ros.qos import topic_qos
+
+
+class OperatorNode(Node):
+    """Publishes run_info / enable / estop (transient-local) and watches /diagnostics."""
+
+    def __init__(self, name: str = "mrm_launcher") -> None:
+        super().__init__(name)
+        self.pub_run_info = self.create_publisher(String, T.RUN_INFO.name, topic_qos(T.RUN_INFO))
+        self.pub_enable = self.create_publisher(Bool, T.ENABLE.name, topic_qos(T.ENABLE))
+        self.pub_estop = self.create_publisher(Bool, T.ESTOP.name, topic_qos(T.ESTOP))
+        self.diagnostics: dict[str, tuple[float, int, str, dict[str, str]]] = {}
+        self.diag_log: list[tuple[float, str, int, str, dict[str, str]]] = []
+        self.create_subscription(DiagnosticArray, T.DIAGNOSTICS.name, self._on_diag, topic_qos(T.DIAGNOSTICS))
+
+    def _on_diag(self, msg: DiagnosticArray) -> None:
+        now = time.monotonic()
+        for st in msg.status:
+            level = st.level[0] if isinstance(st.level, (bytes, bytearray)) else int(st.level)
+            values = {kv.key: kv.value for kv in st.values}
+            self.diagnostics[st.name] = (now, level, st.message, values)
+            self.diag_log.append((now, st.name, level, st.message, values))
+
+    def publish_run_info(self, text: str) -> None:
+        self.pub_run_info.publish(String(data=text))
+
+    def enable(self, value: bool = True) -> None:
+        self.pub_enable.publish(Bool(data=value))
+
+    def estop(self, value: bool = True) -> None:
+        self.pub_estop.publish(Bool(data=value))
+
+    def spin_for(self, seconds: float, until: Callable[[], bool] | None = None) -> bool:
+        """Spin this node for up to ``seconds``; True as soon as ``until()`` holds."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            if until is not None and until():
+                return True
+            rclpy.spin_once(self, timeout_sec=0.02)
+        return until() if until is not None else True
+
+    def graph_ready(self, nodes: list[str], min_subscribers: dict[str, int], min_publishers: dict[str, int]) -> list[str]:
+        """What is still missing (empty list = ready): node names, subscriber and publisher counts."""
+        missing = []
+        have = set(self.get_node_names())
+        missing += [f"node {n}" for n in nodes if n not in have]
+        for topic, k in min_subscribers.items():
+            c = self.count_subscribers(topic)
+            if c < k:
+                missing.append(f"{topic}: {c}/{k} subscribers")
+        for topic, k in min_publishers.items():
+            c = self.count_publishers(topic)
+            if c < k:
+                missing.append(f"{topic}: {c}/{k} publishers")
+        return missing
