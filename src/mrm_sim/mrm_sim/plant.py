@@ -136,7 +136,7 @@ class Plant:
         width = self._sign_width(friction_sign_width)
         self.friction = FrictionModel(self._friction_true, width)                     # motor side
         self._friction_out = FrictionModel([p.scaled(g) for p, g in zip(self._friction_true, self.gamma)], width)
-        self._v_diverged = 50.0 * spec.velocity_limits
+        self._inv_v_diverged = 1.0 / (50.0 * spec.velocity_limits)
         self._zt0, self._ztable = 0, np.zeros((0, 3))
         self._accel = self._make_accel()
         self.initial_q = spec.home_q.copy() if initial_q is None else self._check_q(initial_q, "initial_q")
@@ -171,7 +171,7 @@ class Plant:
         q = self.initial_q.copy() if q0 is None else self._check_q(q0, "q0")
         self._k = 0
         self._q, self._dq = q, np.zeros(self.n) if dq0 is None else self._check_q(dq0, "dq0")
-        self._u = np.zeros(self.n)
+        self._u, self._gu = np.zeros(self.n), np.zeros(self.n)
         ss = np.random.SeedSequence(self._seed).spawn(2)
         s = self.spec.modules
         self.joint_sensors = JointSensors(
@@ -252,40 +252,47 @@ class Plant:
         return accel
 
     def _evaluate_truth(self) -> PlantTruth:
-        """Everything at the current state under the current command (once per period)."""
-        q, dq, u = self._q, self._dq, self._u
+        """Everything at the current state under the current command (once per period).
+
+        q, q̇ and u are fresh arrays every period (never changed in place), so the truth can hold them.
+        """
+        q, dq, u, gu = self._q, self._dq, self._u, self._gu
         z_hd = self._z_hd_grid(self._k * 2 * self.substeps)
         M, tau_bias, z, J = self.model.hot_terms(q, dq)
         M, z, J = M.copy(), z.copy(), J.copy()
-        fr = self.friction(q, dq).copy() if self.friction_on else np.zeros(self.n)
+        if self.friction_on:
+            net = gu - self._friction_out(q, dq)          # γ(u − f_r)
+            fr = u - net / self.gamma
+        else:
+            net, fr = gu.copy(), np.zeros(self.n)
         dz = J @ dq
         f = np.zeros(3) if z_hd is None else self.human.force_at(z_hd, z, dz)
-        gu = self.gamma * u
-        ddq = _solve(M, gu - self.gamma * fr + J.T @ f - tau_bias)
+        ddq = _solve(M, net + J.T @ f - tau_bias)
         self._M_end, self._gu_end, self._a_end = M, gu, ddq
-        tau_s = self.gamma * (u - fr - self.model.rotor_torque(q, dq, ddq))
-        return PlantTruth(self.t, q.copy(), dq.copy(), ddq, tau_s, u.copy(), gu, fr, f, z, dz,
-                          z.copy() if z_hd is None else z_hd.copy())
+        tau_s = net - self.gamma * self.model.rotor_torque(q, dq, ddq)
+        return PlantTruth(self.t, q, dq, ddq, tau_s, u, gu, fr, f, z, dz, z.copy() if z_hd is None else z_hd.copy())
 
     def step(self, effort_command) -> None:
         """Apply the joint-output torque γ·u [N·m] (clamped to the limits) over one period.
 
         Raises:
             ModelError: wrong shape or a non-finite command (the bridge drops those first).
-            DivergenceError: the state became non-finite or 50× over the velocity limit.
+            DivergenceError: the state became non-finite or |q̇ / (50 q̇_max)| > 1 (far beyond the limits).
         """
-        effort = np.asarray(effort_command, dtype=float)
+        effort = np.array(effort_command, dtype=float)   # a copy: the truth keeps it
         if effort.shape != (self.n,):
             raise ModelError(f"effort_command must have shape ({self.n},), got {effort.shape}")
-        if not np.all(np.isfinite(effort)):
+        if not np.isfinite(effort).all():
             bad = int(np.flatnonzero(~np.isfinite(effort))[0])
             raise ModelError(f"effort_command[{bad}] (joint_{bad + 1}) is not finite: {effort[bad]}")
-        gu = np.clip(effort, -self.effort_limits, self.effort_limits)
-        if np.any(gu != effort):
+        lim = self.effort_limits
+        if (np.abs(effort) > lim).any():
+            effort = np.minimum(np.maximum(effort, -lim), lim)
             self.saturated_cycles += 1
+        gu = effort
         if self._dbc:  # the command travels as the CAN EFFORT_COMMAND signal
             gu = np.clip(quantise_array(gu, can_scaling.EFFORT_COMMAND), -self.effort_limits, self.effort_limits)
-        self._u = gu / self.gamma
+        self._u, self._gu = gu / self.gamma, gu
         q, dq = self._q, self._dq
         h, h2, h6 = self.h, 0.5 * self.h, self.h / 6.0
         acc, grid = self._accel, self._z_hd_grid
@@ -305,7 +312,8 @@ class Plant:
             a4 = acc(q + h * v3, v4, gu, grid(j + 2))
             q = q + h6 * (dq + 2.0 * (v2 + v3) + v4)
             dq = dq + h6 * (a1 + 2.0 * (a2 + a3) + a4)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))) or np.any(np.abs(dq) > self._v_diverged):
+        d = dq * self._inv_v_diverged
+        if not (d @ d <= 1.0 and math.isfinite(q @ q)):   # NaN fails both comparisons
             raise DivergenceError(f"plant state diverged at t = {self.t + self.period_s:.4f} s: q = {q}, dq = {dq}")
         self._q, self._dq = q, dq
         self._k += 1
