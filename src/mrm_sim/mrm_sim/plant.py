@@ -63,7 +63,9 @@ class PlantTruth:
         friction_motor: true friction torque [N·m] (motor side), (n,).
         f: force the human exerts on the handle [N], base_link, (3,).
         z, dz: handle position [m] and velocity [m/s], (3,).
-        z_hd: the human's intended handle position (ground truth) [m], (3,).
+        z_hd: the human's intended handle position (ground truth) [m], (3,); = z without a human.
+
+    The arrays are not changed afterwards (each period makes new ones), so keeping a truth is safe.
     """
 
     t: float
