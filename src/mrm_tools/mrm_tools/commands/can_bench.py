@@ -1,0 +1,322 @@
+"""``mrm can-bench SCENARIO --out DIR``: the graph through can_bridge ↔ CAN ↔ module_emulator, recorded.
+
+Graph mode (default): ``launcher.Graph`` with can_bridge + module_emulator in place of
+sim_bridge, on the loopback-only bus ``mrm_loopback`` (UDP on 127.0.0.1) inside a private
+network namespace; players, estimator and recorder as in ``mrm launch``. Writes
+``OUT/bag`` (contract bag), ``OUT/can.log`` (candump log of the bus:
+``python -m can.player -i virtual OUT/can.log`` replays it), ``OUT/metrics.json``,
+``OUT/can_bench.json`` (exit codes, final diagnostics of both CAN nodes, bus load from the log).
+Lockstep by default (``--realtime`` for the timer-driven bridge). ``--in-process`` runs the same
+loop as ``mrm sim`` with the plant replaced by the CAN path (no ROS, no processes).
+
+The start/gate/enable/stop sequence follows ``mrm_tools.launcher.run_plan`` (written for
+sim_bridge); if the launcher gains a bridge choice, :func:`run_can_plan` reduces to :class:`CanGraph`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Optional
+
+import typer
+import yaml
+
+from mrm_tools.commands.common import ControllerOpt, DurationOpt, SeedOpt, console, print_metrics, write_metrics_json
+from mrm_tools.graph_procs import LaunchError
+from mrm_tools.launcher import Graph, LaunchPlan, plan_scenario
+
+CAN_LOG = "can.log"
+BRIDGE = "can_bridge"
+EMULATOR = "module_emulator"
+MODULES = {BRIDGE: "mrm_hw_bridge.nodes.can_bridge", EMULATOR: "mrm_hw_bridge.nodes.module_emulator"}
+
+
+def can_argv(name: str, params: Path) -> list[str]:
+    """How ``ros2 run mrm_hw_bridge <name> --ros-args --params-file <params>`` runs here.
+
+    Always ``python -m``: in a virtualenv ``bin/can_bridge`` is python-can's own CLI of that name.
+    """
+    return [sys.executable, "-m", MODULES[name], "--ros-args", "-r", f"__node:={name}", "--params-file", str(params)]
+
+
+class CanGraph(Graph):
+    """The graph with the CAN path in place of sim_bridge."""
+
+    def __init__(self, plan: LaunchPlan, n: int, can_params: dict, env: dict[str, str] | None = None) -> None:
+        super().__init__(plan, n, env)
+        data = yaml.safe_load(self.params.read_text())
+        for name in (BRIDGE, EMULATOR):
+            data[name] = {"ros__parameters": dict(can_params.get(name, {}))}
+        self.params.write_text("# written by mrm can-bench\n" + yaml.safe_dump(data, sort_keys=False))
+        rest = {k: v for k, v in self.specs.items() if k != "sim_bridge"}
+        self.specs = {EMULATOR: can_argv(EMULATOR, self.params), BRIDGE: can_argv(BRIDGE, self.params), **rest}
+
+    def stop_all(self) -> dict[str, int | None]:
+        """can_bridge first (torque off), the emulator, players and estimator, the recorder last."""
+        self.sample_cpu()
+        order = [BRIDGE, EMULATOR] + [k for k in self.procs if k not in (BRIDGE, EMULATOR, "recorder")]
+        order = [k for k in order if k in self.procs] + (["recorder"] if "recorder" in self.procs else [])
+        codes = {}
+        for name in order:
+            self.procs[name].signal(signal.SIGINT)
+            if name == BRIDGE:
+                self.procs[name].wait(self.plan.stop_timeout_s)
+        for name in order:
+            codes[name] = self.procs[name].stop(self.plan.stop_timeout_s)
+        return codes
+
+
+def run_can_plan(plan: LaunchPlan, params: dict) -> int:
+    """Start, gate, enable, wait for can_bridge to finish, stop. Returns the exit code."""
+    import rclpy
+
+    from mrm_control.factory import make_players
+    from mrm_sim.robot_spec import load_robot
+    from mrm_tools.operator_node import OperatorNode
+    from mrm_tools.run_info import make_run_info, run_info_yaml
+
+    sc = plan_scenario(plan)
+    robot = load_robot(sc.robot_path)
+    players = make_players(sc, robot)
+    graph = CanGraph(plan, robot.n, params)
+    info = make_run_info(sc, players, "can-bench-lockstep" if plan.lockstep else "can-bench-realtime",
+                         {"parameters": yaml.safe_load(graph.params.read_text()),
+                          "ros_domain_id": graph.env["ROS_DOMAIN_ID"], "network": "localhost"})
+    os.environ.update({k: graph.env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
+                                                  "FASTRTPS_DEFAULT_PROFILES_FILE") if k in graph.env})
+    rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    op = OperatorNode("mrm_can_bench")
+    stop = {"sig": False}
+    signal.signal(signal.SIGINT, lambda *_: stop.__setitem__("sig", True))
+    signal.signal(signal.SIGTERM, lambda *_: stop.__setitem__("sig", True))
+    summary: dict = {"plan": asdict(plan), "can_params": params, "domain_id": graph.env["ROS_DOMAIN_ID"]}
+    code = 0
+    t0 = time.monotonic()
+    try:
+        graph.start_all()
+        op.publish_run_info(run_info_yaml(info))
+        nodes, subs, pubs = graph.expected({p.joint_index: tuple(p.neighbours) for p in players})
+        missing: list[str] = []
+
+        def ready() -> bool:
+            nonlocal missing
+            missing = op.graph_ready(nodes, subs, pubs)
+            return not missing or stop["sig"] or any(p.poll() is not None for p in graph.procs.values())
+
+        op.spin_for(plan.ready_timeout_s, ready)
+        dead = {k: p.poll() for k, p in graph.procs.items() if p.poll() is not None}
+        if dead:
+            raise LaunchError(f"node(s) exited during start-up: {dead}")
+        if missing and not stop["sig"]:
+            raise LaunchError(f"graph not ready after {plan.ready_timeout_s:g} s: {'; '.join(missing)}")
+        op.spin_for(0.5)
+        summary["ready_s"] = time.monotonic() - t0
+        print(f"[mrm can-bench] graph up in {summary['ready_s']:.1f} s: enabling", flush=True)
+        op.estop(False)
+        op.enable(True)
+        bridge = graph.procs[BRIDGE]
+        guard_s = None if plan.lockstep else sc["duration_s"] + 30.0
+        t_run = time.monotonic()
+        while not stop["sig"] and bridge.poll() is None:
+            op.spin_for(0.2)
+            graph.sample_cpu()
+            if guard_s is not None and time.monotonic() - t_run > guard_s:
+                print("[mrm can-bench] can_bridge did not finish in time: stopping", flush=True)
+                break
+            others = {k: p.poll() for k, p in graph.procs.items() if k != BRIDGE and p.poll() is not None}
+            if others:
+                print(f"[mrm can-bench] node(s) stopped unexpectedly: {others}; stopping the run", flush=True)
+                code = 1
+                break
+        summary["run_s"] = time.monotonic() - t_run
+        if bridge.poll() is not None:
+            code = code or bridge.poll() or 0
+            op.spin_for(1.0)  # the recorder takes the last messages, the emulator its last diagnostics
+        summary["diagnostics"] = {k: {"level": v[1], "message": v[2], "values": v[3]}
+                                  for k, v in op.diagnostics.items() if k in (BRIDGE, EMULATOR)}
+        if stop["sig"]:
+            print("[mrm can-bench] interrupted: stopping the graph", flush=True)
+    except LaunchError as exc:
+        print(f"[mrm can-bench] error: {exc}", flush=True)
+        code = 2
+    finally:
+        summary["exit_codes"] = graph.stop_all()
+        summary["cpu_s"] = graph.cpu
+        summary["exit_code"] = code
+        (plan.out / "can_bench.json").write_text(json.dumps(summary, indent=1, default=str))
+        op.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+def can_params(out: Path, lockstep: bool, port: int, faults: dict) -> dict:
+    """can_bridge / module_emulator parameter sections of the run's parameter file."""
+    bus = {"interface": "mrm_loopback", "channel": f"127.0.0.1:{port}"}
+    emu = {**bus, "interface_args": "index=1, size=2", "command_timeout_s": 5.0 if lockstep else 0.02}
+    emu.update({f"fault_{k}": v for k, v in faults.items()})
+    return {BRIDGE: {**bus, "interface_args": "index=0, size=2", "can_log": str((out / CAN_LOG).resolve()),
+                     "exit_when_done": True},
+            EMULATOR: emu}
+
+
+def can_log_summary(path: Path, rate_hz: float, bitrate: int = 1_000_000) -> dict:
+    """Frames and bus load of a recorded CAN log (exact stuffed bit counts)."""
+    import can
+
+    from mrm_hw_bridge.protocol.busload import frame_bits
+
+    frames = [f for f in can.LogReader(str(path)) if not f.is_error_frame]
+    if len(frames) < 2:
+        return {"frames": len(frames)}
+    span = frames[-1].timestamp - frames[0].timestamp
+    bits = sum(frame_bits(f) for f in frames)
+    syncs = sum(1 for f in frames if f.arbitration_id == 0x010)
+    return {"frames": len(frames), "sync_frames": syncs, "span_s": span, "bits": bits,
+            "bits_per_cycle": bits / max(syncs, 1),
+            "load_at_control_rate": bits / max(syncs, 1) * rate_hz / bitrate,
+            "load_wall_clock": bits / (span * bitrate) if span > 0 else float("nan")}
+
+
+def _parse_faults(text: str) -> dict:
+    from mrm_hw_bridge.settings import EMULATOR_FIELDS, parse_interface_args
+
+    faults = parse_interface_args(text or "")
+    bad = [k for k in faults if f"fault_{k}" not in EMULATOR_FIELDS]
+    if bad:
+        raise typer.BadParameter(f"unknown fault {bad[0]!r} (known: drop_rate, delay_s, corrupt_rate, unknown_rate, "
+                                 "reset_node, reset_cycle, bus_off_cycle, bus_off_s, seed)", param_hint="--faults")
+    return faults
+
+
+def _in_process(sc, out_dir: Path) -> None:
+    from mrm_hw_bridge.inprocess_bench import can_components
+    from mrm_tools.lockstep import run_scenario
+    from mrm_tools.sim_recorder import SimRecorder
+
+    rig = can_components(sc, can_log=str(out_dir / CAN_LOG))
+    recorder = SimRecorder(out_dir / "bag", sc, rig.components, mode="can-bench-in-process")
+    try:
+        run = run_scenario(sc, observer=recorder, progress=True, components=rig.components)
+    finally:
+        recorder.close()
+        rig.close()
+    diag = rig.core.diagnostics(rig.loop._now())
+    console.print(f"in-process CAN: {run.wall_s:.2f} s wall ({run.realtime_factor:.2f}× real time), "
+                  f"bridge {diag.message}, lost {diag.values['lost_feedback']}, malformed {diag.values['malformed_frames']}")
+    print_metrics([run.metrics])
+    summary = {"mode": "can-bench-in-process", "realtime_factor": run.realtime_factor, "diagnostics": diag.values,
+               "can_log": can_log_summary(out_dir / CAN_LOG, sc.rate_hz)}
+    (out_dir / "can_bench.json").write_text(json.dumps(summary, indent=1, default=str))
+    write_metrics_json(out_dir / "metrics.json", run.metrics, {"mode": "can-bench-in-process"})
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("can-bench")
+    def can_bench(
+        scenario: str = typer.Argument(..., help="scenario YAML, or a name under config/scenarios/ (e.g. nominal)"),
+        out: Optional[Path] = typer.Option(None, "--out", help="output folder (default runs/<scenario>_<controller>_can)"),
+        realtime: bool = typer.Option(False, "--realtime", help="timer-driven SYNC at the control rate (default lockstep)"),
+        in_process: bool = typer.Option(False, "--in-process", help="no ROS: mrm sim's loop with the plant behind CAN"),
+        faults: str = typer.Option("", "--faults", help="emulator faults, e.g. 'drop_rate=0.05, reset_node=2, reset_cycle=500'"),
+        controller: Optional[str] = ControllerOpt,
+        seed: Optional[int] = SeedOpt,
+        duration: Optional[float] = DurationOpt,
+        port: int = typer.Option(47500, "--port", min=1024, max=65000, help="mrm_loopback UDP port base on 127.0.0.1"),
+        domain_id: Optional[int] = typer.Option(None, "--domain-id", min=0, max=232, help="ROS_DOMAIN_ID (default random)"),
+    ) -> None:
+        """The graph through can_bridge ↔ CAN (loopback only) ↔ module_emulator: bag + CAN log + metrics."""
+        from mrm_common.ros.scenario_select import node_scenario
+        from mrm_tools.launcher import BAG_DIR
+
+        fault_map = _parse_faults(faults)
+        sc = node_scenario(scenario, controller or "", -1 if seed is None else seed, duration or 0.0)
+        lockstep = not realtime
+        out_dir = out or Path("runs") / f"{sc.name}_{sc['controller']['name']}_can"
+        if (out_dir / BAG_DIR).exists():
+            raise typer.BadParameter(f"{out_dir / BAG_DIR} exists already; choose another --out", param_hint="--out")
+        out_dir.mkdir(parents=True, exist_ok=True)
+        console.print(f"[bold]mrm can-bench[/bold] {sc.name}: controller {sc['controller']['name']}, {sc.rate_hz:g} Hz, "
+                      f"{sc['duration_s']:g} s, seed {sc['seed']}, "
+                      f"{'in-process' if in_process else ('lockstep' if lockstep else 'real time')}")
+        if in_process:
+            if fault_map:
+                raise typer.BadParameter("--faults needs the graph mode", param_hint="--faults")
+            _in_process(sc, out_dir)
+            return
+        plan = LaunchPlan(scenario=str(sc.path or scenario), out_dir=str(out_dir.resolve()), lockstep=lockstep,
+                          controller=controller or "", seed=-1 if seed is None else seed, duration=duration or 0.0,
+                          domain_id=domain_id)
+        plan_file = out_dir / "can_plan.json"
+        plan_file.write_text(json.dumps({**asdict(plan), "can_params": can_params(out_dir, lockstep, port, fault_map)},
+                                        indent=1))
+        code = _launch_inner(plan_file)
+        _report(out_dir, sc, lockstep)
+        if code:
+            console.print(f"[red]mrm can-bench: stopped with exit code {code} (logs in {out_dir / 'logs'})[/red]")
+            raise typer.Exit(code)
+
+
+def _launch_inner(plan_file: Path) -> int:
+    """Run the inner part in a private network namespace (as ``launcher.launch`` does)."""
+    import subprocess
+
+    from mrm_tools.graph_procs import graph_env, in_netns, netns_permitted
+
+    argv = [sys.executable, "-m", "mrm_tools.commands.can_bench", str(plan_file)]
+    env = graph_env()
+    if os.environ.get("MRM_IN_NETNS") != "1":
+        if netns_permitted():
+            argv = in_netns(argv)
+            env["MRM_IN_NETNS"] = "1"
+        else:
+            console.print("[yellow]unshare -n not permitted: localhost-only DDS and a 127.0.0.1 CAN bus[/yellow]")
+    proc = subprocess.Popen(argv, env=env)
+    while True:
+        try:
+            return proc.wait()
+        except KeyboardInterrupt:
+            proc.send_signal(signal.SIGINT)
+
+
+def _report(out_dir: Path, sc, lockstep: bool) -> None:
+    from mrm_tools.launcher import BAG_DIR
+
+    summary_path = out_dir / "can_bench.json"
+    summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
+    if (out_dir / CAN_LOG).is_file():
+        summary["can_log"] = can_log_summary(out_dir / CAN_LOG, sc.rate_hz)
+        c = summary["can_log"]
+        console.print(f"CAN log: {c.get('frames', 0)} frames, {c.get('bits_per_cycle', float('nan')):.0f} bit/cycle → "
+                      f"{100 * c.get('load_at_control_rate', float('nan')):.1f} % of 1 Mbit/s at {sc.rate_hz:g} Hz")
+    for name, d in summary.get("diagnostics", {}).items():
+        v = d["values"]
+        keys = ("lost_feedback", "late_feedback", "malformed_frames", "error_frames", "timeouts", "dropped_in",
+                "dropped_out", "joint_1_module")
+        console.print(f"{name}: level {d['level']} {d['message']}; " +
+                      ", ".join(f"{k} {v[k]}" for k in keys if k in v))
+    summary_path.write_text(json.dumps(summary, indent=1, default=str))
+    bag = out_dir / BAG_DIR
+    if (bag / "metadata.yaml").is_file():
+        from mrm_tools.bag_series import series_from_bag
+        from mrm_tools.metrics import compute_metrics
+
+        metrics = compute_metrics(series_from_bag(bag))
+        print_metrics([metrics])
+        write_metrics_json(out_dir / "metrics.json", metrics, {"mode": "can-bench-lockstep" if lockstep else "can-bench-realtime"})
+        console.print(f"bag:     {bag}\nCAN log: {out_dir / CAN_LOG}\nmetrics: {out_dir / 'metrics.json'}")
+
+
+def _main() -> None:
+    data = json.loads(Path(sys.argv[1]).read_text())
+    params = data.pop("can_params")
+    sys.exit(run_can_plan(LaunchPlan(**data), params))
+
+
+if __name__ == "__main__":
+    _main()
