@@ -12,14 +12,15 @@ bounded). The sign is +f S: gradient descent on E = ½|f|² when f = G_H(z_Hd �
 and the robot follows ẑ (the paper's −α_A f S diverges). The normalised step makes the
 offset rate α_A·f independent of where the features are.
 
-Then q̂ = ξ⁻¹(ẑ_Hd) (:mod:`mrm_control.ik`), and with δ = q̂ − q and a critically damped
-state-variable filter D at ``filter_bandwidth_hz`` (:mod:`mrm_control.filters`):
+Then q̂ = ξ⁻¹(ẑ_Hd) (:mod:`mrm_control.ik`), and with δ = q̂ − q, Δδ = (δ_k − δ_{k−1})/T and a
+critically damped state-variable filter D at ``filter_bandwidth_hz`` (:mod:`mrm_control.filters`):
 
-    q̂̇ = q̇ + D[δ]',   q̂̈ = D[q̇]' + D[δ]''
+    q̂̇ = q̇ + Δδ,   q̂̈ = D[q̇]' + D[Δδ]'        (``residual_derivative: difference``, default)
 
-so only the small residual δ is filtered (the measured motion is not delayed) and the
+so only the small residual δ is differentiated (the measured motion is not delayed) and the
 tracking error a player sees is e = −δ, ė ≈ −δ̇. NaN/inf inputs hold the last good
-estimate and are counted; nothing non-finite is ever published.
+estimate and are counted; nothing non-finite is ever published. Defaults and the
+measurements behind them: ``docs/algorithm.md``, "Intention estimator" (E1-E8).
 """
 
 from __future__ import annotations
@@ -40,9 +41,9 @@ from mrm_control.ik import HandleKinematics
 from mrm_control.rbf import AxisRbf
 
 PARAMS: dict[str, Field] = {
-    "learning_rate": Field("float", default=0.05, low=0.0, high=100.0,
+    "learning_rate": Field("float", default=0.07, low=0.0, high=100.0,
                            doc="α_A: offset rate per newton of force [m/(N·s)]"),
-    "leakage_per_s": Field("float", default=0.05, low=0.0, high=1000.0, doc="λ: weight leakage [1/s]"),
+    "leakage_per_s": Field("float", default=1.0, low=0.0, high=1000.0, doc="λ: weight leakage [1/s]"),
     "max_offset_m": Field("float", default=0.005, low=1e-6, high=1.0, doc="projection bound on each weight = max |ẑ − z| per axis [m]"),
     "normalised_gradient": Field("bool", default=True, doc="divide the step by (ε + SᵀS)"),
     "rbf_centres": Field("floats", default=[-1.0, 0.0, 1.0], low=-100.0, high=100.0,
