@@ -50,9 +50,9 @@ def plant_case(robot: str, substeps: int, steps: int, with_measure: bool = True)
     rows = [
         {"section": "plant", "case": f"{robot} step ({rate / 1000:g} kHz, substeps={substeps})", "p50_us": p50,
          "p99_us": p99, "cpu_p50_us": c50, "cpu_p99_us": c99,
-         "note": f"{n} joints, RK4 h={1e6 / rate / substeps:g} µs; {100 * p50 * rate * 1e-6:.0f} % of the period (p50)"},
+         "note": f"{n} joints, h={1e6 / rate / substeps:g} µs, {100 * p50 * rate * 1e-6:.0f} % of T"},
         {"section": "plant", "case": f"{robot} measure (sensors)", "p50_us": m50, "p99_us": m99,
-         "note": "encoder, velocity filter, τ_s noise + delay, force sensor"},
+         "note": "all sensors"},
     ]
     return rows if with_measure else rows[:1]
 
