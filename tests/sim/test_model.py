@@ -244,3 +244,58 @@ def test_mimic_hot_path_equals_the_explicit_projection(name):
         assert np.allclose(z, model.handle_position(q), atol=1e-15)
         assert np.allclose(J, model.handle_jacobian(q), atol=1e-15)
         assert np.allclose(model.rotor_mass_matrix(q), M - model.link_mass_matrix(q), atol=1e-15)
+
+
+# ------------------------------------------------------------------ random chains
+def _random_chain(seed: int, n: int = 4):
+    from mrm_sim.robot_spec import robot_from_dict
+
+    rng = np.random.default_rng(seed)
+
+    def unit():
+        v = rng.normal(size=3)
+        return (v / np.linalg.norm(v)).tolist()
+
+    modules = []
+    for i in range(n):
+        a, b, c = rng.uniform(0.02, 0.2, 3)           # box dimensions → a physical inertia
+        m = float(rng.uniform(0.2, 2.0))
+        inertia = [m * (b * b + c * c) / 12, 0.0, 0.0, m * (a * a + c * c) / 12, 0.0, m * (a * a + b * b) / 12]
+        modules.append({
+            "joint": {"axis": unit(), "origin": {"xyz": rng.uniform(-0.2, 0.2, 3).tolist(),
+                                                 "rpy": rng.uniform(-3, 3, 3).tolist()},
+                      "limits": {"effort": 20.0, "velocity": 3.0, "lower": -3.0, "upper": 3.0}},
+            "link": {"mass": m, "com": rng.uniform(-0.1, 0.1, 3).tolist(), "inertia": inertia},
+            "actuator": {"rotor_inertia": float(rng.uniform(5e-6, 5e-5)), "gear_ratio": float(rng.uniform(50, 160)),
+                         "rotor_axis": unit() if i % 2 else None},
+            "friction": {"viscous": 0.01, "coulomb": 0.03, "static": 0.04, "stribeck": 20.0},
+        })
+    return robot_from_dict({"name": f"random{seed}", "gravity": rng.normal(0, 5, 3).tolist(),
+                            "home_q": [0.0] * n, "handle": {"xyz": rng.uniform(-0.1, 0.1, 3).tolist()},
+                            "modules": modules})
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_random_chains_with_skewed_rotor_axes(seed):
+    """Arbitrary axes, origins, inertias and rotor axes ≠ joint axes: the same identities hold."""
+    spec = _random_chain(seed)
+    model = RobotModel(spec)
+    rng = np.random.default_rng(100 + seed)
+    q, dq = rng.uniform(-2, 2, spec.n), rng.uniform(-1, 1, spec.n)
+    u, fr, f = rng.normal(0, 0.05, spec.n), rng.normal(0, 0.02, spec.n), rng.normal(0, 3, 3)
+    ddq = model.forward_dynamics(q, dq, u, f, fr)
+    # eq. (1) rotor balance with eq. (4) built from the (skewed) rotor axes
+    D, T = own_D_Theta(spec, q)
+    Im, g = spec.rotor_inertias, spec.gear_ratios
+    Ic = Im * (D @ ddq + np.einsum("ikj,k,j->i", T, dq, dq))
+    assert np.allclose(model.rotor_torque(q, dq, ddq), Im * g * ddq + Ic, rtol=1e-8, atol=1e-13)
+    # τ_s against link-side Newton–Euler
+    tau_s = model.sensor_torque(q, dq, ddq, u, fr)
+    assert np.allclose(tau_s, _link_side_tau_s(spec, model, q, dq, ddq, f), rtol=1e-6, atol=1e-7)
+    # power balance and the two constructions (S projection, mimic joints)
+    dt = 1e-6
+    E = [model.energy(q + s * dt * dq + 0.5 * (s * dt) ** 2 * ddq, dq + s * dt * ddq) for s in (-1, 1)]
+    power = dq @ (g * (u - fr) + model.handle_jacobian(q).T @ f)
+    assert (E[1] - E[0]) / (2 * dt) == pytest.approx(power, rel=1e-5, abs=1e-8)
+    M, h, _, _ = model.terms(q, dq)
+    assert np.allclose(M, model.mass_matrix(q), atol=1e-14) and np.allclose(h, model.bias(q, dq), atol=1e-12)
