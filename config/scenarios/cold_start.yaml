@@ -1,8 +1,10 @@
-# Cold start: critic weights at 30 % of their optimum, learning on.
+# Cold start: critic (and actor) weights at 30 % of their optimum, learning on.
 name: cold_start
 description: >
-  Nominal handshake; every learning controller starts from 0.3 × the nominal optimum
-  of its critic (and actor). Shows what learning recovers.
+  Nominal handshake; every learning controller starts from 0.3 × the nominal optimum of its critic
+  (and actor).
+  The learning study runs at ω_n = 100 rad/s (paper-notes' design): at the default ω_n = 200 the
+  compensated loop barely depends on the critic (a 30 % critic tracks within 1.5× of the optimum).
 robot: ../robots/planar2.yaml
 duration_s: 22.0
 settle_s: 2.0
@@ -20,4 +22,5 @@ human:
 controller:
   name: fuzzy_nzsg
   params:
+    bandwidth_rad_s: 100.0
     initial_weight_scale: 0.3

@@ -2,6 +2,8 @@
 name: cold_start_no_learning
 description: >
   As cold_start, but the learning rate is 0, so the 0.3 × optimum policy stays.
+  The learning study runs at ω_n = 100 rad/s (paper-notes' design): at the default ω_n = 200 the
+  compensated loop barely depends on the critic (a 30 % critic tracks within 1.5× of the optimum).
 robot: ../robots/planar2.yaml
 duration_s: 22.0
 settle_s: 2.0
@@ -19,5 +21,6 @@ human:
 controller:
   name: fuzzy_nzsg
   params:
+    bandwidth_rad_s: 100.0
     initial_weight_scale: 0.3
     learning_rate: 0.0

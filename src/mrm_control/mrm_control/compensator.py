@@ -108,7 +108,6 @@ class Compensator:
         self._alpha = 1.0 if tau_s_filter_hz <= 0.0 else 1.0 - math.exp(-2.0 * math.pi * tau_s_filter_hz * period_s)
         self._tau_f: float | None = None
         self._inv_g = 1.0 / est.g
-        self.last_terms: dict[str, float] = {}
 
     def reset(self) -> None:
         self._tau_f = None

@@ -150,13 +150,20 @@ class Critic:
     def labels(self) -> tuple[tuple[str, int], ...]:
         return (("own", self.n_own), ("neighbours", 3 * self.n_neighbours))
 
-    def policy_gradient(self, s1: float, s2: float) -> float:
-        """Evaluate the own features at (s1, s2); return ∂(Ŵᵀφ)/∂s2 (the policy needs it, eq. 30)."""
-        idx, phi, d1, d2 = self.basis.features(s1, s2)
+    def policy_gradient(self, s1: float, s2: float, blended: bool = False) -> float:
+        """Evaluate the own features at (s1, s2); return ∂(Ŵᵀφ)/∂s2 (the policy needs it, eq. 30).
+
+        Args:
+            blended: return Σ_k δ_k ∂c_k/∂s2 (the rules' local gradients blended by their firing
+                strengths, "parallel distributed compensation") instead of the exact gradient,
+                which adds Σ_k (∂δ_k/∂s2) c_k: a relay in s2 wherever neighbouring rules differ.
+                Both agree when all rules are equal (e.g. at the quadratic optimum).
+        """
+        idx, phi, d1, d2, loc = self.basis.features_pdc(s1, s2)
         self._idx, self._phi, self._d1, self._d2 = idx, phi, d1, d2
         w = self.w
         g = 0.0
-        for i, dv in zip(idx, d2):
+        for i, dv in zip(idx, loc if blended else d2):
             g += w[i] * dv
         return g
 

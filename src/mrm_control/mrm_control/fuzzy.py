@@ -106,11 +106,18 @@ class FuzzyQuadraticBasis:
             φ and of ∂φ/∂s1, ∂φ/∂s2 at those indices. Features not listed are zero with zero
             gradient.
         """
+        return FuzzyQuadraticBasis.features_pdc(s1, s2)[:4]
+
+    @staticmethod
+    def features_pdc(s1: float, s2: float) -> tuple[list[int], list[float], list[float], list[float], list[float]]:
+        """As :meth:`features`, plus δ_k ∂m_j/∂s2: the consequents' gradient blended by the firing
+        strengths (parallel distributed compensation), without the ∂δ_k/∂s2 terms."""
         m0, m1, m2 = s1 * s1, s1 * s2, s2 * s2
         idx: list[int] = []
         phi: list[float] = []
         d1: list[float] = []
         d2: list[float] = []
+        loc: list[float] = []
         mu2 = memberships(s2)
         for a, ma, dma in memberships(s1):
             for b, mb, dmb in mu2:
@@ -122,7 +129,8 @@ class FuzzyQuadraticBasis:
                 phi += (delta * m0, delta * m1, delta * m2)
                 d1 += (dd1 * m0 + delta * 2.0 * s1, dd1 * m1 + delta * s2, dd1 * m2)
                 d2 += (dd2 * m0, dd2 * m1 + delta * s1, dd2 * m2 + delta * 2.0 * s2)
-        return idx, phi, d1, d2
+                loc += (0.0, delta * s1, delta * 2.0 * s2)
+        return idx, phi, d1, d2, loc
 
 
 class PolynomialBasis:
@@ -134,6 +142,12 @@ class PolynomialBasis:
     def features(s1: float, s2: float) -> tuple[list[int], list[float], list[float], list[float]]:
         """Same contract as :meth:`FuzzyQuadraticBasis.features`."""
         return ([0, 1, 2], [s1 * s1, s1 * s2, s2 * s2], [2.0 * s1, s2, 0.0], [0.0, s1, 2.0 * s2])
+
+    @staticmethod
+    def features_pdc(s1: float, s2: float) -> tuple[list[int], list[float], list[float], list[float], list[float]]:
+        """Same contract as :meth:`FuzzyQuadraticBasis.features_pdc` (one rule: both gradients agree)."""
+        d2 = [0.0, s1, 2.0 * s2]
+        return ([0, 1, 2], [s1 * s1, s1 * s2, s2 * s2], [2.0 * s1, s2, 0.0], d2, d2)
 
 
 def dense(idx: Sequence[int], values: Sequence[float], n: int) -> list[float]:

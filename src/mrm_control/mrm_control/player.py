@@ -35,7 +35,7 @@ from mrm_control.player_common import (COMPENSATOR_PARAMS, DESIGN_PARAMS, Desire
 from mrm_control.weights import load_joint_weights, save_joint_weights
 
 LEARNING_PARAMS: dict[str, Field] = {
-    "learning_rate": Field("float", default=3.72, low=0.0, high=1e5, doc="α of eq. (33) [1/s] (0 = learning off)"),
+    "learning_rate": Field("float", default=10.0, low=0.0, high=1e5, doc="α of eq. (33) [1/s] (0 = learning off)"),
     "initial_weight_scale": Field("float", default=1.0, low=0.0, high=100.0,
                                   doc="initial critic = this × the nominal optimum (cold start < 1)"),
     "neighbour_cost_weight": Field("float", default=1.0, low=0.0, high=1e3, doc="ρ: R_im = ρ R_mm"),
@@ -43,6 +43,8 @@ LEARNING_PARAMS: dict[str, Field] = {
                                    doc="E: centre of the Positive/Negative position-error MFs [rad]"),
     "mf_velocity_range_rad_s": Field("float", default=0.2, low=1e-5, high=100.0,
                                      doc="V: centre of the Positive/Negative velocity-error MFs [rad/s]"),
+    "policy_gradient": Field("str", default="blended", choices=("blended", "exact"),
+                             doc="û₂ from the exact ∂Ĵ/∂ė or the rules' blended local gradients (PDC)"),
     "guard_max_error_rad": Field("float", default=0.2, low=1e-4, high=10.0, doc="trip if |e| exceeds [rad]"),
     "guard_max_velocity_error_rad_s": Field("float", default=10.0, low=1e-3, high=1e3,
                                             doc="trip if |ė| exceeds [rad/s]"),
@@ -96,6 +98,7 @@ class FuzzyNzsgPlayer(JointPlayer):
         self._gamma = est.gear_ratio
         self._limit = est.motor_torque_limit
         self._rate = p["learning_rate"] * period_s
+        self._blended = p["policy_gradient"] == "blended"
         self.optimum = quadratic_weights(*d.own_weights(), N_RULES) + list(d.neighbour_weights()) * len(self.neighbours)
         if weights is None:
             weights = [p["initial_weight_scale"] * w for w in self.optimum]
@@ -155,7 +158,7 @@ class FuzzyNzsgPlayer(JointPlayer):
         E, V, g = self._E, self._V, self._g
         if learning:
             s1, s2 = e / E, de / V
-            a2 = -self._policy_scale * critic.policy_gradient(s1, s2)
+            a2 = -self._policy_scale * critic.policy_gradient(s1, s2, self._blended)
         else:
             a2 = -(self._kp * e + self._kd * de)
         u, clipped = saturate(u1 + a2 / g, self._limit)

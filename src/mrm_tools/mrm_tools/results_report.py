@@ -9,8 +9,8 @@ _ALL = CONTROLLERS
 #: scenario → controllers run on it (the cold starts only matter for learning controllers)
 SCENARIOS: dict[str, tuple[str, ...]] = {
     "nominal": _ALL, "stiff_fast": _ALL, "friction_off": _ALL, "friction_under": _ALL, "rate500": _ALL,
-    "chain3": _ALL, "cold_start": ("fuzzy_nzsg", "actor_critic"),
-    "cold_start_no_learning": ("fuzzy_nzsg", "actor_critic"),
+    "chain3": _ALL, "warm_start": ("fuzzy_nzsg", "actor_critic", "pd_comp"),
+    "cold_start": ("fuzzy_nzsg", "actor_critic"), "cold_start_no_learning": ("fuzzy_nzsg", "actor_critic"),
 }
 
 
@@ -94,7 +94,7 @@ def acceptance(rows: list[dict]) -> list[str]:
         add(f"{s}: fuzzy_nzsg RMS < actor_critic, force RMS ≤ 1.05×",
             f"RMS {_j(fr['track_rms_mrad'])} vs {_j(ar['track_rms_mrad'])} mrad; force {fr['force_rms_n']:.3f} vs "
             f"{ar['force_rms_n']:.3f} N", better and force_ok)
-    cold, warm = _get(rows, "cold_start", "fuzzy_nzsg"), _get(rows, "nominal", "fuzzy_nzsg")
+    cold, warm = _get(rows, "cold_start", "fuzzy_nzsg"), _get(rows, "warm_start", "fuzzy_nzsg")
     off = _get(rows, "cold_start_no_learning", "fuzzy_nzsg")
     if cold:
         w = cold["windows_mrad"]
@@ -142,12 +142,14 @@ def render_markdown(rows: list[dict], meta: dict) -> str:
         "",
         "`fuzzy_nzsg` learns with the nominal error model (ë = g u₂), whose Riccati solution is the PD the",
         "critic starts from: from a warm start it equals `pd_comp` (ratio 1.000). Learning pays where the start",
-        "is poor (cold start) — see the acceptance rows above and the 2 s windows below.",
+        "is poor (cold start) — see the acceptance rows above and the 2 s windows below. The learning study",
+        "(`warm_start`, `cold_start`, `cold_start_no_learning`) runs at ω_n = 100 rad/s: at the default",
+        "ω_n = 200 rad/s a 30 % critic already tracks within 1.5× of the optimum (docs/algorithm.md, D3).",
         "",
         *learning_vs_pd_comp(rows),
         "",
     ]
-    cold_rows = [r for r in rows if r["scenario"] in ("cold_start", "cold_start_no_learning", "nominal")
+    cold_rows = [r for r in rows if r["scenario"] in ("warm_start", "cold_start", "cold_start_no_learning")
                  and r["controller"] in ("fuzzy_nzsg", "actor_critic")]
     if cold_rows:
         lines += ["### Tracking RMS per 2 s window [mrad] (joints pooled)", "",
