@@ -188,3 +188,22 @@ def test_dbc_quantisation_of_command_and_measurements():
     js, _ = p.measure(0)
     assert np.allclose(np.round(js.position / 1e-6) * 1e-6, js.position, atol=1e-12)
     assert np.allclose(np.round(js.effort / 1e-3) * 1e-3, js.effort, atol=1e-12)
+
+
+def _shipped_scenarios():
+    from mrm_common.scenario import config_dir
+
+    return sorted(p.name for p in (config_dir() / "scenarios").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("name", _shipped_scenarios())
+def test_every_shipped_scenario_builds_a_plant_that_runs(name):
+    from mrm_common.scenario import load_scenario
+
+    p = make_plant(load_scenario(name))
+    q_ref = p.initial_q.copy()
+    for k in range(100):
+        js, wr = p.measure(k)
+        p.step(p.model.gravity(js.position) - 40.0 * (js.position - q_ref) - 2.0 * js.velocity)
+    assert np.all(np.isfinite(p.truth.q)) and np.all(np.abs(p.truth.q - q_ref) < 0.1)
+    assert np.allclose(p.truth.z_hd, p.human.intention.position(p.t))
