@@ -63,7 +63,7 @@ SCENARIO_SCHEMA = {
         "friction_scale": Field("floats", default=None, nullable=True, low=0.0, high=10.0,
                                 doc="multiply each module's true friction (per joint)"),
         "friction_estimate_error": Field("float", default=0.0, low=-0.9, high=5.0,
-                                         doc="controllers' friction estimates = true × (1 + this)"),
+                                         doc="controllers' friction estimates = the robot's nominal estimate × (1 + this); f̂_τ unchanged"),
         "dbc_quantisation": Field("bool", default=False, doc="quantise all signals as the CAN DBC does"),
         "sensor_noise": Field("bool", default=True, doc="sensor noise and delay on"),
     },
