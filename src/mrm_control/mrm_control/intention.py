@@ -15,7 +15,10 @@ offset rate α_A·f independent of where the features are.
 Then q̂ = ξ⁻¹(ẑ_Hd) (:mod:`mrm_control.ik`), and with δ = q̂ − q, Δδ = (δ_k − δ_{k−1})/T and a
 critically damped state-variable filter D at ``filter_bandwidth_hz`` (:mod:`mrm_control.filters`):
 
-    q̂̇ = q̇ + Δδ,   q̂̈ = D[q̇]' + D[Δδ]'        (``residual_derivative: difference``, default)
+    q̂̇ = q̇ + L[Δδ],   q̂̈ = D[q̇]' + D[L[Δδ]]'    (``residual_derivative: difference``, default)
+
+with L a first-order low-pass at ``residual_rate_filter_hz`` (100 Hz: it removes the
+Nyquist-rate gain 2/T of the difference that otherwise sustains a period-2 limit cycle at rest).
 
 so only the small residual δ is differentiated (the measured motion is not delayed) and the
 tracking error a player sees is e = −δ, ė ≈ −δ̇. NaN/inf inputs hold the last good
@@ -59,6 +62,8 @@ PARAMS: dict[str, Field] = {
                                  doc="corner of the derivative filters (group delay 2/ω) [Hz]"),
     "residual_derivative": Field("str", default="difference", choices=("difference", "filter"),
                                  doc="δ̇ by backward difference (no lag) or from the filter (lag 2/ω)"),
+    "residual_rate_filter_hz": Field("float", default=100.0, low=0.0, high=5000.0,
+                                     doc="first-order low-pass on Δδ (0 = off) [Hz]"),
     "ik": Field("str", default="auto", choices=("auto", "analytic", "dls"),
                 doc="ξ⁻¹: closed form (2-joint planar only), damped least squares, or auto"),
     "ik_damping_m": Field("float", default=1e-3, low=0.0, high=1.0, doc="DLS damping λ [m]"),
@@ -121,6 +126,8 @@ class IntentionEstimator(IntentionEstimatorBase):
         self._normalised = p["normalised_gradient"]
         self._fixed_axes = None if p["axes"] == "auto" else tuple(_AXIS[c] for c in p["axes"])
         self._difference = p["residual_derivative"] == "difference"
+        fc = p["residual_rate_filter_hz"]
+        self._rate_a = 1.0 - math.exp(-2.0 * math.pi * fc * self.period_s) if fc > 0.0 else 1.0
         self._svf_delta = CriticalSvf(self.n, p["filter_bandwidth_hz"], self.period_s)
         self._svf_rate = CriticalSvf(self.n, p["filter_bandwidth_hz"], self.period_s)
         if initial_position is not None and len(initial_position) != self.n:
@@ -146,6 +153,7 @@ class IntentionEstimator(IntentionEstimatorBase):
         self._svf_delta.reset()
         self._svf_rate.reset()
         self._delta_prev: list[float] | None = None
+        self._rate_prev: list[float] | None = None
 
     def _start(self, q: list[float], z: list[float]) -> None:
         if self._fixed_axes is not None:
@@ -227,7 +235,13 @@ class IntentionEstimator(IntentionEstimatorBase):
         if self._difference:
             prev = self._delta_prev if self._delta_prev is not None else delta
             inv_t = 1.0 / self.period_s
-            ddelta = [(delta[i] - prev[i]) * inv_t for i in range(n)]
+            raw = [(delta[i] - prev[i]) * inv_t for i in range(n)]
+            a = self._rate_a
+            if a < 1.0 and self._rate_prev is not None:
+                ddelta = [r + a * (v - r) for r, v in zip(self._rate_prev, raw)]
+            else:
+                ddelta = raw
+            self._rate_prev = ddelta
             self._delta_prev = delta
             self._svf_delta.update(ddelta)
             acc_delta = self._svf_delta.v
