@@ -52,6 +52,7 @@ class CanBridgeNode(MrmNode):
         self.done = False
         self.sent_this_cycle = True
         self.wait_since = time.monotonic()
+        self.resent = 0
         self.drops = DropCounter()
         self.rate = RateMeter()
         self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.name, topic_qos(T.JOINT_STATES))
@@ -59,9 +60,11 @@ class CanBridgeNode(MrmNode):
         self.pub_rd = self.create_publisher(String, T.ROBOT_DESCRIPTION.name, topic_qos(T.ROBOT_DESCRIPTION))
         self.pub_clock = self.create_publisher(Clock, T.CLOCK.name, topic_qos(T.CLOCK)) if self.lockstep else None
         self.pub_rd.publish(String(data=self.robot.to_urdf()))
+        self.cmd_subs = []
         for i in range(1, self.n + 1):
             t = T.EFFORT_COMMAND.for_joint(i)
-            self.create_subscription(JointState, t.name, self.guard(lambda m, i=i: self.on_command(i, m)), topic_qos(t))
+            self.cmd_subs.append(self.create_subscription(
+                JointState, t.name, self.guard(lambda m, i=i: self.on_command(i, m)), topic_qos(t)))
         self.create_subscription(Bool, T.ENABLE.name, self.guard(self.on_enable), topic_qos(T.ENABLE))
         self.create_subscription(Bool, T.ESTOP.name, self.guard(self.on_estop), topic_qos(T.ESTOP))
         self.diag = Diagnostics(self, self.collect, self.p["diagnostics_period_s"])
@@ -110,6 +113,7 @@ class CanBridgeNode(MrmNode):
         self.sent_this_cycle = False
         self._drain(time.monotonic() + wait_s)
         js, wr = self.core.sample()
+        self.last_js, self.last_wr, self.resent = js, wr, 0
         if self.pub_clock is not None:
             self.pub_clock.publish(convert.clock_msg(js.stamp_ns))
         self.pub_js.publish(convert.joint_state_msg(js, self.names))
@@ -158,8 +162,14 @@ class CanBridgeNode(MrmNode):
                                  f"{self.p['lockstep_timeout_s']} s ({self.core.diagnostics(time.monotonic()).message})")
 
     def check_timeout(self) -> None:
+        waited = time.monotonic() - self.wait_since
+        if self.started and not self.done and not self.sent_this_cycle and waited > 1.0 and \
+                waited - 1.0 > self.resent * 1.0:
+            self.resent += 1  # a player that missed this cycle's joint_states (late DDS match) gets it again
+            self.pub_js.publish(convert.joint_state_msg(self.last_js, self.names))
+            self.pub_wr.publish(convert.wrench_msg(self.last_wr))
         if self.started and not self.done and not self.sent_this_cycle and \
-                time.monotonic() - self.wait_since > self.p["lockstep_timeout_s"]:
+                waited > self.p["lockstep_timeout_s"]:
             missing = sorted(set(range(1, self.n + 1)) - self.core.commanded)
             self.stop_with_error(f"lockstep timeout: no command for cycle {self.core.cycle} from "
                                  f"{', '.join(f'joint_{j}' for j in missing)} after {self.p['lockstep_timeout_s']} s")
@@ -212,7 +222,10 @@ class CanBridgeNode(MrmNode):
     def collect(self) -> tuple[int, str, dict[str, str]]:
         d = self.core.diagnostics(time.monotonic())
         kv = {"mode": "lockstep" if self.lockstep else "realtime", "rate_hz": f"{self.rate.rate_hz():.1f}",
-              "cycles_total": str(self.n_cycles), **d.values, **self.drops.values()}
+              "cycles_total": str(self.n_cycles), "started": str(self.started).lower(),
+              "matched_joint_states_readers": str(self.pub_js.get_subscription_count()),
+              "matched_effort_command_writers": ",".join(str(s.get_publisher_count()) for s in self.cmd_subs),
+              **d.values, **self.drops.values()}
         return d.level, d.message, kv
 
     def close(self) -> None:

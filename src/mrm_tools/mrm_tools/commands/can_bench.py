@@ -116,6 +116,20 @@ def run_can_plan(plan: LaunchPlan, params: dict) -> int:
         if missing and not stop["sig"]:
             raise LaunchError(f"graph not ready after {plan.ready_timeout_s:g} s: {'; '.join(missing)}")
         op.spin_for(0.5)
+        n_readers = robot.n + 1 + int(plan.record)  # players, estimator, recorder
+
+        def matched() -> bool:
+            """can_bridge's own view: its writers and readers matched (the gate above sees the graph only)."""
+            d = op.diagnostics.get(BRIDGE)
+            if d is None or int(d[3].get("matched_joint_states_readers", "0")) < n_readers:
+                return False
+            if any(int(c) < 1 for c in d[3].get("matched_effort_command_writers", "0").split(",")):
+                return False
+            rec = op.diagnostics.get("recorder")
+            return not plan.record or (rec is not None and int(rec[3].get("count_mrm.robot_description", "0")) >= 1)
+
+        if not op.spin_for(20.0, matched):
+            print("[mrm can-bench] warning: can_bridge has not matched every reader/writer yet", flush=True)
         summary["ready_s"] = time.monotonic() - t0
         print(f"[mrm can-bench] graph up in {summary['ready_s']:.1f} s: enabling", flush=True)
         op.estop(False)
