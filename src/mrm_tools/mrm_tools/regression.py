@@ -52,7 +52,8 @@ class RegressionReport:
     Attributes:
         bag: the bag path; controller: the run's controller name; cycles: joint_states cycles fed.
         joints: per-joint command comparison; intention_max_abs_diff_rad: max |Δq̂| (NaN if
-            the bag has no intention); tolerance: the bound [N·m]; notes: caveats found.
+            the bag has no intention); tolerance: the bound [N·m]; notes: caveats found;
+        variant: ``in-process`` (cores) or ``graph`` (the real nodes).
     """
 
     bag: str
@@ -64,6 +65,7 @@ class RegressionReport:
     tolerance: float
     used_initial_weights: bool
     notes: list[str] = field(default_factory=list)
+    variant: str = "in-process"
 
     @property
     def max_abs_diff_nm(self) -> float:
@@ -76,7 +78,7 @@ class RegressionReport:
 
     def summary(self) -> str:
         """One line per joint plus the verdict."""
-        lines = [f"regression of {self.bag} ({self.controller}, mode {self.mode}, {self.cycles} cycles, "
+        lines = [f"{self.variant} regression of {self.bag} ({self.controller}, mode {self.mode}, {self.cycles} cycles, "
                  f"tolerance {self.tolerance:g} N·m)"]
         for j in self.joints:
             lines.append(f"  joint {j.joint}: {j.compared} commands, max |Δ| = {j.max_abs_diff_nm:.3g} N·m"
@@ -172,9 +174,8 @@ def regress_bag(path: Path | str, tolerance: float = DEFAULT_TOLERANCE) -> Regre
         notes.append("run_info has no initial weights but the scenario names a weights_file: "
                      "the fresh players may start from other weights")
     estimator, players = make_cores(scenario, weights)
-    n = len(players)
     w_stamps = sorted(rec.wrench)
-    diffs = {p.joint_index: (0, 0.0, None, 0) for p in players}   # compared, max, worst stamp, missing
+    fresh: dict[int, dict[int, float]] = {p.joint_index: {} for p in players}
     intent_diff = float("nan")
     prev_intent = None
     prev_states: dict = {}
@@ -184,33 +185,54 @@ def regress_bag(path: Path | str, tolerance: float = DEFAULT_TOLERANCE) -> Regre
         intent = estimator.update(js, wr)
         recorded_q_hat = rec.intention.get(t)
         if recorded_q_hat is not None:
-            d = float(np.max(np.abs(np.asarray(intent.position) - recorded_q_hat))) if n else 0.0
+            d = float(np.max(np.abs(np.asarray(intent.position) - recorded_q_hat))) if len(recorded_q_hat) else 0.0
             intent_diff = d if math.isnan(intent_diff) else max(intent_diff, d)
         outs = []
         for p in players:
             i = p.joint_index - 1
             meas = JointMeasurement(t, float(js.position[i]), float(js.velocity[i]), float(js.effort[i]))
-            nb = {j: prev_states[j] for j in p.neighbours if j in prev_states}
-            out = p.update(meas, prev_intent, nb)
+            out = p.update(meas, prev_intent, {j: prev_states[j] for j in p.neighbours if j in prev_states})
             outs.append(out)
-            compared, worst, worst_t, missing = diffs[p.joint_index]
-            recorded = rec.commands.get(p.joint_index, {}).get(t)
-            if recorded is None:
-                diffs[p.joint_index] = (compared, worst, worst_t, missing + 1)
-                continue
-            fresh = float(out.command.effort)
-            same_nan = math.isnan(fresh) and math.isnan(recorded)
-            d = 0.0 if same_nan else abs(fresh - recorded)
-            if math.isnan(d):
-                d = math.inf
-            if worst_t is None or d > worst:
-                worst, worst_t = d, t
-            diffs[p.joint_index] = (compared + 1, worst, worst_t, missing)
+            fresh[p.joint_index][t] = float(out.command.effort)
         prev_intent = intent
         prev_states = {o.player_state.joint_index: o.player_state for o in outs}
-    joints = [JointResult(j, c, w if c else float("nan"), wt, m) for j, (c, w, wt, m) in sorted(diffs.items())]
-    extra = sorted(set(rec.commands) - set(diffs))
-    if extra:
-        notes.append(f"the bag has commands of joints {extra} the scenario's robot does not have")
+    joints, notes2 = compare_commands(rec, fresh)
+    notes += notes2
     return RegressionReport(str(path), scenario["controller"]["name"], info.get("mode"), len(rec.joint_states),
                             joints, intent_diff, tolerance, bool(weights), notes)
+
+
+def compare_commands(rec: RecordedRun, fresh: dict[int, dict[int, float]]) -> tuple[list[JointResult], list[str]]:
+    """Per joint of ``fresh`` (joint → stamp → effort): max |recomputed − recorded| over the joint_states cycles.
+
+    A cycle the bag has no command for counts as ``missing_in_bag``; one with a recorded
+    command but no recomputed one counts as an infinite difference. NaN equals NaN.
+    """
+    joints = []
+    for joint in sorted(fresh):
+        recorded = rec.commands.get(joint, {})
+        compared, worst, worst_t, missing = 0, 0.0, None, 0
+        for js in rec.joint_states:
+            t = js.stamp_ns
+            r = recorded.get(t)
+            if r is None:
+                missing += 1
+                continue
+            f = fresh[joint].get(t)
+            if f is None:
+                d = math.inf
+            elif math.isnan(f) and math.isnan(r):
+                d = 0.0
+            else:
+                d = abs(f - r)
+                d = math.inf if math.isnan(d) else d
+            compared += 1
+            if worst_t is None or d > worst:
+                worst, worst_t = d, t
+        joints.append(JointResult(joint, compared, worst if compared else float("nan"),
+                                  worst_t if compared and worst > 0 else None, missing))
+    notes = []
+    extra = sorted(set(rec.commands) - set(fresh))
+    if extra:
+        notes.append(f"the bag has commands of joints {extra} the scenario's robot does not have")
+    return joints, notes

@@ -20,20 +20,34 @@ def _print_stats(stats) -> None:
     console.print(f"publish time − due time: p50 {pct['p50']:.3f} ms, p99 {pct['p99']:.3f} ms, max {pct['max']:.3f} ms")
 
 
-def _regress(bag: Path, tolerance: float, graph: bool, rate: float) -> None:
+def _regress(bag: Path, tolerance: float, graph: bool) -> None:
     from mrm_tools.regression import regress_bag
 
     report = regress_bag(bag, tolerance)
     console.print(report.summary())
     ok = report.passed
     if graph:
-        from mrm_tools.nodes.replay_node import regress_bag_graph
-
-        greport = regress_bag_graph(bag, tolerance=tolerance, rate=rate, log=console.print)
-        console.print(greport.summary())
-        ok = ok and greport.passed
+        ok = _regress_graph(bag, tolerance) and ok
     if not ok:
         raise typer.Exit(1)
+
+
+def _regress_graph(bag: Path, tolerance: float) -> bool:
+    """The graph variant in its own process, inside a private network namespace where permitted."""
+    import os
+    import subprocess
+
+    from mrm_tools.graph_procs import graph_env, in_netns, netns_permitted
+
+    argv = [sys.executable, "-m", "mrm_tools.nodes.regression_graph", str(bag), repr(tolerance)]
+    env = graph_env()
+    if os.environ.get("MRM_IN_NETNS") != "1":
+        if netns_permitted():
+            argv = in_netns(argv)
+            env["MRM_IN_NETNS"] = "1"
+        else:
+            console.print("[yellow]unshare -n not permitted: graph regression with localhost-only DDS[/yellow]")
+    return subprocess.run(argv, env=env).returncode == 0
 
 
 def register(app: typer.Typer) -> None:
@@ -59,7 +73,7 @@ def register(app: typer.Typer) -> None:
         from mrm_tools.replay import bag_topics, select_topics
 
         if regress:
-            _regress(bag, tolerance, graph, rate)
+            _regress(bag, tolerance, graph)
             return
         available = bag_topics(bag)
         selection = select_topics(available, topics.split(",") if topics else None, include_unsafe)
