@@ -71,9 +71,8 @@ class CanLoop:
                 continue
             self.core.on_frame(msg, self._now())
         state = getattr(self.bus, "state", can.BusState.ACTIVE)
-        if state == can.BusState.ERROR:
-            self.core.set_bus_off(True)
-        elif self.core.bus_off and state == can.BusState.ACTIVE:
+        self.core.note_bus_state(state == can.BusState.ERROR)
+        if self.core.bus_off and state == can.BusState.ACTIVE and self.core.sample_complete():
             self.core.set_bus_off(False)
 
     def start(self) -> tuple[JointStateSample, WrenchSample, bool]:

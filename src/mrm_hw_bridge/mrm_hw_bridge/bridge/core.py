@@ -37,6 +37,8 @@ from mrm_hw_bridge.protocol.codec import Decoded, ModuleCodec
 from mrm_hw_bridge.protocol.dbc import COUNTER_MODULO, ErrorCode, Mode, ModuleState
 
 OK, WARN, ERROR = 0, 1, 2
+CAN_ERR_BUSOFF = 0x40
+"""Error class bit of an error frame's id (SocketCAN ``CAN_ERR_BUSOFF``; the emulator uses it too)."""
 
 
 @dataclass
@@ -106,6 +108,7 @@ class CanBridgeCore:
         self._commanded: set[int] = set()
         self._bits: deque[tuple[float, int]] = deque()
         self._first_s: float | None = None
+        self._bus_state_error = False
         self.error_log: deque[tuple[int, int, str]] = deque(maxlen=20)
         self.last_output = None
 
@@ -154,6 +157,8 @@ class CanBridgeCore:
         now_s = self.clock() if now_s is None else now_s
         if msg.is_error_frame:
             self.counters["error_frames"] += 1
+            if msg.arbitration_id & CAN_ERR_BUSOFF:
+                self.set_bus_off(True)
         else:
             self._account(msg, now_s)
         dec = self.codec.decode(msg)
@@ -174,6 +179,8 @@ class CanBridgeCore:
             if dec.kind == "heartbeat" and self.force_state == ModuleState.BOOT:
                 self.codec.reset_node(dec.node)
             return dec
+        if self.bus_off and dec.kind == "feedback" and not self._bus_state_error:
+            self.set_bus_off(False)  # frames flow again: the bus recovered (modules stay latched)
         m = self._by_node[dec.node]
         state = ModuleState(int(dec.values["State"]))
         if state == ModuleState.BOOT and m.state not in (None, ModuleState.BOOT):
@@ -279,6 +286,12 @@ class CanBridgeCore:
                 m.latched, m.latch_reason, m.latched_at_cycle = False, "", None
                 m.missing_cycles = 0
                 m.fault_reset_pending = m.state == ModuleState.FAULT
+
+    def note_bus_state(self, error: bool) -> None:
+        """The controller's state (python-can ``BusState.ERROR`` = bus-off) as polled by the node."""
+        self._bus_state_error = error
+        if error:
+            self.set_bus_off(True)
 
     def set_bus_off(self, off: bool) -> None:
         """The controller reported bus-off (or recovered): safe state, every module latched, ERROR."""

@@ -206,7 +206,7 @@ class ModuleEmulator:
         self.stats["bus_off"] += 1
         for m in self.modules:
             m.bus_lost(now_s)
-        return [can.Message(is_error_frame=True, timestamp=now_s)]
+        return [can.Message(is_error_frame=True, arbitration_id=0x40, dlc=8, data=bytes(8), timestamp=now_s)]  # CAN_ERR_BUSOFF
 
     def _step_plant(self) -> None:
         """Every module has its command for this cycle: advance [t_k, t_k+T) now, so SYNC k+1 is answered at once."""

@@ -103,8 +103,7 @@ class CanBridgeNode(MrmNode):
             if self.log is not None:
                 self.log(msg)
             self.core.on_frame(msg)
-        if getattr(self.bus, "state", can.BusState.ACTIVE) == can.BusState.ERROR:
-            self.core.set_bus_off(True)
+        self.core.note_bus_state(getattr(self.bus, "state", can.BusState.ACTIVE) == can.BusState.ERROR)
 
     # ------------------------------------------------------------------ the cycle
     def start_cycle(self, wait_s: float) -> None:

@@ -1,0 +1,40 @@
+"""``mrm can-bench`` end to end (one short process-level run): bag, replayable CAN log, metrics."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import can
+import pytest
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+
+def test_can_bench_graph_records_bag_and_can_log(tmp_path) -> None:
+    out = tmp_path / "run"
+    mrm = Path(sys.executable).parent / "mrm"
+    port = 45000 + (os.getpid() % 300) * 4
+    r = subprocess.run([str(mrm), "can-bench", "nominal", "--duration", "0.3", "--controller", "pd",
+                        "--out", str(out), "--port", str(port)], capture_output=True, text=True, timeout=150)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-2000:]
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([out / "bag"]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts["/mrm/joint_states"] >= 290 and counts["/mrm/joint_2/effort_command"] >= 290
+    assert counts["/mrm/human/intention_true"] >= 290 and counts["/mrm/robot_description"] == 1
+    frames = list(can.LogReader(str(out / "can.log")))
+    syncs = [f for f in frames if f.arbitration_id == 0x010]
+    assert len(syncs) == 300
+    summary = json.loads((out / "can_bench.json").read_text())
+    assert summary["exit_codes"]["can_bridge"] == 0
+    assert summary["diagnostics"]["can_bridge"]["values"]["malformed_frames"] == "0"
+    assert 0.5 < summary["can_log"]["load_at_control_rate"] < 0.7  # 2 modules + force at 1 kHz
+    play = subprocess.run([sys.executable, "-m", "can.player", "-i", "virtual", "-c", "replay", "--ignore-timestamps",
+                           str(out / "can.log")], capture_output=True, text=True, timeout=60)
+    assert play.returncode == 0, play.stderr[-2000:]
+    assert (out / "metrics.json").is_file()
