@@ -100,7 +100,11 @@ def fig_windowed_rms(runs: list[RunSeries], windows: list[list[float]], window_s
     ax.set_title(f"Tracking RMS vs q̂ per {window_s:g} s window")
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    if any(windows):
+        ax.legend(fontsize=7)
+    else:
+        ax.text(0.5, 0.5, f"runs shorter than one {window_s:g} s window after settle", transform=ax.transAxes,
+                ha="center")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

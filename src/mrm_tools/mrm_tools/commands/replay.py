@@ -68,6 +68,9 @@ def register(app: typer.Typer) -> None:
         graph: bool = typer.Option(False, "--graph", help="with --regress: also with the real nodes (separate processes)"),
         tolerance: float = typer.Option(1e-9, "--tolerance", help="with --regress: largest accepted |Δ effort| [N·m]"),
         list_only: bool = typer.Option(False, "--list", help="print the topics that would be replayed and exit"),
+        ros2_topics: bool = typer.Option(False, "--ros2-topics",
+                                         help="print only the names that would be replayed, space-separated "
+                                              "(for `ros2 bag play BAG --topics $(mrm replay BAG --ros2-topics)`)"),
     ) -> None:
         """Publish a bag's topics at the recorded pace (or ×RATE) with /clock; --regress checks it reproduces."""
         from mrm_tools.replay import bag_topics, select_topics
@@ -77,6 +80,9 @@ def register(app: typer.Typer) -> None:
             return
         available = bag_topics(bag)
         selection = select_topics(available, topics.split(",") if topics else None, include_unsafe)
+        if ros2_topics:
+            print(" ".join(t.name for t in selection.selected))
+            return
         for t in selection.selected:
             console.print(f"  {t.name:40s} {t.msgtype:36s} {t.count:7d} msgs  {t.qos.reliability}/{t.qos.durability}/"
                           f"{t.qos.depth}")
