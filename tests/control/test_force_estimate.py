@@ -15,6 +15,7 @@ from mrm_sim.robot_spec import load_robot
 
 ROBOTS = Path(__file__).resolve().parents[2] / "config" / "robots"
 T = 1e-3
+BW = {"acceleration_bandwidth_hz": 50.0}  # accuracy tests: the smoother open-loop setting
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +92,7 @@ def test_moving_force_is_recovered(models, name: str) -> None:
     data = simulate(m, 1.5, force)
     qs = np.array([d[0] for d in data])
     assert np.ptp(qs, axis=0).min() > 0.1  # every joint really moves (> 0.1 rad)
-    err = run_estimator(ForceEstimator(m, T, acceleration_bandwidth_hz=50.0), m, data)
+    err = run_estimator(ForceEstimator(m, T, **BW), m, data)
     assert err < 0.05  # N (measured 0.02-0.03: the common 2/ω filter delay and its nonlinear mismatch)
 
 
@@ -99,8 +100,8 @@ def test_carried_rotors_matter(models) -> None:
     """The links-only model ignores the reaction of rotor 2 on link 1: measurably worse while accelerating."""
     m = models["planar2"]
     data = simulate(m, 1.0, lambda t: np.array([0.5, 0.5, 0.0]))
-    exact = run_estimator(ForceEstimator(m, T, model_terms="links+rotors"), m, data)
-    links = run_estimator(ForceEstimator(m, T, model_terms="links"), m, data)
+    exact = run_estimator(ForceEstimator(m, T, model_terms="links+rotors", **BW), m, data)
+    links = run_estimator(ForceEstimator(m, T, model_terms="links", **BW), m, data)
     assert exact < 0.5 * links
 
 
@@ -109,15 +110,15 @@ def test_one_cycle_old_torque_reading(models) -> None:
     m = models["planar2"]
     data = simulate(m, 1.0, lambda t: np.array([0.5, 0.3, 0.0]), torque_delay=1)
     for delay in (0, 1):
-        assert run_estimator(ForceEstimator(m, T, delay_cycles=delay), m, data) < 0.05
+        assert run_estimator(ForceEstimator(m, T, delay_cycles=delay, **BW), m, data) < 0.05
 
 
 def test_consistent_filtering_beats_raw_terms(models) -> None:
     """Filtering q, q̇, τ_s like q̈ (one delay for every term) is the better default."""
     m = models["planar2"]
     data = simulate(m, 1.0, lambda t: np.array([0.5, 0.3, 0.0]))
-    assert run_estimator(ForceEstimator(m, T), m, data) < 0.5 * run_estimator(
-        ForceEstimator(m, T, consistent=False), m, data)
+    assert run_estimator(ForceEstimator(m, T, **BW), m, data) < 0.5 * run_estimator(
+        ForceEstimator(m, T, consistent=False, **BW), m, data)
 
 
 def test_non_finite_input_holds_the_last_estimate(models) -> None:

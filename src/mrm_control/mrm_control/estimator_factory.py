@@ -11,6 +11,11 @@ from mrm_control.intention import IntentionEstimator, validate_params
 
 PREFIX = "estimator.params."
 
+#: α_A used when the scenario's force is estimated from τ_s (``human.force_source: estimated``) and
+#: ``estimator.params`` sets no ``learning_rate``: the estimate's filter delay lowers the force loop's
+#: stability limit (docs/algorithm.md, "Intention estimator", E8).
+ESTIMATED_FORCE_LEARNING_RATE = 0.02
+
 
 def make_kinematics(model: Any, params: dict[str, Any]):
     """ξ and ξ⁻¹ for ``model`` (a ``mrm_sim.model.RobotModel``) per ``params["ik"]``.
@@ -39,14 +44,18 @@ def make_estimator(scenario, robot_spec, model: Any | None = None) -> IntentionE
 
     Args:
         scenario: a validated ``mrm_common.scenario.Scenario`` (uses ``estimator.params``,
-            ``control.rate_hz`` and ``initial_q``).
+            ``control.rate_hz``, ``initial_q`` and ``human.force_source``: with an estimated force
+            the default α_A is :data:`ESTIMATED_FORCE_LEARNING_RATE`).
         robot_spec: the module chain (``mrm_sim.robot_spec.RobotSpec``).
         model: an existing ``RobotModel`` of that chain (built here if None).
 
     Raises:
         ParameterError: a bad ``estimator.params`` key (named with its full dotted path).
     """
-    params = validate_params(scenario["estimator"]["params"], PREFIX)
+    raw = dict(scenario["estimator"]["params"] or {})
+    if scenario["human"]["force_source"] == "estimated" and "learning_rate" not in raw:
+        raw["learning_rate"] = ESTIMATED_FORCE_LEARNING_RATE
+    params = validate_params(raw, PREFIX)
     if model is None:
         from mrm_sim.model import RobotModel
 

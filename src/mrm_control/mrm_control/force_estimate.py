@@ -43,7 +43,8 @@ class ForceEstimator:
     Args:
         model: the robot model (handle Jacobian, link and augmented Pinocchio models).
         period_s: control period T [s].
-        acceleration_bandwidth_hz: corner of the q̈ filter [Hz] (delay 2/ω).
+        acceleration_bandwidth_hz: corner of the q̈ filter [Hz] (delay 2/ω = 2.1 ms at 150 Hz: in the
+            closed intention loop delay costs more than noise; 50 Hz is smoother open loop).
         damping_m: λ of the damped pseudo-inverse [m].
         delay_cycles: age of the τ_s reading in periods (q, q̇, q̈ are delayed to match).
         model_terms: ``"links+rotors"`` (exact for the plant) or ``"links"``.
@@ -57,7 +58,7 @@ class ForceEstimator:
         self,
         model,
         period_s: float = 1e-3,
-        acceleration_bandwidth_hz: float = 50.0,
+        acceleration_bandwidth_hz: float = 150.0,
         damping_m: float = 1e-3,
         delay_cycles: int = 0,
         model_terms: str = "links+rotors",
