@@ -61,8 +61,8 @@ def estimator_case(robot: str, steps: int) -> dict:
         cpu.append(cpu_clock() - c0)
     p50, p99 = _percentiles(times[steps // 10:])
     cpu_p99 = _percentiles(cpu[steps // 10:])[1]
-    return {"section": "control", "case": f"intention estimator step ({robot}, {type(kin).__name__})",
-            "p50_us": p50, "p99_us": p99, "cpu_p99_us": cpu_p99, "note": "goal <= 30 us for 2 joints" if spec.n == 2 else ""}
+    return {"section": "control", "case": f"intention estimator step ({robot})",
+            "p50_us": p50, "p99_us": p99, "cpu_p99_us": cpu_p99, "note": ("closed-form IK" if spec.n == 2 else "DLS IK") + ("; goal <= 30 us" if spec.n == 2 else "")}
 
 
 def force_case(robot: str, steps: int) -> dict:
@@ -86,8 +86,8 @@ def force_case(robot: str, steps: int) -> dict:
         cpu.append(cpu_clock() - c0)
     p50, p99 = _percentiles(times[steps // 10:])
     cpu_p99 = _percentiles(cpu[steps // 10:])[1]
-    return {"section": "control", "case": f"force estimate f = J^-T(model - tau_s) ({robot})", "p50_us": p50, "p99_us": p99,
-            "cpu_p99_us": cpu_p99, "note": ""}
+    return {"section": "control", "case": f"force estimate step ({robot})", "p50_us": p50, "p99_us": p99,
+            "cpu_p99_us": cpu_p99, "note": "f = J^-T(tau_link - tau_s)"}
 
 
 def run(quick: bool = False) -> list[dict]:
