@@ -205,14 +205,18 @@ class SafetySupervisor:
         self.origin_ns = int(origin_ns)
 
     # ---- commands and force ---------------------------------------------
-    def offer_command(self, joint_index: int, effort: float, stamp_ns: int, now_ns: int) -> str | None:
+    def offer_command(self, joint_index: int, effort: float, stamp_ns: int, now_ns: int,
+                      oldest_ns: int | None = None) -> str | None:
         """Offer player ``joint_index``'s command (1-based) received when the newest tick is ``now_ns``.
+
+        ``oldest_ns``: the oldest stamp still current (default ``now − (stale_periods − 1)·T``);
+        a bridge that skipped ticks passes the stamp ``stale_periods − 1`` *published* ticks back.
 
         Returns:
             None if accepted, else the reason it was dropped (also counted):
             ``joint``, ``not_finite``, ``off_grid``, ``future``, ``stale``, ``old``.
         """
-        reason = self._check_command(joint_index, effort, stamp_ns, now_ns)
+        reason = self._check_command(joint_index, effort, stamp_ns, now_ns, oldest_ns)
         if reason is not None:
             self.counters.rejected[reason] += 1
             return reason
@@ -220,7 +224,8 @@ class SafetySupervisor:
         slot.effort, slot.stamp_ns = float(effort), int(stamp_ns)
         return None
 
-    def _check_command(self, joint_index: int, effort: float, stamp_ns: int, now_ns: int) -> str | None:
+    def _check_command(self, joint_index: int, effort: float, stamp_ns: int, now_ns: int,
+                       oldest_ns: int | None) -> str | None:
         if not isinstance(joint_index, int) or not 1 <= joint_index <= self.limits.n:
             return "joint"
         try:
@@ -233,7 +238,9 @@ class SafetySupervisor:
             return "off_grid"
         if stamp_ns > now_ns:
             return "future"
-        if now_ns - stamp_ns >= self.config.stale_periods * T:
+        if oldest_ns is None:
+            oldest_ns = now_ns - (self.config.stale_periods - 1) * T
+        if stamp_ns < oldest_ns:
             return "stale"
         last = self._slots[joint_index - 1].stamp_ns
         if last is not None and stamp_ns <= last:
@@ -264,8 +271,14 @@ class SafetySupervisor:
         tau = np.where(np.isfinite(tau), tau, 0.0)
         return np.clip(tau, -self.limits.effort, self.limits.effort)
 
-    def output(self, now_ns: int, position: np.ndarray, velocity: np.ndarray) -> SafetyOutput:
-        """The torque to apply from tick ``now_ns`` on, given the measured q [rad], q̇ [rad/s]."""
+    def output(self, now_ns: int, position: np.ndarray, velocity: np.ndarray,
+               oldest_ns: int | None = None) -> SafetyOutput:
+        """The torque to apply at tick ``now_ns``, given the measured q [rad], q̇ [rad/s].
+
+        A command is stale when older than ``stale_periods`` periods at ``now_ns``, or, if
+        ``oldest_ns`` is given, when stamped before it (a bridge that skipped ticks passes the
+        stamp ``stale_periods − 1`` published ticks back, so only ticks the players saw count).
+        """
         n = self.limits.n
         lim = self.limits
         q = np.asarray(position, dtype=float).reshape(-1)
@@ -282,12 +295,13 @@ class SafetySupervisor:
             return SafetyOutput(np.zeros(n), list(self.last_modes), [self.state] * n, self.state)
         out = np.zeros(n)
         modes, reasons = [MODE_COMMAND] * n, [""] * n
-        limit_T = self.config.stale_periods * self.config.period_ns
+        if oldest_ns is None:
+            oldest_ns = now_ns - self.config.stale_periods * self.config.period_ns
         for i, slot in enumerate(self._slots):
             if self.state == COMPLIANT_STOP:
                 out[i], modes[i], reasons[i] = damp[i], MODE_DAMPING, COMPLIANT_STOP
                 continue
-            if slot.stamp_ns is not None and not slot.stale_latched and now_ns - slot.stamp_ns > limit_T:
+            if slot.stamp_ns is not None and not slot.stale_latched and slot.stamp_ns < oldest_ns:
                 slot.stale_latched = True
                 self.counters.stale_events += 1
                 self.stale_at_ns[i + 1] = int(now_ns)

@@ -86,6 +86,16 @@ def in_netns(argv: list[str]) -> list[str]:
     return ["unshare", "-n", "bash", "-c", NETNS_SCRIPT, "bash", *argv]
 
 
+def _die_with_parent() -> None:
+    """preexec: SIGTERM this child when the launcher dies (no orphaned nodes; the recorder still finalises)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
 def cpu_seconds(pid: int) -> float:
     """utime + stime of a process (and its reaped children) from /proc [s]; nan if gone."""
     try:
@@ -117,7 +127,8 @@ class ManagedProcess:
 
     def start(self) -> "ManagedProcess":
         self.proc = subprocess.Popen(self.argv, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL, start_new_session=True, text=True, bufsize=1)
+                                     stdin=subprocess.DEVNULL, start_new_session=True, text=True, bufsize=1,
+                                     preexec_fn=_die_with_parent)
         self.started_at = time.monotonic()
         log = None
         if self.log_dir is not None:
@@ -166,9 +177,12 @@ class ManagedProcess:
             self._thread.join(timeout=2.0)
         return code
 
-    def stop(self, timeout: float = 5.0) -> int | None:
-        """SIGINT, then SIGTERM, then SIGKILL, waiting ``timeout`` s between them."""
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+    def stop(self, timeout: float = 5.0, interrupted: bool = False) -> int | None:
+        """SIGINT (unless ``interrupted`` already), then SIGTERM, then SIGKILL, ``timeout`` s apart."""
+        sigs = (signal.SIGTERM, signal.SIGKILL) if interrupted else (signal.SIGINT, signal.SIGTERM, signal.SIGKILL)
+        if interrupted and self.wait(timeout) is not None:
+            return self.poll()
+        for sig in sigs:
             if self.poll() is not None:
                 break
             self.signal(sig)

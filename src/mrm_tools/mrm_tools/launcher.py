@@ -41,6 +41,7 @@ class LaunchPlan:
         install_dirs: colcon install folders to take the executables from first.
         ready_timeout_s, stop_timeout_s: start-up gate and per-process stop timeouts.
         bridge_params: extra sim_bridge parameters (e.g. stats_file).
+        node_params: extra parameters per params-file section (``"/**"`` = every node).
     """
 
     scenario: str
@@ -56,6 +57,7 @@ class LaunchPlan:
     ready_timeout_s: float = 60.0
     stop_timeout_s: float = 5.0
     bridge_params: dict = field(default_factory=dict)
+    node_params: dict = field(default_factory=dict)
     echo: bool = True
 
     @property
@@ -80,6 +82,8 @@ def write_params(plan: LaunchPlan, n: int) -> Path:
     base["recorder"]["ros__parameters"]["out"] = str((plan.out / BAG_DIR).resolve())
     for i in range(1, n + 1):
         base[f"joint_{i}_controller"] = {"ros__parameters": {"joint_index": i}}
+    for section, values in plan.node_params.items():
+        base.setdefault(section, {"ros__parameters": {}})["ros__parameters"].update(values)
     path = plan.out / "params.yaml"
     path.write_text("# written by mrm launch from config/params/mrm.yaml\n" + yaml.safe_dump(base, sort_keys=False))
     return path
@@ -135,7 +139,7 @@ class Graph:
             if name == "sim_bridge":
                 self.procs[name].wait(self.plan.stop_timeout_s)
         for name in order:
-            codes[name] = self.procs[name].stop(self.plan.stop_timeout_s)
+            codes[name] = self.procs[name].stop(self.plan.stop_timeout_s, interrupted=True)
         return codes
 
     def expected(self, neighbours: dict[int, tuple[int, ...]]) -> tuple[list[str], dict[str, int], dict[str, int]]:
@@ -153,86 +157,140 @@ class Graph:
         return list(self.specs), subs, pubs
 
 
-def run_plan(plan: LaunchPlan) -> int:
-    """The inner launcher (in the namespace): start, gate, enable, wait, stop. Returns the exit code."""
-    import rclpy
+class GraphSession:
+    """Start the graph, publish run_info and wait until it is ready (``with GraphSession(plan) as g:``).
 
-    from mrm_tools.operator_node import OperatorNode
-    from mrm_tools.run_info import make_run_info, run_info_yaml
+    Used by :func:`run_plan`, the graph tests and the benchmarks. Inside, ``g.op`` is the
+    operator node (enable, estop, diagnostics), ``g.graph`` the processes, ``g.scenario``
+    the scenario the nodes loaded.
+    """
 
-    sc = plan_scenario(plan)
-    from mrm_control.factory import make_players
-    from mrm_sim.robot_spec import load_robot
+    def __init__(self, plan: LaunchPlan, handle_signals: bool = False) -> None:
+        from mrm_control.factory import make_players
+        from mrm_sim.robot_spec import load_robot
 
-    robot = load_robot(sc.robot_path)
-    players = make_players(sc, robot)
-    graph = Graph(plan, robot.n)
-    mode = "graph-lockstep" if plan.lockstep else "graph-realtime"
-    info = make_run_info(sc, players, mode, {"parameters": yaml.safe_load(graph.params.read_text()),
-                                             "ros_domain_id": graph.env["ROS_DOMAIN_ID"],
-                                             "network": "host" if plan.network else "localhost"})
-    os.environ.update({k: graph.env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
-                                                  "FASTRTPS_DEFAULT_PROFILES_FILE") if k in graph.env})
-    rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    op = OperatorNode()
-    stop = {"sig": False}
-    signal.signal(signal.SIGINT, lambda *_: stop.__setitem__("sig", True))
-    signal.signal(signal.SIGTERM, lambda *_: stop.__setitem__("sig", True))
-    summary: dict = {"plan": asdict(plan), "domain_id": graph.env["ROS_DOMAIN_ID"]}
-    code = 0
-    t0 = time.monotonic()
-    try:
-        graph.start_all()
-        op.publish_run_info(run_info_yaml(info))
-        nodes, subs, pubs = graph.expected({p.joint_index: tuple(p.neighbours) for p in players})
+        self.plan = plan
+        self.scenario = plan_scenario(plan)
+        self.robot = load_robot(self.scenario.robot_path)
+        self.players = make_players(self.scenario, self.robot)
+        self.graph = Graph(plan, self.robot.n)
+        self.handle_signals = handle_signals
+        self.stop_requested = False
+        self.summary: dict = {"plan": asdict(plan), "domain_id": self.graph.env["ROS_DOMAIN_ID"]}
+        self.op = None
+
+    def run_info(self) -> dict:
+        from mrm_tools.run_info import make_run_info
+
+        mode = "graph-lockstep" if self.plan.lockstep else "graph-realtime"
+        return make_run_info(self.scenario, self.players, mode,
+                             {"parameters": yaml.safe_load(self.graph.params.read_text()),
+                              "ros_domain_id": self.graph.env["ROS_DOMAIN_ID"],
+                              "network": "host" if self.plan.network else "localhost"})
+
+    def __enter__(self) -> "GraphSession":
+        import rclpy
+
+        from mrm_tools.operator_node import OperatorNode
+        from mrm_tools.run_info import run_info_yaml
+
+        for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE",
+                  "FASTDDS_DEFAULT_PROFILES_FILE"):
+            if k in self.graph.env:
+                os.environ[k] = self.graph.env[k]
+        if self.handle_signals:
+            rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+            signal.signal(signal.SIGINT, self._on_signal)
+            signal.signal(signal.SIGTERM, self._on_signal)
+        else:
+            rclpy.init()
+        self.op = OperatorNode()
+        self.t0 = time.monotonic()
+        try:
+            self.graph.start_all()
+            self.op.publish_run_info(run_info_yaml(self.run_info()))
+            self.wait_ready()
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+        return self
+
+    def _on_signal(self, *_args) -> None:
+        self.stop_requested = True
+
+    def wait_ready(self, names: list[str] | None = None) -> float:
+        """Block until every node (or ``names``) is up and every topic matched; returns the time taken [s]."""
+        t0 = time.monotonic()
+        nodes, subs, pubs = self.graph.expected({p.joint_index: tuple(p.neighbours) for p in self.players})
+        if names is not None:
+            nodes = names
         missing: list[str] = []
 
         def ready() -> bool:
             nonlocal missing
-            missing = op.graph_ready(nodes, subs, pubs)
-            return not missing or stop["sig"] or any(p.poll() is not None for p in graph.procs.values())
+            missing = self.op.graph_ready(nodes, subs, pubs)
+            return not missing or self.stop_requested or bool(self.dead())
 
-        op.spin_for(plan.ready_timeout_s, ready)
-        dead = {k: p.poll() for k, p in graph.procs.items() if p.poll() is not None}
-        if dead:
-            raise LaunchError(f"node(s) exited during start-up: {dead}")
-        if missing and not stop["sig"]:
-            raise LaunchError(f"graph not ready after {plan.ready_timeout_s:g} s: {'; '.join(missing)}")
-        op.spin_for(0.5)
-        summary["ready_s"] = time.monotonic() - t0
-        print(f"[mrm launch] graph up in {summary['ready_s']:.1f} s: enabling", flush=True)
-        op.estop(False)
-        op.enable(True)
-        bridge = graph.procs["sim_bridge"]
-        guard_s = None if plan.lockstep else sc["duration_s"] + 30.0
-        t_run = time.monotonic()
-        while not stop["sig"] and bridge.poll() is None:
-            op.spin_for(0.2)
-            graph.sample_cpu()
-            if guard_s is not None and time.monotonic() - t_run > guard_s:
-                print("[mrm launch] the bridge did not finish in time: stopping", flush=True)
-                break
-            others = {k: p.poll() for k, p in graph.procs.items() if k != "sim_bridge" and p.poll() is not None}
-            if others:
-                print(f"[mrm launch] node(s) stopped unexpectedly: {others}; stopping the run", flush=True)
-                code = 1
-                break
-        summary["run_s"] = time.monotonic() - t_run
-        if bridge.poll() is not None:
-            code = code or bridge.poll() or 0
-            op.spin_for(0.5)  # let the recorder take the last messages
-        if stop["sig"]:
-            print("[mrm launch] interrupted: stopping the graph", flush=True)
+        self.op.spin_for(self.plan.ready_timeout_s, ready)
+        if self.dead():
+            raise LaunchError(f"node(s) exited during start-up: {self.dead()}")
+        if missing and not self.stop_requested:
+            raise LaunchError(f"graph not ready after {self.plan.ready_timeout_s:g} s: {'; '.join(missing)}")
+        self.op.spin_for(0.5)
+        self.summary.setdefault("ready_s", time.monotonic() - self.t0)
+        return time.monotonic() - t0
+
+    def dead(self) -> dict[str, int]:
+        return {k: p.poll() for k, p in self.graph.procs.items() if p.poll() is not None}
+
+    def enable(self) -> None:
+        self.op.estop(False)
+        self.op.enable(True)
+
+    def __exit__(self, *exc) -> None:
+        import rclpy
+
+        self.summary["exit_codes"] = self.graph.stop_all()
+        self.summary["cpu_s"] = dict(self.graph.cpu)
+        if self.op is not None:
+            self.op.destroy_node()
+            self.op = None
+        rclpy.try_shutdown()
+
+
+def run_plan(plan: LaunchPlan) -> int:
+    """The inner launcher (in the namespace): start, gate, enable, wait, stop. Returns the exit code."""
+    code = 0
+    session = GraphSession(plan, handle_signals=True)
+    try:
+        with session as g:
+            print(f"[mrm launch] graph up in {g.summary['ready_s']:.1f} s: enabling", flush=True)
+            g.enable()
+            bridge = g.graph.procs["sim_bridge"]
+            guard_s = None if plan.lockstep else g.scenario["duration_s"] + 30.0
+            t_run = time.monotonic()
+            while not g.stop_requested and bridge.poll() is None:
+                g.op.spin_for(0.2)
+                g.graph.sample_cpu()
+                if guard_s is not None and time.monotonic() - t_run > guard_s:
+                    print("[mrm launch] the bridge did not finish in time: stopping", flush=True)
+                    break
+                others = {k: c for k, c in g.dead().items() if k != "sim_bridge"}
+                if others:
+                    print(f"[mrm launch] node(s) stopped unexpectedly: {others}; stopping the run", flush=True)
+                    code = 1
+                    break
+            g.summary["run_s"] = time.monotonic() - t_run
+            if bridge.poll() is not None:
+                code = code or bridge.poll() or 0
+                g.op.spin_for(0.5)  # let the recorder take the last messages
+            if g.stop_requested:
+                print("[mrm launch] interrupted: stopping the graph", flush=True)
     except LaunchError as exc:
         print(f"[mrm launch] error: {exc}", flush=True)
         code = 2
-    finally:
-        summary["exit_codes"] = graph.stop_all()
-        summary["cpu_s"] = graph.cpu
-        summary["exit_code"] = code
-        (plan.out / "launch.json").write_text(json.dumps(summary, indent=1, default=str))
-        op.destroy_node()
-        rclpy.try_shutdown()
+    session.summary["exit_code"] = code
+    (plan.out / "launch.json").write_text(json.dumps(session.summary, indent=1, default=str))
     return code
 
 

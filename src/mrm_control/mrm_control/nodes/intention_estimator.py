@@ -15,8 +15,9 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from mrm_common import topics as T
+from mrm_common import messages as M
 from mrm_common.messages import joint_names
-from mrm_common.ros import convert
+from mrm_common.ros import convert, wire
 from mrm_common.ros.diagnostics import OK, Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
@@ -47,15 +48,15 @@ class IntentionEstimatorNode(MrmNode):
         self.last_wr: int | None = None
         self.pub_int = self.create_publisher(JointTrajectory, T.INTENTION.name, topic_qos(T.INTENTION))
         self.pub_cart = self.create_publisher(PointStamped, T.INTENTION_CARTESIAN.name, topic_qos(T.INTENTION_CARTESIAN))
-        self.create_subscription(JointState, T.JOINT_STATES.name, self.guard(self.on_js), topic_qos(T.JOINT_STATES))
-        self.create_subscription(WrenchStamped, T.WRENCH.name, self.guard(self.on_wrench), topic_qos(T.WRENCH))
+        self.create_subscription(JointState, T.JOINT_STATES.name, self.guard(self.on_js), topic_qos(T.JOINT_STATES), raw=True)
+        self.create_subscription(WrenchStamped, T.WRENCH.name, self.guard(self.on_wrench), topic_qos(T.WRENCH), raw=True)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
 
     def _stale(self, stamp: int, last: int | None) -> bool:
         return last is not None and (stamp <= last or (stamp - last) % self.period_ns != 0)
 
-    def on_js(self, msg: JointState) -> None:
-        js, reason = convert.joint_state_in(msg, self.n)
+    def on_js(self, data: bytes) -> None:
+        js, reason = wire.joint_state_in(data, self.n)
         if js is None or self._stale(js.stamp_ns, self.last_js):
             self.drops.drop(T.JOINT_STATES.name, reason or convert.STALE)
             return
@@ -63,8 +64,8 @@ class IntentionEstimatorNode(MrmNode):
         self._js[js.stamp_ns] = js
         self.process()
 
-    def on_wrench(self, msg: WrenchStamped) -> None:
-        wr, reason = convert.wrench_in(msg)
+    def on_wrench(self, data: bytes) -> None:
+        wr, reason = wire.wrench_in(data)
         if wr is None or self._stale(wr.stamp_ns, self.last_wr):
             self.drops.drop(T.WRENCH.name, reason or convert.STALE)
             return
@@ -82,8 +83,8 @@ class IntentionEstimatorNode(MrmNode):
                 del self._wr[old]
                 self.drops.drop(T.WRENCH.name, "unpaired")
             s = self.estimator.update(js, wr)
-            self.pub_int.publish(convert.intention_msg(s, self.names))
-            self.pub_cart.publish(convert.point_msg(s.stamp_ns, s.cartesian))
+            self.pub_int.publish(M.intention_to_cdr(s, self.names))
+            self.pub_cart.publish(M.intention_cartesian_to_cdr(s))
             self.rate.tick()
             self.last_done = stamp
 

@@ -18,7 +18,8 @@ from trajectory_msgs.msg import JointTrajectory
 
 from mrm_common import topics as T
 from mrm_common.errors import ParameterError
-from mrm_common.ros import convert
+from mrm_common import messages as M
+from mrm_common.ros import convert, wire
 from mrm_common.ros.diagnostics import OK, WARN, Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.params import declare_fields
@@ -68,12 +69,13 @@ class JointController(MrmNode):
         self.pub_cmd = self.create_publisher(JointState, T.EFFORT_COMMAND.for_joint(i).name, topic_qos(T.EFFORT_COMMAND))
         self.pub_state = self.create_publisher(JointTrajectory, T.PLAYER_STATE.for_joint(i).name, topic_qos(T.PLAYER_STATE))
         self.pub_critic = self.create_publisher(Float64MultiArray, T.CRITIC.for_joint(i).name, topic_qos(T.CRITIC))
-        self.create_subscription(JointState, T.JOINT_STATES.name, self.guard(self.on_joint_states), topic_qos(T.JOINT_STATES))
-        self.create_subscription(JointTrajectory, T.INTENTION.name, self.guard(self.on_intention), topic_qos(T.INTENTION))
+        self.create_subscription(JointState, T.JOINT_STATES.name, self.guard(self.on_joint_states), topic_qos(T.JOINT_STATES),
+                                 raw=True)
+        self.create_subscription(JointTrajectory, T.INTENTION.name, self.guard(self.on_intention), topic_qos(T.INTENTION), raw=True)
         for j in self.player.neighbours:
             topic = T.PLAYER_STATE.for_joint(j)
             self.create_subscription(JointTrajectory, topic.name, self.guard(lambda m, j=j: self.on_state(j, m)),
-                                     topic_qos(topic))
+                                     topic_qos(topic), raw=True)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
         self.get_logger().info(f"player {i}/{self.n}: {name}, neighbours {list(self.player.neighbours)}, "
                                f"{'lockstep' if p['lockstep'] else 'real time'}")
@@ -85,8 +87,8 @@ class JointController(MrmNode):
             return True
         return self.last_js_stamp is not None and stamp > self.last_js_stamp + 1000 * self.period_ns
 
-    def on_joint_states(self, msg: JointState) -> None:
-        js, reason = convert.joint_state_in(msg, self.n)
+    def on_joint_states(self, data: bytes) -> None:
+        js, reason = wire.joint_state_in(data, self.n)
         if js is None or self._stale(js.stamp_ns, self.last_js_stamp):
             self.drops.drop(T.JOINT_STATES.name, reason or convert.STALE)
             return
@@ -96,8 +98,8 @@ class JointController(MrmNode):
                                                     float(js.effort[k])))
         self.compute()
 
-    def on_intention(self, msg: JointTrajectory) -> None:
-        s, reason = convert.intention_in(msg, self.n)
+    def on_intention(self, data: bytes) -> None:
+        s, reason = wire.intention_in(data, self.n)
         if s is None or self._stale(s.stamp_ns, self.last_intent_stamp):
             self.drops.drop(T.INTENTION.name, reason or convert.STALE)
             return
@@ -105,8 +107,8 @@ class JointController(MrmNode):
         self.sched.add_intention(s)
         self.compute()
 
-    def on_state(self, j: int, msg: JointTrajectory) -> None:
-        s, reason = convert.player_state_in(msg, j)
+    def on_state(self, j: int, data: bytes) -> None:
+        s, reason = wire.player_state_in(data, j)
         if s is None or self._stale(s.stamp_ns, self.last_state_stamp.get(j)):
             self.drops.drop(T.PLAYER_STATE.name.format(i=j), reason or convert.STALE)
             return
@@ -118,10 +120,10 @@ class JointController(MrmNode):
     def compute(self) -> None:
         for meas, intent, states in self.sched.ready():
             out = self.player.update(meas, intent, states)
-            self.pub_cmd.publish(convert.effort_command_msg(out.command))
-            self.pub_state.publish(convert.player_state_msg(out.player_state))
+            self.pub_cmd.publish(M.effort_command_to_cdr(out.command))
+            self.pub_state.publish(M.player_state_to_cdr(out.player_state))
             if out.critic is not None:
-                self.pub_critic.publish(convert.critic_msg(out.critic))
+                self.pub_critic.publish(M.critic_to_cdr(out.critic))
             self.rate.tick()
             self.status_counts[out.status] = self.status_counts.get(out.status, 0) + 1
 

@@ -7,6 +7,11 @@ from the newest commands (the watchdog counts their age against t_{k+1}), the pl
 integrates it over the period, and the new sample is returned. In lockstep the node
 calls ``advance`` once every command for t_k arrived, in real time once per timer tick
 (several times after a missed tick, so plant time keeps up with wall time).
+
+The watchdog counts only published ticks: a command's age is judged at the tick after the
+newest *published* one, so a tick the bridge itself missed (nothing was published, no
+player could answer it) never makes a command stale; two published ticks without an
+answer do.
 """
 
 from __future__ import annotations
@@ -63,6 +68,8 @@ class SimBridgeCore:
                                          force_trip_cycles)
         self.origin_ns = 0
         self.k = -1
+        self.published: list[int] = []
+        self.stale_periods = stale_periods
         self.last: BridgeSample | None = None
         self.last_output: SafetyOutput | None = None
 
@@ -86,11 +93,21 @@ class SimBridgeCore:
         assert self.last is not None, "start() first"
         js = self.last.joint_state
         self.supervisor.observe_force(self.last.wrench.force)
-        out = self.supervisor.output(self.stamp(self.k + 1), js.position, js.velocity)
+        out = self.supervisor.output(self.stamp(self.k + 1), js.position, js.velocity, self.oldest_current_ns())
         self.last_output = out
         self.plant.step(out.effort)
         self.k += 1
         return self._sample()
+
+    def mark_published(self, k: int) -> None:
+        """Tick k's sample went out (the players can answer it)."""
+        self.published.append(k)
+        del self.published[:-(self.stale_periods + 1)]
+
+    def oldest_current_ns(self) -> int | None:
+        """Commands stamped before this are stale: ``stale_periods − 1`` published ticks back."""
+        s = self.stale_periods
+        return self.stamp(self.published[-s]) if len(self.published) >= s else None
 
     def _sample(self) -> BridgeSample:
         t = self.stamp(self.k)

@@ -24,8 +24,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 
 from mrm_common.errors import SafetyError
+from mrm_common import messages as M
 from mrm_common.messages import joint_names
-from mrm_common.ros import convert
+from mrm_common.ros import wire
 from mrm_common.ros.diagnostics import ERROR, OK, WARN, Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
@@ -71,7 +72,10 @@ class SimBridge(MrmNode):
         self.missed = 0
         self.recent: deque[int] = deque(maxlen=8)
         self.wait_since = 0.0
-        self.got: set[int] = set()
+        self.estop_heard = False
+        self.estop_wall: float | None = None
+        self.estop_reaction_wall_s: float | None = None
+        self.pending_enable: float | None = None
 
         self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.name, topic_qos(T.JOINT_STATES))
         self.pub_wr = self.create_publisher(WrenchStamped, T.WRENCH.name, topic_qos(T.WRENCH))
@@ -82,10 +86,11 @@ class SimBridge(MrmNode):
         for i in range(1, self.n + 1):
             topic = T.EFFORT_COMMAND.for_joint(i)
             self.create_subscription(JointState, topic.name, self.guard(lambda m, i=i: self.on_command(i, m)),
-                                     topic_qos(topic))
+                                     topic_qos(topic), raw=True)
         self.create_subscription(Bool, T.ENABLE.name, self.guard(self.on_enable), topic_qos(T.ENABLE))
         self.create_subscription(Bool, T.ESTOP.name, self.guard(self.on_estop), topic_qos(T.ESTOP))
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
+        self.create_timer(0.02, self.guard(self.check_pending_enable))
         if self.lockstep:
             self.create_timer(0.05, self.guard(self.check_timeout))
         else:
@@ -103,32 +108,56 @@ class SimBridge(MrmNode):
         return self.core.stamp(max(self.core.k, 0)) if self.started else 0
 
     def on_enable(self, msg: Bool) -> None:
-        ref = self.tick_ref_ns()
+        if msg.data and not self.estop_heard:
+            # a latched estop may still be on its way (transient-local samples arrive in any
+            # order): hold the enable until the estop state is known (see check_pending_enable)
+            self.pending_enable = time.monotonic()
+            return
+        self.apply_enable(bool(msg.data))
+
+    def apply_enable(self, value: bool) -> None:
+        self.pending_enable = None
         try:
-            self.sup.set_enable(bool(msg.data), ref)
+            self.sup.set_enable(value, self.tick_ref_ns())
         except SafetyError as exc:
             self.get_logger().error(str(exc))
             return
-        self.get_logger().info(f"enable = {bool(msg.data)} → {self.sup.state}")
-        if msg.data and not self.started:
+        self.get_logger().info(f"enable = {value} → {self.sup.state}")
+        if value and not self.started:
             self.start_run()
 
-    def on_estop(self, msg: Bool) -> None:
-        at = self.now_ns() if not self.lockstep else self.tick_ref_ns()
-        self.sup.set_estop(bool(msg.data), at)
-        (self.get_logger().error if msg.data else self.get_logger().warn)(
-            f"estop = {bool(msg.data)} → {self.sup.state}")
+    def check_pending_enable(self) -> None:
+        """Apply a held enable once the estop state is known, or no estop publisher shows up."""
+        if self.pending_enable is None:
+            return
+        waited = time.monotonic() - self.pending_enable
+        if self.estop_heard or (self.count_publishers(T.ESTOP.name) == 0 and waited > 0.2) or waited > 1.0:
+            self.apply_enable(True)
 
-    def on_command(self, i: int, msg: JointState) -> None:
+    def on_estop(self, msg: Bool) -> None:
+        self.estop_heard = True
+        was = self.sup.estop_latched
+        self.sup.set_estop(bool(msg.data), self.tick_ref_ns())
+        if msg.data and not was:
+            self.estop_wall = time.monotonic()
+            self.estop_reaction_wall_s = None
+        if msg.data:
+            self.get_logger().error(f"estop = true → {self.sup.state} (torque off)")
+        elif was:
+            self.get_logger().warn(f"estop = false → {self.sup.state} (enable needed)")
+        if self.pending_enable is not None:
+            self.check_pending_enable()
+
+    def on_command(self, i: int, data: bytes) -> None:
         topic = T.EFFORT_COMMAND.name.format(i=i)
-        cmd, reason = convert.effort_command_in(msg, i)
+        cmd, reason = wire.effort_command_in(data, i)
         if cmd is None:
             self.drops.drop(topic, reason)
             return
         if not self.started:
             self.drops.drop(topic, "not_started")
             return
-        reason = self.sup.offer_command(i, cmd.effort, cmd.stamp_ns, self.tick_ref_ns())
+        reason = self.sup.offer_command(i, cmd.effort, cmd.stamp_ns, self.tick_ref_ns(), self.core.oldest_current_ns())
         if reason is not None:
             self.drops.drop(topic, "stale" if reason in ("off_grid", "future", "stale", "old") else reason)
             return
@@ -145,11 +174,12 @@ class SimBridge(MrmNode):
 
     def publish(self, s) -> None:
         if self.pub_clock is not None:
-            self.pub_clock.publish(convert.clock_msg(s.stamp_ns))
-        self.pub_js.publish(convert.joint_state_msg(s.joint_state, self.names))
-        self.pub_wr.publish(convert.wrench_msg(s.wrench))
+            self.pub_clock.publish(M.encode_clock(s.stamp_ns))
+        self.pub_js.publish(M.joint_state_to_cdr(s.joint_state, self.names))
+        self.pub_wr.publish(M.wrench_to_cdr(s.wrench))
         self.latency.published(s.k, time.perf_counter_ns())
-        self.pub_true.publish(convert.point_msg(s.stamp_ns, s.z_hd))
+        self.core.mark_published(s.k)
+        self.pub_true.publish(M.encode_point_stamped(s.stamp_ns, s.z_hd))
         self.rate.tick()
         self.wait_since = time.monotonic()
 
@@ -166,7 +196,7 @@ class SimBridge(MrmNode):
     def step_lockstep(self) -> None:
         if self.finished():
             return
-        self.publish(self.core.advance())
+        self.publish(self.advance())
 
     def check_timeout(self) -> None:
         if not self.started or self.done or self.exit_code is not None:
@@ -185,10 +215,16 @@ class SimBridge(MrmNode):
         if due <= self.core.k:
             return
         while self.core.k < due - 1 and not self.finished():
-            self.core.advance()  # a missed tick: the plant keeps wall time, nothing is published
+            self.advance()  # a missed tick: the plant keeps wall time, nothing is published
             self.missed += 1
         if not self.finished():
-            self.publish(self.core.advance())
+            self.publish(self.advance())
+
+    def advance(self):
+        s = self.core.advance()
+        if self.estop_wall is not None and self.estop_reaction_wall_s is None and self.sup.torque_off_at_ns is not None:
+            self.estop_reaction_wall_s = time.monotonic() - self.estop_wall
+        return s
 
     # ---------------------------------------------------------------- diagnostics
     def collect(self) -> tuple[int, str, dict[str, str]]:
@@ -200,7 +236,11 @@ class SimBridge(MrmNode):
         if self.core.last_output is not None:
             kv["applied_effort"] = ",".join(f"{x:.6g}" for x in self.core.last_output.effort)
         if self.sup.estop_at_ns is not None and self.sup.torque_off_at_ns is not None:
+            # estop_at = newest published tick at receipt, torque_off_at = the tick the zero torque starts:
+            # one period = torque off from the very next tick
             kv["estop_to_torque_off_s"] = f"{(self.sup.torque_off_at_ns - self.sup.estop_at_ns) * 1e-9:.6f}"
+            if self.estop_reaction_wall_s is not None:
+                kv["estop_reaction_wall_s"] = f"{self.estop_reaction_wall_s:.6f}"
         if not self.started:
             return WARN, "waiting for enable", kv
         if self.done:

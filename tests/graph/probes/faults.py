@@ -1,0 +1,105 @@
+"""Probe: kill a controller mid-run (stale → damping → ERROR; restart resumes only after
+enable), then estop (torque off within one cycle) and a restarted bridge that still sees
+the latched estop. Args: SCENARIO. Prints the measured times."""
+
+from __future__ import annotations
+
+import signal
+import sys
+import time
+
+import rclpy
+from sensor_msgs.msg import JointState
+
+from mrm_common import topics as T
+from mrm_common.ros.qos import topic_qos
+from probe_util import result, session, wait_diag
+
+scenario = sys.argv[1]
+out: dict = {}
+with session(scenario, duration=120.0) as g:
+    period_ns = int(round(1e9 / g.scenario.rate_hz))
+    out["period_s"] = period_ns * 1e-9
+    op = g.op
+    last_cmd = {}
+
+    def on_cmd(msg: JointState) -> None:
+        last_cmd["stamp"] = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        last_cmd["t"] = time.monotonic()
+        last_cmd["n"] = last_cmd.get("n", 0) + 1
+
+    op.create_subscription(JointState, T.EFFORT_COMMAND.for_joint(2).name, on_cmd, topic_qos(T.EFFORT_COMMAND))
+    g.enable()
+    d = wait_diag(op, "sim_bridge", lambda d: d[3].get("modes") == "command,command", 10.0)
+    out["running_ok"] = d is not None and d[1] == 0
+    op.spin_for(1.0)
+    # a loaded CI machine may have latched a stale joint already: start the fault from a clean state
+    t_clean = time.monotonic()
+    op.enable(True)
+    d = wait_diag(op, "sim_bridge", lambda d: d[3].get("modes") == "command,command", 10.0, after=t_clean)
+    out["clean_before_kill"] = d is not None and d[3].get("stale_joints") == ""
+
+    # 1. kill joint_2_controller (SIGKILL: a crash, no goodbye)
+    victim = g.graph.procs["joint_2_controller"]
+    t_kill = time.monotonic()
+    victim.signal(signal.SIGKILL)
+    victim.wait(5.0)
+    d = wait_diag(op, "sim_bridge", lambda d: "2" in d[3].get("stale_joints", "").split(","), 5.0, after=t_kill)
+    out["stale_detected"] = d is not None
+    if d is not None:
+        kv = d[3]
+        stale_at = int(kv["joint_2_stale_at_ns"])
+        out["last_command_stamp_ns"] = last_cmd.get("stamp")
+        out["joint_2_stale_at_ns"] = stale_at
+        out["missed_cycles_at_detection"] = (stale_at - last_cmd["stamp"]) // period_ns - 1
+        out["detect_level"] = d[1]
+        out["detect_message"] = d[2]
+        out["modes_after_kill"] = kv["modes"]
+        out["detect_wall_s"] = d[0] - t_kill
+    op.spin_for(0.3)
+
+    # 2. restart it: commands flow again, but the joint stays in damping until enable
+    n_before = last_cmd.get("n", 0)
+    t_restart = time.monotonic()
+    g.graph.start("joint_2_controller")
+    op.spin_for(30.0, lambda: last_cmd.get("n", 0) > n_before + 20)
+    out["restart_commands"] = last_cmd.get("n", 0) - n_before
+    out["restart_to_commands_s"] = time.monotonic() - t_restart
+    t_check = time.monotonic()
+    d = wait_diag(op, "sim_bridge", lambda d: True, 2.0, after=t_check)
+    out["modes_after_restart"] = d[3]["modes"] if d else None
+    out["level_after_restart"] = d[1] if d else None
+    t_enable = time.monotonic()
+    op.enable(True)
+    d = wait_diag(op, "sim_bridge", lambda d: d[3].get("modes") == "command,command", 5.0, after=t_enable)
+    out["resumed_after_enable"] = d is not None
+    out["enable_to_resume_s"] = (d[0] - t_enable) if d else None
+    out["level_after_enable"] = d[1] if d else None
+
+    # 3. estop: torque off within one cycle
+    t_estop = time.monotonic()
+    op.estop(True)
+    d = wait_diag(op, "sim_bridge", lambda d: "estop_to_torque_off_s" in d[3], 5.0, after=t_estop)
+    if d is not None:
+        out["estop_to_torque_off_s"] = float(d[3]["estop_to_torque_off_s"])
+        out["estop_reaction_wall_s"] = float(d[3]["estop_reaction_wall_s"])
+        out["estop_modes"] = d[3]["modes"]
+        out["estop_applied"] = d[3].get("applied_effort")
+        out["estop_level"] = d[1]
+
+    # 4. restart the bridge: the new one still sees the latched estop
+    bridge = g.graph.procs["sim_bridge"]
+    bridge.signal(signal.SIGINT)
+    bridge.wait(10.0)
+    t_b = time.monotonic()
+    g.graph.start("sim_bridge")
+    d = wait_diag(op, "sim_bridge", lambda d: d[3].get("estop_latched") == "true", 30.0, after=t_b)
+    out["restarted_bridge_sees_estop"] = d is not None
+    if d is not None:
+        out["restarted_bridge_state"] = d[3]["supervisor_state"]
+        out["restarted_bridge_cycle"] = d[3]["cycle"]
+        out["restarted_bridge_refused_enables"] = d[3]["refused_enables"]
+    op.spin_for(0.5)
+    d = op.diagnostics.get("sim_bridge")
+    out["restarted_bridge_modes_later"] = d[3]["modes"] if d else None
+result(out)
