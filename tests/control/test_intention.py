@@ -206,3 +206,17 @@ def test_bad_parameter_is_named(key: str, value) -> None:
 
 def test_every_parameter_has_a_doc() -> None:
     assert all(f.doc for f in PARAMS.values())
+
+
+def test_intention_is_clamped_into_the_joint_limits() -> None:
+    lo, hi = [-1.0, 0.0], [1.0, Q0[1] + 0.001]
+    est = IntentionEstimator(ARM, {"leakage_per_s": 0.0}, T, initial_position=Q0, joint_limits=(lo, hi))
+    q = Q0.copy()
+    out = None
+    for k in range(500):  # push the elbow open: q̂₂ would leave the range
+        jac = np.array(ARM.jacobian(q))
+        f = np.linalg.pinv(jac.T) @ np.array([0.0, 2.0])
+        out = est.update(JointStateSample(k, q, np.zeros(2), np.zeros(2)), WrenchSample(k, f))
+    assert out.position[1] <= hi[1] + 1e-15 and est.counts["joint_limited"] > 0
+    with pytest.raises(ParameterError, match="joint_limits"):
+        IntentionEstimator(ARM, None, T, joint_limits=([0.0, 0.0], [1.0, -1.0]))

@@ -64,4 +64,6 @@ def make_estimator(scenario, robot_spec, model: Any | None = None) -> IntentionE
     q0 = scenario["initial_q"]
     if q0 is None:
         q0 = list(robot_spec.home_q)
-    return IntentionEstimator(kin, params, scenario.period_s, initial_position=q0, param_prefix=PREFIX)
+    limits = (list(robot_spec.lower_limits), list(robot_spec.upper_limits))
+    return IntentionEstimator(kin, params, scenario.period_s, initial_position=q0, joint_limits=limits,
+                              param_prefix=PREFIX)

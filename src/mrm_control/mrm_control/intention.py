@@ -95,11 +95,14 @@ class IntentionEstimator(IntentionEstimatorBase):
         params: see :data:`PARAMS` (validated here).
         period_s: control period T [s].
         initial_position: q published before the first good input (default zeros).
+        joint_limits: (lower, upper) [rad] per joint; q̂ is clamped into them (counted as
+            ``joint_limited``), so the intention never asks for a position the joint cannot reach.
         param_prefix: prefix for error messages (e.g. ``estimator.params.``).
 
     Attributes:
         counts: ``rejected_inputs`` (non-finite/malformed, estimate held), ``missing_force``,
-            ``clipped_force``, ``stamp_mismatch``, ``offset_saturated`` (projection active).
+            ``clipped_force``, ``stamp_mismatch``, ``offset_saturated`` (projection active),
+            ``joint_limited`` (q̂ clamped into the joint limits).
     """
 
     def __init__(
@@ -108,6 +111,7 @@ class IntentionEstimator(IntentionEstimatorBase):
         params: Mapping[str, Any] | None = None,
         period_s: float = 1e-3,
         initial_position: Sequence[float] | None = None,
+        joint_limits: tuple[Sequence[float], Sequence[float]] | None = None,
         param_prefix: str = "",
     ) -> None:
         p = validate_params(params, param_prefix)
@@ -132,12 +136,19 @@ class IntentionEstimator(IntentionEstimatorBase):
         self._svf_rate = CriticalSvf(self.n, p["filter_bandwidth_hz"], self.period_s)
         if initial_position is not None and len(initial_position) != self.n:
             raise ParameterError(param_prefix + "initial_position", f"needs {self.n} values, got {len(initial_position)}")
+        if joint_limits is not None:
+            lo, hi = ([float(v) for v in joint_limits[0]], [float(v) for v in joint_limits[1]])
+            if len(lo) != self.n or len(hi) != self.n or any(not a < b for a, b in zip(lo, hi)):
+                raise ParameterError(param_prefix + "joint_limits", f"need {self.n} pairs lower < upper")
+            self._limits: tuple[list[float], list[float]] | None = (lo, hi)
+        else:
+            self._limits = None
         q0 = [float(v) for v in initial_position] if initial_position is not None else [0.0] * self.n
         z0 = self.kin.position(q0)
         zeros = np.zeros(self.n)
         self._last = IntentionSample(0, np.array(q0), zeros, zeros.copy(), np.array(z0, dtype=float))
         self.counts = {"rejected_inputs": 0, "missing_force": 0, "clipped_force": 0,
-                       "stamp_mismatch": 0, "offset_saturated": 0}
+                       "stamp_mismatch": 0, "offset_saturated": 0, "joint_limited": 0}
         self.reset()
 
     # ------------------------------------------------------------------------------------------
@@ -228,6 +239,12 @@ class IntentionEstimator(IntentionEstimatorBase):
         q_hat = kin.inverse(zhat, q)  # branch / warm start: the current q
         if not math.isfinite(sum(q_hat)):
             return self._hold(stamp)
+        if self._limits is not None:
+            lo, hi = self._limits
+            clamped = [lo[i] if v < lo[i] else (hi[i] if v > hi[i] else v) for i, v in enumerate(q_hat)]
+            if clamped != q_hat:
+                self.counts["joint_limited"] += 1
+                q_hat = clamped
         self._q_hat = q_hat
         n = self.n
         delta = [q_hat[i] - q[i] for i in range(n)]

@@ -49,7 +49,8 @@ def estimator_case(robot: str, steps: int) -> dict:
     model = RobotModel(spec)
     params = validate_params({})
     kin = make_kinematics(model, params)
-    est = IntentionEstimator(kin, params, 1e-3, initial_position=spec.home_q)
+    est = IntentionEstimator(kin, params, 1e-3, initial_position=spec.home_q,
+                             joint_limits=(list(spec.lower_limits), list(spec.upper_limits)))
     inputs = _inputs(model, np.asarray(spec.home_q, float), steps, 1e-3)
     times, cpu = [], []
     clock, cpu_clock = time.perf_counter_ns, time.thread_time_ns
