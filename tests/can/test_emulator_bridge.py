@@ -179,3 +179,34 @@ def test_can_log_replays_with_python_can(tmp_path) -> None:
     ids = {f.arbitration_id for f in frames}
     assert {0x010, 0x181, 0x182, 0x201, 0x202, 0x290} <= ids
 
+
+
+def test_python_can_entry_point() -> None:
+    """can.Bus(interface="mrm_emulator") once the environment has the package's can.interface entry points."""
+    if "mrm_emulator" not in can.interfaces.BACKENDS:
+        pytest.skip("mrm_hw_bridge's can.interface entry points not installed yet (re-sync the venv)")
+    bus = can.Bus(interface="mrm_emulator", scenario="nominal", module_ids=[1, 2], force_id=16)
+    try:
+        codec = ModuleCodec([1, 2], 16)
+        bus.send(codec.sync(0))
+        got = [bus.recv(0.5) for _ in range(3)]
+        assert {m.arbitration_id for m in got if m is not None} >= {0x181, 0x182}
+    finally:
+        bus.shutdown()
+
+
+def test_open_bus_falls_back_to_the_classes() -> None:
+    from mrm_hw_bridge.transport import open_bus
+
+    bus = open_bus("mrm_loopback", "127.0.0.1:47990", index=0, size=2)
+    peer = open_bus("mrm_loopback", "127.0.0.1:47990", index=1, size=2)
+    try:
+        bus.send(can.Message(arbitration_id=0x123, data=b"\x01\x02", is_extended_id=False))
+        m = peer.recv(1.0)
+        assert m is not None and m.arbitration_id == 0x123 and bytes(m.data) == b"\x01\x02"
+    finally:
+        bus.shutdown()
+        peer.shutdown()
+    from mrm_common.errors import ConfigError
+    with pytest.raises(ConfigError, match="loopback"):
+        open_bus("mrm_loopback", "10.0.0.1:47990", index=0, size=2)

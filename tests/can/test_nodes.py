@@ -23,11 +23,31 @@ PY = sys.executable
 TIMEOUT_MS = 20.0
 
 
+STARTED: list[subprocess.Popen] = []
+
+
 def _start(module: str, params: dict, log: Path, env: dict) -> subprocess.Popen:
     args = [PY, "-m", module, "--ros-args"]
     for k, v in params.items():
         args += ["-p", f"{k}:={v}"]
-    return subprocess.Popen(args, stdout=open(log, "w"), stderr=subprocess.STDOUT, env=env)
+    p = subprocess.Popen(args, stdout=open(log, "w"), stderr=subprocess.STDOUT, env=env)
+    STARTED.append(p)
+    return p
+
+
+@pytest.fixture(autouse=True)
+def _no_leftovers():
+    """Whatever happens, no node started here outlives its test."""
+    yield
+    while STARTED:
+        p = STARTED.pop()
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+            try:
+                p.wait(5)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(5)
 
 
 def test_graph_estop_and_killed_bridge(tmp_path, ros_env) -> None:
