@@ -20,7 +20,6 @@ from rosbags.typesys import Stores, get_typestore
 from mrm_tools.replay import bag_topics, select_topics
 
 pytestmark = pytest.mark.ros
-PROBE = Path(__file__).with_name("probe.py")
 PROBE_TOPICS = [
     "/clock:rosgraph_msgs/msg/Clock",
     "/mrm/joint_states:sensor_msgs/msg/JointState",
@@ -34,7 +33,7 @@ PROBE_TOPICS = [
 
 
 def _start_probe(out: Path, env: dict, idle_s: float = 1.0) -> subprocess.Popen:
-    proc = subprocess.Popen([sys.executable, str(PROBE), str(out), *PROBE_TOPICS, "--idle", str(idle_s),
+    proc = subprocess.Popen([sys.executable, "-m", "mrm_tools.nodes.replay_probe", str(out), *PROBE_TOPICS, "--idle", str(idle_s),
                              "--max-wait", "25"], env=env)
     deadline = time.monotonic() + 15
     while not Path(str(out) + ".ready").exists():

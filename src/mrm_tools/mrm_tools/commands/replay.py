@@ -67,6 +67,12 @@ def register(app: typer.Typer) -> None:
                                           "with fresh cores (run_info) and compare with the recorded ones"),
         graph: bool = typer.Option(False, "--graph", help="with --regress: also with the real nodes (separate processes)"),
         tolerance: float = typer.Option(1e-9, "--tolerance", help="with --regress: largest accepted |Δ effort| [N·m]"),
+        wait_for: Optional[str] = typer.Option(None, "--wait-for",
+                                               help="comma-separated topics that must have a subscriber before "
+                                                    "the first message (at most 10 s)"),
+        realtime: bool = typer.Option(False, "--realtime", help="SCHED_FIFO priority for tighter timing "
+                                                                 "(needs CAP_SYS_NICE)"),
+        stats_json: Optional[Path] = typer.Option(None, "--stats-json", help="write the timing statistics here"),
         list_only: bool = typer.Option(False, "--list", help="print the topics that would be replayed and exit"),
         ros2_topics: bool = typer.Option(False, "--ros2-topics",
                                          help="print only the names that would be replayed, space-separated "
@@ -105,8 +111,17 @@ def register(app: typer.Typer) -> None:
         from mrm_tools.nodes.replay_node import run_replay
 
         stats = run_replay(bag, selection, rate=rate, clock=clock, clock_hz=clock_hz, loop=loop, delay_s=delay,
-                           log=console.print)
+                           log=console.print, realtime=realtime,
+                           wait_for=[w if w.startswith("/") else f"/mrm/{w}" for w in wait_for.split(",") if w]
+                           if wait_for else ())
         _print_stats(stats)
+        if stats_json is not None:
+            import json
+
+            stats_json.write_text(json.dumps({"rate": stats.rate, "counts": stats.counts, "loops": stats.loops,
+                                              "wall_s": stats.wall_s, "bag_span_s": stats.bag_span_s,
+                                              "offset_ms": stats.offset_percentiles_ms(),
+                                              "interrupted": stats.interrupted}, indent=1))
 
 
 def _unsafe(name: str) -> bool:

@@ -88,16 +88,31 @@ class RclpySink:
         return {name: pub.get_subscription_count() for name, pub in self.publishers.items()}
 
 
+REALTIME_PRIORITY = 10
+"""SCHED_FIFO priority of ``--realtime`` (low: above every normal process, below kernel threads)."""
+
+
+def request_realtime() -> str:
+    """Put this process on SCHED_FIFO; returns what happened (for the log)."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(REALTIME_PRIORITY))
+        return f"replay: SCHED_FIFO priority {REALTIME_PRIORITY}"
+    except (PermissionError, OSError, AttributeError) as exc:
+        return f"replay: real-time priority not granted ({exc}); normal scheduling"
+
+
 def run_replay(bag: Path | str, selection: TopicSelection, *, rate: float = 1.0, clock: bool = True,
                clock_hz: float = DEFAULT_CLOCK_HZ, loop: bool = False, delay_s: float = 0.5,
                wait_for: Sequence[str] = (), wait_timeout_s: float = 10.0, node_name: str = "mrm_replay",
-               log: Callable[[str], None] = print, max_loops: int | None = None) -> ReplayStats:
+               log: Callable[[str], None] = print, max_loops: int | None = None,
+               realtime: bool = False) -> ReplayStats:
     """Publish ``selection`` of ``bag`` into the ROS graph; returns the timing statistics.
 
     Args:
         delay_s: wait this long after creating the publishers (discovery) before the first message.
         wait_for: topics that must have at least one subscriber before starting (up to
             ``wait_timeout_s``; then it starts anyway and says so).
+        realtime: ask for SCHED_FIFO priority (needs CAP_SYS_NICE; otherwise says so and goes on).
     """
     import time
 
@@ -123,6 +138,8 @@ def run_replay(bag: Path | str, selection: TopicSelection, *, rate: float = 1.0,
                 log(f"replay: no subscriber on {', '.join(t for t in wait_for if not sink.subscriber_counts().get(t))}"
                     f" after {wait_timeout_s:g} s; starting anyway")
         time.sleep(max(0.0, delay_s))
+        if realtime:
+            log(request_realtime())
         stats = play(bag, sink, selection, rate=rate, clock=clock, clock_hz=clock_hz, loop=loop,
                      pacer=PacedClock(rate), max_loops=max_loops)
         if stats.interrupted:

@@ -1,6 +1,6 @@
-"""Subscriber probe for the replay tests: records what arrives, when (its own process).
+"""Subscriber probe for the replay tests and benchmark: records what arrives, when (its own process).
 
-    python probe.py OUT.json TOPIC:TYPE[:latched] ... [--idle S] [--max-wait S]
+    python -m mrm_tools.nodes.replay_probe OUT.json TOPIC:TYPE[:latched] ... [--idle S] [--max-wait S]
 
 Subscribes raw (no deserialization) with the default QoS (or transient-local depth 1
 for ``:latched``), and writes ``{"ready_ns", "messages": [[topic, received_ns, stamp_ns, source_ns], ...]}``
