@@ -11,6 +11,9 @@
       <transport_descriptor>
         <transport_id>mrm_udp_loopback</transport_id>
         <type>UDPv4</type>
+        <!-- discovery reaches participants 0..31 of the domain on 127.0.0.1 (default 4: a graph of
+             more than ~4 processes then misses pairs of later participants) -->
+        <maxInitialPeersRange>32</maxInitialPeersRange>
         <interfaceWhiteList>
           <address>127.0.0.1</address>
         </interfaceWhiteList>
@@ -18,6 +21,7 @@
       <transport_descriptor>
         <transport_id>mrm_shm</transport_id>
         <type>SHM</type>
+        <maxInitialPeersRange>32</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="mrm_localhost" is_default_profile="true">
