@@ -327,6 +327,10 @@ class SafetySupervisor:
         self.last_modes = modes
         return SafetyOutput(out, modes, reasons, self.state)
 
+    def last_command_stamp(self, joint_index: int) -> int | None:
+        """Stamp of the newest accepted command of a joint (1-based) [ns], or None."""
+        return self._slots[joint_index - 1].stamp_ns
+
     # ---- diagnostics ---------------------------------------------------------
     @property
     def stale_joints(self) -> list[int]:

@@ -228,7 +228,7 @@ class GraphSession:
 
         def ready() -> bool:
             nonlocal missing
-            missing = self.op.graph_ready(nodes, subs, pubs)
+            missing = self.op.graph_ready(nodes, subs, pubs) or self.op.matches_missing(nodes, subs, t0)
             return not missing or self.stop_requested or bool(self.dead())
 
         self.op.spin_for(self.plan.ready_timeout_s, ready)
@@ -236,7 +236,7 @@ class GraphSession:
             raise LaunchError(f"node(s) exited during start-up: {self.dead()}")
         if missing and not self.stop_requested:
             raise LaunchError(f"graph not ready after {self.plan.ready_timeout_s:g} s: {'; '.join(missing)}")
-        self.op.spin_for(0.5)
+        self.op.spin_for(0.2)
         self.summary.setdefault("ready_s", time.monotonic() - self.t0)
         return time.monotonic() - t0
 

@@ -56,6 +56,31 @@ class OperatorNode(Node):
             rclpy.spin_once(self, timeout_sec=0.02)
         return until() if until is not None else True
 
+    def matches_missing(self, nodes: list[str], min_subscribers: dict[str, int], since: float) -> list[str]:
+        """Publisher-side matches the nodes report (``matched:<topic>`` in /diagnostics after ``since``):
+        what is still short of ``min_subscribers`` (the operator's own enable/estop included)."""
+        missing = []
+        reported: dict[str, int] = {}
+        for name in nodes:
+            d = self.diagnostics.get(name)
+            if d is None or d[0] < since:
+                missing.append(f"{name}: no fresh diagnostics")
+                continue
+            for key, value in d[3].items():
+                if key.startswith("matched:"):
+                    topic = key[len("matched:"):]
+                    reported[topic] = reported.get(topic, 0) + int(value)
+        for topic, k in min_subscribers.items():
+            if topic in (T.ENABLE.name, T.ESTOP.name):
+                have = min(self.pub_enable.get_subscription_count(), self.pub_estop.get_subscription_count())
+            elif topic in reported:
+                have = reported[topic]
+            else:
+                continue
+            if have < k:
+                missing.append(f"{topic}: {have}/{k} matched")
+        return missing
+
     def graph_ready(self, nodes: list[str], min_subscribers: dict[str, int], min_publishers: dict[str, int]) -> list[str]:
         """What is still missing (empty list = ready): node names, subscriber and publisher counts."""
         missing = []

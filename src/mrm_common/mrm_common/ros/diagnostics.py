@@ -68,8 +68,18 @@ class Diagnostics:
         self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS.name, topic_qos(DIAGNOSTICS))
         self.timer = node.create_timer(period_s, node.guard(self.publish))
 
+    def matched(self) -> dict[str, str]:
+        """``matched:<topic>`` = subscriptions matched by each of the node's publishers (readiness)."""
+        out = {}
+        for pub in self.node.publishers:
+            name = pub.topic_name
+            if name not in (DIAGNOSTICS.name, "/rosout", "/parameter_events"):
+                out[f"matched:{name}"] = str(pub.get_subscription_count())
+        return out
+
     def publish(self) -> None:
         level, message, values = self.collect()
+        values = {**values, **self.matched()}
         status = DiagnosticStatus(level=bytes([level]), name=self.node.get_name(), message=message,
                                   hardware_id=self.node.get_fully_qualified_name())
         status.values = [KeyValue(key=str(k), value=str(v)) for k, v in values.items()]

@@ -51,6 +51,7 @@ class IntentionEstimatorNode(MrmNode):
         self.create_subscription(JointState, T.JOINT_STATES.name, self.guard(self.on_js), topic_qos(T.JOINT_STATES), raw=True)
         self.create_subscription(WrenchStamped, T.WRENCH.name, self.guard(self.on_wrench), topic_qos(T.WRENCH), raw=True)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
+        self.get_logger().info(f"{type(self.estimator).__name__}: {self.n} joints, {sc.rate_hz:g} Hz")
 
     def _stale(self, stamp: int, last: int | None) -> bool:
         return last is not None and (stamp <= last or (stamp - last) % self.period_ns != 0)

@@ -73,6 +73,8 @@ class SimBridge(MrmNode):
         self.recent: deque[int] = deque(maxlen=8)
         self.wait_since = 0.0
         self.estop_heard = False
+        self.published_stamps: deque[int] = deque(maxlen=64)
+        self.stale_published: dict[int, int] = {}
         self.estop_wall: float | None = None
         self.estop_reaction_wall_s: float | None = None
         self.pending_enable: float | None = None
@@ -117,6 +119,8 @@ class SimBridge(MrmNode):
 
     def apply_enable(self, value: bool) -> None:
         self.pending_enable = None
+        if value:
+            self.stale_published.clear()
         try:
             self.sup.set_enable(value, self.tick_ref_ns())
         except SafetyError as exc:
@@ -179,6 +183,7 @@ class SimBridge(MrmNode):
         self.pub_wr.publish(M.wrench_to_cdr(s.wrench))
         self.latency.published(s.k, time.perf_counter_ns())
         self.core.mark_published(s.k)
+        self.published_stamps.append(s.stamp_ns)
         self.pub_true.publish(M.encode_point_stamped(s.stamp_ns, s.z_hd))
         self.rate.tick()
         self.wait_since = time.monotonic()
@@ -221,7 +226,13 @@ class SimBridge(MrmNode):
             self.publish(self.advance())
 
     def advance(self):
+        before = len(self.sup.stale_at_ns)
         s = self.core.advance()
+        if len(self.sup.stale_at_ns) > before:
+            for j in self.sup.stale_at_ns:
+                if j not in self.stale_published:
+                    last = self.sup.last_command_stamp(j) or 0
+                    self.stale_published[j] = sum(1 for t in self.published_stamps if t > last)
         if self.estop_wall is not None and self.estop_reaction_wall_s is None and self.sup.torque_off_at_ns is not None:
             self.estop_reaction_wall_s = time.monotonic() - self.estop_wall
         return s
@@ -233,6 +244,8 @@ class SimBridge(MrmNode):
               "cycles_total": str(self.core.n_cycles), "rate_hz": f"{self.rate.rate_hz():.1f}",
               "missed_cycles": str(self.missed), **self.sup.status(), **self.drops.values(),
               **self.latency.values()}
+        for j, count in self.stale_published.items():
+            kv[f"joint_{j}_stale_after_published_cycles"] = str(count)
         if self.core.last_output is not None:
             kv["applied_effort"] = ",".join(f"{x:.6g}" for x in self.core.last_output.effort)
         if self.sup.estop_at_ns is not None and self.sup.torque_off_at_ns is not None:

@@ -1,0 +1,48 @@
+"""Faults in the running graph: a killed controller, estop, a restarted bridge (times reported)."""
+
+from __future__ import annotations
+
+import pytest
+
+from conftest import HERE, run_probe
+
+SCENARIO = str(HERE / "data" / "graph200.yaml")
+
+
+@pytest.fixture(scope="module")
+def faults():
+    r = run_probe("faults", SCENARIO, timeout=180)
+    print("fault timings:", {k: v for k, v in r.items() if k.endswith("_s") or "cycles" in k})
+    return r
+
+
+def test_killed_controller_detected_within_two_cycles_with_damping_and_error(faults):
+    assert faults["running_ok"] and faults["clean_before_kill"]
+    assert faults["stale_detected"]
+    assert faults["joint_2_stale_at_ns"] > faults["last_command_stamp_ns"]
+    # cycles the bridge published (the controller could have answered) without an answer from joint 2
+    assert 1 <= faults["missed_cycles_at_detection"] <= 2
+    assert faults["detect_level"] == 2 and "stale" in faults["detect_message"]
+    assert faults["modes_after_kill"].split(",")[1] == "damping"
+
+
+def test_restarted_controller_resumes_only_after_enable(faults):
+    assert faults["restart_commands"] > 20  # it runs and publishes again ...
+    assert faults["modes_after_restart"].split(",")[1] == "damping"  # ... but is not applied
+    assert faults["level_after_restart"] == 2
+    assert faults["resumed_after_enable"] and faults["level_after_enable"] == 0
+
+
+def test_estop_torque_off_within_one_cycle(faults):
+    assert faults["estop_modes"] == "off,off"
+    assert [float(x) for x in faults["estop_applied"].split(",")] == [0.0, 0.0]
+    assert faults["estop_to_torque_off_s"] <= faults["period_s"] + 1e-9
+    assert faults["estop_level"] == 2
+
+
+def test_restarted_bridge_still_sees_the_latched_estop(faults):
+    assert faults["restarted_bridge_sees_estop"]
+    assert faults["restarted_bridge_state"] == "estop"
+    assert faults["restarted_bridge_cycle"] == "-1"  # never started a run: the latched enable was refused
+    assert int(faults["restarted_bridge_refused_enables"]) >= 1
+    assert faults["restarted_bridge_modes_later"] == "off,off"

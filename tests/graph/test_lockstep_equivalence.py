@@ -1,0 +1,72 @@
+"""`mrm launch --lockstep` vs the in-process run (same scenario and seed): commands equal to 1e-9.
+Also the 3-module chain as a graph with 3 controller nodes (no code change)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import run_in_private_netns
+
+from mrm_common.bag import read_series
+from mrm_common.ros.scenario_select import node_scenario
+from mrm_tools.lockstep import run_scenario
+
+MRM = str(Path(sys.executable).parent / "mrm")
+
+
+def in_process_commands(scenario: str, duration: float) -> dict[tuple[int, int], float]:
+    sc = node_scenario(scenario, duration=duration)
+    cmds: dict[tuple[int, int], float] = {}
+
+    class Observer:
+        def on_cycle(self, k, js, wr, intent, outs, truth):
+            for o in outs:
+                cmds[(o.command.joint_index, o.command.stamp_ns)] = o.command.effort
+
+    run_scenario(sc, observer=Observer())
+    return cmds
+
+
+def compare(bag: Path, ref: dict[tuple[int, int], float], n: int, cycles: int) -> float:
+    series = read_series(bag)
+    worst = 0.0
+    for i in range(1, n + 1):
+        s = series[f"/mrm/joint_{i}/effort_command"]
+        assert len(s) == cycles, f"joint {i}: {len(s)} commands recorded, {cycles} expected"
+        effort = np.asarray(s.fields["effort"], dtype=float).reshape(len(s), -1)[:, 0]
+        expected = np.array([ref[(i, int(t))] for t in s.stamp_ns])
+        worst = max(worst, float(np.max(np.abs(effort - expected))))
+    return worst
+
+
+def test_mrm_launch_lockstep_equals_in_process(tmp_path):
+    out = tmp_path / "run"
+    cp = run_in_private_netns([MRM, "launch", "nominal", "--lockstep", "--duration", "0.5", "--out", str(out)],
+                              timeout=150)
+    assert cp.returncode == 0, cp.stdout[-4000:] + cp.stderr[-4000:]
+    assert "metrics" in cp.stdout and "tracking RMS" in cp.stdout  # the table is printed
+    assert (out / "metrics.json").is_file()
+    for name in ("sim_bridge", "joint_1_controller", "joint_2_controller", "intention_estimator", "recorder"):
+        assert f"[{name}]" in cp.stdout  # logs prefixed by node name
+    info = json.loads((out / "launch.json").read_text())
+    assert all(code == 0 for code in info["exit_codes"].values()), info["exit_codes"]
+    worst = compare(out / "bag", in_process_commands("nominal", 0.5), 2, 500)
+    assert worst <= 1e-9
+
+
+def test_three_module_chain_runs_as_graph_with_three_controllers(tmp_path):
+    probe = Path(__file__).parent / "probes" / "launch_plan.py"
+    out = tmp_path / "chain3"
+    cp = run_in_private_netns([sys.executable, str(probe), "chain3", str(out), "0.2", "lockstep"], timeout=150)
+    assert cp.returncode == 0, cp.stdout[-4000:] + cp.stderr[-4000:]
+    info = json.loads((out / "launch.json").read_text())
+    assert sorted(k for k in info["exit_codes"] if k.endswith("_controller")) == \
+        ["joint_1_controller", "joint_2_controller", "joint_3_controller"]
+    sc = node_scenario("chain3", duration=0.2)
+    worst = compare(out / "bag", in_process_commands("chain3", 0.2), 3, sc.n_cycles)
+    assert worst <= 1e-9
