@@ -29,7 +29,7 @@ import can
 import numpy as np
 
 from mrm_common.errors import ConfigError, SafetyError
-from mrm_common.safety import ENABLED, ESTOP, MODE_OFF, SafetySupervisor
+from mrm_common.safety import ENABLED, MODE_OFF, SafetySupervisor
 from mrm_common.signals import EffortCommand, JointStateSample, WrenchSample
 from mrm_hw_bridge.bridge.modules import ModuleView
 from mrm_hw_bridge.protocol.busload import frame_bits
@@ -305,28 +305,7 @@ class CanBridgeCore:
 
     # ------------------------------------------------------------------ diagnostics
     def diagnostics(self, now_s: float) -> BridgeDiagnostics:
-        """Level, summary and key values: bus load, frame counters, module states."""
-        s = self.codec.stats.summary()
-        kv = {"cycle": str(self.cycle), "bus_load": f"{self.bus_load(now_s):.4f}", "bus_off": str(self.bus_off).lower(),
-              "bus_off_events": str(self.bus_off_events), "error_frames": str(self.counters["error_frames"]),
-              "lost_feedback": str(self.counters["lost_feedback"]), "lost_force": str(self.counters["lost_force"]),
-              "late_feedback": str(self.counters["late_feedback"]), "late_force": str(self.counters["late_force"])}
-        kv.update({k: str(v) for k, v in s.items()})
-        for m in self.modules:
-            kv[f"joint_{m.joint_index}_module"] = (f"node {m.node} {m.state.name if m.state is not None else 'UNKNOWN'}"
-                                                   + (f" latched:{m.latch_reason}" if m.latched else ""))
-        if self.config.force_id is not None:
-            kv["force_sensor"] = self.force_state.name if self.force_state is not None else "UNKNOWN"
-        kv.update(self.supervisor.status())
-        level, msg = self.supervisor.level(), self.supervisor.state
-        latched = [m for m in self.modules if m.latched]
-        faulted = [m for m in self.modules if m.state == ModuleState.FAULT]
-        if self.bus_off:
-            level, msg = ERROR, "bus-off"
-        elif faulted or (latched and self.supervisor.state == ENABLED):
-            level = ERROR
-            msg = "modules disabled until enable: " + ", ".join(f"joint_{m.joint_index} ({m.latch_reason or 'fault'})"
-                                                               for m in latched or faulted)
-        elif self.supervisor.state == ESTOP:
-            level, msg = ERROR, "estop"
-        return BridgeDiagnostics(level, msg, kv)
+        """Level, summary and key values: bus load, frame counters, module states (see ``bridge.diagnostics``)."""
+        from mrm_hw_bridge.bridge.diagnostics import bridge_diagnostics
+
+        return bridge_diagnostics(self, now_s)

@@ -43,6 +43,9 @@ class ModuleEmulatorNode(MrmNode):
         self.stop = threading.Event()
         self.error: str | None = None
         self._reported = 0
+        # the CAN thread must answer a SYNC within a fraction of T: don't let the executor hold the GIL
+        # for Python's default 5 ms switch interval
+        sys.setswitchinterval(2e-4)
         self.thread = threading.Thread(target=self._run, name="can_rx", daemon=True)
         self.thread.start()
         self.get_logger().info(f"module_emulator: modules {[m.node for m in self.emu.modules]}, force sensor "

@@ -145,6 +145,22 @@ def transport_rows(quick: bool) -> list[dict]:
     return rows
 
 
+def log_summary(path: Path, rate_hz: float, bitrate: int = BITRATE) -> dict:
+    """Frames and bus load of a recorded CAN log (exact stuffed bit counts)."""
+    from mrm_hw_bridge.protocol.busload import frame_bits
+
+    frames = [f for f in can.LogReader(str(path)) if not f.is_error_frame]
+    if len(frames) < 2:
+        return {"frames": len(frames)}
+    span = frames[-1].timestamp - frames[0].timestamp
+    bits = sum(frame_bits(f) for f in frames)
+    syncs = sum(1 for f in frames if f.arbitration_id == 0x010)
+    return {"frames": len(frames), "sync_frames": syncs, "span_s": span, "bits": bits,
+            "bits_per_cycle": bits / max(syncs, 1),
+            "load_at_control_rate": bits / max(syncs, 1) * rate_hz / bitrate,
+            "load_wall_clock": bits / (span * bitrate) if span > 0 else float("nan")}
+
+
 def run(quick: bool = False) -> list[dict]:
     """Benchmark rows (see module docstring)."""
     return bus_load_rows(quick) + transport_rows(quick)

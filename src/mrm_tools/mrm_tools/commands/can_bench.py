@@ -27,6 +27,7 @@ from typing import Optional
 import typer
 import yaml
 
+from mrm_tools.bench.can import log_summary
 from mrm_tools.commands.common import ControllerOpt, DurationOpt, SeedOpt, console, print_metrics, write_metrics_json
 from mrm_tools.graph_procs import LaunchError
 from mrm_tools.launcher import Graph, LaunchPlan, plan_scenario
@@ -179,24 +180,6 @@ def can_params(out: Path, lockstep: bool, port: int, faults: dict) -> dict:
             EMULATOR: emu}
 
 
-def can_log_summary(path: Path, rate_hz: float, bitrate: int = 1_000_000) -> dict:
-    """Frames and bus load of a recorded CAN log (exact stuffed bit counts)."""
-    import can
-
-    from mrm_hw_bridge.protocol.busload import frame_bits
-
-    frames = [f for f in can.LogReader(str(path)) if not f.is_error_frame]
-    if len(frames) < 2:
-        return {"frames": len(frames)}
-    span = frames[-1].timestamp - frames[0].timestamp
-    bits = sum(frame_bits(f) for f in frames)
-    syncs = sum(1 for f in frames if f.arbitration_id == 0x010)
-    return {"frames": len(frames), "sync_frames": syncs, "span_s": span, "bits": bits,
-            "bits_per_cycle": bits / max(syncs, 1),
-            "load_at_control_rate": bits / max(syncs, 1) * rate_hz / bitrate,
-            "load_wall_clock": bits / (span * bitrate) if span > 0 else float("nan")}
-
-
 def _parse_faults(text: str) -> dict:
     from mrm_hw_bridge.settings import EMULATOR_FIELDS, parse_interface_args
 
@@ -225,7 +208,7 @@ def _in_process(sc, out_dir: Path) -> None:
                   f"bridge {diag.message}, lost {diag.values['lost_feedback']}, malformed {diag.values['malformed_frames']}")
     print_metrics([run.metrics])
     summary = {"mode": "can-bench-in-process", "realtime_factor": run.realtime_factor, "diagnostics": diag.values,
-               "can_log": can_log_summary(out_dir / CAN_LOG, sc.rate_hz)}
+               "can_log": log_summary(out_dir / CAN_LOG, sc.rate_hz)}
     (out_dir / "can_bench.json").write_text(json.dumps(summary, indent=1, default=str))
     write_metrics_json(out_dir / "metrics.json", run.metrics, {"mode": "can-bench-in-process"})
 
@@ -304,7 +287,7 @@ def _report(out_dir: Path, sc, lockstep: bool) -> None:
     summary_path = out_dir / "can_bench.json"
     summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
     if (out_dir / CAN_LOG).is_file():
-        summary["can_log"] = can_log_summary(out_dir / CAN_LOG, sc.rate_hz)
+        summary["can_log"] = log_summary(out_dir / CAN_LOG, sc.rate_hz)
         c = summary["can_log"]
         console.print(f"CAN log: {c.get('frames', 0)} frames, {c.get('bits_per_cycle', float('nan')):.0f} bit/cycle → "
                       f"{100 * c.get('load_at_control_rate', float('nan')):.1f} % of 1 Mbit/s at {sc.rate_hz:g} Hz")

@@ -1,0 +1,44 @@
+"""/diagnostics content of the CAN bridge (ROS-free): level, message and key values."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from mrm_common.safety import ENABLED, ESTOP
+from mrm_hw_bridge.protocol.dbc import ModuleState
+
+if TYPE_CHECKING:
+    from mrm_hw_bridge.bridge.core import BridgeDiagnostics, CanBridgeCore
+
+OK, WARN, ERROR = 0, 1, 2
+
+
+def bridge_diagnostics(core: "CanBridgeCore", now_s: float) -> "BridgeDiagnostics":
+    """ERROR on bus-off, a FAULT module, a latched module while enabled, or estop; else the supervisor's level."""
+    from mrm_hw_bridge.bridge.core import BridgeDiagnostics
+
+    s = core.codec.stats.summary()
+    c = core.counters
+    kv = {"cycle": str(core.cycle), "bus_load": f"{core.bus_load(now_s):.4f}", "bus_off": str(core.bus_off).lower(),
+          "bus_off_events": str(core.bus_off_events), "error_frames": str(c["error_frames"]),
+          "lost_feedback": str(c["lost_feedback"]), "lost_force": str(c["lost_force"]),
+          "late_feedback": str(c["late_feedback"]), "late_force": str(c["late_force"])}
+    kv.update({k: str(v) for k, v in s.items()})
+    for m in core.modules:
+        state = m.state.name if m.state is not None else "UNKNOWN"
+        kv[f"joint_{m.joint_index}_module"] = f"node {m.node} {state}" + (f" latched:{m.latch_reason}" if m.latched else "")
+    if core.config.force_id is not None:
+        kv["force_sensor"] = core.force_state.name if core.force_state is not None else "UNKNOWN"
+    kv.update(core.supervisor.status())
+    level, msg = core.supervisor.level(), core.supervisor.state
+    latched = [m for m in core.modules if m.latched]
+    faulted = [m for m in core.modules if m.state == ModuleState.FAULT]
+    if core.bus_off:
+        level, msg = ERROR, "bus-off"
+    elif faulted or (latched and core.supervisor.state == ENABLED):
+        level = ERROR
+        msg = "modules disabled until enable: " + ", ".join(
+            f"joint_{m.joint_index} ({m.latch_reason or 'fault'})" for m in latched or faulted)
+    elif core.supervisor.state == ESTOP:
+        level, msg = ERROR, "estop"
+    return BridgeDiagnostics(level, msg, kv)
