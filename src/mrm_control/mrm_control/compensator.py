@@ -97,20 +97,26 @@ class Compensator:
         tau_s_gain: k_τ ∈ [0, 1], fraction of τ_s/γ fed forward.
         tau_s_filter_hz: low-pass corner of τ_s (0 = unfiltered).
         coupling: use Î_c from the neighbours.
+        acceleration_filter_hz: low-pass corner on the inertia + coupling feed-forward g⁻¹q̈_d + Î_c (0 = none).
     """
 
     def __init__(self, est: JointEstimate, period_s: float, sign_velocity: float = 0.01,
-                 tau_s_gain: float = 1.0, tau_s_filter_hz: float = 0.0, coupling: bool = True) -> None:
+                 tau_s_gain: float = 1.0, tau_s_filter_hz: float = 0.0, coupling: bool = True,
+                 acceleration_filter_hz: float = 0.0) -> None:
         self.est = est
         self.sign_velocity = sign_velocity
         self.tau_s_gain = tau_s_gain
         self.coupling = coupling
         self._alpha = 1.0 if tau_s_filter_hz <= 0.0 else 1.0 - math.exp(-2.0 * math.pi * tau_s_filter_hz * period_s)
         self._tau_f: float | None = None
+        self._beta = (1.0 if acceleration_filter_hz <= 0.0
+                      else 1.0 - math.exp(-2.0 * math.pi * acceleration_filter_hz * period_s))
+        self._acc_f: float | None = None
         self._inv_g = 1.0 / est.g
 
     def reset(self) -> None:
         self._tau_f = None
+        self._acc_f = None
 
     def coupling_estimate(self, neighbours: Mapping[int, PlayerState]) -> float:
         """Î_c [N·m] from the neighbours' q̇_j, q̈_j (missing neighbours contribute nothing)."""
@@ -145,7 +151,11 @@ class Compensator:
             neighbours: the neighbours' player states (k−1).
         """
         fr = friction_estimate(self.est, qd_dot, self.sign_velocity)
-        inertia = self._inv_g * qd_ddot
+        # the inertia and coupling feed-forwards act on estimated accelerations (noisy): one low-pass
+        acc_ff = self._inv_g * qd_ddot + self.coupling_estimate(neighbours)
+        if self._acc_f is None:
+            self._acc_f = acc_ff
+        else:
+            self._acc_f += self._beta * (acc_ff - self._acc_f)
         sensor = self.tau_s_gain * self.filtered_tau_s(tau_s) / self.est.gear_ratio if self.tau_s_gain > 0.0 else 0.0
-        ic = self.coupling_estimate(neighbours)
-        return fr + inertia + sensor + ic
+        return fr + self._acc_f + sensor

@@ -104,7 +104,8 @@ class FuzzyNzsgPlayer(JointPlayer):
             weights = [p["initial_weight_scale"] * w for w in self.optimum]
         self.critic = Critic(FuzzyQuadraticBasis, len(self.neighbours), weights)
         self.compensator = Compensator(est, period_s, p["friction_sign_velocity_rad_s"], p["tau_s_feedforward_gain"],
-                                       p["tau_s_filter_hz"], p["coupling_compensation"])
+                                       p["tau_s_filter_hz"], p["coupling_compensation"],
+                                       p["acceleration_filter_hz"])
         self.guard = DivergenceGuard(p["guard_max_error_rad"], p["guard_max_velocity_error_rad_s"],
                                      p["guard_weight_radius"], p["guard_max_residual"], self.optimum)
         self.guard.check_weights(self.critic.w, N_RULES)

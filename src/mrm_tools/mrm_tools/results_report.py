@@ -29,7 +29,7 @@ def _get(rows: list[dict], scenario: str, controller: str) -> dict | None:
 
 def _table(rows: list[dict], scenario: str) -> list[str]:
     head = ("controller", "RMS vs q̂ [mrad]", "peak vs q̂ [mrad]", "RMS vs true [mrad]", "peak vs true [mrad]",
-            "peak u [N·m]", "peak τ_s [N·m]", "|f| peak [N]", "|f| RMS [N]", "|f| ≤ 0.1 N", "chatter [N·m/s]",
+            "peak u [N·m]", "peak τ_s [N·m]", "‖f‖ peak [N]", "‖f‖ RMS [N]", "‖f‖ ≤ 0.1 N", "chatter [N·m/s]",
             "W drift [%]", "fallback", "× real time")
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
@@ -68,7 +68,7 @@ def acceptance(rows: list[dict]) -> list[str]:
         add("nominal: peak τ_s ≤ 4.5 N·m (goal < 4)", _j(m["tau_s_peak_nm"]) + " N·m", max(m["tau_s_peak_nm"]) <= 4.5)
         add("nominal: force RMS ≤ 0.15 N", f"{m['force_rms_n']:.3f} N", m["force_rms_n"] <= 0.15)
         add("nominal: force peak ≤ 1 N", f"{m['force_peak_n']:.3f} N", m["force_peak_n"] <= 1.0)
-        add("nominal: |f| ≤ 0.1 N at least 80 % of the time", f"{100 * m['force_comfort_fraction']:.1f} %",
+        add("nominal: ‖f‖ ≤ 0.1 N at least 80 % of the time", f"{100 * m['force_comfort_fraction']:.1f} %",
             m["force_comfort_fraction"] >= 0.8)
         add("nominal: weight drift < 5 % (last quarter)", _j(m["weight_drift_percent"]) + " %",
             bool(m["weight_drift_percent"]) and max(m["weight_drift_percent"]) < 5.0)
