@@ -29,8 +29,6 @@ import yaml
 
 from mrm_tools.bench.can import log_summary
 from mrm_tools.commands.common import ControllerOpt, DurationOpt, SeedOpt, console, print_metrics, write_metrics_json
-from mrm_tools.graph_procs import LaunchError
-from mrm_tools.launcher import Graph, LaunchPlan, plan_scenario
 
 CAN_LOG = "can.log"
 BRIDGE = "can_bridge"
@@ -46,36 +44,45 @@ def can_argv(name: str, params: Path) -> list[str]:
     return [sys.executable, "-m", MODULES[name], "--ros-args", "-r", f"__node:={name}", "--params-file", str(params)]
 
 
-class CanGraph(Graph):
-    """The graph with the CAN path in place of sim_bridge."""
+def can_graph_class():
+    """``launcher.Graph`` with the CAN path in place of sim_bridge (built lazily: the launcher is imported on use)."""
+    from mrm_tools.launcher import Graph, LaunchPlan
 
-    def __init__(self, plan: LaunchPlan, n: int, can_params: dict, env: dict[str, str] | None = None) -> None:
-        super().__init__(plan, n, env)
-        data = yaml.safe_load(self.params.read_text())
-        for name in (BRIDGE, EMULATOR):
-            data[name] = {"ros__parameters": dict(can_params.get(name, {}))}
-        self.params.write_text("# written by mrm can-bench\n" + yaml.safe_dump(data, sort_keys=False))
-        rest = {k: v for k, v in self.specs.items() if k != "sim_bridge"}
-        self.specs = {EMULATOR: can_argv(EMULATOR, self.params), BRIDGE: can_argv(BRIDGE, self.params), **rest}
+    class CanGraph(Graph):
+        """The graph with the CAN path in place of sim_bridge."""
 
-    def stop_all(self) -> dict[str, int | None]:
-        """can_bridge first (torque off), the emulator, players and estimator, the recorder last."""
-        self.sample_cpu()
-        order = [BRIDGE, EMULATOR] + [k for k in self.procs if k not in (BRIDGE, EMULATOR, "recorder")]
-        order = [k for k in order if k in self.procs] + (["recorder"] if "recorder" in self.procs else [])
-        codes = {}
-        for name in order:
-            self.procs[name].signal(signal.SIGINT)
-            if name == BRIDGE:
-                self.procs[name].wait(self.plan.stop_timeout_s)
-        for name in order:
-            codes[name] = self.procs[name].stop(self.plan.stop_timeout_s)
-        return codes
+        def __init__(self, plan: LaunchPlan, n: int, can_params: dict, env: dict[str, str] | None = None) -> None:
+            super().__init__(plan, n, env)
+            data = yaml.safe_load(self.params.read_text())
+            for name in (BRIDGE, EMULATOR):
+                data[name] = {"ros__parameters": dict(can_params.get(name, {}))}
+            self.params.write_text("# written by mrm can-bench\n" + yaml.safe_dump(data, sort_keys=False))
+            rest = {k: v for k, v in self.specs.items() if k != "sim_bridge"}
+            self.specs = {EMULATOR: can_argv(EMULATOR, self.params), BRIDGE: can_argv(BRIDGE, self.params), **rest}
+
+        def stop_all(self) -> dict[str, int | None]:
+            """can_bridge first (torque off), the emulator, players and estimator, the recorder last."""
+            self.sample_cpu()
+            order = [BRIDGE, EMULATOR] + [k for k in self.procs if k not in (BRIDGE, EMULATOR, "recorder")]
+            order = [k for k in order if k in self.procs] + (["recorder"] if "recorder" in self.procs else [])
+            codes = {}
+            for name in order:
+                self.procs[name].signal(signal.SIGINT)
+                if name == BRIDGE:
+                    self.procs[name].wait(self.plan.stop_timeout_s)
+            for name in order:
+                codes[name] = self.procs[name].stop(self.plan.stop_timeout_s)
+            return codes
+
+    return CanGraph
 
 
-def run_can_plan(plan: LaunchPlan, params: dict) -> int:
-    """Start, gate, enable, wait for can_bridge to finish, stop. Returns the exit code."""
+def run_can_plan(plan, params: dict) -> int:
+    """Start, gate, enable, wait for can_bridge to finish, stop (``plan``: a ``launcher.LaunchPlan``). Exit code."""
     import rclpy
+
+    from mrm_tools.graph_procs import LaunchError
+    from mrm_tools.launcher import plan_scenario
 
     from mrm_control.factory import make_players
     from mrm_sim.robot_spec import load_robot
@@ -85,7 +92,7 @@ def run_can_plan(plan: LaunchPlan, params: dict) -> int:
     sc = plan_scenario(plan)
     robot = load_robot(sc.robot_path)
     players = make_players(sc, robot)
-    graph = CanGraph(plan, robot.n, params)
+    graph = can_graph_class()(plan, robot.n, params)
     info = make_run_info(sc, players, "can-bench-lockstep" if plan.lockstep else "can-bench-realtime",
                          {"parameters": yaml.safe_load(graph.params.read_text()),
                           "ros_domain_id": graph.env["ROS_DOMAIN_ID"], "network": "localhost"})
@@ -229,7 +236,7 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """The graph through can_bridge ↔ CAN (loopback only) ↔ module_emulator: bag + CAN log + metrics."""
         from mrm_common.ros.scenario_select import node_scenario
-        from mrm_tools.launcher import BAG_DIR
+        from mrm_tools.launcher import BAG_DIR, LaunchPlan
 
         fault_map = _parse_faults(faults)
         sc = node_scenario(scenario, controller or "", -1 if seed is None else seed, duration or 0.0)
@@ -310,6 +317,8 @@ def _report(out_dir: Path, sc, lockstep: bool) -> None:
 
 
 def _main() -> None:
+    from mrm_tools.launcher import LaunchPlan
+
     data = json.loads(Path(sys.argv[1]).read_text())
     params = data.pop("can_params")
     sys.exit(run_can_plan(LaunchPlan(**data), params))
