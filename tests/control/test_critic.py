@@ -105,3 +105,23 @@ def test_online_critic_converges_to_riccati_solution():
 def test_without_learning_the_cold_critic_stays():
     p = _run_double_integrator(alpha=0.0, scale=0.5, seconds=1.0)
     np.testing.assert_allclose(p.critic.w[:27], np.array(p.optimum[:27]) * 0.5)
+
+
+def test_blended_policy_gradient_equals_exact_at_equal_rules_and_has_no_relay():
+    from mrm_control.critic import Critic
+    from mrm_control.fuzzy import FuzzyQuadraticBasis, quadratic_weights
+
+    equal = Critic(FuzzyQuadraticBasis, 0, quadratic_weights(1.0, 1.25, 1.0))
+    rng = np.random.default_rng(5)
+    for s1, s2 in rng.uniform(-2, 2, size=(100, 2)):
+        assert equal.policy_gradient(s1, s2, True) == pytest.approx(equal.policy_gradient(s1, s2, False), rel=1e-12)
+    # rules differ in w1 only (the e² weight, which has no ė-gradient of its own): the exact gradient
+    # jumps across s2 = 0 by ~Δw1 s1², the blended one is continuous
+    w = quadratic_weights(1.0, 1.25, 1.0)
+    w[3 * 0 + 0] = 3.0  # rule 0 = (Positive e, Positive ė)
+    c = Critic(FuzzyQuadraticBasis, 0, w)
+    s1 = 3.0
+    jump_exact = c.policy_gradient(s1, 1e-9, False) - c.policy_gradient(s1, -1e-9, False)
+    jump_blend = c.policy_gradient(s1, 1e-9, True) - c.policy_gradient(s1, -1e-9, True)
+    assert abs(jump_exact) == pytest.approx(2.0 * s1 * s1, rel=1e-6)
+    assert abs(jump_blend) < 1e-6
