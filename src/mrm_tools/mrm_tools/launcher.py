@@ -250,6 +250,7 @@ class GraphSession:
     def __exit__(self, *exc) -> None:
         import rclpy
 
+        self.summary["argv"] = self.graph.specs
         self.summary["exit_codes"] = self.graph.stop_all()
         self.summary["cpu_s"] = dict(self.graph.cpu)
         if self.op is not None:

@@ -1,0 +1,74 @@
+"""ROS 2 Jazzy launch file of the mrm node graph: ``ros2 launch mrm_tools mrm.launch.py``.
+
+Arguments: ``scenario`` (YAML path or name under config/scenarios/), ``robot`` (module-chain
+YAML overriding the scenario's), ``controller`` (fuzzy_nzsg | actor_critic | pd | pd_comp),
+``lockstep`` (true/false), ``params_file`` (default config/params/mrm.yaml), ``record``
+(true/false) and ``out`` (bag directory), ``network`` (true = do not restrict DDS to this
+host). One ``joint_<i>_controller`` is started per module of the robot (read from the
+scenario when the launch runs), all with the same parameter file as ``mrm launch``.
+
+The bridge starts disabled; enable it (latched) with::
+
+    ros2 topic pub -r 1 --qos-durability transient_local --qos-depth 1 /mrm/enable std_msgs/msg/Bool "{data: true}"
+
+This file imports ``launch`` only inside :func:`generate_launch_description`, so it can be
+imported (and its structure tested) where the ``launch`` package is absent (the PyPI wheels).
+"""
+
+from __future__ import annotations
+
+NODE_EXECUTABLES = (("mrm_sim", "sim_bridge"), ("mrm_control", "intention_estimator"))
+
+
+def _graph_nodes(context, *args, **kwargs):
+    """OpaqueFunction body: read the scenario, then one Node action per process."""
+    from launch.actions import SetEnvironmentVariable
+    from launch_ros.actions import Node
+
+    from mrm_common.ros.scenario_select import node_scenario
+    from mrm_common.scenario import config_dir
+    from mrm_sim.robot_spec import load_robot
+
+    cfg = context.launch_configurations
+    scenario, robot, controller = cfg["scenario"], cfg.get("robot", ""), cfg.get("controller", "")
+    lockstep = cfg.get("lockstep", "false").lower() == "true"
+    params_file = cfg.get("params_file") or str(config_dir() / "params" / "mrm.yaml")
+    sc = node_scenario(scenario, controller, robot=robot)
+    n = load_robot(sc.robot_path).n
+    common = {"scenario": scenario, "robot": robot, "controller": controller, "lockstep": lockstep}
+    actions = []
+    if cfg.get("network", "false").lower() != "true":
+        profile = str(config_dir() / "fastdds_localhost.xml")
+        actions += [SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"),
+                    SetEnvironmentVariable("FASTRTPS_DEFAULT_PROFILES_FILE", profile),
+                    SetEnvironmentVariable("FASTDDS_DEFAULT_PROFILES_FILE", profile)]
+    for pkg, exe in NODE_EXECUTABLES:
+        actions.append(Node(package=pkg, executable=exe, name=exe, output="screen",
+                            parameters=[params_file, common]))
+    for i in range(1, n + 1):
+        actions.append(Node(package="mrm_control", executable="joint_controller", name=f"joint_{i}_controller",
+                            output="screen", parameters=[params_file, {**common, "joint_index": i}]))
+    if cfg.get("record", "true").lower() == "true":
+        actions.append(Node(package="mrm_control", executable="recorder", name="recorder", output="screen",
+                            parameters=[params_file, {**common, "out": cfg.get("out", "runs/ros2_launch/bag")}]))
+    return actions
+
+
+def generate_launch_description():
+    """The launch description (arguments + the graph, built when the launch runs)."""
+    from launch import LaunchDescription
+    from launch.actions import DeclareLaunchArgument, OpaqueFunction
+
+    args = [
+        DeclareLaunchArgument("scenario", default_value="nominal", description="scenario YAML or name"),
+        DeclareLaunchArgument("robot", default_value="", description="module-chain YAML ('' = the scenario's)"),
+        DeclareLaunchArgument("controller", default_value="", description="controller ('' = the scenario's)"),
+        DeclareLaunchArgument("lockstep", default_value="false", description="lockstep bridge (true/false)"),
+        DeclareLaunchArgument("params_file", default_value="", description="node parameter YAML "
+                              "('' = config/params/mrm.yaml)"),
+        DeclareLaunchArgument("record", default_value="true", description="start the recorder"),
+        DeclareLaunchArgument("out", default_value="runs/ros2_launch/bag", description="bag directory"),
+        DeclareLaunchArgument("network", default_value="false",
+                              description="true: do not restrict DDS discovery to this host"),
+    ]
+    return LaunchDescription(args + [OpaqueFunction(function=_graph_nodes)])

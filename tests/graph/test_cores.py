@@ -1,0 +1,109 @@
+"""ROS-free cores of the nodes: the player scheduler (lockstep buffering by stamp), the
+bridge core (watchdog on published ticks), the latency tracker."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mrm_common.safety import MODE_COMMAND, MODE_DAMPING
+from mrm_common.signals import IntentionSample, JointMeasurement, PlayerState
+from mrm_control.nodes.player_core import PlayerScheduler
+from mrm_sim.nodes.latency import LatencyStats
+
+T = 1_000_000
+
+
+def meas(k):
+    return JointMeasurement(k * T, 0.1 * k, 0.0, 0.0)
+
+
+def intent(k):
+    return IntentionSample(k * T, np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(3))
+
+
+def state(j, k):
+    return PlayerState(k * T, j, 0.0, 0.0, 0.0, float(k))
+
+
+def test_lockstep_first_tick_has_no_inputs_then_waits_for_k_minus_1():
+    s = PlayerScheduler((2,), lockstep=True)
+    s.add_measurement(meas(0))
+    (m, i, nb), = list(s.ready())
+    assert m.stamp_ns == 0 and i is None and nb == {}
+    s.add_measurement(meas(1))
+    assert list(s.ready()) == []  # needs intention(0) and player 2's state(0)
+    s.add_intention(intent(0))
+    assert list(s.ready()) == []
+    s.add_state(state(2, 1))  # the wrong cycle does not help
+    assert list(s.ready()) == []
+    s.add_state(state(2, 0))
+    (m, i, nb), = list(s.ready())
+    assert m.stamp_ns == T and i.stamp_ns == 0 and nb[2].stamp_ns == 0
+
+
+def test_lockstep_out_of_order_arrivals_release_ticks_in_order_once():
+    s = PlayerScheduler((1, 3), lockstep=True)
+    for k in range(4):
+        s.add_measurement(meas(k))
+    got = [m.stamp_ns for m, _, _ in s.ready()]
+    assert got == [0]
+    for k in (2, 0, 1):  # intention and states arrive shuffled
+        s.add_intention(intent(k))
+        s.add_state(state(3, k))
+        s.add_state(state(1, k))
+    got = [(m.stamp_ns, i.stamp_ns, nb[1].stamp_ns, nb[3].stamp_ns) for m, i, nb in s.ready()]
+    assert got == [(T, 0, 0, 0), (2 * T, T, T, T), (3 * T, 2 * T, 2 * T, 2 * T)]
+    assert list(s.ready()) == []
+    s.add_measurement(meas(2))  # a repeated (stale) measurement is never computed again
+    assert list(s.ready()) == []
+
+
+def test_realtime_uses_newest_older_inputs_without_waiting():
+    s = PlayerScheduler((2,), lockstep=False)
+    s.add_intention(intent(3))
+    s.add_intention(intent(5))
+    s.add_state(state(2, 4))
+    s.add_measurement(meas(5))
+    (m, i, nb), = list(s.ready())
+    assert i.stamp_ns == 3 * T and nb[2].stamp_ns == 4 * T  # strictly older than t_5
+
+
+def test_latency_tracker_completes_a_cycle_when_every_player_answered():
+    lat = LatencyStats(2)
+    lat.published(0, 1_000)
+    assert not lat.command(0, 1, 2_000)
+    assert not lat.command(0, 1, 2_500)  # duplicate
+    assert lat.missing(0) == [2]
+    assert lat.command(0, 2, 4_000)
+    assert lat.samples_us == [pytest.approx(3.0)]
+    assert not lat.command(7, 1, 9_000)  # never published
+
+
+def test_bridge_core_watchdog_counts_only_published_ticks():
+    from mrm_common.ros.scenario_select import node_scenario
+    from mrm_sim.nodes.bridge_core import SimBridgeCore
+
+    core = SimBridgeCore(node_scenario("nominal", duration=0.1))
+    sup = core.supervisor
+    s = core.start(0)
+    core.mark_published(0)
+    sup.set_enable(True, 0)
+    for i in (1, 2):
+        assert sup.offer_command(i, 0.01, 0, 0, core.oldest_current_ns()) is None
+    s = core.advance()  # tick 1: command(0) applied
+    assert core.last_output.modes == [MODE_COMMAND] * 2
+    # the bridge misses ticks 2..4 (nothing published): commands of tick 1 are not stale
+    core.mark_published(1)
+    for i in (1, 2):
+        assert sup.offer_command(i, 0.01, T * 1, core.stamp(1), core.oldest_current_ns()) is None
+    for _ in range(3):
+        core.advance()
+    assert core.last_output.modes == [MODE_COMMAND] * 2 and sup.stale_joints == []
+    core.mark_published(core.k)  # tick 4 published; no answer to it, nor to the next one
+    core.advance()
+    assert core.last_output.modes == [MODE_COMMAND] * 2  # one published tick unanswered: hold
+    core.mark_published(core.k)
+    core.advance()
+    assert core.last_output.modes == [MODE_DAMPING] * 2 and sup.stale_joints == [1, 2]
+    assert np.all(np.abs(core.last_output.effort) <= sup.limits.effort)
