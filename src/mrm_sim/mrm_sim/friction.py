@@ -147,6 +147,21 @@ class FrictionModel:
         np.add(out, a, out=out)
         return out
 
+    def slope(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """∂f_r/∂q̇ per joint [N·m·s/rad] (the regularised sign; 0 width: the slope away from 0).
+
+        The diagonal friction Jacobian the linearly implicit integrator uses.
+        """
+        q, dq = np.asarray(q, dtype=float), np.asarray(dq, dtype=float)
+        e = np.exp(-self.f_tau * dq * dq)
+        level = self.f_s * e + self.f_c + self.a_p * np.sin(self.k_p * q)
+        if self.exact:
+            s, ds = np.sign(dq), 0.0
+        else:
+            s = np.tanh(dq * self._inv_width)
+            ds = (1.0 - s * s) * self._inv_width
+        return self.f_b - 2.0 * self.f_tau * dq * self.f_s * e * s + level * ds
+
     def _scalar_call(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """The same formula joint by joint with ``math`` (faster for a few joints)."""
         tanh, exp, sin = math.tanh, math.exp, math.sin

@@ -20,18 +20,20 @@ line; a repeated call at the same tick returns the same samples), then ``step``.
 ``truth`` after ``step`` is the state at t_{k+1}; its τ_s, q̈ and f are the values at
 t_{k+1}⁻ (under the command just applied), which is what ``measure`` samples next.
 
-Integrator: classical RK4 with ``substeps`` steps per control period (h = T/substeps),
-the command held (zero-order hold) and the human's z_Hd evaluated exactly at the
-stage times. RK4 conserves energy far below 1e-6 over 10 s at h = 0.5 ms with friction
-and input off (tests/sim/test_plant.py), and with friction on the sign is regularised
-(``tanh(q̇/w)``) with w chosen so the friction slope stays inside RK4's stability
-region (see ``mrm_sim.friction`` and docs/robots.md).
+Integrator (``mrm_sim.integrators``): ``substeps`` steps per control period (h = T/substeps),
+the command held (zero-order hold) and the human's z_Hd evaluated exactly at the stage
+times, either classical RK4 (``integrator="rk4"``) or RK4 made linearly implicit in the
+stiff friction (``"imex"``, a Rosenbrock-W method that is exactly RK4 without friction).
+The friction sign is regularised (``tanh(q̇/w)``); for ``rk4`` w is chosen so the friction
+slope stays inside RK4's stability region at h, for ``imex`` it is the width RK4 needs at
+h = T/2, whatever the step (see ``mrm_sim.friction`` and docs/robots.md).
+The hot path is in ``mrm_sim.kernels`` (floats for n ≤ 3, numpy beyond).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -39,8 +41,10 @@ import pinocchio as pin
 from mrm_common import can_scaling
 from mrm_common.errors import DivergenceError, ModelError
 from mrm_common.signals import JointStateSample, WrenchSample
+from mrm_sim import integrators
 from mrm_sim.friction import FrictionModel, FrictionParams
 from mrm_sim.human import HumanLimb
+from mrm_sim.kernels import FLOAT_KERNEL_MAX_JOINTS, ArrayKernel, FloatKernel, solve_small
 from mrm_sim.model import RobotModel
 from mrm_sim.robot_spec import RobotSpec
 from mrm_sim.sensors import ForceSensor, JointSensors, quantise_array
@@ -49,10 +53,10 @@ SIGN_WIDTH_MIN = 1e-3      # rad/s, floor of the friction sign regularisation
 SIGN_STABILITY_GAIN = 1.5  # λ_max·h kept ≤ this (RK4 real-axis limit 2.78)
 _TABLE_PERIODS = 1000      # z_Hd table length [control periods]
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_WORLD = pin.Convention.WORLD
 
 
-@dataclass(frozen=True)
-class PlantTruth:
+class PlantTruth(NamedTuple):
     """Ground truth at time t (evaluation only; controllers never read it).
 
     Attributes:
@@ -65,7 +69,8 @@ class PlantTruth:
         z, dz: handle position [m] and velocity [m/s], (3,).
         z_hd: the human's intended handle position (ground truth) [m], (3,); = z without a human.
 
-    The arrays are not changed afterwards (each period makes new ones), so keeping a truth is safe.
+    An immutable named tuple; its arrays are not changed afterwards (each period makes new
+    ones), so keeping a truth is safe.
     """
 
     t: float
@@ -82,25 +87,12 @@ class PlantTruth:
     z_hd: np.ndarray
 
 
-def _solve(M: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Solve the SPD system M x = b (closed form for n ≤ 2, LAPACK otherwise)."""
-    n = b.shape[0]
-    if n == 2:
-        (a, c), (_, d) = M.tolist()
-        b0, b1 = b.tolist()
-        det = a * d - c * c
-        return np.array([(d * b0 - c * b1) / det, (a * b1 - c * b0) / det])
-    if n == 1:
-        return b / M[0, 0]
-    return np.linalg.solve(M, b)
-
-
 class Plant:
     """Robot (links + rotors, friction, sensors) and human, stepped once per control period.
 
     Args:
         spec: the module chain.
-        rate_hz: control rate [Hz]; substeps: RK4 steps per period.
+        rate_hz: control rate [Hz]; substeps: integrator steps per period.
         human: the human limb (None = no human force).
         friction: False = frictionless (energy test).
         friction_scale: multiply each joint's true friction, (n,) or None.
@@ -111,14 +103,19 @@ class Plant:
         seed: seeds the sensor noise (and nothing else; the human brings its own).
         initial_q: default reset posture [rad] (None = the robot's home).
         friction_sign_width: override the sign regularisation width w [rad/s] (all joints).
+        integrator: ``"rk4"`` or ``"imex"`` (see the module docstring).
     """
 
     def __init__(self, spec: RobotSpec, rate_hz: float = 1000.0, substeps: int = 2, human: HumanLimb | None = None,
                  friction: bool = True, friction_scale=None, friction_estimate_error: float = 0.0,
                  sensor_noise: bool = True, dbc_quantisation: bool = False, effort_limit_scale: float = 1.0,
-                 seed: int = 0, initial_q=None, friction_sign_width: float | None = None) -> None:
+                 seed: int = 0, initial_q=None, friction_sign_width: float | None = None,
+                 integrator: str = "rk4") -> None:
         if not (rate_hz > 0.0 and math.isfinite(rate_hz)) or int(substeps) < 1:
             raise ModelError(f"rate_hz must be > 0 and substeps >= 1, got {rate_hz}, {substeps}")
+        if integrator not in integrators.INTEGRATORS:
+            raise ModelError(f"integrator must be one of {integrators.INTEGRATORS}, got {integrator!r}")
+        self.integrator = integrator
         self.spec = spec
         self.model = RobotModel(spec)
         self.n = n = spec.n
@@ -139,8 +136,8 @@ class Plant:
         self.friction = FrictionModel(self._friction_true, width)                     # motor side
         self._friction_out = FrictionModel([p.scaled(g) for p, g in zip(self._friction_true, self.gamma)], width)
         self._inv_v_diverged = 1.0 / (50.0 * spec.velocity_limits)
-        self._zt0, self._ztable = 0, np.zeros((0, 3))
-        self._accel = self._make_accel()
+        self._zt0, self._ztable = 0, []
+        self._setup_hot_path()
         self.initial_q = spec.home_q.copy() if initial_q is None else self._check_q(initial_q, "initial_q")
         self._seed = int(seed)
         self._sensor_noise, self._dbc = bool(sensor_noise), bool(dbc_quantisation)
@@ -158,7 +155,8 @@ class Plant:
         qs = [self.spec.home_q] + [rng.uniform(lo, hi) for _ in range(16)]
         m_eff = np.min([1.0 / np.diag(np.linalg.inv(self.model.mass_matrix(q))) for q in qs], axis=0)
         breakaway = np.array([p.static + p.coulomb + p.ripple_amplitude for p in self._friction_true])
-        w = self.h * self.gamma * breakaway / (SIGN_STABILITY_GAIN * m_eff)
+        h_w = 0.5 * self.period_s if self.integrator == "imex" else self.h
+        w = h_w * self.gamma * breakaway / (SIGN_STABILITY_GAIN * m_eff)
         return np.maximum(w, SIGN_WIDTH_MIN)
 
     def _check_q(self, q, what: str) -> np.ndarray:
@@ -221,58 +219,57 @@ class Plant:
         if self.human is None:
             return None
         per = 2 * self.substeps
-        if not self._zt0 <= j < self._zt0 + self._ztable.shape[0]:
+        if not self._zt0 <= j < self._zt0 + len(self._ztable):
             self._zt0 = j - j % per
             js = self._zt0 + np.arange(per * _TABLE_PERIODS + 1)
-            self._ztable = self.human.intention.positions(js * (0.5 * self.h))
+            table = self.human.intention.positions(js * (0.5 * self.h))
+            self._ztable = table.tolist() if self._floats else list(table)
         return self._ztable[j - self._zt0]
 
-    def _make_accel(self):
-        """q̈(q, q̇, γu, z_Hd) for the integrator: one closure with everything bound (hot path)."""
+    def _setup_hot_path(self) -> None:
+        """Kernel (floats for n ≤ 3) and period integrator, everything bound once."""
+        self._floats = self.n <= FLOAT_KERNEL_MAX_JOINTS
+        hu = self.human
+        kernel_cls = FloatKernel if self._floats else ArrayKernel
+        self._kernel = kernel_cls(self.model, self._friction_out if self.friction_on else None,
+                                  None if hu is None else hu.stiffness, None if hu is None else hu.damping)
+        self._period = {("rk4", True): integrators.rk4_float, ("rk4", False): integrators.rk4_array,
+                        ("imex", True): integrators.imex_float, ("imex", False): integrators.imex_array,
+                        }[(self.integrator, self._floats)]
+        if self.n == 2 and self.integrator == "imex":
+            self._period = integrators.imex_float2
         m = self.model
-        fm, fd, fid = m._fast_model, m._fast_data, m._fast_frame
-        crba, nle, joint_jacobians = pin.crba, pin.nonLinearEffects, pin.computeJointJacobians
-        frame_placement, frame_jacobian, lwa = pin.updateFramePlacement, pin.getFrameJacobian, _LWA
-        fr = self._friction_out
-        friction = (fr._scalar_call if fr._scalar else fr) if self.friction_on else None
-        G = self.human.stiffness if self.human is not None else None
-        C = self.human.damping if self.human is not None else None
-        solve = _solve
+        self._fm, self._fd, self._fid = m._fast_model, m._fast_data, m._fast_frame
+        self._gamma_list = self.gamma.tolist()
+        self._imex = self.integrator == "imex"
+        self._shape = (self.n,)
+        self._lim_list = self.effort_limits.tolist()
+        self._inv_v_list = self._inv_v_diverged.tolist()
 
-        def accel(q: np.ndarray, dq: np.ndarray, gu: np.ndarray, z_hd) -> np.ndarray:
-            M = crba(fm, fd, q)
-            tau = gu - nle(fm, fd, q, dq)
-            if friction is not None:
-                tau -= friction(q, dq)
-            if z_hd is not None:
-                joint_jacobians(fm, fd, q)
-                z = frame_placement(fm, fd, fid).translation
-                J = frame_jacobian(fm, fd, fid, lwa)[:3]
-                tau += J.T @ (G * (z_hd - z) - C * (J @ dq))
-            return solve(M, tau)
-
-        return accel
+    def _start_terms(self, q, dq, gu, z_hd):
+        """(q̈, M, D) at a substep start (imex, substeps > 1): M and the friction slope D."""
+        a = self._kernel.accel(q, dq, gu, z_hd)
+        M = self._fd.M.tolist() if self._floats else self._fd.M.copy()
+        return a, M, self._kernel.friction_slope(q, dq)
 
     def _evaluate_truth(self) -> PlantTruth:
         """Everything at the current state under the current command (once per period).
 
         q, q̇ and u are fresh arrays every period (never changed in place), so the truth can hold them.
         """
-        q, dq, u, gu = self._q, self._dq, self._u, self._gu
+        q, dq, gu = self._q, self._dq, self._gu
         z_hd = self._z_hd_grid(self._k * 2 * self.substeps)
-        M, tau_bias, z, J = self.model.hot_terms(q, dq)
-        M, z, J = M.copy(), z.copy(), J.copy()
-        if self.friction_on:
-            net = gu - self._friction_out(q, dq)          # γ(u − f_r)
-            fr = u - net / self.gamma
+        M, a, self._D_end, fr, net, f, z, dz, z_hd = self._kernel.truth_terms(q, dq, gu, z_hd, self._imex)
+        self._M_end, self._a_end = M, a
+        self._gu_end = gu.tolist() if self._floats else gu
+        ddq = np.array(a)
+        tau_s = np.array(net) - self.gamma * self.model.rotor_torque(q, dq, ddq)
+        if self._floats:
+            f_motor = np.array([x / g for x, g in zip(fr, self._gamma_list)])
+            f, z, dz, z_hd = np.array(f), np.array(z), np.array(dz), np.array(z_hd)
         else:
-            net, fr = gu.copy(), np.zeros(self.n)
-        dz = J @ dq
-        f = np.zeros(3) if z_hd is None else self.human.force_at(z_hd, z, dz)
-        ddq = _solve(M, net + J.T @ f - tau_bias)
-        self._M_end, self._gu_end, self._a_end = M, gu, ddq
-        tau_s = net - self.gamma * self.model.rotor_torque(q, dq, ddq)
-        return PlantTruth(self.t, q, dq, ddq, tau_s, u, gu, fr, f, z, dz, z.copy() if z_hd is None else z_hd.copy())
+            f_motor = fr / self.gamma
+        return PlantTruth(self._k * self.period_s, q, dq, ddq, tau_s, self._u, gu, f_motor, f, z, dz, z_hd)
 
     def step(self, effort_command) -> None:
         """Apply the joint-output torque γ·u [N·m] (clamped to the limits) over one period.
@@ -282,40 +279,38 @@ class Plant:
             DivergenceError: the state became non-finite or |q̇ / (50 q̇_max)| > 1 (far beyond the limits).
         """
         effort = np.array(effort_command, dtype=float)   # a copy: the truth keeps it
-        if effort.shape != (self.n,):
+        if effort.shape != self._shape:
             raise ModelError(f"effort_command must have shape ({self.n},), got {effort.shape}")
-        if not np.isfinite(effort).all():
-            bad = int(np.flatnonzero(~np.isfinite(effort))[0])
-            raise ModelError(f"effort_command[{bad}] (joint_{bad + 1}) is not finite: {effort[bad]}")
-        lim = self.effort_limits
-        if (np.abs(effort) > lim).any():
-            effort = np.minimum(np.maximum(effort, -lim), lim)
+        el = effort.tolist()
+        if not math.isfinite(sum(el)):                   # cheap test first; a huge finite sum passes below
+            bad = [i for i, x in enumerate(el) if not math.isfinite(x)]
+            if bad:
+                raise ModelError(f"effort_command[{bad[0]}] (joint_{bad[0] + 1}) is not finite: {el[bad[0]]}")
+        if any(x > m or x < -m for x, m in zip(el, self._lim_list)):
+            effort = np.minimum(np.maximum(effort, -self.effort_limits), self.effort_limits)
             self.saturated_cycles += 1
         gu = effort
         if self._dbc:  # the command travels as the CAN EFFORT_COMMAND signal
             gu = np.clip(quantise_array(gu, can_scaling.EFFORT_COMMAND), -self.effort_limits, self.effort_limits)
         self._u, self._gu = gu / self.gamma, gu
-        q, dq = self._q, self._dq
-        h, h2, h6 = self.h, 0.5 * self.h, self.h / 6.0
-        acc, grid = self._accel, self._z_hd_grid
         j0 = self._k * 2 * self.substeps
+        start = (self._M_end, self._D_end, self._start_terms)
         # first stage: the state is the one the truth was evaluated at; only the command changed
-        a1 = self._a_end + _solve(self._M_end, gu - self._gu_end)
-        for s in range(self.substeps):
-            j = j0 + 2 * s
-            if s > 0:
-                a1 = acc(q, dq, gu, grid(j))
-            zm = grid(j + 1)
-            v2 = dq + h2 * a1
-            a2 = acc(q + h2 * dq, v2, gu, zm)
-            v3 = dq + h2 * a2
-            a3 = acc(q + h2 * v2, v3, gu, zm)
-            v4 = dq + h * a3
-            a4 = acc(q + h * v3, v4, gu, grid(j + 2))
-            q = q + h6 * (dq + 2.0 * (v2 + v3) + v4)
-            dq = dq + h6 * (a1 + 2.0 * (a2 + a3) + a4)
-        d = dq * self._inv_v_diverged
-        if not (d @ d <= 1.0 and math.isfinite(q @ q)):   # NaN fails both comparisons
+        if self._floats:
+            gul = gu.tolist()
+            du = solve_small(self._M_end, [x - y for x, y in zip(gul, self._gu_end)])
+            a1 = [a + d for a, d in zip(self._a_end, du)]
+            q, dq = self._period(self._kernel.accel, self._q.tolist(), self._dq.tolist(), gul, a1, self.h,
+                                 self.substeps, self._z_hd_grid, j0, start)
+            ok = math.isfinite(sum(q)) and sum([(v * r) ** 2 for v, r in zip(dq, self._inv_v_list)]) <= 1.0
+            q, dq = np.array(q), np.array(dq)
+        else:
+            a1 = self._a_end + np.linalg.solve(self._M_end, gu - self._gu_end)
+            q, dq = self._period(self._kernel.accel, self._q, self._dq, gu, a1, self.h,
+                                 self.substeps, self._z_hd_grid, j0, start)
+            d = dq * self._inv_v_diverged
+            ok = d @ d <= 1.0 and math.isfinite(q @ q)
+        if not ok:   # NaN fails both comparisons
             raise DivergenceError(f"plant state diverged at t = {self.t + self.period_s:.4f} s: q = {q}, dq = {dq}")
         self._q, self._dq = q, dq
         self._k += 1
@@ -337,11 +332,11 @@ class Plant:
         return (JointStateSample(stamp_ns, qm.copy(), vm.copy(), tau_m.copy()), WrenchSample(stamp_ns, fm.copy(), False))
 
 
-def make_plant(scenario, seed: int | None = None) -> Plant:
+def make_plant(scenario, seed: int | None = None, integrator: str | None = None) -> Plant:
     """The plant a scenario describes (robot, human, sensors, friction options, seed).
 
     See :func:`mrm_sim.scenario_plant.plant_from_scenario`.
     """
     from mrm_sim.scenario_plant import plant_from_scenario
 
-    return plant_from_scenario(scenario, seed)
+    return plant_from_scenario(scenario, seed, integrator)

@@ -11,12 +11,13 @@ from mrm_sim.plant import Plant
 from mrm_sim.robot_spec import load_robot
 
 
-def plant_from_scenario(scenario, seed: int | None = None) -> Plant:
+def plant_from_scenario(scenario, seed: int | None = None, integrator: str | None = None) -> Plant:
     """The plant a scenario describes (robot, human, sensors, friction options, seed).
 
     The handshake centre defaults to the handle position at the initial posture.
     The human's per-cycle variation and the sensor noise are seeded from ``seed``
-    (default: the scenario's ``seed``) through independent streams.
+    (default: the scenario's ``seed``) through independent streams. ``integrator``
+    overrides the plant's default integrator (``"rk4"`` or ``"imex"``; benchmarks, studies).
 
     Raises:
         ScenarioError: ``initial_q`` or ``plant.friction_scale`` of the wrong length.
@@ -47,4 +48,4 @@ def plant_from_scenario(scenario, seed: int | None = None) -> Plant:
                  friction_scale=fs, friction_estimate_error=pl["friction_estimate_error"],
                  sensor_noise=pl["sensor_noise"], dbc_quantisation=pl["dbc_quantisation"],
                  effort_limit_scale=ctl["effort_limit_scale"], seed=int(sensor_ss.generate_state(1)[0]),
-                 initial_q=q_init)
+                 initial_q=q_init, **({} if integrator is None else {"integrator": integrator}))

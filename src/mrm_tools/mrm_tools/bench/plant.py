@@ -1,10 +1,13 @@
 """Plant step times (``mrm bench``, section ``plant``): p50/p99 µs per control period.
 
-Each case builds the nominal scenario's plant (human, friction, sensors on) for a robot
-and runs it in a loop with a joint PD command on the measured state, timing one
-``step`` (all RK4 substeps of one control period) and, separately, one ``measure``.
-``cpu_p50_us``/``cpu_p99_us`` are thread CPU times (on a loaded machine the wall-clock
-p99 shows the scheduler, not the code). Goal: a planar2 step < 100 µs (10 % of 1 ms).
+Each case builds the nominal scenario's plant (human, friction, sensors on) for a robot,
+integrator and number of substeps, and runs it in a loop with a joint PD command on the
+measured state, timing one ``step`` (all substeps of one control period, plus the truth at
+its end) and, separately, one ``measure``. ``cpu_p50_us``/``cpu_p99_us`` are thread CPU
+times (on a loaded machine the wall-clock p99 shows the scheduler, not the code). The old
+path (``rk4``, 2 substeps) and the new one (``imex``, 1 substep) run in the same call, so
+their ratio is meaningful even on a noisy machine. Goal (lockstep ≥ 10× real time with the
+estimator and two players): step + measure ≤ 40 µs for planar2, ≤ 100 µs for chain7.
 """
 
 from __future__ import annotations
@@ -15,7 +18,8 @@ import numpy as np
 
 from mrm_common.scenario import load_scenario
 
-CASES = (("planar2", 2), ("planar2", 1), ("chain3", 2), ("chain7", 2))
+CASES = (("planar2", "rk4", 2), ("planar2", "imex", 1), ("chain3", "rk4", 2), ("chain3", "imex", 1),
+         ("chain7", "rk4", 2), ("chain7", "imex", 1))
 
 
 def _pct(ns: list[int]) -> tuple[float, float]:
@@ -23,12 +27,12 @@ def _pct(ns: list[int]) -> tuple[float, float]:
     return float(np.percentile(a, 50)), float(np.percentile(a, 99))
 
 
-def plant_case(robot: str, substeps: int, steps: int, with_measure: bool = True) -> list[dict]:
+def plant_case(robot: str, integrator: str, substeps: int, steps: int, with_measure: bool = True) -> list[dict]:
     """Time ``step`` (and ``measure``) of one plant; returns the bench rows."""
     from mrm_sim.plant import make_plant
 
     sc = load_scenario("nominal", {"robot": f"../robots/{robot}.yaml", "control.substeps": substeps})
-    plant = make_plant(sc)
+    plant = make_plant(sc, integrator=integrator)
     n, q_ref = plant.n, plant.initial_q.copy()
     kp, kd = 40.0, 2.0
     clock, cpu_clock = time.perf_counter_ns, time.thread_time_ns
@@ -48,7 +52,7 @@ def plant_case(robot: str, substeps: int, steps: int, with_measure: bool = True)
     m50, m99 = _pct(wall_m[skip:])
     rate = sc.rate_hz
     rows = [
-        {"section": "plant", "case": f"{robot} step ({rate / 1000:g} kHz, substeps={substeps})", "p50_us": p50,
+        {"section": "plant", "case": f"{robot} step ({rate / 1000:g} kHz, {integrator}, substeps={substeps})", "p50_us": p50,
          "p99_us": p99, "cpu_p50_us": c50, "cpu_p99_us": c99,
          "note": f"{n} joints, h={1e6 / rate / substeps:g} µs, {100 * p50 * rate * 1e-6:.0f} % of T"},
         {"section": "plant", "case": f"{robot} measure (sensors)", "p50_us": m50, "p99_us": m99,
@@ -61,6 +65,6 @@ def run(quick: bool = False) -> list[dict]:
     """All plant cases (``quick``: fewer steps)."""
     steps = 400 if quick else 3000
     rows: list[dict] = []
-    for robot, substeps in CASES:
-        rows.extend(plant_case(robot, substeps, steps, with_measure=substeps == 2))
+    for robot, integrator, substeps in CASES:
+        rows.extend(plant_case(robot, integrator, substeps, steps, with_measure=integrator == "imex"))
     return rows

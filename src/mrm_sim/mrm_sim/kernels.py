@@ -1,0 +1,239 @@
+"""The plant's hot path: q̈ = M⁻¹(γu − h − γf_r + J_zᵀ f) at one integrator stage.
+
+Two implementations of the same equations (the plant picks by the number of joints):
+
+* :class:`FloatKernel` (n ≤ 3): states are Python lists of floats; Pinocchio gets numpy
+  arrays, everything else (friction, the human force, the n×n solve in closed form)
+  is done with floats, which for n ≤ 3 is several times faster than numpy's per-call
+  overhead on tiny arrays.
+* :class:`ArrayKernel` (n > 3): numpy arrays throughout, LAPACK solve.
+
+Each evaluation is four Pinocchio calls on the mimic-joint model (``RobotModel``):
+``crba`` in the WORLD convention (which also leaves the joint placements and the joint
+Jacobians in the data, so no separate ``computeJointJacobians``), ``nonLinearEffects``,
+and, with a human, ``updateFramePlacement`` + ``getFrameJacobian`` for tool0.
+
+Units: q [rad], q̇ [rad/s], γu and the friction ``friction_out`` on the joint-output side
+[N·m], z_Hd [m], q̈ [rad/s²].
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+
+import numpy as np
+import pinocchio as pin
+
+from mrm_sim.friction import FrictionModel
+from mrm_sim.model import RobotModel
+
+FLOAT_KERNEL_MAX_JOINTS = 3
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_WORLD = pin.Convention.WORLD
+
+
+def solve_small(M: list, b: list) -> list:
+    """x = M⁻¹ b for a symmetric positive definite n×n list-of-lists, n ≤ 3 (closed form)."""
+    n = len(b)
+    if n == 2:
+        (a, c), (_, d) = M
+        b0, b1 = b
+        det = a * d - c * c
+        return [(d * b0 - c * b1) / det, (a * b1 - c * b0) / det]
+    if n == 1:
+        return [b[0] / M[0][0]]
+    return matvec_small(inverse_small(M), b)
+
+
+def inverse_small(M: list) -> list:
+    """Inverse of an n×n list-of-lists, n ≤ 3 (cofactors)."""
+    n = len(M)
+    if n == 1:
+        return [[1.0 / M[0][0]]]
+    if n == 2:
+        (a, b), (c, d) = M
+        det = a * d - b * c
+        return [[d / det, -b / det], [-c / det, a / det]]
+    (a, b, c), (d, e, f), (g, h, i) = M
+    A, B, C = e * i - f * h, f * g - d * i, d * h - e * g
+    det = a * A + b * B + c * C
+    return [[A / det, (c * h - b * i) / det, (b * f - c * e) / det],
+            [B / det, (a * i - c * g) / det, (c * d - a * f) / det],
+            [C / det, (b * g - a * h) / det, (a * e - b * d) / det]]
+
+
+def matvec_small(A: list, x: list) -> list:
+    """A x for a list-of-lists A and a list x."""
+    mul = operator.mul
+    return [sum(map(mul, row, x)) for row in A]
+
+
+class FloatKernel:
+    """q̈ and the friction Jacobian with float arithmetic (n ≤ 3).
+
+    Args:
+        model: the robot dynamics (its mimic-joint model is used).
+        friction: joint-output-side friction (γ·f_r), or None (frictionless).
+        stiffness, damping: the human's G_H, C_H diagonals [N/m], [N·s/m], or None (no human).
+    """
+
+    def __init__(self, model: RobotModel, friction: FrictionModel | None, stiffness, damping) -> None:
+        self.n = model.n
+        self._fm, self._fd, self._fid = model._fast_model, model._fast_data, model._fast_frame
+        self._rows = None if friction is None else friction._rows
+        self._exact_sign = friction is not None and friction.exact
+        self._G = None if stiffness is None else [float(x) for x in stiffness]
+        self._C = None if damping is None else [float(x) for x in damping]
+        self.accel = self._make_accel()
+
+    def friction(self, q: list, dq: list) -> list:
+        """Friction per joint [N·m] (output side); zeros when frictionless."""
+        if self._rows is None:
+            return [0.0] * self.n
+        tanh, exp, sin = math.tanh, math.exp, math.sin
+        if self._exact_sign:
+            return [b * v + (s * exp(-t * v * v) + c + a * sin(k * x)) * ((v > 0.0) - (v < 0.0))
+                    for (b, c, s, t, a, k, _), x, v in zip(self._rows, q, dq)]
+        return [b * v + (s * exp(-t * v * v) + c + a * sin(k * x)) * tanh(v * w)
+                for (b, c, s, t, a, k, w), x, v in zip(self._rows, q, dq)]
+
+    def friction_slope(self, q: list, dq: list) -> list:
+        """max(0, ∂f/∂q̇) per joint [N·m·s/rad] (output side): the integrator's diagonal Jacobian."""
+        if self._rows is None:
+            return [0.0] * self.n
+        out = []
+        for (b, c, s, t, a, k, w), x, v in zip(self._rows, q, dq):
+            e = s * math.exp(-t * v * v)
+            if self._exact_sign:
+                d = b - 2.0 * t * v * e * ((v > 0.0) - (v < 0.0))
+            else:
+                th = math.tanh(v * w)
+                d = b - 2.0 * t * v * e * th + (e + c + a * math.sin(k * x)) * (1.0 - th * th) * w
+            out.append(d if d > 0.0 else 0.0)
+        return out
+
+    def truth_terms(self, q: np.ndarray, dq: np.ndarray, gu: np.ndarray, z_hd, slope: bool):
+        """Everything the plant's truth needs at one state (floats; see :meth:`ArrayKernel.truth_terms`)."""
+        fm, fd, fid = self._fm, self._fd, self._fid
+        M = pin.crba(fm, fd, q, _WORLD).tolist()
+        bias = pin.nonLinearEffects(fm, fd, q, dq).tolist()
+        z = pin.updateFramePlacement(fm, fd, fid).translation.tolist()
+        J = pin.getFrameJacobian(fm, fd, fid, _LWA)[:3].tolist()
+        ql, vl = q.tolist(), dq.tolist()
+        fr = self.friction(ql, vl)
+        D = self.friction_slope(ql, vl) if slope else None
+        mul = operator.mul
+        dz = [sum(map(mul, row, vl)) for row in J]
+        net = [g - x for g, x in zip(gu.tolist(), fr)]
+        if z_hd is None:
+            f, z_hd = [0.0, 0.0, 0.0], z
+            rhs = [x - b for x, b in zip(net, bias)]
+        else:
+            f = [g * (zh - zz) - c * d for g, c, zh, zz, d in zip(self._G, self._C, z_hd, z, dz)]
+            f0, f1, f2 = f
+            J0, J1, J2 = J
+            rhs = [x - b + a0 * f0 + a1 * f1 + a2 * f2 for x, b, a0, a1, a2 in zip(net, bias, J0, J1, J2)]
+        a = solve_small(M, rhs)
+        return M, a, D, fr, net, f, z, dz, z_hd
+
+    def _make_accel(self):
+        fm, fd, fid = self._fm, self._fd, self._fid
+        crba, nle, ufp, gfj = pin.crba, pin.nonLinearEffects, pin.updateFramePlacement, pin.getFrameJacobian
+        world, lwa, array, mul = _WORLD, _LWA, np.array, operator.mul
+        tanh, exp, sin = math.tanh, math.exp, math.sin
+        rows, exact = self._rows, self._exact_sign
+        human = self._G is not None
+        G0, G1, G2 = self._G if human else (0.0, 0.0, 0.0)
+        C0, C1, C2 = self._C if human else (0.0, 0.0, 0.0)
+        solve = solve_small
+
+        def accel(q: list, dq: list, gu: list, z_hd) -> list:
+            qa, va = array(q), array(dq)
+            M = crba(fm, fd, qa, world).tolist()
+            bias = nle(fm, fd, qa, va).tolist()
+            if rows is None:
+                tau = [g - c for g, c in zip(gu, bias)]
+            elif exact:
+                tau = [g - c - b * v - (s * exp(-t * v * v) + fc + a * sin(k * x)) * ((v > 0.0) - (v < 0.0))
+                       for g, c, (b, fc, s, t, a, k, _), x, v in zip(gu, bias, rows, q, dq)]
+            else:
+                tau = [g - c - b * v - (s * exp(-t * v * v) + fc + a * sin(k * x)) * tanh(v * w)
+                       for g, c, (b, fc, s, t, a, k, w), x, v in zip(gu, bias, rows, q, dq)]
+            if z_hd is not None:
+                z0, z1, z2 = ufp(fm, fd, fid).translation.tolist()
+                J0, J1, J2 = gfj(fm, fd, fid, lwa)[:3].tolist()
+                f0 = G0 * (z_hd[0] - z0) - C0 * sum(map(mul, J0, dq))
+                f1 = G1 * (z_hd[1] - z1) - C1 * sum(map(mul, J1, dq))
+                f2 = G2 * (z_hd[2] - z2) - C2 * sum(map(mul, J2, dq))
+                tau = [t + a * f0 + b * f1 + c * f2 for t, a, b, c in zip(tau, J0, J1, J2)]
+            return solve(M, tau)
+
+        return accel
+
+
+class ArrayKernel:
+    """The same as :class:`FloatKernel` with numpy arrays (any n; used for n > 3)."""
+
+    def __init__(self, model: RobotModel, friction: FrictionModel | None, stiffness, damping) -> None:
+        self.n = model.n
+        self._fm, self._fd, self._fid = model._fast_model, model._fast_data, model._fast_frame
+        self._friction = friction
+        self._G = None if stiffness is None else np.asarray(stiffness, dtype=float)
+        self._C = None if damping is None else np.asarray(damping, dtype=float)
+        self.accel = self._make_accel()
+
+    def friction(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Friction per joint [N·m] (output side), a fresh array; zeros when frictionless."""
+        return np.zeros(self.n) if self._friction is None else np.array(self._friction(q, dq))
+
+    def friction_slope(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """max(0, ∂f/∂q̇) per joint [N·m·s/rad] (output side)."""
+        if self._friction is None:
+            return np.zeros(self.n)
+        return np.maximum(self._friction.slope(q, dq), 0.0)
+
+    def truth_terms(self, q: np.ndarray, dq: np.ndarray, gu: np.ndarray, z_hd, slope: bool):
+        """At one state: (M, q̈, D, friction, γu − friction, f, z, ż, z_Hd) [SI, output side].
+
+        M and q̈ in the kernel's own format (kept for the next period's first stage), D the
+        friction slope (or None unless ``slope``), f the human force (zeros without a human),
+        z_Hd = z without a human. All fresh objects.
+        """
+        fm, fd, fid = self._fm, self._fd, self._fid
+        M = pin.crba(fm, fd, q, _WORLD).copy()
+        bias = pin.nonLinearEffects(fm, fd, q, dq)
+        z = pin.updateFramePlacement(fm, fd, fid).translation.copy()
+        J = pin.getFrameJacobian(fm, fd, fid, _LWA)[:3]
+        fr = self.friction(q, dq)
+        D = self.friction_slope(q, dq) if slope else None
+        dz = J @ dq
+        net = gu - fr
+        if z_hd is None:
+            f, z_hd = np.zeros(3), z.copy()
+            rhs = net - bias
+        else:
+            f = self._G * (z_hd - z) - self._C * dz
+            rhs = net - bias + J.T @ f
+            z_hd = np.array(z_hd)
+        return M, np.linalg.solve(M, rhs), D, fr, net, f, z, dz, z_hd
+
+    def _make_accel(self):
+        fm, fd, fid = self._fm, self._fd, self._fid
+        crba, nle, ufp, gfj = pin.crba, pin.nonLinearEffects, pin.updateFramePlacement, pin.getFrameJacobian
+        world, lwa, solve = _WORLD, _LWA, np.linalg.solve
+        friction = self._friction
+        G, C = self._G, self._C
+
+        def accel(q: np.ndarray, dq: np.ndarray, gu: np.ndarray, z_hd) -> np.ndarray:
+            M = crba(fm, fd, q, world)
+            tau = gu - nle(fm, fd, q, dq)
+            if friction is not None:
+                tau -= friction(q, dq)
+            if z_hd is not None:
+                z = ufp(fm, fd, fid).translation
+                J = gfj(fm, fd, fid, lwa)[:3]
+                tau += J.T @ (G * (z_hd - z) - C * (J @ dq))
+            return solve(M, tau)
+
+        return accel
