@@ -7,6 +7,7 @@ pytest tests/replay``).
 from __future__ import annotations
 
 import pytest
+from replay_bags import record_sim_bag
 from test_regression import _copy_bag
 
 from mrm_common import messages as msg
@@ -22,6 +23,12 @@ def test_real_nodes_reproduce_the_recorded_commands(sim_bag, ros_env):
     assert report.passed, report.summary()
     assert [j.compared for j in report.joints] == [300, 300]
     assert report.intention_max_abs_diff_rad <= 1e-12
+
+
+def test_actor_critic_players_without_neighbours(ros_env, tmp_path):
+    bag = record_sim_bag(tmp_path / "ac", controller="actor_critic", duration_s=0.2)
+    report = regress_bag_graph(bag, ready_timeout_s=30.0)
+    assert report.passed and report.controller == "actor_critic", report.summary()
 
 
 def test_graph_regression_can_fail(sim_bag, ros_env, tmp_path):

@@ -185,3 +185,24 @@ def test_empty_selection_publishes_nothing(sim_bag):
     sel = select_topics([BagTopic("/mrm/estop", "std_msgs/msg/Bool", T.LATCHED_QOS, 1)])
     stats = play(sim_bag, sink, sel)
     assert not sink.got and not stats.counts
+
+
+def _mrm(*args: str):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "mrm_tools.cli", *args], capture_output=True, text=True, timeout=60)
+
+
+def test_cli_lists_safe_topics_and_is_loud_about_unsafe_ones(sim_bag):
+    res = _mrm("replay", str(sim_bag), "--ros2-topics")
+    assert res.returncode == 0, res.stderr
+    names = res.stdout.split()
+    assert "/mrm/joint_states" in names and not set(names) & UNSAFE
+    res = _mrm("replay", str(sim_bag), "--list")
+    assert res.returncode == 0 and "not replayed" in res.stdout and "REPLAYING" not in res.stdout
+    res = _mrm("replay", str(sim_bag), "--list", "--include-unsafe", "--topics", "estop,joint_states")
+    assert res.returncode == 0, res.stderr
+    assert "REPLAYING /mrm/estop" in res.stdout and "WARNING" in res.stderr
+    res = _mrm("replay", str(sim_bag), "--topics", "nope", "--list")
+    assert res.returncode == 2 and "nope" in res.stderr

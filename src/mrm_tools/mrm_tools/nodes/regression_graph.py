@@ -71,7 +71,7 @@ def _stamp(data: bytes) -> int:
 class Driver:
     """The replaying side: publishes the bag's inputs cycle by cycle and collects the commands."""
 
-    def __init__(self, node, n: int) -> None:
+    def __init__(self, node, n: int, readers: dict[int, int]) -> None:
         from geometry_msgs.msg import WrenchStamped
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
@@ -79,6 +79,7 @@ class Driver:
         from mrm_common.ros.qos import topic_qos
 
         self.node, self.n = node, n
+        self.readers = readers  # joint → how many players read its player_state
         self.pub_js = node.create_publisher(JointState, T.JOINT_STATES.name, topic_qos(T.JOINT_STATES))
         self.pub_wr = node.create_publisher(WrenchStamped, T.WRENCH.name, topic_qos(T.WRENCH))
         self.pub_clock = node.create_publisher(Clock, T.CLOCK.name, topic_qos(T.CLOCK))
@@ -106,7 +107,8 @@ class Driver:
         node, n = self.node, self.n
         want = {T.JOINT_STATES.name: n + 1, T.WRENCH.name: 1, T.INTENTION.name: n}
         for i in range(1, n + 1):
-            want[T.PLAYER_STATE.for_joint(i).name] = n - 1
+            if self.readers.get(i):
+                want[T.PLAYER_STATE.for_joint(i).name] = self.readers[i]
         missing = [f"{t}: {node.count_subscribers(t)}/{k} subscribers" for t, k in want.items()
                    if node.count_subscribers(t) < k]
         missing += [f"{T.EFFORT_COMMAND.for_joint(i).name}: no publisher" for i in range(1, n + 1)
@@ -166,7 +168,9 @@ def regress_bag_graph(path: Path | str, *, tolerance: float = DEFAULT_TOLERANCE,
         try:
             for p in procs:
                 p.start()
-            drv = Driver(node, n)
+            _est, players = make_cores(scenario_from_dict(rec.run_info["scenario"]), None)
+            readers = {i: sum(1 for p in players if i in p.neighbours) for i in range(1, n + 1)}
+            drv = Driver(node, n, readers)
             dead = lambda: [p.name for p in procs if p.poll() is not None]  # noqa: E731
             if not drv.spin_until(lambda: not drv.matched() or bool(dead()), ready_timeout_s) or dead():
                 logs = "; ".join(f"{p.name}: {' | '.join(p.lines[-3:])}" for p in procs if p.poll() is not None)
