@@ -183,7 +183,7 @@ class Plant:
         # before the first tick the arm was held still: the τ_s history is the static torque
         tau_static = self.model.gravity(q) - self.model.handle_jacobian(q).T @ self._truth.f
         self.joint_sensors.reset(q, tau_static)
-        self._samples: tuple[JointStateSample, WrenchSample] | None = None
+        self._samples: np.ndarray | None = None
         self._measured_k = -1
 
     # ------------------------------------------------------------ properties
@@ -318,18 +318,21 @@ class Plant:
 
     # --------------------------------------------------------------- sensors
     def measure(self, stamp_ns: int) -> tuple[JointStateSample, WrenchSample]:
-        """Sensor readings at the current tick, stamped ``stamp_ns`` (same stamp on both)."""
+        """Sensor readings at the current tick, stamped ``stamp_ns`` (same stamp on both).
+
+        The arrays are the caller's (fresh each call); a repeated call at the same tick returns
+        equal readings from a private copy.
+        """
+        n = self.n
         if self._measured_k == self._k and self._samples is not None:
-            js, wr = self._samples
-            return (JointStateSample(stamp_ns, js.position.copy(), js.velocity.copy(), js.effort.copy()),
-                    WrenchSample(stamp_ns, wr.force.copy(), False))
+            c = self._samples.copy()
+            return (JointStateSample(stamp_ns, c[:n], c[n:2 * n], c[2 * n:3 * n]), WrenchSample(stamp_ns, c[3 * n:], False))
         tr = self._truth
         qm, vm, tau_m = self.joint_sensors.sample(tr.q, tr.tau_s)
         fm = self.force_sensor.sample(tr.f)
-        self._samples = (JointStateSample(stamp_ns, qm, vm, tau_m), WrenchSample(stamp_ns, fm, False))
+        self._samples = np.concatenate((qm, vm, tau_m, fm))
         self._measured_k = self._k
-        js, wr = self._samples
-        return (JointStateSample(stamp_ns, qm.copy(), vm.copy(), tau_m.copy()), WrenchSample(stamp_ns, fm.copy(), False))
+        return JointStateSample(stamp_ns, qm, vm, tau_m), WrenchSample(stamp_ns, fm, False)
 
 
 def make_plant(scenario, seed: int | None = None, integrator: str | None = None) -> Plant:

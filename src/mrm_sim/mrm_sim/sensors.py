@@ -11,7 +11,9 @@ Per joint, once per control period T:
 
 Optional DBC quantisation rounds and clips every signal to the CAN resolutions
 of :mod:`mrm_common.can_scaling`, so a run here matches one through the CAN path.
-All noise comes from one seeded ``numpy.random.Generator``.
+All noise comes from one seeded ``numpy.random.Generator``, drawn in blocks of
+``NOISE_BLOCK`` periods (the same values, in the same order, as one draw per period).
+The per-period work is done with Python floats (faster than numpy on a few joints).
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ from __future__ import annotations
 import numpy as np
 
 from mrm_common import can_scaling
+
+NOISE_BLOCK = 1000  # periods of noise drawn at once
 
 
 def quantise_array(x: np.ndarray, scale: tuple[float, float, float]) -> np.ndarray:
@@ -65,6 +69,11 @@ class JointSensors:
         self._inv_res = 1.0 / self._res_safe
         self._inv_T = 1.0 / self.period_s
         self._L = self._hist.shape[0]
+        self._res_l, self._inv_res_l = self._res_safe.tolist(), self._inv_res.tolist()
+        self._quant_l, self._alpha_l = self._quantise.tolist(), self.alpha.tolist()
+        self._std_l, self._delay_l = self.torque_std.tolist(), self.delay.tolist()
+        self._noise: list = []
+        self._noise_i = 0
 
     def quantise_position(self, q: np.ndarray) -> np.ndarray:
         """Encoder reading [rad]."""
@@ -74,24 +83,36 @@ class JointSensors:
 
     def reset(self, q: np.ndarray, tau_s: np.ndarray) -> None:
         """Start at rest at q [rad]; the τ_s history holds ``tau_s`` [N·m] (noise-free)."""
-        self._q_prev = self.quantise_position(np.asarray(q, dtype=float))
-        self._v = np.zeros(self.n)
-        self._hist[:] = np.asarray(tau_s, dtype=float)
+        self._q_prev = self._quantise_list(np.asarray(q, dtype=float).tolist())
+        self._v = [0.0] * self.n
+        row = np.broadcast_to(np.asarray(tau_s, dtype=float), (self.n,)).tolist()
+        self._hist_l = [list(row) for _ in range(self._L)]
         self._head = 0
 
+    def _quantise_list(self, q: list) -> list:
+        return [float(round(x * i)) * r if k else x
+                for x, i, r, k in zip(q, self._inv_res_l, self._res_l, self._quant_l)]
+
     def sample(self, q: np.ndarray, tau_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """One period's readings from the true q [rad] and τ_s [N·m]: (q_m, q̇_m, τ_m)."""
-        qm = self.quantise_position(q)
-        self._v += self.alpha * ((qm - self._q_prev) * self._inv_T - self._v)
+        """One period's readings from the true q [rad] and τ_s [N·m]: (q_m, q̇_m, τ_m), fresh arrays."""
+        qm = self._quantise_list(q.tolist())
+        inv_T = self._inv_T
+        self._v = v = [y + a * ((x - p) * inv_T - y) for y, a, x, p in zip(self._v, self._alpha_l, qm, self._q_prev)]
         self._q_prev = qm
         L = self._L
         self._head = head = (self._head + 1) % L
-        row = self._hist[head]
-        row[:] = tau_s
         if self.noise:
-            row += self.torque_std * self.rng.standard_normal(self.n)
-        tau_m = self._hist[(head - self.delay) % L, self._cols] if L > 1 else row.copy()
-        vm = self._v.copy()
+            if self._noise_i >= len(self._noise):
+                self._noise, self._noise_i = self.rng.standard_normal((NOISE_BLOCK, self.n)).tolist(), 0
+            e = self._noise[self._noise_i]
+            self._noise_i += 1
+            row = [t + sd * x for t, sd, x in zip(tau_s.tolist(), self._std_l, e)]
+        else:
+            row = tau_s.tolist()
+        hist = self._hist_l
+        hist[head] = row
+        tau_m = [hist[(head - d) % L][i] for i, d in enumerate(self._delay_l)] if L > 1 else row
+        qm, vm, tau_m = np.array(qm), np.array(v), np.array(tau_m)
         if self.dbc:
             return (quantise_array(qm, can_scaling.POSITION), quantise_array(vm, can_scaling.VELOCITY),
                     quantise_array(tau_m, can_scaling.JOINT_TORQUE))
@@ -112,9 +133,18 @@ class ForceSensor:
         self.noise_std = float(noise_std) if noise else 0.0
         self.rng = rng
         self.dbc = bool(dbc_quantisation)
+        self._noise: list = []
+        self._noise_i = 0
 
     def sample(self, f: np.ndarray) -> np.ndarray:
-        out = np.array(f, dtype=float)
+        """The reading [N], a fresh (3,) array."""
         if self.noise_std > 0.0:
-            out += self.noise_std * self.rng.standard_normal(3)
+            if self._noise_i >= len(self._noise):
+                self._noise, self._noise_i = self.rng.standard_normal((NOISE_BLOCK, 3)).tolist(), 0
+            e = self._noise[self._noise_i]
+            self._noise_i += 1
+            sd = self.noise_std
+            out = np.array([x + sd * y for x, y in zip(np.asarray(f, dtype=float).tolist(), e)])
+        else:
+            out = np.array(f, dtype=float)
         return quantise_array(out, can_scaling.FORCE) if self.dbc else out
