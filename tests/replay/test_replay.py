@@ -206,3 +206,17 @@ def test_cli_lists_safe_topics_and_is_loud_about_unsafe_ones(sim_bag):
     assert "REPLAYING /mrm/estop" in res.stdout and "WARNING" in res.stderr
     res = _mrm("replay", str(sim_bag), "--topics", "nope", "--list")
     assert res.returncode == 2 and "nope" in res.stderr
+
+
+def test_a_cut_bag_without_metadata_still_replays_what_it_holds(sim_bag, tmp_path):
+    """A recording killed mid-way: no metadata.yaml, MCAP cut inside a chunk; topics come from a scan."""
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    data = (sim_bag / "bag_0.mcap").read_bytes()
+    (cut / "bag_0.mcap").write_bytes(data[: len(data) * 2 // 3])
+    topics = {t.name: t for t in bag_topics(cut)}
+    assert topics["/mrm/estop"].qos.durability == "transient_local"  # QoS from the channel metadata
+    n = topics["/mrm/joint_states"].count
+    assert 0 < n < 300
+    stats = play(cut, ListSink(), select_topics(list(topics.values()), ["joint_states"]), rate=100.0)
+    assert stats.counts["/mrm/joint_states"] == n

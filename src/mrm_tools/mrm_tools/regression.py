@@ -53,7 +53,8 @@ class RegressionReport:
         bag: the bag path; controller: the run's controller name; cycles: joint_states cycles fed.
         joints: per-joint command comparison; intention_max_abs_diff_rad: max |Δq̂| (NaN if
             the bag has no intention); tolerance: the bound [N·m]; notes: caveats found;
-        variant: ``in-process`` (cores) or ``graph`` (the real nodes).
+        variant: ``in-process`` (cores) or ``graph`` (the real nodes); t0_ns: first cycle's stamp
+            (times in the summary are relative to it).
     """
 
     bag: str
@@ -66,6 +67,7 @@ class RegressionReport:
     used_initial_weights: bool
     notes: list[str] = field(default_factory=list)
     variant: str = "in-process"
+    t0_ns: int = 0
 
     @property
     def max_abs_diff_nm(self) -> float:
@@ -82,7 +84,7 @@ class RegressionReport:
                  f"tolerance {self.tolerance:g} N·m)"]
         for j in self.joints:
             lines.append(f"  joint {j.joint}: {j.compared} commands, max |Δ| = {j.max_abs_diff_nm:.3g} N·m"
-                         + (f" (worst at t = {j.worst_stamp_ns * 1e-9:.3f} s)" if j.worst_stamp_ns is not None else "")
+                         + (f" (worst at t = {(j.worst_stamp_ns - self.t0_ns) * 1e-9:.3f} s)" if j.worst_stamp_ns is not None else "")
                          + (f", {j.missing_in_bag} cycles without a recorded command" if j.missing_in_bag else ""))
         lines.append(f"  intention: max |Δq̂| = {self.intention_max_abs_diff_rad:.3g} rad")
         lines += [f"  note: {n}" for n in self.notes]
@@ -197,9 +199,17 @@ def regress_bag(path: Path | str, tolerance: float = DEFAULT_TOLERANCE) -> Regre
         prev_intent = intent
         prev_states = {o.player_state.joint_index: o.player_state for o in outs}
     joints, notes2 = compare_commands(rec, fresh)
-    notes += notes2
+    notes += notes2 + mode_notes(info)
     return RegressionReport(str(path), scenario["controller"]["name"], info.get("mode"), len(rec.joint_states),
-                            joints, intent_diff, tolerance, bool(weights), notes)
+                            joints, intent_diff, tolerance, bool(weights), notes, t0_ns=rec.joint_states[0].stamp_ns)
+
+
+def mode_notes(info: dict) -> list[str]:
+    """Caveats that follow from how the bag was recorded."""
+    if "realtime" in str(info.get("mode", "")):
+        return ["real-time graph bag: a player may have seen other inputs than the cycle order gives "
+                "(late or missing messages), so differences are expected; regress lockstep bags"]
+    return []
 
 
 def compare_commands(rec: RecordedRun, fresh: dict[int, dict[int, float]]) -> tuple[list[JointResult], list[str]]:

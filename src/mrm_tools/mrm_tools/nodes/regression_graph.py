@@ -27,7 +27,8 @@ from mrm_common import topics as T
 from mrm_common.bag import iter_raw
 from mrm_common.errors import LockstepTimeout
 from mrm_common.scenario import scenario_from_dict
-from mrm_tools.regression import DEFAULT_TOLERANCE, RegressionReport, compare_commands, make_cores, read_recorded_run
+from mrm_tools.regression import (DEFAULT_TOLERANCE, RegressionReport, compare_commands, make_cores, mode_notes,
+                                  read_recorded_run)
 
 
 def write_node_config(run_info: dict, folder: Path) -> Path:
@@ -203,7 +204,8 @@ def regress_bag_graph(path: Path | str, *, tolerance: float = DEFAULT_TOLERANCE,
     info = rec.run_info
     return RegressionReport(str(path), info["scenario"]["controller"]["name"], info.get("mode"),
                             len(rec.joint_states), joints, max(diffs) if diffs else float("nan"), tolerance,
-                            bool(info.get("initial_weights")), notes, variant="graph")
+                            bool(info.get("initial_weights")), notes + mode_notes(info), variant="graph",
+                            t0_ns=rec.joint_states[0].stamp_ns)
 
 
 def _main(argv: list[str]) -> int:
