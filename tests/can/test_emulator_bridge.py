@@ -210,3 +210,15 @@ def test_open_bus_falls_back_to_the_classes() -> None:
     from mrm_common.errors import ConfigError
     with pytest.raises(ConfigError, match="loopback"):
         open_bus("mrm_loopback", "10.0.0.1:47990", index=0, size=2)
+
+
+def test_boot_heartbeats_before_the_run_do_not_latch() -> None:
+    """Modules powered long before the bridge starts repeat BOOT heartbeats: that is no reset."""
+    rig = make_rig()
+    for _ in range(3):  # heartbeats only, no SYNC yet
+        rig.clock.advance(0.1)
+        rig.loop.drain()
+    assert all(m.state == ModuleState.BOOT and not m.latched for m in rig.core.modules)
+    rig.core.set_enable(True)
+    run(rig, 5, pd(TARGET))
+    assert rig.emu.states == [ModuleState.ENABLED] * 2 and not any(m.latched for m in rig.core.modules)

@@ -53,9 +53,8 @@ class ModuleView:
         prev = self.state
         self.state = state
         if state == ModuleState.BOOT:
-            if prev != ModuleState.BOOT:
-                self.counters["resets"] += 1 if prev is not None else 0
-            if prev is not None:
+            if prev is not None and prev != ModuleState.BOOT:  # a (re)boot after it was up; repeated BOOT
+                self.counters["resets"] += 1                      # heartbeats of a booting module are no reset
                 self.latch("reset", cycle)
         elif state == ModuleState.FAULT:
             if not self.fault_reset_pending:
