@@ -188,3 +188,16 @@ def test_reset_keeps_weights():
     w = list(p.critic.w)
     p.reset()
     assert p.critic.w == w
+
+
+def test_projection_keeps_a_very_cold_critic_admissible_and_learning():
+    p = FuzzyNzsgPlayer(est(), {"initial_weight_scale": 0.05, "learning_rate": 50.0}, 1e-3)
+    outs = run_toy(p, seconds=3.0)
+    assert all(o.status != "fallback" for o in outs)
+    for k in range(9):
+        for j in (1, 2):
+            assert p.critic.w[3 * k + j] >= 0.02 * p.optimum[3 * k + j] - 1e-15
+    e_first = rms_error(outs[:1000], skip=100)
+    e_last = rms_error(outs[-1000:], skip=0)
+    assert e_last < 0.7 * e_first  # it learns
+

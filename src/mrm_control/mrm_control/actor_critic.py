@@ -31,7 +31,7 @@ from mrm_control.weights import load_joint_weights, save_joint_weights
 
 PARAMS: dict[str, Field] = {
     **DESIGN_PARAMS,
-    **{k: v for k, v in LEARNING_PARAMS.items() if k not in ("neighbour_cost_weight", "policy_gradient")},
+    **{k: v for k, v in LEARNING_PARAMS.items() if k not in ("neighbour_cost_weight", "policy_gradient", "admissible_floor")},
     "actor_rate": Field("float", default=50.0, low=0.0, high=1e5, doc="α_a: actor-to-critic tracking rate [1/s]"),
 }
 

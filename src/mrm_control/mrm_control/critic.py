@@ -130,7 +130,7 @@ class Critic:
         weights: initial weights, length ``basis.n_features + 3 n_neighbours``.
     """
 
-    __slots__ = ("basis", "n_own", "n_neighbours", "w", "_idx", "_phi", "_d1", "_d2", "value", "residual")
+    __slots__ = ("basis", "n_own", "n_neighbours", "w", "floors", "_idx", "_phi", "_d1", "_d2", "value", "residual")
 
     def __init__(self, basis, n_neighbours: int, weights: list[float]) -> None:
         self.basis = basis
@@ -139,6 +139,8 @@ class Critic:
         if len(weights) != self.n_own + 3 * n_neighbours:
             raise ParameterError("weights", f"need {self.n_own + 3 * n_neighbours} weights, got {len(weights)}")
         self.w = [float(x) for x in weights]
+        #: per own weight, a lower bound the update projects onto (−inf = free); see :meth:`learn`
+        self.floors = [-math.inf] * self.n_own
         self._idx: list[int] = []
         self._phi: list[float] = []
         self._d1: list[float] = []
@@ -196,8 +198,12 @@ class Critic:
             norm += s * s
         if rate > 0.0:
             step = rate * res / norm
+            floors, n_own = self.floors, self.n_own
             for i, s in zip(idx, sig):
-                w[i] -= step * s
+                wi = w[i] - step * s
+                if i < n_own and wi < floors[i]:
+                    wi = floors[i]  # projection onto the admissible set (positive local gains)
+                w[i] = wi
         self.value = value
         self.residual = res
         return res

@@ -43,6 +43,8 @@ LEARNING_PARAMS: dict[str, Field] = {
                                    doc="E: centre of the Positive/Negative position-error MFs [rad]"),
     "mf_velocity_range_rad_s": Field("float", default=0.2, low=1e-5, high=100.0,
                                      doc="V: centre of the Positive/Negative velocity-error MFs [rad/s]"),
+    "admissible_floor": Field("float", default=0.02, low=0.0, high=1.0,
+                              doc="project each rule's gain weights (w2, w3) onto >= this × optimum (0 = off)"),
     "policy_gradient": Field("str", default="blended", choices=("blended", "exact"),
                              doc="û₂ from the exact ∂Ĵ/∂ė or the rules' blended local gradients (PDC)"),
     "guard_max_error_rad": Field("float", default=0.2, low=1e-4, high=10.0, doc="trip if |e| exceeds [rad]"),
@@ -103,6 +105,10 @@ class FuzzyNzsgPlayer(JointPlayer):
         if weights is None:
             weights = [p["initial_weight_scale"] * w for w in self.optimum]
         self.critic = Critic(FuzzyQuadraticBasis, len(self.neighbours), weights)
+        if p["admissible_floor"] > 0.0:
+            for k in range(N_RULES):
+                for j in (1, 2):
+                    self.critic.floors[3 * k + j] = p["admissible_floor"] * self.optimum[3 * k + j]
         self.compensator = Compensator(est, period_s, p["friction_sign_velocity_rad_s"], p["tau_s_feedforward_gain"],
                                        p["tau_s_filter_hz"], p["coupling_compensation"],
                                        p["acceleration_filter_hz"])
