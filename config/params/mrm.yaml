@@ -25,6 +25,8 @@ sim_bridge:
 recorder:
   ros__parameters:
     out: runs/graph/bag        # bag directory (must not exist yet)
+    threaded: true             # write on a background thread
+    queue_depth: 2000          # reader history per topic (the contract's 10 could overflow while busy)
 
 joint_1_controller:
   ros__parameters:

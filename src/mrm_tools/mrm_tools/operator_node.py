@@ -70,6 +70,9 @@ class OperatorNode(Node):
                 if key.startswith("matched:"):
                     topic = key[len("matched:"):]
                     reported[topic] = reported.get(topic, 0) + int(value)
+                elif key.startswith("matched_publishers:") and int(value) < 1 and not key.endswith(
+                        (T.ESTOP.name, T.ENABLE.name, T.CLOCK.name)):
+                    missing.append(f"{name}: no publisher matched on {key.split(':', 1)[1]}")
         for topic, k in min_subscribers.items():
             if topic in (T.ENABLE.name, T.ESTOP.name):
                 have = min(self.pub_enable.get_subscription_count(), self.pub_estop.get_subscription_count())

@@ -69,12 +69,16 @@ class Diagnostics:
         self.timer = node.create_timer(period_s, node.guard(self.publish))
 
     def matched(self) -> dict[str, str]:
-        """``matched:<topic>`` = subscriptions matched by each of the node's publishers (readiness)."""
+        """Readiness: ``matched:<topic>`` = subscriptions matched by each of the node's publishers,
+        ``matched_publishers:<topic>`` = publishers matched by each of its subscriptions."""
         out = {}
+        skip = (DIAGNOSTICS.name, "/rosout", "/parameter_events")
         for pub in self.node.publishers:
-            name = pub.topic_name
-            if name not in (DIAGNOSTICS.name, "/rosout", "/parameter_events"):
-                out[f"matched:{name}"] = str(pub.get_subscription_count())
+            if pub.topic_name not in skip:
+                out[f"matched:{pub.topic_name}"] = str(pub.get_subscription_count())
+        for sub in self.node.subscriptions:
+            if sub.topic_name not in skip:
+                out[f"matched_publishers:{sub.topic_name}"] = str(sub.get_publisher_count())
         return out
 
     def publish(self) -> None:

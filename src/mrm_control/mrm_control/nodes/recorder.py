@@ -2,8 +2,10 @@
 
 Raw subscriptions (``raw=True``): the CDR bytes go straight to
 :class:`mrm_common.bag.BagWriter` (threaded: the callback only enqueues), nothing is
-deserialised on the hot path. Each topic is subscribed with its contract QoS, so the
-bag's ``offered_qos_profiles`` match the graph. Ctrl-C / SIGTERM (rclpy's handlers shut
+deserialised on the hot path. Each topic is subscribed with its contract reliability and
+durability but a deep reader history (``queue_depth``): the DDS thread acknowledges every
+sample at once even when Python falls behind, so the publishers' keep-last-10 history never
+overwrites a sample the recorder has not taken. The bag stores the contract QoS. Ctrl-C / SIGTERM (rclpy's handlers shut
 the context down) end the spin loop and :meth:`Recorder.close` finalises the bag.
 
 Jazzy equivalent (same topics and QoS, see docs/graph.md)::
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from mrm_common import topics as T
@@ -23,13 +26,16 @@ from mrm_common.bag import BagWriter, TopicSpec
 from mrm_common.errors import ParameterError
 from mrm_common.ros.diagnostics import ERROR, OK, Diagnostics
 from mrm_common.ros.node import MrmNode, run_node
-from mrm_common.ros.qos import topic_qos
+from mrm_common.ros.qos import qos_profile
 from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_common.schema import Field
 
 RECORDER_FIELDS = {
     "out": Field("str", default="", doc="bag directory to create (must not exist)"),
     "threaded": Field("bool", default=True, doc="write on a background thread (callbacks only enqueue)"),
+    "queue_depth": Field("int", default=2000, low=1, high=1_000_000,
+                         doc="reader history depth per topic (deeper than the contract's 10, which QoS "
+                             "matching allows: a busy recorder then never loses a message)"),
 }
 
 _TYPES = {
@@ -82,7 +88,8 @@ class Recorder(MrmNode):
             def on_raw(data: bytes, name: str = info.name) -> None:
                 write(name, clock(), data)
                 counts[name] += 1
-            self.create_subscription(msg_class(info.msgtype), info.name, self.guard(on_raw), topic_qos(info), raw=True)
+            qos = qos_profile(replace(info.qos, depth=max(info.qos.depth, p["queue_depth"])))
+            self.create_subscription(msg_class(info.msgtype), info.name, self.guard(on_raw), qos, raw=True)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
         self.get_logger().info(f"recording {len(self.topics)} topics to {p['out']}")
 
