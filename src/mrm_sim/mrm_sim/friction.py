@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-_SCALAR_MAX_JOINTS = 6  # below this, per-joint math calls beat numpy's per-call overhead
+_SCALAR_MAX_JOINTS = 12  # up to this, per-joint math calls beat numpy's per-call overhead
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,9 @@
 """One control period of the plant: classical RK4 or a linearly implicit RK4 (Rosenbrock-W).
 
 Both integrate ẋ = (q̇, q̈(q, q̇, γu, z_Hd(t))) over ``substeps`` steps of h = T/substeps,
-with the command held and z_Hd at the stage times (the z_Hd grid has spacing h/2). The
-first stage of the period reuses the plant's truth evaluation (passed in as ``a1``).
+with the command held and z_Hd at the stage times: ``zs`` holds the 2·substeps + 1 values
+of z_Hd on the grid t_k + i·h/2 (None entries without a human). The first stage of the
+period reuses the plant's truth evaluation (passed in as ``a1``).
 
 ``rk4``: classical RK4. Stable for the regularised friction only while the friction
 eigenvalue λ = γ(f_s + f_c + a_p)/(w·m_eff) satisfies λh ≤ 2.78, so the plant picks the
@@ -51,20 +52,20 @@ def tableau() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 # ------------------------------------------------------------- floats (n ≤ 3)
-def rk4_float(accel, q, v, gu, a1, h, substeps, grid, j0, start=None):
+def rk4_float(accel, q, v, gu, a1, h, substeps, zs, start=None):
     """RK4 over one period on float lists; returns (q, v). ``start`` is unused (API symmetry)."""
     h2, h6 = 0.5 * h, h / 6.0
     for s in range(substeps):
-        j = j0 + 2 * s
+        j = 2 * s
         if s:
-            a1 = accel(q, v, gu, grid(j))
-        zm = grid(j + 1)
+            a1 = accel(q, v, gu, zs[j])
+        zm = zs[j + 1]
         v2 = [x + h2 * a for x, a in zip(v, a1)]
         a2 = accel([x + h2 * y for x, y in zip(q, v)], v2, gu, zm)
         v3 = [x + h2 * a for x, a in zip(v, a2)]
         a3 = accel([x + h2 * y for x, y in zip(q, v2)], v3, gu, zm)
         v4 = [x + h * a for x, a in zip(v, a3)]
-        a4 = accel([x + h * y for x, y in zip(q, v3)], v4, gu, grid(j + 2))
+        a4 = accel([x + h * y for x, y in zip(q, v3)], v4, gu, zs[j + 2])
         q = [x + h6 * (a + 2.0 * (b + c) + d) for x, a, b, c, d in zip(q, v, v2, v3, v4)]
         v = [x + h6 * (a + 2.0 * (b + c) + d) for x, a, b, c, d in zip(v, a1, a2, a3, a4)]
     return q, v
@@ -77,17 +78,17 @@ def w_matrix_float(M0: list, D0: list, h: float) -> list:
     return [[h * w * d for w, d in zip(row, D0)] for row in inverse_small(W)]
 
 
-def imex_float(accel, q, v, gu, a1, h, substeps, grid, j0, start):
+def imex_float(accel, q, v, gu, a1, h, substeps, zs, start):
     """The Rosenbrock-W period on float lists. ``start`` = (M₀, D₀) at the period start, or a
     callable (q, v, gu, z_hd) -> (q̈, M, D) for later substeps when passed as ``start[2]``."""
     h2, h6, g = 0.5 * h, h / 6.0, GAMMA_D
     M0, D0, at = start
     for s in range(substeps):
-        j = j0 + 2 * s
+        j = 2 * s
         if s:
-            a1, M0, D0 = at(q, v, gu, grid(j))
+            a1, M0, D0 = at(q, v, gu, zs[j])
         E = w_matrix_float(M0, D0, h)
-        zm = grid(j + 1)
+        zm = zs[j + 1]
         k1 = [h * a for a in a1]
         k1 = [x - y for x, y in zip(k1, matvec_small(E, [g * x for x in k1]))]
         v2 = [x + 0.5 * k for x, k in zip(v, k1)]
@@ -97,7 +98,7 @@ def imex_float(accel, q, v, gu, a1, h, substeps, grid, j0, start):
         k3 = [h * a for a in accel([x + h2 * y for x, y in zip(q, v2)], v3, gu, zm)]
         k3 = [x - y for x, y in zip(k3, matvec_small(E, [g * x + G31 * a + G32 * b for x, a, b in zip(k3, k1, k2)]))]
         v4 = [x + k for x, k in zip(v, k3)]
-        k4 = [h * a for a in accel([x + h * y for x, y in zip(q, v3)], v4, gu, grid(j + 2))]
+        k4 = [h * a for a in accel([x + h * y for x, y in zip(q, v3)], v4, gu, zs[j + 2])]
         k4 = [x - y for x, y in zip(k4, matvec_small(
             E, [g * x + G41 * a + G42 * b + G43 * c for x, a, b, c in zip(k4, k1, k2, k3)]))]
         q = [x + h6 * (a + 2.0 * (b + c) + d) for x, a, b, c, d in zip(q, v, v2, v3, v4)]
@@ -105,22 +106,22 @@ def imex_float(accel, q, v, gu, a1, h, substeps, grid, j0, start):
     return q, v
 
 
-def imex_float2(accel, q, v, gu, a1, h, substeps, grid, j0, start):
+def imex_float2(accel, q, v, gu, a1, h, substeps, zs, start):
     """:func:`imex_float` unrolled for two joints (the same arithmetic, fewer list operations)."""
     h2, h6, g, gh = 0.5 * h, h / 6.0, GAMMA_D, GAMMA_D * h
     M0, D0, at = start
     q0, q1 = q
     v0, v1 = v
     for s in range(substeps):
-        j = j0 + 2 * s
+        j = 2 * s
         if s:
-            a1, M0, D0 = at([q0, q1], [v0, v1], gu, grid(j))
+            a1, M0, D0 = at([q0, q1], [v0, v1], gu, zs[j])
         (m00, m01), (m10, m11) = M0
         d0, d1 = D0
         w00, w11 = m00 + gh * d0, m11 + gh * d1
         det = w00 * w11 - m01 * m10
         e00, e01, e10, e11 = h * w11 * d0 / det, -h * m01 * d1 / det, -h * m10 * d0 / det, h * w00 * d1 / det
-        zm = grid(j + 1)
+        zm = zs[j + 1]
         x0, x1 = h * a1[0], h * a1[1]
         r0, r1 = g * x0, g * x1
         k10, k11 = x0 - e00 * r0 - e01 * r1, x1 - e10 * r0 - e11 * r1
@@ -135,7 +136,7 @@ def imex_float2(accel, q, v, gu, a1, h, substeps, grid, j0, start):
         r0, r1 = g * x0 + G31 * k10 + G32 * k20, g * x1 + G31 * k11 + G32 * k21
         k30, k31 = x0 - e00 * r0 - e01 * r1, x1 - e10 * r0 - e11 * r1
         y0, y1 = v0 + k30, v1 + k31
-        x0, x1 = accel([q0 + h * w0, q1 + h * w1], [y0, y1], gu, grid(j + 2))
+        x0, x1 = accel([q0 + h * w0, q1 + h * w1], [y0, y1], gu, zs[j + 2])
         x0, x1 = h * x0, h * x1
         r0 = g * x0 + G41 * k10 + G42 * k20 + G43 * k30
         r1 = g * x1 + G41 * k11 + G42 * k21 + G43 * k31
@@ -146,35 +147,36 @@ def imex_float2(accel, q, v, gu, a1, h, substeps, grid, j0, start):
 
 
 # ------------------------------------------------------------- numpy (any n)
-def rk4_array(accel, q, v, gu, a1, h, substeps, grid, j0, start=None):
+def rk4_array(accel, q, v, gu, a1, h, substeps, zs, start=None):
     """RK4 over one period on numpy arrays; returns (q, v)."""
     h2, h6 = 0.5 * h, h / 6.0
     for s in range(substeps):
-        j = j0 + 2 * s
+        j = 2 * s
         if s:
-            a1 = accel(q, v, gu, grid(j))
-        zm = grid(j + 1)
+            a1 = accel(q, v, gu, zs[j])
+        zm = zs[j + 1]
         v2 = v + h2 * a1
         a2 = accel(q + h2 * v, v2, gu, zm)
         v3 = v + h2 * a2
         a3 = accel(q + h2 * v2, v3, gu, zm)
         v4 = v + h * a3
-        a4 = accel(q + h * v3, v4, gu, grid(j + 2))
+        a4 = accel(q + h * v3, v4, gu, zs[j + 2])
         q = q + h6 * (v + 2.0 * (v2 + v3) + v4)
         v = v + h6 * (a1 + 2.0 * (a2 + a3) + a4)
     return q, v
 
 
-def imex_array(accel, q, v, gu, a1, h, substeps, grid, j0, start):
-    """The Rosenbrock-W period on numpy arrays (see :func:`imex_float`)."""
+def imex_array(accel, q, v, gu, a1, h, substeps, zs, start, inverse=np.linalg.inv):
+    """The Rosenbrock-W period on numpy arrays (see :func:`imex_float`); ``inverse`` inverts
+    an SPD matrix."""
     h2, h6, g = 0.5 * h, h / 6.0, GAMMA_D
     M0, D0, at = start
     for s in range(substeps):
-        j = j0 + 2 * s
+        j = 2 * s
         if s:
-            a1, M0, D0 = at(q, v, gu, grid(j))
-        E = np.linalg.solve(M0 + np.diag(g * h * D0), np.diag(h * D0))
-        zm = grid(j + 1)
+            a1, M0, D0 = at(q, v, gu, zs[j])
+        E = inverse(M0 + np.diag(g * h * D0)) * (h * D0)
+        zm = zs[j + 1]
         k1 = h * a1
         k1 = k1 - E @ (g * k1)
         v2 = v + 0.5 * k1
@@ -184,7 +186,7 @@ def imex_array(accel, q, v, gu, a1, h, substeps, grid, j0, start):
         k3 = h * accel(q + h2 * v2, v3, gu, zm)
         k3 = k3 - E @ (g * k3 + G31 * k1 + G32 * k2)
         v4 = v + k3
-        k4 = h * accel(q + h * v3, v4, gu, grid(j + 2))
+        k4 = h * accel(q + h * v3, v4, gu, zs[j + 2])
         k4 = k4 - E @ (g * k4 + G41 * k1 + G42 * k2 + G43 * k3)
         q = q + h6 * (v + 2.0 * (v2 + v3) + v4)
         v = v + (k1 + 2.0 * (k2 + k3) + k4) / 6.0

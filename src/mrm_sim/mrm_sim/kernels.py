@@ -85,7 +85,7 @@ class FloatKernel:
         self._exact_sign = friction is not None and friction.exact
         self._G = None if stiffness is None else [float(x) for x in stiffness]
         self._C = None if damping is None else [float(x) for x in damping]
-        self.accel = self._make_accel()
+        self.accel = self._make_accel2() if self.n == 2 and not self._exact_sign else self._make_accel()
 
     def friction(self, q: list, dq: list) -> list:
         """Friction per joint [N·m] (output side); zeros when frictionless."""
@@ -100,18 +100,26 @@ class FloatKernel:
 
     def friction_slope(self, q: list, dq: list) -> list:
         """max(0, ∂f/∂q̇) per joint [N·m·s/rad] (output side): the integrator's diagonal Jacobian."""
+        return self.friction_and_slope(q, dq)[1]
+
+    def friction_and_slope(self, q: list, dq: list) -> tuple[list, list]:
+        """(friction, max(0, ∂f/∂q̇)) per joint, output side (one pass)."""
         if self._rows is None:
-            return [0.0] * self.n
-        out = []
+            return [0.0] * self.n, [0.0] * self.n
+        fr, sl = [], []
+        exp, tanh, sin = math.exp, math.tanh, math.sin
         for (b, c, s, t, a, k, w), x, v in zip(self._rows, q, dq):
-            e = s * math.exp(-t * v * v)
+            e = s * exp(-t * v * v)
+            level = e + c + a * sin(k * x)
             if self._exact_sign:
-                d = b - 2.0 * t * v * e * ((v > 0.0) - (v < 0.0))
+                sg = (v > 0.0) - (v < 0.0)
+                d = b - 2.0 * t * v * e * sg
             else:
-                th = math.tanh(v * w)
-                d = b - 2.0 * t * v * e * th + (e + c + a * math.sin(k * x)) * (1.0 - th * th) * w
-            out.append(d if d > 0.0 else 0.0)
-        return out
+                sg = tanh(v * w)
+                d = b - 2.0 * t * v * e * sg + level * (1.0 - sg * sg) * w
+            fr.append(b * v + level * sg)
+            sl.append(d if d > 0.0 else 0.0)
+        return fr, sl
 
     def truth_terms(self, q: np.ndarray, dq: np.ndarray, gu: np.ndarray, z_hd, slope: bool):
         """Everything the plant's truth needs at one state (floats; see :meth:`ArrayKernel.truth_terms`)."""
@@ -121,8 +129,10 @@ class FloatKernel:
         z = pin.updateFramePlacement(fm, fd, fid).translation.tolist()
         J = pin.getFrameJacobian(fm, fd, fid, _LWA)[:3].tolist()
         ql, vl = q.tolist(), dq.tolist()
-        fr = self.friction(ql, vl)
-        D = self.friction_slope(ql, vl) if slope else None
+        if slope:
+            fr, D = self.friction_and_slope(ql, vl)
+        else:
+            fr, D = self.friction(ql, vl), None
         mul = operator.mul
         dz = [sum(map(mul, row, vl)) for row in J]
         net = [g - x for g, x in zip(gu.tolist(), fr)]
@@ -136,6 +146,40 @@ class FloatKernel:
             rhs = [x - b + a0 * f0 + a1 * f1 + a2 * f2 for x, b, a0, a1, a2 in zip(net, bias, J0, J1, J2)]
         a = solve_small(M, rhs)
         return M, a, D, fr, net, f, z, dz, z_hd
+
+    def _make_accel2(self):
+        """:meth:`_make_accel` written out for two joints (the same arithmetic; frictionless =
+        zero coefficients, which gives exactly zero friction)."""
+        fm, fd, fid = self._fm, self._fd, self._fid
+        crba, nle, ufp, gfj = pin.crba, pin.nonLinearEffects, pin.updateFramePlacement, pin.getFrameJacobian
+        world, lwa, array = _WORLD, _LWA, np.array
+        tanh, exp, sin = math.tanh, math.exp, math.sin
+        zero = (0.0,) * 7
+        (b0, c0, s0, t0, a0, k0, w0), (b1, c1, s1, t1, a1, k1, w1) = self._rows or (zero, zero)
+        human = self._G is not None
+        G0, G1, G2 = self._G if human else (0.0, 0.0, 0.0)
+        C0, C1, C2 = self._C if human else (0.0, 0.0, 0.0)
+
+        def accel(q: list, dq: list, gu: list, z_hd) -> list:
+            x0, x1 = q
+            v0, v1 = dq
+            qa = array(q)
+            (m00, m01), (_, m11) = crba(fm, fd, qa, world).tolist()
+            h0, h1 = nle(fm, fd, qa, array(dq)).tolist()
+            u0 = gu[0] - h0 - b0 * v0 - (s0 * exp(-t0 * v0 * v0) + c0 + a0 * sin(k0 * x0)) * tanh(v0 * w0)
+            u1 = gu[1] - h1 - b1 * v1 - (s1 * exp(-t1 * v1 * v1) + c1 + a1 * sin(k1 * x1)) * tanh(v1 * w1)
+            if z_hd is not None:
+                z0, z1, z2 = ufp(fm, fd, fid).translation.tolist()
+                (j00, j01), (j10, j11), (j20, j21) = gfj(fm, fd, fid, lwa)[:3].tolist()
+                f0 = G0 * (z_hd[0] - z0) - C0 * (j00 * v0 + j01 * v1)
+                f1 = G1 * (z_hd[1] - z1) - C1 * (j10 * v0 + j11 * v1)
+                f2 = G2 * (z_hd[2] - z2) - C2 * (j20 * v0 + j21 * v1)
+                u0 = u0 + j00 * f0 + j10 * f1 + j20 * f2
+                u1 = u1 + j01 * f0 + j11 * f1 + j21 * f2
+            det = m00 * m11 - m01 * m01
+            return [(m11 * u0 - m01 * u1) / det, (m00 * u1 - m01 * u0) / det]
+
+        return accel
 
     def _make_accel(self):
         fm, fd, fid = self._fm, self._fd, self._fid
@@ -172,12 +216,41 @@ class FloatKernel:
         return accel
 
 
+def make_spd_solver(model: RobotModel):
+    """(solve(M, b) -> x, inverse(M) -> M⁻¹) for the n×n SPD matrices of the plant.
+
+    For a serial chain (every joint's parent is the previous one, as all module chains are)
+    Pinocchio's sparse LDLᵀ on a scratch copy of the link model's data is a dense Cholesky
+    of any n×n SPD matrix, ≈ 3× faster than ``numpy.linalg.solve`` from Python for n = 7;
+    otherwise numpy.
+    """
+    lm = model.link_model
+    if any(lm.parents[j] != j - 1 for j in range(1, lm.njoints)):
+        return np.linalg.solve, np.linalg.inv
+    ld = lm.createData()
+    Md = ld.M
+    decompose, chol_solve, chol_inv = pin.cholesky.decompose, pin.cholesky.solve, pin.cholesky.computeMinv
+
+    def solve(M: np.ndarray, b: np.ndarray) -> np.ndarray:
+        Md[:, :] = M
+        decompose(lm, ld)
+        return chol_solve(lm, ld, b)
+
+    def inverse(M: np.ndarray) -> np.ndarray:
+        Md[:, :] = M
+        decompose(lm, ld)
+        return chol_inv(lm, ld).copy()
+
+    return solve, inverse
+
+
 class ArrayKernel:
     """The same as :class:`FloatKernel` with numpy arrays (any n; used for n > 3)."""
 
     def __init__(self, model: RobotModel, friction: FrictionModel | None, stiffness, damping) -> None:
         self.n = model.n
         self._fm, self._fd, self._fid = model._fast_model, model._fast_data, model._fast_frame
+        self.solve, self.inverse = make_spd_solver(model)
         self._friction = friction
         self._G = None if stiffness is None else np.asarray(stiffness, dtype=float)
         self._C = None if damping is None else np.asarray(damping, dtype=float)
@@ -216,12 +289,12 @@ class ArrayKernel:
             f = self._G * (z_hd - z) - self._C * dz
             rhs = net - bias + J.T @ f
             z_hd = np.array(z_hd)
-        return M, np.linalg.solve(M, rhs), D, fr, net, f, z, dz, z_hd
+        return M, self.solve(M, rhs), D, fr, net, f, z, dz, z_hd
 
     def _make_accel(self):
         fm, fd, fid = self._fm, self._fd, self._fid
         crba, nle, ufp, gfj = pin.crba, pin.nonLinearEffects, pin.updateFramePlacement, pin.getFrameJacobian
-        world, lwa, solve = _WORLD, _LWA, np.linalg.solve
+        world, lwa, solve = _WORLD, _LWA, self.solve
         friction = self._friction
         G, C = self._G, self._C
 

@@ -32,6 +32,7 @@ The hot path is in ``mrm_sim.kernels`` (floats for n ≤ 3, numpy beyond).
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -214,17 +215,19 @@ class Plant:
         return self.model.energy(self._q, self._dq)
 
     # -------------------------------------------------------------- dynamics
-    def _z_hd_grid(self, j: int):
-        """z_Hd at t = j·h/2 (the RK4 stage grid), from a table filled 1000 periods at a time."""
+    def _z_hd_period(self, k: int) -> list:
+        """z_Hd on the stage grid of period k, t = k·T + i·h/2 for i = 0..2·substeps (a list of
+        2·substeps + 1 rows), from a table filled 1000 periods at a time; None rows without a human."""
         if self.human is None:
-            return None
-        per = 2 * self.substeps
-        if not self._zt0 <= j < self._zt0 + len(self._ztable):
-            self._zt0 = j - j % per
+            return self._no_human
+        per = self._per
+        i0 = k * per - self._zt0
+        if not (0 <= i0 and i0 + per < len(self._ztable)):
+            self._zt0, i0 = k * per, 0
             js = self._zt0 + np.arange(per * _TABLE_PERIODS + 1)
             table = self.human.intention.positions(js * (0.5 * self.h))
             self._ztable = table.tolist() if self._floats else list(table)
-        return self._ztable[j - self._zt0]
+        return self._ztable[i0:i0 + per + 1]
 
     def _setup_hot_path(self) -> None:
         """Kernel (floats for n ≤ 3) and period integrator, everything bound once."""
@@ -238,11 +241,15 @@ class Plant:
                         }[(self.integrator, self._floats)]
         if self.n == 2 and self.integrator == "imex":
             self._period = integrators.imex_float2
+        if self._period is integrators.imex_array:
+            self._period = functools.partial(integrators.imex_array, inverse=self._kernel.inverse)
         m = self.model
         self._fm, self._fd, self._fid = m._fast_model, m._fast_data, m._fast_frame
         self._gamma_list = self.gamma.tolist()
         self._imex = self.integrator == "imex"
         self._shape = (self.n,)
+        self._per = 2 * self.substeps
+        self._no_human = [None] * (self._per + 1)
         self._lim_list = self.effort_limits.tolist()
         self._inv_v_list = self._inv_v_diverged.tolist()
 
@@ -258,7 +265,7 @@ class Plant:
         q, q̇ and u are fresh arrays every period (never changed in place), so the truth can hold them.
         """
         q, dq, gu = self._q, self._dq, self._gu
-        z_hd = self._z_hd_grid(self._k * 2 * self.substeps)
+        z_hd = self._z_hd_period(self._k)[0]
         M, a, self._D_end, fr, net, f, z, dz, z_hd = self._kernel.truth_terms(q, dq, gu, z_hd, self._imex)
         self._M_end, self._a_end = M, a
         self._gu_end = gu.tolist() if self._floats else gu
@@ -293,21 +300,21 @@ class Plant:
         if self._dbc:  # the command travels as the CAN EFFORT_COMMAND signal
             gu = np.clip(quantise_array(gu, can_scaling.EFFORT_COMMAND), -self.effort_limits, self.effort_limits)
         self._u, self._gu = gu / self.gamma, gu
-        j0 = self._k * 2 * self.substeps
         start = (self._M_end, self._D_end, self._start_terms)
+        zs = self._z_hd_period(self._k)
         # first stage: the state is the one the truth was evaluated at; only the command changed
         if self._floats:
             gul = gu.tolist()
             du = solve_small(self._M_end, [x - y for x, y in zip(gul, self._gu_end)])
             a1 = [a + d for a, d in zip(self._a_end, du)]
             q, dq = self._period(self._kernel.accel, self._q.tolist(), self._dq.tolist(), gul, a1, self.h,
-                                 self.substeps, self._z_hd_grid, j0, start)
+                                 self.substeps, zs, start)
             ok = math.isfinite(sum(q)) and sum([(v * r) ** 2 for v, r in zip(dq, self._inv_v_list)]) <= 1.0
             q, dq = np.array(q), np.array(dq)
         else:
-            a1 = self._a_end + np.linalg.solve(self._M_end, gu - self._gu_end)
+            a1 = self._a_end + self._kernel.solve(self._M_end, gu - self._gu_end)
             q, dq = self._period(self._kernel.accel, self._q, self._dq, gu, a1, self.h,
-                                 self.substeps, self._z_hd_grid, j0, start)
+                                 self.substeps, zs, start)
             d = dq * self._inv_v_diverged
             ok = d @ d <= 1.0 and math.isfinite(q @ q)
         if not ok:   # NaN fails both comparisons
