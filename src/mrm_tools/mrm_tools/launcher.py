@@ -4,7 +4,7 @@ Outer part (ROS-free, :func:`launch`): validates the scenario, writes the run's 
 file, and runs the inner part — by default inside a private network namespace
 (``unshare -n``, loopback up) with localhost-only discovery and a random ``ROS_DOMAIN_ID``;
 ``network=True`` opts out. Inner part (``python -m mrm_tools.launcher PLAN.json``,
-:func:`run_plan`): starts every executable with the same parameter YAML, prefixes their
+:func:`mrm_tools.launcher_node.run_plan`, the only part that uses rclpy): starts every executable with the same parameter YAML, prefixes their
 logs by node name, publishes ``run_info`` (latched), enables the bridge once every node
 and topic match is up, and stops cleanly on Ctrl-C or when the bridge has run the
 duration (the recorder finalises the bag on SIGINT). Then the metrics come from the bag.
@@ -157,144 +157,6 @@ class Graph:
         return list(self.specs), subs, pubs
 
 
-class GraphSession:
-    """Start the graph, publish run_info and wait until it is ready (``with GraphSession(plan) as g:``).
-
-    Used by :func:`run_plan`, the graph tests and the benchmarks. Inside, ``g.op`` is the
-    operator node (enable, estop, diagnostics), ``g.graph`` the processes, ``g.scenario``
-    the scenario the nodes loaded.
-    """
-
-    def __init__(self, plan: LaunchPlan, handle_signals: bool = False) -> None:
-        from mrm_control.factory import make_players
-        from mrm_sim.robot_spec import load_robot
-
-        self.plan = plan
-        self.scenario = plan_scenario(plan)
-        self.robot = load_robot(self.scenario.robot_path)
-        self.players = make_players(self.scenario, self.robot)
-        self.graph = Graph(plan, self.robot.n)
-        self.handle_signals = handle_signals
-        self.stop_requested = False
-        self.summary: dict = {"plan": asdict(plan), "domain_id": self.graph.env["ROS_DOMAIN_ID"]}
-        self.op = None
-
-    def run_info(self) -> dict:
-        from mrm_tools.run_info import make_run_info
-
-        mode = "graph-lockstep" if self.plan.lockstep else "graph-realtime"
-        return make_run_info(self.scenario, self.players, mode,
-                             {"parameters": yaml.safe_load(self.graph.params.read_text()),
-                              "ros_domain_id": self.graph.env["ROS_DOMAIN_ID"],
-                              "network": "host" if self.plan.network else "localhost"})
-
-    def __enter__(self) -> "GraphSession":
-        import rclpy
-
-        from mrm_tools.operator_node import OperatorNode
-        from mrm_tools.run_info import run_info_yaml
-
-        for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE",
-                  "FASTDDS_DEFAULT_PROFILES_FILE"):
-            if k in self.graph.env:
-                os.environ[k] = self.graph.env[k]
-        if self.handle_signals:
-            rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-            signal.signal(signal.SIGINT, self._on_signal)
-            signal.signal(signal.SIGTERM, self._on_signal)
-        else:
-            rclpy.init()
-        self.op = OperatorNode()
-        self.t0 = time.monotonic()
-        try:
-            self.graph.start_all()
-            self.op.publish_run_info(run_info_yaml(self.run_info()))
-            self.wait_ready()
-        except BaseException:
-            self.__exit__(None, None, None)
-            raise
-        return self
-
-    def _on_signal(self, *_args) -> None:
-        self.stop_requested = True
-
-    def wait_ready(self, names: list[str] | None = None) -> float:
-        """Block until every node (or ``names``) is up and every topic matched; returns the time taken [s]."""
-        t0 = time.monotonic()
-        nodes, subs, pubs = self.graph.expected({p.joint_index: tuple(p.neighbours) for p in self.players})
-        if names is not None:
-            nodes = names
-        missing: list[str] = []
-
-        def ready() -> bool:
-            nonlocal missing
-            missing = self.op.graph_ready(nodes, subs, pubs) or self.op.matches_missing(nodes, subs, t0)
-            return not missing or self.stop_requested or bool(self.dead())
-
-        self.op.spin_for(self.plan.ready_timeout_s, ready)
-        if self.dead():
-            raise LaunchError(f"node(s) exited during start-up: {self.dead()}")
-        if missing and not self.stop_requested:
-            raise LaunchError(f"graph not ready after {self.plan.ready_timeout_s:g} s: {'; '.join(missing)}")
-        self.op.spin_for(0.2)
-        self.summary.setdefault("ready_s", time.monotonic() - self.t0)
-        return time.monotonic() - t0
-
-    def dead(self) -> dict[str, int]:
-        return {k: p.poll() for k, p in self.graph.procs.items() if p.poll() is not None}
-
-    def enable(self) -> None:
-        self.op.estop(False)
-        self.op.enable(True)
-
-    def __exit__(self, *exc) -> None:
-        import rclpy
-
-        self.summary["argv"] = self.graph.specs
-        self.summary["exit_codes"] = self.graph.stop_all()
-        self.summary["cpu_s"] = dict(self.graph.cpu)
-        if self.op is not None:
-            self.op.destroy_node()
-            self.op = None
-        rclpy.try_shutdown()
-
-
-def run_plan(plan: LaunchPlan) -> int:
-    """The inner launcher (in the namespace): start, gate, enable, wait, stop. Returns the exit code."""
-    code = 0
-    session = GraphSession(plan, handle_signals=True)
-    try:
-        with session as g:
-            print(f"[mrm launch] graph up in {g.summary['ready_s']:.1f} s: enabling", flush=True)
-            g.enable()
-            bridge = g.graph.procs["sim_bridge"]
-            guard_s = None if plan.lockstep else g.scenario["duration_s"] + 30.0
-            t_run = time.monotonic()
-            while not g.stop_requested and bridge.poll() is None:
-                g.op.spin_for(0.2)
-                g.graph.sample_cpu()
-                if guard_s is not None and time.monotonic() - t_run > guard_s:
-                    print("[mrm launch] the bridge did not finish in time: stopping", flush=True)
-                    break
-                others = {k: c for k, c in g.dead().items() if k != "sim_bridge"}
-                if others:
-                    print(f"[mrm launch] node(s) stopped unexpectedly: {others}; stopping the run", flush=True)
-                    code = 1
-                    break
-            g.summary["run_s"] = time.monotonic() - t_run
-            if bridge.poll() is not None:
-                code = code or bridge.poll() or 0
-                g.op.spin_for(0.5)  # let the recorder take the last messages
-            if g.stop_requested:
-                print("[mrm launch] interrupted: stopping the graph", flush=True)
-    except LaunchError as exc:
-        print(f"[mrm launch] error: {exc}", flush=True)
-        code = 2
-    session.summary["exit_code"] = code
-    (plan.out / "launch.json").write_text(json.dumps(session.summary, indent=1, default=str))
-    return code
-
-
 def launch(plan: LaunchPlan) -> int:
     """Run the plan, in a private network namespace unless ``plan.network`` (or already in one)."""
     plan.out.mkdir(parents=True, exist_ok=True)
@@ -319,6 +181,8 @@ def launch(plan: LaunchPlan) -> int:
 
 
 def _main() -> None:
+    from mrm_tools.launcher_node import run_plan
+
     plan = LaunchPlan(**json.loads(Path(sys.argv[1]).read_text()))
     sys.exit(run_plan(plan))
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import sys
 
-from mrm_tools.launcher import LaunchPlan, run_plan
+from mrm_tools.launcher import LaunchPlan
+from mrm_tools.launcher_node import run_plan
 
 scenario, out, duration = sys.argv[1], sys.argv[2], float(sys.argv[3])
 lockstep = len(sys.argv) > 4 and sys.argv[4] == "lockstep"

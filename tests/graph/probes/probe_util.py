@@ -7,7 +7,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from mrm_tools.launcher import GraphSession, LaunchPlan
+from mrm_tools.launcher import LaunchPlan
+from mrm_tools.launcher_node import GraphSession
 
 
 def result(data: dict) -> None:
