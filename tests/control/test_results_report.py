@@ -59,4 +59,4 @@ def test_markdown_has_every_scenario_table_and_no_broken_columns():
     body = [ln for ln in per if ln.startswith("| `")]
     assert len(body) == len(rows)
     assert all(ln.count(" | ") == header.count(" | ") for ln in body)  # no stray pipes in the cells
-    assert "NaN |" not in md and "NaN /" not in md
+    assert "| NaN" not in md and "NaN /" not in md
