@@ -171,6 +171,7 @@ class ReplayStats:
     loops: int = 0
     interrupted: bool = False
     wall_s: float = 0.0
+    """From the first publication to the end [s]."""
     bag_span_s: float = 0.0
 
     def offset_percentiles_ms(self) -> dict[str, float]:
@@ -203,7 +204,7 @@ def play(path: Path | str, sink: ReplaySink, selection: TopicSelection, *, rate:
     names = [t.name for t in selection.selected]
     if not names:
         return stats
-    t_start = time.perf_counter()
+    t_start: float | None = None  # first publication (the read-ahead prefill is not playback time)
     first = last = None
     switch = sys.getswitchinterval()
     sys.setswitchinterval(GIL_SWITCH_S)
@@ -222,6 +223,7 @@ def play(path: Path | str, sink: ReplaySink, selection: TopicSelection, *, rate:
                     if not started:
                         pacer.start(bag_ns)
                         started = True
+                        t_start = time.perf_counter() if t_start is None else t_start
                         first = bag_ns if first is None else first
                     target = pacer.target_ns(bag_ns)
                     pacer.wait_until(target)
@@ -239,6 +241,6 @@ def play(path: Path | str, sink: ReplaySink, selection: TopicSelection, *, rate:
         stats.interrupted = True
     finally:
         sys.setswitchinterval(switch)
-    stats.wall_s = time.perf_counter() - t_start
+    stats.wall_s = 0.0 if t_start is None else time.perf_counter() - t_start
     stats.bag_span_s = 0.0 if first is None or last is None else (last - first) * 1e-9
     return stats

@@ -1,8 +1,9 @@
 """``mrm bench`` section ``replay``: timing of ``mrm replay`` against the recording.
 
 A 1 kHz lockstep bag (nominal, 2 s; 1 s with ``quick``) is replayed at ×1, ×1 with
-``--realtime`` and ×10 inside a private network namespace, with a subscriber
-(:mod:`mrm_tools.nodes.replay_probe`) in its own process. Rows:
+``--realtime`` (also with the subscriber on SCHED_FIFO, so what is measured is the replay,
+not the subscriber's scheduling) and ×10 inside a private network namespace, with a
+subscriber (:mod:`mrm_tools.nodes.replay_probe`) in its own process. Rows:
 
 * ``publish − due``: when ``publish`` was called vs the bag time mapped through the rate
   (every message, all topics);
@@ -14,6 +15,7 @@ A 1 kHz lockstep bag (nominal, 2 s; 1 s with ``quick``) is replayed at ×1, ×1 
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -41,14 +43,18 @@ def make_bag(path: Path, duration_s: float) -> Path:
     return path
 
 
-def replay_once(bag: Path, rate: float, realtime: bool, work: Path) -> tuple[dict, list]:
-    """One replay with a subscriber, in a private network namespace; (publisher stats, probe messages)."""
+def replay_once(bag: Path, rate: float, realtime: bool, work: Path, rt_probe: bool = False) -> tuple[dict, list]:
+    """One replay with a subscriber, in a private network namespace; (publisher stats, probe messages).
+
+    ``realtime``: the replay asks for SCHED_FIFO; ``rt_probe``: the subscriber runs under ``chrt -f 10``.
+    """
     from mrm_tools.graph_procs import graph_env, in_netns, netns_permitted
 
-    tag = f"x{rate:g}{'_rt' if realtime else ''}"
+    tag = f"x{rate:g}{'_rt' if realtime else ''}{'_rtp' if rt_probe else ''}"
     probe_out, stats_out = work / f"probe_{tag}.json", work / f"stats_{tag}.json"
     py = sys.executable
-    probe = " ".join([py, "-m", "mrm_tools.nodes.replay_probe", str(probe_out), *PROBE_TOPICS, "--idle", "1.5"])
+    probe = " ".join((["chrt", "-f", "10"] if rt_probe and shutil.which("chrt") else []) +
+                     [py, "-m", "mrm_tools.nodes.replay_probe", str(probe_out), *PROBE_TOPICS, "--idle", "1.5"])
     replay = " ".join([py, "-m", "mrm_tools.cli", "replay", str(bag), "--rate", str(rate), "--delay", "0.5",
                        "--wait-for", "/mrm/joint_states,/clock",
                        "--stats-json", str(stats_out)] + (["--realtime"] if realtime else []))
@@ -88,10 +94,11 @@ def run(quick: bool = False) -> list[dict]:
     with tempfile.TemporaryDirectory(prefix="mrm_bench_replay_") as tmp:
         work = Path(tmp)
         bag = make_bag(work / "bag", 1.0 if quick else 2.0)
-        for rate, realtime in ((1.0, False), (1.0, True), (10.0, False)):
-            case = f"×{rate:g}" + (" --realtime" if realtime else "")
+        for rate, realtime, rt_probe in ((1.0, False, False), (1.0, True, False), (1.0, True, True),
+                                         (10.0, False, False)):
+            case = f"×{rate:g}" + (" --realtime" if realtime else "") + (" (subscriber SCHED_FIFO)" if rt_probe else "")
             try:
-                stats, msgs = replay_once(bag, rate, realtime, work)
+                stats, msgs = replay_once(bag, rate, realtime, work, rt_probe)
             except (subprocess.SubprocessError, OSError, ValueError) as exc:
                 out.append({"section": "replay", "case": case, "note": f"failed: {exc}"})
                 continue
