@@ -12,11 +12,14 @@ from mrm_sim.plant import Plant, make_plant
 from mrm_sim.robot_spec import load_robot
 
 
+@pytest.mark.parametrize("integrator,h", [("rk4", 0.5e-3), (None, 1e-3)])
 @pytest.mark.parametrize("name,dq0", [("planar2", [1.0, -1.5]), ("chain3", [0.5, -0.8, 1.2])])
-def test_energy_is_conserved_without_friction_and_input(name, dq0):
-    """10 s at the default step (1 kHz, 2 RK4 substeps): drift < 1e-6 of the kinetic energy scale."""
-    p = Plant(load_robot(name), friction=False, human=None, sensor_noise=False)
-    assert p.h == pytest.approx(0.5e-3)
+def test_energy_is_conserved_without_friction_and_input(name, dq0, integrator, h):
+    """10 s at 1 kHz, RK4 with 2 substeps (the former default) and the default (imex, 1 substep):
+    drift < 1e-6 of the kinetic energy scale."""
+    kw = {} if integrator is None else {"integrator": integrator, "substeps": 2}
+    p = Plant(load_robot(name), friction=False, human=None, sensor_noise=False, **kw)
+    assert p.h == pytest.approx(h)
     p.reset(dq0=np.array(dq0))
     E0, drift, ke_max = p.energy(), 0.0, 0.0
     zero = np.zeros(p.n)
@@ -31,11 +34,12 @@ def test_energy_is_conserved_without_friction_and_input(name, dq0):
     assert drift / abs(E0) < 1e-6
 
 
+@pytest.mark.parametrize("integrator", ["imex", "rk4"])
 @pytest.mark.parametrize("substeps", [1, 2])
 @pytest.mark.parametrize("name", ["planar2", "chain7"])
-def test_friction_only_dissipates_and_the_integrator_stays_stable(name, substeps, variant):
+def test_friction_only_dissipates_and_the_integrator_stays_stable(name, substeps, integrator, variant):
     spec = load_robot(name) if name == "planar2" else variant(name, lambda d: d.update(gravity=[0.0, 0.0, 0.0]))
-    p = Plant(spec, substeps=substeps, human=None, sensor_noise=False)
+    p = Plant(spec, substeps=substeps, human=None, sensor_noise=False, integrator=integrator)
     p.reset(dq0=np.full(spec.n, 0.8))
     E = [p.energy()]
     for _ in range(1500):

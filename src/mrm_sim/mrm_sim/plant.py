@@ -3,7 +3,7 @@
 API::
 
     plant = make_plant(scenario, seed=None)     # Scenario → Plant (robot, human, sensors, seed)
-    plant = Plant(spec, rate_hz=1000.0, substeps=2, human=HumanLimb(...) | None,
+    plant = Plant(spec, rate_hz=1000.0, substeps=1, integrator="imex" | "rk4", human=HumanLimb(...) | None,
                   friction=True, sensor_noise=True, seed=0, ...)   # direct construction
     plant.reset(q0=None, dq0=None)              # at q0 (default: initial q), at rest, t = 0, command 0
     js, wrench = plant.measure(stamp_ns)        # JointStateSample (q, q̇, τ_s measured), WrenchSample
@@ -107,11 +107,11 @@ class Plant:
         integrator: ``"rk4"`` or ``"imex"`` (see the module docstring).
     """
 
-    def __init__(self, spec: RobotSpec, rate_hz: float = 1000.0, substeps: int = 2, human: HumanLimb | None = None,
+    def __init__(self, spec: RobotSpec, rate_hz: float = 1000.0, substeps: int = 1, human: HumanLimb | None = None,
                  friction: bool = True, friction_scale=None, friction_estimate_error: float = 0.0,
                  sensor_noise: bool = True, dbc_quantisation: bool = False, effort_limit_scale: float = 1.0,
                  seed: int = 0, initial_q=None, friction_sign_width: float | None = None,
-                 integrator: str = "rk4") -> None:
+                 integrator: str = "imex") -> None:
         if not (rate_hz > 0.0 and math.isfinite(rate_hz)) or int(substeps) < 1:
             raise ModelError(f"rate_hz must be > 0 and substeps >= 1, got {rate_hz}, {substeps}")
         if integrator not in integrators.INTEGRATORS:
@@ -156,6 +156,8 @@ class Plant:
         qs = [self.spec.home_q] + [rng.uniform(lo, hi) for _ in range(16)]
         m_eff = np.min([1.0 / np.diag(np.linalg.inv(self.model.mass_matrix(q))) for q in qs], axis=0)
         breakaway = np.array([p.static + p.coulomb + p.ripple_amplitude for p in self._friction_true])
+        # rk4: λ_max·h ≤ 1.5 at its own step. imex is stable for any λh, so w keeps the value
+        # RK4 needs at h = T/2 (the former default), whatever the step: the same friction physics.
         h_w = 0.5 * self.period_s if self.integrator == "imex" else self.h
         w = h_w * self.gamma * breakaway / (SIGN_STABILITY_GAIN * m_eff)
         return np.maximum(w, SIGN_WIDTH_MIN)
