@@ -26,7 +26,8 @@ def bridge_diagnostics(core: "CanBridgeCore", now_s: float) -> "BridgeDiagnostic
     kv.update({k: str(v) for k, v in s.items()})
     for m in core.modules:
         state = m.state.name if m.state is not None else "UNKNOWN"
-        kv[f"joint_{m.joint_index}_module"] = f"node {m.node} {state}" + (f" latched:{m.latch_reason}" if m.latched else "")
+        kv[f"joint_{m.joint_index}_module"] = f"node {m.node} {state}" + (
+            f" latched:{m.latch_reason}@{m.latched_at_cycle}" if m.latched else "")
     if core.config.force_id is not None:
         kv["force_sensor"] = core.force_state.name if core.force_state is not None else "UNKNOWN"
     kv.update(core.supervisor.status())

@@ -13,6 +13,7 @@ off). ``estop`` sends torque-off frames at once. The node stops after the scenar
 
 from __future__ import annotations
 
+import signal
 import sys
 import time
 
@@ -228,6 +229,7 @@ class CanBridgeNode(MrmNode):
         return d.level, d.message, kv
 
     def close(self) -> None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not abort the clean-up
         try:
             for f in self.core.off_frames():
                 self._send(f)

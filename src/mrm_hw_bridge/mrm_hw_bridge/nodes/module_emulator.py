@@ -9,6 +9,7 @@ module-side timeout is logged with the time since the last valid command.
 
 from __future__ import annotations
 
+import signal
 import sys
 import threading
 import time
@@ -106,6 +107,7 @@ class ModuleEmulatorNode(MrmNode):
         return level, self.error or "emulating", kv
 
     def close(self) -> None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not abort the clean-up
         self.stop.set()
         self.thread.join(timeout=1.0)
         self.bus.shutdown()

@@ -61,17 +61,27 @@ def can_graph_class():
             self.specs = {EMULATOR: can_argv(EMULATOR, self.params), BRIDGE: can_argv(BRIDGE, self.params), **rest}
 
         def stop_all(self) -> dict[str, int | None]:
-            """can_bridge first (torque off), the emulator, players and estimator, the recorder last."""
+            """can_bridge first (torque off), the emulator, players and estimator, the recorder last.
+
+            One SIGINT each, then time to finish (a second SIGINT during rclpy's clean-up aborts a
+            node), then SIGTERM / SIGKILL for those still running.
+            """
             self.sample_cpu()
             order = [BRIDGE, EMULATOR] + [k for k in self.procs if k not in (BRIDGE, EMULATOR, "recorder")]
             order = [k for k in order if k in self.procs] + (["recorder"] if "recorder" in self.procs else [])
-            codes = {}
             for name in order:
                 self.procs[name].signal(signal.SIGINT)
                 if name == BRIDGE:
                     self.procs[name].wait(self.plan.stop_timeout_s)
+            codes = {}
             for name in order:
-                codes[name] = self.procs[name].stop(self.plan.stop_timeout_s)
+                p = self.procs[name]
+                if p.wait(self.plan.stop_timeout_s) is None:
+                    for sig in (signal.SIGTERM, signal.SIGKILL):
+                        p.signal(sig)
+                        if p.wait(self.plan.stop_timeout_s) is not None:
+                            break
+                codes[name] = p.poll()
             return codes
 
     return CanGraph
