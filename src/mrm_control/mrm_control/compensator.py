@@ -98,11 +98,12 @@ class Compensator:
         tau_s_filter_hz: low-pass corner of τ_s (0 = unfiltered).
         coupling: use Î_c from the neighbours.
         acceleration_filter_hz: low-pass corner on the inertia + coupling feed-forward g⁻¹q̈_d + Î_c (0 = none).
+        friction_velocity_filter_hz: corner of the lag-compensated low-pass on q̇_d for friction (0 = none).
     """
 
     def __init__(self, est: JointEstimate, period_s: float, sign_velocity: float = 0.01,
                  tau_s_gain: float = 1.0, tau_s_filter_hz: float = 0.0, coupling: bool = True,
-                 acceleration_filter_hz: float = 0.0) -> None:
+                 acceleration_filter_hz: float = 0.0, friction_velocity_filter_hz: float = 0.0) -> None:
         self.est = est
         self.sign_velocity = sign_velocity
         self.tau_s_gain = tau_s_gain
@@ -112,11 +113,17 @@ class Compensator:
         self._beta = (1.0 if acceleration_filter_hz <= 0.0
                       else 1.0 - math.exp(-2.0 * math.pi * acceleration_filter_hz * period_s))
         self._acc_f: float | None = None
+        self._gamma_v = (1.0 if friction_velocity_filter_hz <= 0.0
+                         else 1.0 - math.exp(-2.0 * math.pi * friction_velocity_filter_hz * period_s))
+        self._tau_v = 0.0 if friction_velocity_filter_hz <= 0.0 else 1.0 / (2.0 * math.pi * friction_velocity_filter_hz)
+        self._vel_f: float | None = None
+        self._vacc_f = 0.0
         self._inv_g = 1.0 / est.g
 
     def reset(self) -> None:
         self._tau_f = None
         self._acc_f = None
+        self._vel_f = None
 
     def coupling_estimate(self, neighbours: Mapping[int, PlayerState]) -> float:
         """Î_c [N·m] from the neighbours' q̇_j, q̈_j (missing neighbours contribute nothing)."""
@@ -134,6 +141,22 @@ class Compensator:
                 total += th * sk.velocity * sj.velocity
         return est.rotor_inertia * total
 
+    def friction_velocity(self, qd_dot: float, qd_ddot: float) -> float:
+        """q̇_d for the friction feed-forward: low-passed, with its first-order lag put back.
+
+        v_f = LP(q̇_d) + τ LP(q̈_d), τ = 1/ω_c, which equals q̇_d to first order in ω/ω_c but
+        removes the estimator's velocity noise that the steep smoothed sign would turn into
+        torque chattering at every reversal.
+        """
+        if self._gamma_v >= 1.0:
+            return qd_dot
+        if self._vel_f is None:
+            self._vel_f, self._vacc_f = qd_dot, qd_ddot
+        else:
+            self._vel_f += self._gamma_v * (qd_dot - self._vel_f)
+            self._vacc_f += self._gamma_v * (qd_ddot - self._vacc_f)
+        return self._vel_f + self._tau_v * self._vacc_f
+
     def filtered_tau_s(self, tau_s: float) -> float:
         """Low-passed sensor torque τ̄_s [N·m] (link side)."""
         if self._tau_f is None:
@@ -150,7 +173,7 @@ class Compensator:
             tau_s: measured link-side joint torque [N·m].
             neighbours: the neighbours' player states (k−1).
         """
-        fr = friction_estimate(self.est, qd_dot, self.sign_velocity)
+        fr = friction_estimate(self.est, self.friction_velocity(qd_dot, qd_ddot), self.sign_velocity)
         # the inertia and coupling feed-forwards act on estimated accelerations (noisy): one low-pass
         acc_ff = self._inv_g * qd_ddot + self.coupling_estimate(neighbours)
         if self._acc_f is None:

@@ -41,7 +41,7 @@ class PdPlayer(JointPlayer):
         self._limit = est.motor_torque_limit
         self.compensator = (Compensator(est, period_s, p["friction_sign_velocity_rad_s"], p["tau_s_feedforward_gain"],
                                         p["tau_s_filter_hz"], p["coupling_compensation"],
-                                       p["acceleration_filter_hz"])
+                                       p["acceleration_filter_hz"], p["friction_velocity_filter_hz"])
                             if self.with_compensator else None)
         self.desired = DesiredTrajectory(est.joint_index)
         obs_hz = p.get("velocity_observer_hz", 0.0)

@@ -111,7 +111,7 @@ class FuzzyNzsgPlayer(JointPlayer):
                     self.critic.floors[3 * k + j] = p["admissible_floor"] * self.optimum[3 * k + j]
         self.compensator = Compensator(est, period_s, p["friction_sign_velocity_rad_s"], p["tau_s_feedforward_gain"],
                                        p["tau_s_filter_hz"], p["coupling_compensation"],
-                                       p["acceleration_filter_hz"])
+                                       p["acceleration_filter_hz"], p["friction_velocity_filter_hz"])
         self.guard = DivergenceGuard(p["guard_max_error_rad"], p["guard_max_velocity_error_rad_s"],
                                      p["guard_weight_radius"], p["guard_max_residual"], self.optimum)
         self.guard.check_weights(self.critic.w, N_RULES)

@@ -29,6 +29,8 @@ COMPENSATOR_PARAMS: dict[str, Field] = {
                              doc="low-pass corner on τ_s before feed-forward [Hz] (0 = none)"),
     "acceleration_filter_hz": Field("float", default=10.0, low=0.0, high=10000.0,
                                     doc="low-pass corner on the g⁻¹q̂̈ + Î_c feed-forward [Hz] (0 = none)"),
+    "friction_velocity_filter_hz": Field("float", default=20.0, low=0.0, high=10000.0,
+                                         doc="lag-compensated low-pass on q̂̇ for the friction feed-forward [Hz] (0 = none)"),
     "coupling_compensation": Field("bool", default=True, doc="add Î_c from the neighbours' states"),
     "velocity_observer_hz": Field("float", default=0.0, low=0.0, high=10000.0,
                                   doc="bandwidth of the nominal-model (q, q̇) observer [Hz] (0 = use q, q̇ as measured)"),
