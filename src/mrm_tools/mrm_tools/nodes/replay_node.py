@@ -84,6 +84,14 @@ class RclpySink:
     def publish(self, topic: str, data: bytes) -> None:
         self.publishers[topic].publish(data)
 
+    def wait_for_acks(self, timeout_s: float = 2.0) -> list[str]:
+        """Wait until reliable subscribers acknowledged everything (a publisher destroyed right after
+        its last message can lose it); returns the topics still unacknowledged."""
+        from rclpy.duration import Duration
+
+        return [name for name, pub in self.publishers.items()
+                if not pub.wait_for_all_acked(Duration(nanoseconds=int(timeout_s * 1e9)))]
+
     def subscriber_counts(self) -> dict[str, int]:
         return {name: pub.get_subscription_count() for name, pub in self.publishers.items()}
 
@@ -144,6 +152,9 @@ def run_replay(bag: Path | str, selection: TopicSelection, *, rate: float = 1.0,
                      pacer=PacedClock(rate), max_loops=max_loops)
         if stats.interrupted:
             log("replay: interrupted")
+        unacked = sink.wait_for_acks()
+        if unacked:
+            log(f"replay: not acknowledged by every subscriber within 2 s: {', '.join(unacked)}")
         return stats
     finally:
         node.destroy_node()
