@@ -96,15 +96,20 @@ def fig_torque(runs: list[RunSeries], path: Path) -> Path:
 
 
 def fig_force(runs: list[RunSeries], path: Path) -> Path:
-    """Fig. 6: interaction force |f| and its components [N]."""
-    fig, ax = plt.subplots(1, 1, figsize=(9, 3.2))
-    for r in runs:
-        ax.plot(r.t, np.linalg.norm(r.force, axis=1), lw=0.8, label=f"|f| ({r.label})")
-    ax.axhline(0.1, color="k", lw=0.6, ls="--", label="0.1 N")
-    ax.set_ylabel("force [N]")
-    ax.set_xlabel("t [s]")
-    ax.set_title("Interaction force on the handle")
-    ax.legend(fontsize=7)
+    """Fig. 6: interaction force |f| and its components [N]; one row per run, shared axes."""
+    fig, axes = plt.subplots(len(runs), 1, figsize=(9, 2.4 * len(runs) + 0.8), sharex=True, sharey=True,
+                             squeeze=False)
+    fig.suptitle("Interaction force on the handle")
+    for ax, r in zip(axes[:, 0], runs):
+        for k, name in enumerate("xyz"):
+            if np.any(r.force[:, k] != 0):
+                ax.plot(r.t, r.force[:, k], lw=0.5, alpha=0.6, color=f"C{k + 1}", label=f"f_{name}")
+        ax.plot(r.t, np.linalg.norm(r.force, axis=1), lw=0.8, color="C0", label="|f|")
+        ax.axhline(0.1, color="k", lw=0.6, ls="--", label="0.1 N (paper)")
+        ax.set_ylabel("force [N]")
+        ax.set_title(r.label, fontsize=9)
+    axes[0, 0].legend(fontsize=7, ncol=5, loc="upper right")
+    axes[-1, 0].set_xlabel("t [s]")
     return _save(fig, path)
 
 

@@ -94,6 +94,12 @@ def _die_with_parent() -> None:
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
         pass
+    prio = int(os.environ.get("MRM_RT_PRIORITY", "0") or 0)
+    if prio > 0:
+        try:  # real-time scheduling where permitted (root / CAP_SYS_NICE); silently normal otherwise
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
+        except (OSError, AttributeError):
+            pass
 
 
 def cpu_seconds(pid: int) -> float:

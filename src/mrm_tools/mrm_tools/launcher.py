@@ -42,6 +42,8 @@ class LaunchPlan:
         ready_timeout_s, stop_timeout_s: start-up gate and per-process stop timeouts.
         bridge_params: extra sim_bridge parameters (e.g. stats_file).
         node_params: extra parameters per params-file section (``"/**"`` = every node).
+        rt_priority: > 0 runs every node with SCHED_FIFO at this priority where permitted (root or
+            CAP_SYS_NICE; the kernel's RT throttling still leaves 5 % to others), 0 = normal.
     """
 
     scenario: str
@@ -58,6 +60,7 @@ class LaunchPlan:
     stop_timeout_s: float = 5.0
     bridge_params: dict = field(default_factory=dict)
     node_params: dict = field(default_factory=dict)
+    rt_priority: int = 0
     echo: bool = True
 
     @property
@@ -103,6 +106,7 @@ class Graph:
         plan.out.mkdir(parents=True, exist_ok=True)
         self.params = write_params(plan, n)
         self.env = env or graph_env(plan.domain_id, plan.network)
+        self.env["MRM_RT_PRIORITY"] = str(int(plan.rt_priority))
         dirs = [Path(d) for d in plan.install_dirs]
         self.specs: dict[str, list[str]] = {"sim_bridge": node_argv("sim_bridge", "sim_bridge", self.params, dirs)}
         for i in range(1, n + 1):
@@ -114,7 +118,10 @@ class Graph:
         self.cpu: dict[str, float] = {}
 
     def start(self, name: str) -> ManagedProcess:
-        p = ManagedProcess(name, self.specs[name], self.env, self.plan.out / "logs",
+        env = self.env
+        if self.plan.rt_priority > 0 and name == "sim_bridge":  # the bridge paces the cycle: above the others
+            env = {**env, "MRM_RT_PRIORITY": str(min(99, self.plan.rt_priority + 1))}
+        p = ManagedProcess(name, self.specs[name], env, self.plan.out / "logs",
                            sys.stdout if self.plan.echo else None).start()
         self.procs[name] = p
         return p

@@ -9,6 +9,7 @@ dropped (``unpaired``) once a newer complete pair has been processed.
 from __future__ import annotations
 
 import sys
+import time
 
 from geometry_msgs.msg import PointStamped, WrenchStamped
 from sensor_msgs.msg import JointState
@@ -22,6 +23,7 @@ from mrm_common.ros.diagnostics import OK, Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
+from mrm_common.schema import Field
 
 
 class IntentionEstimatorNode(MrmNode):
@@ -29,7 +31,9 @@ class IntentionEstimatorNode(MrmNode):
 
     def __init__(self) -> None:
         super().__init__("intention_estimator")
-        p = declare_common(self)
+        p = declare_common(self, {"late_after_periods": Field(
+            "float", default=1.0, low=0.1, high=1000.0,
+            doc="real time: samples older than this many periods when complete are skipped (late)")})
         sc = load_node_scenario(p)
         from mrm_control.estimator_factory import make_estimator
         from mrm_sim.robot_spec import load_robot
@@ -38,6 +42,7 @@ class IntentionEstimatorNode(MrmNode):
         self.n = robot.n
         self.names = joint_names(self.n)
         self.period_ns = int(round(1e9 / sc.rate_hz))
+        self.late_ns = None if p["lockstep"] else p["late_after_periods"] * self.period_ns
         self.estimator = make_estimator(sc, robot)
         self.drops = DropCounter()
         self.rate = RateMeter()
@@ -83,6 +88,9 @@ class IntentionEstimatorNode(MrmNode):
             for old in [t for t in self._wr if t < stamp]:
                 del self._wr[old]
                 self.drops.drop(T.WRENCH.name, "unpaired")
+            if self.late_ns is not None and time.time_ns() - stamp > self.late_ns:
+                self.drops.drop(T.JOINT_STATES.name, "late")
+                continue
             s = self.estimator.update(js, wr)
             self.pub_int.publish(M.intention_to_cdr(s, self.names))
             self.pub_cart.publish(M.intention_cartesian_to_cdr(s))

@@ -11,6 +11,7 @@ wrong joint or stale are dropped and counted (``/diagnostics``).
 from __future__ import annotations
 
 import sys
+import time
 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -31,6 +32,9 @@ from mrm_control.nodes.player_core import PlayerScheduler
 
 CONTROLLER_FIELDS = {
     "joint_index": Field("int", default=1, low=1, high=64, doc="i: the joint this player drives (1-based)"),
+    "late_after_periods": Field("float", default=1.0, low=0.1, high=1000.0,
+                                doc="real time: joint_states older than this many periods on arrival are "
+                                    "skipped (counted as late) so a player that fell behind catches up"),
 }
 
 
@@ -118,7 +122,11 @@ class JointController(MrmNode):
 
     # ---------------------------------------------------------------- the tick
     def compute(self) -> None:
+        late_ns = None if self.p["lockstep"] else self.p["late_after_periods"] * self.period_ns
         for meas, intent, states in self.sched.ready():
+            if late_ns is not None and time.time_ns() - meas.stamp_ns > late_ns:
+                self.drops.drop(T.JOINT_STATES.name, "late")
+                continue
             out = self.player.update(meas, intent, states)
             self.pub_cmd.publish(M.effort_command_to_cdr(out.command))
             self.pub_state.publish(M.player_state_to_cdr(out.player_state))

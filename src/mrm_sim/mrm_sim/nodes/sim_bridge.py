@@ -73,6 +73,7 @@ class SimBridge(MrmNode):
         self.recent: deque[int] = deque(maxlen=8)
         self.wait_since = 0.0
         self.estop_heard = False
+        self.start_pending = False
         self.published_stamps: deque[int] = deque(maxlen=64)
         self.stale_published: dict[int, int] = {}
         self.estop_wall: float | None = None
@@ -128,7 +129,10 @@ class SimBridge(MrmNode):
             return
         self.get_logger().info(f"enable = {value} → {self.sup.state}")
         if value and not self.started:
-            self.start_run()
+            if self.lockstep:
+                self.start_run()
+            else:
+                self.start_pending = True  # tick 0 = the next timer tick: the grid follows the timer's phase
 
     def check_pending_enable(self) -> None:
         """Apply a held enable once the estop state is known, or no estop publisher shows up."""
@@ -214,9 +218,13 @@ class SimBridge(MrmNode):
                                  f"{', '.join(f'joint_{j}' for j in missing)} after {waited:.2f} s; stopping the run")
 
     def on_timer(self) -> None:
+        if self.start_pending:
+            self.start_pending = False
+            self.start_run()
+            return
         if not self.started or self.done:
             return
-        due = (self.now_ns() - self.core.origin_ns) // self.T
+        due = (self.now_ns() - self.core.origin_ns + self.T // 2) // self.T  # nearest tick: robust to jitter
         if due <= self.core.k:
             return
         while self.core.k < due - 1 and not self.finished():

@@ -1,6 +1,6 @@
 """Inner part of the graph benchmarks (runs inside the private namespace; uses rclpy).
 
-``python -m mrm_tools.bench.graph_bench_node SCENARIO SECONDS RECORD OUT`` runs the real-time
+``python -m mrm_tools.bench.graph_bench_node SCENARIO SECONDS RECORD OUT [RT_PRIORITY]`` runs the real-time
 graph, measures from the bridge's statistics (sensor → command latency: publish of
 joint_states(k) → receipt of every command for k; missed cycles; achieved rate) and CPU per
 node from /proc over the measured window, and prints ``RESULT {json}``.
@@ -17,10 +17,11 @@ from mrm_tools.launcher import LaunchPlan
 from mrm_tools.launcher_node import GraphSession
 
 
-def measure(scenario: str, seconds: float, record: bool, out: str) -> dict:
+def measure(scenario: str, seconds: float, record: bool, out: str, rt_priority: int = 0) -> dict:
     stats = Path(out) / "bridge_stats.json"
     plan = LaunchPlan(scenario=scenario, out_dir=out, lockstep=False, record=record, duration=seconds + 1.0,
-                      echo=False, bridge_params={"stats_file": str(stats), "stale_periods": 1000})
+                      echo=False, bridge_params={"stats_file": str(stats), "stale_periods": 1000},
+                      rt_priority=rt_priority)
     with GraphSession(plan) as g:
         g.enable()
         bridge = g.graph.procs["sim_bridge"]
@@ -37,4 +38,5 @@ def measure(scenario: str, seconds: float, record: bool, out: str) -> dict:
 
 if __name__ == "__main__":
     scenario, seconds, record, out = sys.argv[1], float(sys.argv[2]), sys.argv[3] == "1", sys.argv[4]
-    print("RESULT " + json.dumps(measure(scenario, seconds, record, out)), flush=True)
+    prio = int(sys.argv[5]) if len(sys.argv) > 5 else 0
+    print("RESULT " + json.dumps(measure(scenario, seconds, record, out, prio)), flush=True)

@@ -23,6 +23,9 @@ def register(app: typer.Typer) -> None:
                                      "localhost-only DDS (the graph becomes visible on the network)"),
         domain_id: Optional[int] = typer.Option(None, "--domain-id", min=0, max=232, help="ROS_DOMAIN_ID (default random)"),
         record: bool = typer.Option(True, help="run the recorder (bag in OUT/bag)"),
+        rt_priority: int = typer.Option(0, "--rt-priority", min=0, max=99,
+                                        help="run the nodes with SCHED_FIFO at this priority where permitted "
+                                             "(real-time mode on a busy machine); 0 = normal scheduling"),
     ) -> None:
         """Run a scenario as the node graph (separate processes), recorded; Ctrl-C stops it cleanly."""
         from mrm_common.ros.scenario_select import node_scenario
@@ -37,7 +40,7 @@ def register(app: typer.Typer) -> None:
                       f"{'lockstep' if lockstep else 'real time'}")
         plan = LaunchPlan(scenario=str(sc.path or scenario), out_dir=str(out_dir.resolve()), lockstep=lockstep,
                           record=record, controller=controller or "", seed=-1 if seed is None else seed,
-                          duration=duration or 0.0, domain_id=domain_id, network=network)
+                          duration=duration or 0.0, domain_id=domain_id, network=network, rt_priority=rt_priority)
         code = launch(plan)
         bag = out_dir / BAG_DIR
         if record and (bag / "metadata.yaml").is_file():
