@@ -168,26 +168,27 @@ def rk4_array(accel, q, v, gu, a1, h, substeps, zs, start=None):
 
 def imex_array(accel, q, v, gu, a1, h, substeps, zs, start, inverse=np.linalg.inv):
     """The Rosenbrock-W period on numpy arrays (see :func:`imex_float`); ``inverse`` inverts
-    an SPD matrix."""
-    h2, h6, g = 0.5 * h, h / 6.0, GAMMA_D
+    an SPD matrix. Written with P = h W⁻¹ = h(M₀ + γ_d hD₀)⁻¹M₀ = h(I − γ_d E):
+    k_i = P q̈(Y_i) − E Σ_{j<i} Γ_ij k_j, and RK4's sums simplified (Y₃ = Y₂ + ¼h k₁,
+    q₁ = q + h v + (h/6)(k₁ + k₂ + k₃)), the same method up to round-off."""
+    h2, h4, h6, g = 0.5 * h, 0.25 * h, h / 6.0, GAMMA_D
     M0, D0, at = start
     for s in range(substeps):
         j = 2 * s
         if s:
             a1, M0, D0 = at(q, v, gu, zs[j])
-        E = inverse(M0 + np.diag(g * h * D0)) * (h * D0)
+        hD = h * D0
+        Winv = inverse(M0 + np.diag(g * hD))
+        E, P = Winv * hD, Winv @ (h * M0)
         zm = zs[j + 1]
-        k1 = h * a1
-        k1 = k1 - E @ (g * k1)
+        hv = h * v
+        y2 = q + 0.5 * hv
+        k1 = P @ a1
         v2 = v + 0.5 * k1
-        k2 = h * accel(q + h2 * v, v2, gu, zm)
-        k2 = k2 - E @ (g * k2)
+        k2 = P @ accel(y2, v2, gu, zm)
         v3 = v + 0.5 * k2
-        k3 = h * accel(q + h2 * v2, v3, gu, zm)
-        k3 = k3 - E @ (g * k3 + G31 * k1 + G32 * k2)
-        v4 = v + k3
-        k4 = h * accel(q + h * v3, v4, gu, zs[j + 2])
-        k4 = k4 - E @ (g * k4 + G41 * k1 + G42 * k2 + G43 * k3)
-        q = q + h6 * (v + 2.0 * (v2 + v3) + v4)
+        k3 = P @ accel(y2 + h4 * k1, v3, gu, zm) - E @ (G31 * k1 + G32 * k2)
+        k4 = P @ accel(q + hv + h2 * k2, v + k3, gu, zs[j + 2]) - E @ (G41 * k1 + G42 * k2 + G43 * k3)
+        q = q + hv + h6 * (k1 + k2 + k3)
         v = v + (k1 + 2.0 * (k2 + k3) + k4) / 6.0
     return q, v

@@ -69,6 +69,24 @@ def matvec_small(A: list, x: list) -> list:
     return [sum(map(mul, row, x)) for row in A]
 
 
+def friction_and_slope(rows, exact: bool, q: list, dq: list) -> tuple[list, list]:
+    """(friction, max(0, ∂f/∂q̇)) per joint from ``FrictionModel._rows`` (float lists, one pass)."""
+    fr, sl = [], []
+    exp, tanh, sin = math.exp, math.tanh, math.sin
+    for (b, c, s, t, a, k, w), x, v in zip(rows, q, dq):
+        e = s * exp(-t * v * v)
+        level = e + c + a * sin(k * x)
+        if exact:
+            sg = (v > 0.0) - (v < 0.0)
+            d = b - 2.0 * t * v * e * sg
+        else:
+            sg = tanh(v * w)
+            d = b - 2.0 * t * v * e * sg + level * (1.0 - sg * sg) * w
+        fr.append(b * v + level * sg)
+        sl.append(d if d > 0.0 else 0.0)
+    return fr, sl
+
+
 class FloatKernel:
     """q̈ and the friction Jacobian with float arithmetic (n ≤ 3).
 
@@ -106,36 +124,24 @@ class FloatKernel:
         """(friction, max(0, ∂f/∂q̇)) per joint, output side (one pass)."""
         if self._rows is None:
             return [0.0] * self.n, [0.0] * self.n
-        fr, sl = [], []
-        exp, tanh, sin = math.exp, math.tanh, math.sin
-        for (b, c, s, t, a, k, w), x, v in zip(self._rows, q, dq):
-            e = s * exp(-t * v * v)
-            level = e + c + a * sin(k * x)
-            if self._exact_sign:
-                sg = (v > 0.0) - (v < 0.0)
-                d = b - 2.0 * t * v * e * sg
-            else:
-                sg = tanh(v * w)
-                d = b - 2.0 * t * v * e * sg + level * (1.0 - sg * sg) * w
-            fr.append(b * v + level * sg)
-            sl.append(d if d > 0.0 else 0.0)
-        return fr, sl
+        return friction_and_slope(self._rows, self._exact_sign, q, dq)
 
-    def truth_terms(self, q: np.ndarray, dq: np.ndarray, gu: np.ndarray, z_hd, slope: bool):
-        """Everything the plant's truth needs at one state (floats; see :meth:`ArrayKernel.truth_terms`)."""
+    def truth_terms(self, q: np.ndarray, dq: np.ndarray, gu: np.ndarray, z_hd, slope: bool, lists=None):
+        """Everything the plant's truth needs at one state (floats; see :meth:`ArrayKernel.truth_terms`);
+        ``lists`` = (q, q̇, γu) as float lists when the caller has them."""
         fm, fd, fid = self._fm, self._fd, self._fid
         M = pin.crba(fm, fd, q, _WORLD).tolist()
         bias = pin.nonLinearEffects(fm, fd, q, dq).tolist()
         z = pin.updateFramePlacement(fm, fd, fid).translation.tolist()
         J = pin.getFrameJacobian(fm, fd, fid, _LWA)[:3].tolist()
-        ql, vl = q.tolist(), dq.tolist()
+        ql, vl, gl = (q.tolist(), dq.tolist(), gu.tolist()) if lists is None else lists
         if slope:
             fr, D = self.friction_and_slope(ql, vl)
         else:
             fr, D = self.friction(ql, vl), None
         mul = operator.mul
         dz = [sum(map(mul, row, vl)) for row in J]
-        net = [g - x for g, x in zip(gu.tolist(), fr)]
+        net = [g - x for g, x in zip(gl, fr)]
         if z_hd is None:
             f, z_hd = [0.0, 0.0, 0.0], z
             rhs = [x - b for x, b in zip(net, bias)]
@@ -278,8 +284,13 @@ class ArrayKernel:
         bias = pin.nonLinearEffects(fm, fd, q, dq)
         z = pin.updateFramePlacement(fm, fd, fid).translation.copy()
         J = pin.getFrameJacobian(fm, fd, fid, _LWA)[:3]
-        fr = self.friction(q, dq)
-        D = self.friction_slope(q, dq) if slope else None
+        if self._friction is None:
+            fr, D = np.zeros(self.n), (np.zeros(self.n) if slope else None)
+        elif slope:
+            fr, D = friction_and_slope(self._friction._rows, self._friction.exact, q.tolist(), dq.tolist())
+            fr, D = np.array(fr), np.array(D)
+        else:
+            fr, D = self.friction(q, dq), None
         dz = J @ dq
         net = gu - fr
         if z_hd is None:

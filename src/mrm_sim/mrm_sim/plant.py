@@ -175,6 +175,7 @@ class Plant:
         self._k = 0
         self._q, self._dq = q, np.zeros(self.n) if dq0 is None else self._check_q(dq0, "dq0")
         self._u, self._gu = np.zeros(self.n), np.zeros(self.n)
+        self._lists = None
         ss = np.random.SeedSequence(self._seed).spawn(2)
         s = self.spec.modules
         self.joint_sensors = JointSensors(
@@ -268,9 +269,15 @@ class Plant:
         """
         q, dq, gu = self._q, self._dq, self._gu
         z_hd = self._z_hd_period(self._k)[0]
-        M, a, self._D_end, fr, net, f, z, dz, z_hd = self._kernel.truth_terms(q, dq, gu, z_hd, self._imex)
+        if self._floats:
+            lists = self._lists or (q.tolist(), dq.tolist(), gu.tolist())
+            M, a, self._D_end, fr, net, f, z, dz, z_hd = self._kernel.truth_terms(q, dq, gu, z_hd, self._imex, lists)
+            self._gu_end = lists[2]
+        else:
+            M, a, self._D_end, fr, net, f, z, dz, z_hd = self._kernel.truth_terms(q, dq, gu, z_hd, self._imex)
+            self._gu_end = gu
+        self._lists = None
         self._M_end, self._a_end = M, a
-        self._gu_end = gu.tolist() if self._floats else gu
         ddq = np.array(a)
         tau_s = np.array(net) - self.gamma * self.model.rotor_torque(q, dq, ddq)
         if self._floats:
@@ -309,10 +316,11 @@ class Plant:
             gul = gu.tolist()
             du = solve_small(self._M_end, [x - y for x, y in zip(gul, self._gu_end)])
             a1 = [a + d for a, d in zip(self._a_end, du)]
-            q, dq = self._period(self._kernel.accel, self._q.tolist(), self._dq.tolist(), gul, a1, self.h,
-                                 self.substeps, zs, start)
-            ok = math.isfinite(sum(q)) and sum([(v * r) ** 2 for v, r in zip(dq, self._inv_v_list)]) <= 1.0
-            q, dq = np.array(q), np.array(dq)
+            ql, vl = self._period(self._kernel.accel, self._q.tolist(), self._dq.tolist(), gul, a1, self.h,
+                                  self.substeps, zs, start)
+            ok = math.isfinite(sum(ql)) and sum([(v * r) ** 2 for v, r in zip(vl, self._inv_v_list)]) <= 1.0
+            q, dq = np.array(ql), np.array(vl)
+            self._lists = (ql, vl, gul)
         else:
             a1 = self._a_end + self._kernel.solve(self._M_end, gu - self._gu_end)
             q, dq = self._period(self._kernel.accel, self._q, self._dq, gu, a1, self.h,
