@@ -187,10 +187,13 @@ def test_killed_bridge_leaves_no_torque(tmp_path, ros_env) -> None:
     emu.send_signal(signal.SIGINT)
     emu.wait(10)
     log = (tmp_path / "emu.log").read_text()
-    trips = [float(x) for x in re.findall(r"torque off ([0-9.]+) ms after its last valid command", log)]
-    print("killed can_bridge: module torque off after", trips, f"ms (timeout {TIMEOUT_MS} ms)")
-    frames = [f for f in can.LogReader(str(can_log)) if 0x200 < f.arbitration_id < 0x280 or 0x180 < f.arbitration_id < 0x190]
+    frames = [f for f in can.LogReader(str(can_log)) if 0x180 < f.arbitration_id < 0x280]
     tail = "\n".join(str(f) for f in frames[-12:])
+    assert any(f.arbitration_id == 0x201 and f.data[2] & 1 for f in frames), "never enabled:\n" + tail
+    trips = [float(x) for x in re.findall(r"torque off ([0-9.]+) ms after its last valid command", log)]
+    lags = [float(x) for x in re.findall(r"noticed ([0-9.]+) ms after the timer", log)]
+    print("killed can_bridge: module torque off after", trips, f"ms (timeout {TIMEOUT_MS} ms); the emulator's "
+          f"thread noticed the timer ≤ {max(lags, default=0):.1f} ms late")
     assert len(trips) == 2, log[-3000:] + (tmp_path / "bridge.log").read_text()[-3000:] + tail
-    # the watchdog runs in the emulator's Python thread: on this shared host it can be scheduled late
-    assert all(TIMEOUT_MS <= t <= TIMEOUT_MS + 30.0 for t in trips), trips
+    assert all(abs(t - TIMEOUT_MS) <= 0.15 for t in trips), trips
+    assert max(lags) < 500.0

@@ -124,11 +124,13 @@ class ModuleEmulator:
         if self.is_bus_off(now_s):
             self.stats["ignored_bus_off"] += 1
             return []
+        for m in self.modules:  # the firmware timers run before any frame is handled
+            m.check_timeout(now_s)
         if self.faults.drop_incoming():
-            return []
+            return self._emit(self._event_frames(now_s), now_s)
         dec = self.codec.decode(msg)
         if dec is None:
-            return []
+            return self._emit(self._event_frames(now_s), now_s)
         if dec.kind == "command":
             mod = self._by_node[dec.node]
             if self.cycle is None:

@@ -63,6 +63,8 @@ class EmulatedModule:
     clipped_commands: int = 0
     boot_count: int = 1
     boot_cycle: int | None = None
+    detect_lag_s: list[float] = field(default_factory=list)
+    """How much later than the firmware timer the emulator noticed each wall-clock timeout [s]."""
     timeouts: list[tuple[float, float]] = field(default_factory=list)
     """(time of the last valid command [s] or NaN, time the watchdog turned torque off [s])."""
 
@@ -128,10 +130,20 @@ class EmulatedModule:
         self.torque = tau
 
     def check_timeout(self, now_s: float) -> None:
-        """Module-side watchdog: no valid command for ``command_timeout_s`` → torque off (READY)."""
-        if self.state == ModuleState.ENABLED and (
-                self.last_command_s is None or now_s - self.last_command_s > self.command_timeout_s):
+        """Module-side watchdog: no valid command for ``command_timeout_s`` → torque off (READY).
+
+        The firmware's timer fires at ``last command + timeout``; the emulator notices it at its
+        next poll (``now_s``, later by the host's scheduling) and books the trip at the timer's
+        instant. Every frame is handled after this check, so no plant step uses the torque after it.
+        """
+        if self.state != ModuleState.ENABLED:
+            return
+        if self.last_command_s is None:
             self._set_state(ModuleState.READY, now_s, ErrorCode.COMMAND_TIMEOUT, "timeout")
+        elif now_s - self.last_command_s > self.command_timeout_s:
+            fire_at = self.last_command_s + self.command_timeout_s
+            self.detect_lag_s.append(now_s - fire_at)
+            self._set_state(ModuleState.READY, fire_at, ErrorCode.COMMAND_TIMEOUT, "timeout")
 
     def bus_lost(self, now_s: float) -> None:
         """The module's controller went bus-off: it can receive nothing, so torque off now."""

@@ -87,10 +87,12 @@ class ModuleEmulatorNode(MrmNode):
 
     def _report_timeouts(self) -> None:
         trips = self.emu.timeouts
+        lags = [lag for m in self.emu.modules for lag in m.detect_lag_s]
         for node, cmd_s, off_s in trips[self._reported:]:
-            self.get_logger().warning(f"module {node}: command timeout, torque off "
-                                      f"{1e3 * (off_s - cmd_s):.1f} ms after its last valid command "
-                                      f"(timeout {1e3 * self.p['command_timeout_s']:.1f} ms)")
+            self.get_logger().warning(
+                f"module {node}: command timeout, torque off {1e3 * (off_s - cmd_s):.1f} ms after its last valid "
+                f"command (timeout {1e3 * self.p['command_timeout_s']:.1f} ms; noticed "
+                f"{1e3 * max(lags, default=0.0):.1f} ms after the timer at most)")
         self._reported = len(trips)
 
     def _collect(self) -> tuple[int, str, dict[str, str]]:
