@@ -222,3 +222,14 @@ def test_boot_heartbeats_before_the_run_do_not_latch() -> None:
     rig.core.set_enable(True)
     run(rig, 5, pd(TARGET))
     assert rig.emu.states == [ModuleState.ENABLED] * 2 and not any(m.latched for m in rig.core.modules)
+
+
+def test_module_side_sees_every_command_in_order() -> None:
+    """Each module's command stream has its own counter: no false losses, repeats or stale frames there."""
+    rig = make_rig(n=7)
+    rig.core.set_enable(True)
+    run(rig, 50, pd(np.zeros(7)))
+    rig.loop.estop()
+    run(rig, 5, pd(np.zeros(7)))
+    st = rig.emu.codec.stats
+    assert st.rx["command"] == 7 * 56 and st.lost["command"] == 0 and not st.rejected

@@ -104,7 +104,8 @@ class CanBridgeCore:
         self.counters: Counter = Counter()
         self.bus_off = False
         self.bus_off_events = 0
-        self._cmd_counter = 0
+        self._cmd_counter = {m.node: 0 for m in self.modules}
+        """Rolling counter of each module's command stream (+1 per frame to that module)."""
         self._commanded: set[int] = set()
         self._bits: deque[tuple[float, int]] = deque()
         self._first_s: float | None = None
@@ -249,19 +250,21 @@ class CanBridgeCore:
             else:
                 enable, mode = True, Mode.TORQUE
             m.sent_enable = enable
-            self._cmd_counter = (self._cmd_counter + 1) % COUNTER_MODULO
-            msg = self.codec.command(m.node, tau, enable, mode, self._cmd_counter, self.cycle, now_s)
+            msg = self.codec.command(m.node, tau, enable, mode, self._next_counter(m.node), self.cycle, now_s)
             self._account(msg, now_s)
             frames.append(msg)
         return frames
+
+    def _next_counter(self, node: int) -> int:
+        self._cmd_counter[node] = (self._cmd_counter[node] + 1) % COUNTER_MODULO
+        return self._cmd_counter[node]
 
     def off_frames(self) -> list[can.Message]:
         """Torque-off frames for every module now (estop path: not waiting for the cycle)."""
         frames = []
         for m in self.modules:
             m.sent_enable = False
-            self._cmd_counter = (self._cmd_counter + 1) % COUNTER_MODULO
-            msg = self.codec.command(m.node, 0.0, False, Mode.OFF, self._cmd_counter, max(self.cycle, 0),
+            msg = self.codec.command(m.node, 0.0, False, Mode.OFF, self._next_counter(m.node), max(self.cycle, 0),
                                      self.clock())
             self._account(msg, msg.timestamp)
             frames.append(msg)
