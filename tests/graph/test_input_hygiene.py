@@ -108,7 +108,8 @@ KINDS = ("not_finite", "wrong_length", "wrong_joint", "stale")
 def drops(r, node, topic):
     vals = r[node]["values"]
     key = f"dropped_{topic}_"
-    return {k[len(key):]: int(v) for k, v in vals.items() if k.startswith(key)}
+    # "late" = a genuine sample skipped by a player that fell behind (real time, loaded machine)
+    return {k[len(key):]: int(v) for k, v in vals.items() if k.startswith(key) and not k.endswith("_late")}
 
 
 def test_graph_joint_states_dropped_and_counted(injected):

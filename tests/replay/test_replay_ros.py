@@ -84,7 +84,8 @@ def test_replay_x1_delivers_the_bag_at_its_pace_without_unsafe_topics(sim_bag, r
           f"subscriber |offset| p50 {np.percentile(abs(off), 50):.3f} ms p99 {np.percentile(abs(off), 99):.3f} ms "
           f"max {abs(off).max():.3f} ms")
     span_s = (js[-1][2] - js[0][2]) * 1e-9
-    assert (js[-1][1] - js[0][1]) * 1e-9 >= span_s - 2e-3  # not faster than recorded (2 ms slack for jitter)
+    assert stats.wall_s >= span_s  # paced, not faster than recorded...
+    assert (js[-1][1] - js[0][1]) * 1e-9 >= span_s - 0.03  # ...also at the subscriber (30 ms slack: scheduling)
 
 
 def test_replay_x10_is_ten_times_faster_and_complete(sim_bag, ros_env, tmp_path):

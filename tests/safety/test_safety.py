@@ -192,3 +192,17 @@ def test_output_never_exceeds_limits_for_arbitrary_inputs(ops):
             assert np.all(np.abs(out.effort) <= s.limits.effort)
             if out.state in (DISABLED, ESTOP):
                 assert np.all(out.effort == 0)
+
+
+def test_oldest_current_stamp_counts_published_ticks_only():
+    """A bridge that skipped ticks passes the stamp stale_periods-1 published ticks back."""
+    s = make()
+    s.set_enable(True, 0)
+    feed(s, 0, [1.0, 1.0])
+    # ticks 1..5 skipped by the bridge, tick 6 published: command(0) is still current
+    out = s.output(7 * T, [0, 0], [0, 0], oldest_ns=0)
+    assert out.modes == [MODE_COMMAND] * 2
+    assert s.offer_command(1, 2.0, 0, 6 * T, oldest_ns=0) == "old"  # same stamp again
+    assert s.offer_command(1, 2.0, 6 * T, 6 * T, oldest_ns=6 * T) is None
+    out = s.output(8 * T, [0, 0], [0, 0], oldest_ns=6 * T)  # joint 2 never answered tick 6
+    assert out.modes == [MODE_COMMAND, MODE_DAMPING] and s.stale_joints == [2]
