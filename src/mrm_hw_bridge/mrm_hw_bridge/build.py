@@ -16,6 +16,11 @@ from mrm_hw_bridge.emulator.faults import FaultConfig
 from mrm_hw_bridge.settings import fault_dict, module_ids
 
 
+LOCKSTEP_WALL_TIMEOUT_S = 2.0
+"""Lockstep: the modules' wall-clock watchdog is at least this long (a slow graph is no dead bridge);
+the watchdog in SYNC cycles keeps ``command_timeout_s``."""
+
+
 def scenario_of(values: dict[str, Any]) -> Scenario:
     """The scenario named by the ``scenario`` parameter (required)."""
     if not values["scenario"]:
@@ -81,7 +86,8 @@ def make_emulator(values: dict[str, Any], scenario: Scenario | None = None) -> t
     T = period_ns(values, sc)
     ids = module_ids(values, len(robot.modules))
     rated = [float(m.effort_limit) for m in robot.modules]
+    wall = max(values["command_timeout_s"], LOCKSTEP_WALL_TIMEOUT_S) if values.get("lockstep") else None
     emu = ModuleEmulator(make_plant(sc), ids, values["force_node_id"] or None, T * 1e-9, rated,
                          values["command_timeout_s"], values["stale_cycles"], values["heartbeat_period_s"],
-                         FaultConfig.from_dict(fault_dict(values)))
+                         FaultConfig.from_dict(fault_dict(values)), wall_timeout_s=wall)
     return sc, emu

@@ -49,11 +49,14 @@ class ModuleEmulator:
         stale_cycles: commands this many SYNCs old are ignored; none for that long → torque off.
         heartbeat_period_s: heartbeat interval [s].
         faults: fault injection (default none).
+        wall_timeout_s: the wall-clock part of the watchdog if it should differ from
+            ``command_timeout_s`` (lockstep: wall time between cycles is not the plant's time).
     """
 
     def __init__(self, plant: Any, module_ids: Sequence[int], force_id: int | None, period_s: float,
                  rated_torque: Sequence[float], command_timeout_s: float = 0.02, stale_cycles: int = 2,
-                 heartbeat_period_s: float = 0.1, faults: FaultConfig | None = None) -> None:
+                 heartbeat_period_s: float = 0.1, faults: FaultConfig | None = None,
+                 wall_timeout_s: float | None = None) -> None:
         if not (math.isfinite(period_s) and period_s > 0):
             raise ParameterError("period_s", f"must be > 0, got {period_s}")
         if not (math.isfinite(command_timeout_s) and command_timeout_s > 0):
@@ -63,7 +66,8 @@ class ModuleEmulator:
         self.plant = plant
         self.codec = ModuleCodec(list(module_ids), force_id, accept=("sync", "command"))
         timeout_cycles = max(stale_cycles + 1, math.ceil(command_timeout_s / period_s - 1e-9))
-        self.modules = [EmulatedModule(int(n), float(r), command_timeout_s, stale_cycles, timeout_cycles)
+        wall = command_timeout_s if wall_timeout_s is None else float(wall_timeout_s)
+        self.modules = [EmulatedModule(int(n), float(r), wall, stale_cycles, timeout_cycles)
                         for n, r in zip(module_ids, rated_torque)]
         self._by_node = {m.node: m for m in self.modules}
         self.force_id = force_id

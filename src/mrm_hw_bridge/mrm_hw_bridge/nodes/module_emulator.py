@@ -51,7 +51,7 @@ class ModuleEmulatorNode(MrmNode):
         self.thread.start()
         self.get_logger().info(f"module_emulator: modules {[m.node for m in self.emu.modules]}, force sensor "
                                f"{self.emu.force_id}, T = {self.emu.period_s * 1e3:.3f} ms, command timeout "
-                               f"{self.p['command_timeout_s'] * 1e3:.1f} ms, bus {self.bus.channel_info}")
+                               f"{self.p['command_timeout_s'] * 1e3:.1f} ms (wall clock: {self.emu.modules[0].command_timeout_s * 1e3:.0f} ms), bus {self.bus.channel_info}")
 
     def _send_all(self, frames: list[can.Message]) -> None:
         for f in frames:
@@ -91,7 +91,7 @@ class ModuleEmulatorNode(MrmNode):
         for node, cmd_s, off_s in trips[self._reported:]:
             self.get_logger().warning(
                 f"module {node}: command timeout, torque off {1e3 * (off_s - cmd_s):.1f} ms after its last valid "
-                f"command (timeout {1e3 * self.p['command_timeout_s']:.1f} ms; noticed "
+                f"command (timeout {1e3 * self.emu.modules[0].command_timeout_s:.1f} ms; noticed "
                 f"{1e3 * max(lags, default=0.0):.1f} ms after the timer at most)")
         self._reported = len(trips)
 

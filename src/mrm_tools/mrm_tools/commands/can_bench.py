@@ -190,7 +190,7 @@ def run_can_plan(plan, params: dict) -> int:
 def can_params(out: Path, lockstep: bool, port: int, faults: dict) -> dict:
     """can_bridge / module_emulator parameter sections of the run's parameter file."""
     bus = {"interface": "mrm_loopback", "channel": f"127.0.0.1:{port}"}
-    emu = {**bus, "interface_args": "index=1, size=2", "command_timeout_s": 5.0 if lockstep else 0.02}
+    emu = {**bus, "interface_args": "index=1, size=2", "command_timeout_s": 0.02}
     emu.update({f"fault_{k}": v for k, v in faults.items()})
     return {BRIDGE: {**bus, "interface_args": "index=0, size=2", "can_log": str((out / CAN_LOG).resolve()),
                      "exit_when_done": True},
