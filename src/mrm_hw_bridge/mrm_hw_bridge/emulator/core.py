@@ -173,6 +173,7 @@ class ModuleEmulator:
         for node, at in cfg.reset_at_cycle.items():
             if node in self._by_node and (prev is None or prev < at) and at <= k:
                 self._by_node[node].reboot(now_s, k)
+                self.codec.reset_stream("command", node)  # the rebooted firmware forgot the counter
         at = cfg.bus_off_at_cycle
         if at is not None and (prev is None or prev < at) and at <= k:
             return self._enter_bus_off(now_s)
