@@ -130,6 +130,8 @@ class FloatKernel:
         """Everything the plant's truth needs at one state (floats; see :meth:`ArrayKernel.truth_terms`);
         ``lists`` = (q, q̇, γu) as float lists when the caller has them."""
         fm, fd, fid = self._fm, self._fd, self._fid
+        if self.n == 2 and z_hd is not None:
+            return self._truth_terms2(q, dq, z_hd, slope, lists or (q.tolist(), dq.tolist(), gu.tolist()))
         M = pin.crba(fm, fd, q, _WORLD).tolist()
         bias = pin.nonLinearEffects(fm, fd, q, dq).tolist()
         z = pin.updateFramePlacement(fm, fd, fid).translation.tolist()
@@ -152,6 +154,30 @@ class FloatKernel:
             rhs = [x - b + a0 * f0 + a1 * f1 + a2 * f2 for x, b, a0, a1, a2 in zip(net, bias, J0, J1, J2)]
         a = solve_small(M, rhs)
         return M, a, D, fr, net, f, z, dz, z_hd
+
+    def _truth_terms2(self, q, dq, z_hd, slope, lists):
+        """:meth:`truth_terms` written out for two joints with a human (the same arithmetic)."""
+        fm, fd, fid = self._fm, self._fd, self._fid
+        M = pin.crba(fm, fd, q, _WORLD).tolist()
+        h0, h1 = pin.nonLinearEffects(fm, fd, q, dq).tolist()
+        z = z0, z1, z2 = pin.updateFramePlacement(fm, fd, fid).translation.tolist()
+        (j00, j01), (j10, j11), (j20, j21) = pin.getFrameJacobian(fm, fd, fid, _LWA)[:3].tolist()
+        ql, vl, (g0, g1) = lists
+        v0, v1 = vl
+        if slope:
+            fr, D = self.friction_and_slope(ql, vl)
+        else:
+            fr, D = self.friction(ql, vl), None
+        dz = d0, d1, d2 = [j00 * v0 + j01 * v1, j10 * v0 + j11 * v1, j20 * v0 + j21 * v1]
+        G0, G1, G2 = self._G
+        C0, C1, C2 = self._C
+        f = f0, f1, f2 = [G0 * (z_hd[0] - z0) - C0 * d0, G1 * (z_hd[1] - z1) - C1 * d1, G2 * (z_hd[2] - z2) - C2 * d2]
+        net = n0, n1 = [g0 - fr[0], g1 - fr[1]]
+        u0 = n0 - h0 + j00 * f0 + j10 * f1 + j20 * f2
+        u1 = n1 - h1 + j01 * f0 + j11 * f1 + j21 * f2
+        (m00, m01), (_, m11) = M
+        det = m00 * m11 - m01 * m01
+        return M, [(m11 * u0 - m01 * u1) / det, (m00 * u1 - m01 * u0) / det], D, fr, net, f, z, dz, z_hd
 
     def _make_accel2(self):
         """:meth:`_make_accel` written out for two joints (the same arithmetic; frictionless =
@@ -305,9 +331,11 @@ class ArrayKernel:
     def _make_accel(self):
         fm, fd, fid = self._fm, self._fd, self._fid
         crba, nle, ufp, gfj = pin.crba, pin.nonLinearEffects, pin.updateFramePlacement, pin.getFrameJacobian
-        world, lwa, solve = _WORLD, _LWA, self.solve
+        world, lwa, solve, dot = _WORLD, _LWA, self.solve, np.dot
         friction = self._friction
-        G, C = self._G, self._C
+        human = self._G is not None
+        G0, G1, G2 = self._G.tolist() if human else (0.0, 0.0, 0.0)
+        C0, C1, C2 = self._C.tolist() if human else (0.0, 0.0, 0.0)
 
         def accel(q: np.ndarray, dq: np.ndarray, gu: np.ndarray, z_hd) -> np.ndarray:
             M = crba(fm, fd, q, world)
@@ -315,9 +343,11 @@ class ArrayKernel:
             if friction is not None:
                 tau -= friction(q, dq)
             if z_hd is not None:
-                z = ufp(fm, fd, fid).translation
+                z0, z1, z2 = ufp(fm, fd, fid).translation.tolist()
                 J = gfj(fm, fd, fid, lwa)[:3]
-                tau += J.T @ (G * (z_hd - z) - C * (J @ dq))
+                d0, d1, d2 = (J @ dq).tolist()
+                tau += dot((G0 * (z_hd[0] - z0) - C0 * d0, G1 * (z_hd[1] - z1) - C1 * d1,
+                            G2 * (z_hd[2] - z2) - C2 * d2), J)
             return solve(M, tau)
 
         return accel

@@ -268,7 +268,8 @@ class Plant:
         q, q̇ and u are fresh arrays every period (never changed in place), so the truth can hold them.
         """
         q, dq, gu = self._q, self._dq, self._gu
-        z_hd = self._z_hd_period(self._k)[0]
+        self._zs = zs = self._z_hd_period(self._k)   # the stage grid of the coming period
+        z_hd = zs[0]
         if self._floats:
             lists = self._lists or (q.tolist(), dq.tolist(), gu.tolist())
             M, a, self._D_end, fr, net, f, z, dz, z_hd = self._kernel.truth_terms(q, dq, gu, z_hd, self._imex, lists)
@@ -310,7 +311,7 @@ class Plant:
             gu = np.clip(quantise_array(gu, can_scaling.EFFORT_COMMAND), -self.effort_limits, self.effort_limits)
         self._u, self._gu = gu / self.gamma, gu
         start = (self._M_end, self._D_end, self._start_terms)
-        zs = self._z_hd_period(self._k)
+        zs = self._zs
         # first stage: the state is the one the truth was evaluated at; only the command changed
         if self._floats:
             gul = gu.tolist()
