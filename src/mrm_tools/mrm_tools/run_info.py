@@ -49,9 +49,11 @@ def initial_weights(players: list) -> dict[str, list[float]]:
     """Critic weights of every player that has one, before the run."""
     out = {}
     for p in players:
-        w = getattr(p, "weights", None)
-        if w is not None:
-            out[f"joint_{p.joint_index}"] = [float(x) for x in np.asarray(w, dtype=float).ravel()]
+        critic = getattr(p, "critic", None)
+        if critic is None:
+            continue
+        w = list(critic.w) + list(getattr(p, "actor", []) or [])
+        out[f"joint_{p.joint_index}"] = [float(x) for x in np.asarray(w, dtype=float).ravel()]
     return out
 
 
