@@ -8,8 +8,8 @@ slot, ACK delimiter, 7 bit EOF and 3 bit intermission (never stuffed).
 
 from __future__ import annotations
 
+import re
 from functools import lru_cache
-from itertools import groupby
 
 import can
 
@@ -32,6 +32,7 @@ def _make_table() -> list[int]:
 
 
 _CRC_TABLE = _make_table()
+_RUNS = re.compile(r"0+|1+")
 
 
 def crc15(bits: str) -> int:
@@ -68,8 +69,8 @@ def count_stuff_bits(bits: str) -> int:
     level (``carry`` = 1) triggers a stuff after 5 − carry bits, then after every further 5.
     """
     stuff, carry = 0, 0
-    for _, grp in groupby(bits):
-        length = sum(1 for _ in grp)
+    for run in _RUNS.finditer(bits):
+        length = run.end() - run.start()
         first = 5 - carry
         if length >= first:
             extra = (length - first) // 5
