@@ -11,7 +11,7 @@ the context down) end the spin loop and :meth:`Recorder.close` finalises the bag
 Jazzy equivalent (same topics and QoS, see docs/graph.md)::
 
     ros2 bag record -s mcap -o BAG --qos-profile-overrides-path config/params/recorder_qos.yaml \
-        --regex '/mrm/.*' /diagnostics /clock
+        --regex '^/mrm/.*|^/diagnostics$|^/clock$'
 """
 
 from __future__ import annotations
