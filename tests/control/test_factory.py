@@ -99,3 +99,13 @@ def test_weights_file_is_loaded(tmp_path):
     loaded = make_players(sc2, robot)
     for a, b in zip(trained, loaded):
         assert a.critic.w == b.critic.w
+
+
+def test_a_missing_weights_file_is_an_error(tmp_path):
+    from mrm_control.weights import WeightsFileError
+
+    sc = scenario(**{"controller.weights_file": str(tmp_path / "nope.npz")})
+    with pytest.raises(WeightsFileError, match="not found"):
+        make_players(sc, load_robot(sc.robot_path))
+    sc = scenario(**{"controller.weights_file": str(tmp_path / "nope.npz"), "controller.name": "pd"})
+    make_players(sc, load_robot(sc.robot_path))  # controllers without a critic ignore it

@@ -12,8 +12,8 @@ Per joint the factory derives what the player may know (:class:`JointEstimate`):
 * g_m of every joint (neighbour control costs).
 
 Controller name and parameters come from ``scenario["controller"]``; the control period
-from the scenario; ``controller.weights_file`` (if set and present) is loaded into every
-learning player.
+from the scenario; ``controller.weights_file`` (if set) is loaded into every learning player
+(one ``.npz`` holding all joints, as ``save_weights`` writes it).
 """
 
 from __future__ import annotations
@@ -116,8 +116,7 @@ def make_player(scenario: Scenario, robot, joint_index: int, estimate: JointEsti
         path = Path(wf)
         if not path.is_absolute() and scenario.path is not None:
             path = scenario.path.parent / path
-        if path.is_file():
-            player.load_weights(path)
+        player.load_weights(path)  # a named file that is missing or does not fit is an error
     return player
 
 
@@ -126,7 +125,7 @@ def make_players(scenario: Scenario, robot) -> list[JointPlayer]:
 
     Raises:
         ParameterError: a controller parameter is unknown or out of range (key named).
-        WeightsFileError: ``controller.weights_file`` exists but does not fit.
+        WeightsFileError: ``controller.weights_file`` is missing, unreadable or does not fit.
     """
     ests = joint_estimates(scenario, robot)
     return [make_player(scenario, robot, i + 1, est) for i, est in enumerate(ests)]
