@@ -201,3 +201,15 @@ def test_projection_keeps_a_very_cold_critic_admissible_and_learning():
     e_last = rms_error(outs[-1000:], skip=0)
     assert e_last < 0.7 * e_first  # it learns
 
+
+
+def test_reset_clears_a_state_trip_but_not_bad_weights():
+    p = FuzzyNzsgPlayer(est(), {"guard_max_error_rad": 1e-3}, 1e-3)
+    far = IntentionSample(0, np.array([0.5, 0.0]), np.zeros(2), np.zeros(2), np.zeros(3))
+    assert p.update(JointMeasurement(0, 0.0, 0.0, 0.0), far, {}).status == "fallback"
+    p.reset()
+    assert not p.guard.tripped
+    assert p.update(JointMeasurement(1, 0.0, 0.0, 0.0), None, {}).status == "ok"
+    p.critic.w[4] = math.nan
+    p.reset()
+    assert p.guard.tripped

@@ -130,6 +130,10 @@ class FuzzyNzsgPlayer(JointPlayer):
         self._last_tau = 0.0
         self._cycles = 0
         self._prev_intention = None
+        # a latched trip is re-evaluated on the kept weights: bad weights trip again at once
+        self.guard.clear()
+        self.guard.check_weights(self.critic.w, N_RULES)
+        self.guard.check_learning(self.critic.w, 0.0, 0.0)
 
     @property
     def meta(self) -> str:
