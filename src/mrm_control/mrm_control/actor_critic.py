@@ -81,6 +81,9 @@ class ActorCriticPlayer(JointPlayer):
 
     def reset(self) -> None:
         self.desired.reset()
+        self.guard.clear()
+        self.guard.check_weights(self.actor, 1)
+        self.guard.check_learning(self.critic.w + self.actor, 0.0, 0.0)
 
     def save_weights(self, path: Path) -> None:
         save_joint_weights(path, self.joint_index, self.critic.w + self.actor, self.labels, self.meta)
