@@ -187,7 +187,7 @@ class Plant:
         # before the first tick the arm was held still: the τ_s history is the static torque
         tau_static = self.model.gravity(q) - self.model.handle_jacobian(q).T @ self._truth.f
         self.joint_sensors.reset(q, tau_static)
-        self._samples: np.ndarray | None = None
+        self._samples: tuple | None = None
         self._measured_k = -1
 
     # ------------------------------------------------------------ properties
@@ -339,18 +339,19 @@ class Plant:
         """Sensor readings at the current tick, stamped ``stamp_ns`` (same stamp on both).
 
         The arrays are the caller's (fresh each call); a repeated call at the same tick returns
-        equal readings from a private copy.
+        the same readings again.
         """
-        n = self.n
-        if self._measured_k == self._k and self._samples is not None:
-            c = self._samples.copy()
-            return (JointStateSample(stamp_ns, c[:n], c[n:2 * n], c[2 * n:3 * n]), WrenchSample(stamp_ns, c[3 * n:], False))
-        tr = self._truth
-        qm, vm, tau_m = self.joint_sensors.sample(tr.q, tr.tau_s)
-        fm = self.force_sensor.sample(tr.f)
-        self._samples = np.concatenate((qm, vm, tau_m, fm))
-        self._measured_k = self._k
-        return JointStateSample(stamp_ns, qm, vm, tau_m), WrenchSample(stamp_ns, fm, False)
+        if self._measured_k != self._k or self._samples is None:
+            tr = self._truth
+            js = self.joint_sensors
+            if js.dbc:
+                self._samples = (*js.sample(tr.q, tr.tau_s), self.force_sensor.sample(tr.f))
+            else:
+                self._samples = (*js.sample_lists(tr.q, tr.tau_s), self.force_sensor.sample(tr.f))
+            self._measured_k = self._k
+        qm, vm, tm, fm = self._samples       # private: lists or arrays never handed out
+        array = np.array
+        return JointStateSample(stamp_ns, array(qm), array(vm), array(tm)), WrenchSample(stamp_ns, array(fm), False)
 
 
 def make_plant(scenario, seed: int | None = None, integrator: str | None = None) -> Plant:

@@ -72,6 +72,7 @@ class JointSensors:
         self._res_l, self._inv_res_l = self._res_safe.tolist(), self._inv_res.tolist()
         self._quant_l, self._alpha_l = self._quantise.tolist(), self.alpha.tolist()
         self._std_l, self._delay_l = self.torque_std.tolist(), self.delay.tolist()
+        self._uniform_delay = self._delay_l[0] if len(set(self._delay_l)) == 1 else None
         self._noise: list = []
         self._noise_i = 0
 
@@ -95,6 +96,15 @@ class JointSensors:
 
     def sample(self, q: np.ndarray, tau_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One period's readings from the true q [rad] and τ_s [N·m]: (q_m, q̇_m, τ_m), fresh arrays."""
+        qm, vm, tau_m = self.sample_lists(q, tau_s)
+        qm, vm, tau_m = np.array(qm), np.array(vm), np.array(tau_m)
+        if self.dbc:
+            return (quantise_array(qm, can_scaling.POSITION), quantise_array(vm, can_scaling.VELOCITY),
+                    quantise_array(tau_m, can_scaling.JOINT_TORQUE))
+        return qm, vm, tau_m
+
+    def sample_lists(self, q: np.ndarray, tau_s: np.ndarray) -> tuple[list, list, list]:
+        """As :meth:`sample` before DBC quantisation, as float lists (never changed afterwards)."""
         qm = self._quantise_list(q.tolist())
         inv_T = self._inv_T
         self._v = v = [y + a * ((x - p) * inv_T - y) for y, a, x, p in zip(self._v, self._alpha_l, qm, self._q_prev)]
@@ -110,13 +120,10 @@ class JointSensors:
         else:
             row = tau_s.tolist()
         hist = self._hist_l
-        hist[head] = row
-        tau_m = [hist[(head - d) % L][i] for i, d in enumerate(self._delay_l)] if L > 1 else row
-        qm, vm, tau_m = np.array(qm), np.array(v), np.array(tau_m)
-        if self.dbc:
-            return (quantise_array(qm, can_scaling.POSITION), quantise_array(vm, can_scaling.VELOCITY),
-                    quantise_array(tau_m, can_scaling.JOINT_TORQUE))
-        return qm, vm, tau_m
+        hist[head] = row                          # rows are replaced, never changed in place
+        if self._uniform_delay is not None:
+            return qm, v, hist[(head - self._uniform_delay) % L]
+        return qm, v, [hist[(head - d) % L][i] for i, d in enumerate(self._delay_l)]
 
 
 class ForceSensor:
