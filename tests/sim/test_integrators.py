@@ -75,6 +75,19 @@ def test_float_array_and_two_joint_imex_agree():
     assert np.allclose(np.concatenate(f2), np.concatenate(ar), rtol=0, atol=1e-14)
 
 
+def test_three_joint_imex_agrees_with_the_generic_one():
+    rng = np.random.default_rng(5)
+    X = rng.normal(size=(3, 3))
+    M0, D0 = (X @ X.T + np.eye(3)).tolist(), [3000.0, 0.0, 400.0]   # stiff: the W correction matters
+    f = lambda q, v, gu, z: [-np.sin(q[0]) + v[1] * v[2], -2.0 * q[1] + 0.1 * v[0], np.cos(q[2] + q[0]) - v[2]]  # noqa: E731
+    at = lambda q, v, gu, z: (f(q, v, gu, z), M0, D0)  # noqa: E731
+    q, v = [0.3, -0.2, 1.0], [0.5, 0.1, -0.7]
+    args = (q, v, None, f(q, v, None, None), 1e-3, 2, [None] * 5, (M0, D0, at))
+    a, b = itg.imex_float3(f, *args), itg.imex_float(f, *args)
+    assert np.allclose(np.concatenate(a), np.concatenate(b), rtol=0, atol=1e-15)
+    assert not np.allclose(np.concatenate(a), np.concatenate(itg.rk4_float(f, *args)), rtol=0, atol=1e-9)
+
+
 def test_small_linear_algebra():
     rng = np.random.default_rng(3)
     for n in (1, 2, 3):

@@ -146,6 +146,50 @@ def imex_float2(accel, q, v, gu, a1, h, substeps, zs, start):
     return [q0, q1], [v0, v1]
 
 
+def imex_float3(accel, q, v, gu, a1, h, substeps, zs, start):
+    """:func:`imex_float` unrolled for three joints (q = (q0, q1, q2), q̇ = (p0, p1, p2))."""
+    h2, h6, g = 0.5 * h, h / 6.0, GAMMA_D
+    M0, D0, at = start
+    q0, q1, q2 = q
+    p0, p1, p2 = v
+    for s in range(substeps):
+        j = 2 * s
+        if s:
+            a1, M0, D0 = at([q0, q1, q2], [p0, p1, p2], gu, zs[j])
+        (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = w_matrix_float(M0, D0, h)
+        zm = zs[j + 1]
+        x0, x1, x2 = h * a1[0], h * a1[1], h * a1[2]
+        r0, r1, r2 = g * x0, g * x1, g * x2
+        k10, k11, k12 = (x0 - e00 * r0 - e01 * r1 - e02 * r2, x1 - e10 * r0 - e11 * r1 - e12 * r2,
+                         x2 - e20 * r0 - e21 * r1 - e22 * r2)
+        u0, u1, u2 = p0 + 0.5 * k10, p1 + 0.5 * k11, p2 + 0.5 * k12
+        x0, x1, x2 = accel([q0 + h2 * p0, q1 + h2 * p1, q2 + h2 * p2], [u0, u1, u2], gu, zm)
+        x0, x1, x2 = h * x0, h * x1, h * x2
+        r0, r1, r2 = g * x0, g * x1, g * x2
+        k20, k21, k22 = (x0 - e00 * r0 - e01 * r1 - e02 * r2, x1 - e10 * r0 - e11 * r1 - e12 * r2,
+                         x2 - e20 * r0 - e21 * r1 - e22 * r2)
+        w0, w1, w2 = p0 + 0.5 * k20, p1 + 0.5 * k21, p2 + 0.5 * k22
+        x0, x1, x2 = accel([q0 + h2 * u0, q1 + h2 * u1, q2 + h2 * u2], [w0, w1, w2], gu, zm)
+        x0, x1, x2 = h * x0, h * x1, h * x2
+        r0, r1, r2 = (g * x0 + G31 * k10 + G32 * k20, g * x1 + G31 * k11 + G32 * k21,
+                      g * x2 + G31 * k12 + G32 * k22)
+        k30, k31, k32 = (x0 - e00 * r0 - e01 * r1 - e02 * r2, x1 - e10 * r0 - e11 * r1 - e12 * r2,
+                         x2 - e20 * r0 - e21 * r1 - e22 * r2)
+        y0, y1, y2 = p0 + k30, p1 + k31, p2 + k32
+        x0, x1, x2 = accel([q0 + h * w0, q1 + h * w1, q2 + h * w2], [y0, y1, y2], gu, zs[j + 2])
+        x0, x1, x2 = h * x0, h * x1, h * x2
+        r0 = g * x0 + G41 * k10 + G42 * k20 + G43 * k30
+        r1 = g * x1 + G41 * k11 + G42 * k21 + G43 * k31
+        r2 = g * x2 + G41 * k12 + G42 * k22 + G43 * k32
+        k40, k41, k42 = (x0 - e00 * r0 - e01 * r1 - e02 * r2, x1 - e10 * r0 - e11 * r1 - e12 * r2,
+                         x2 - e20 * r0 - e21 * r1 - e22 * r2)
+        q0, q1, q2 = (q0 + h6 * (p0 + 2.0 * (u0 + w0) + y0), q1 + h6 * (p1 + 2.0 * (u1 + w1) + y1),
+                      q2 + h6 * (p2 + 2.0 * (u2 + w2) + y2))
+        p0, p1, p2 = (p0 + (k10 + 2.0 * (k20 + k30) + k40) / 6.0, p1 + (k11 + 2.0 * (k21 + k31) + k41) / 6.0,
+                      p2 + (k12 + 2.0 * (k22 + k32) + k42) / 6.0)
+    return [q0, q1, q2], [p0, p1, p2]
+
+
 # ------------------------------------------------------------- numpy (any n)
 def rk4_array(accel, q, v, gu, a1, h, substeps, zs, start=None):
     """RK4 over one period on numpy arrays; returns (q, v)."""

@@ -242,8 +242,8 @@ class Plant:
         self._period = {("rk4", True): integrators.rk4_float, ("rk4", False): integrators.rk4_array,
                         ("imex", True): integrators.imex_float, ("imex", False): integrators.imex_array,
                         }[(self.integrator, self._floats)]
-        if self.n == 2 and self.integrator == "imex":
-            self._period = integrators.imex_float2
+        if self.integrator == "imex" and self.n in (2, 3):
+            self._period = integrators.imex_float2 if self.n == 2 else integrators.imex_float3
         if self._period is integrators.imex_array:
             self._period = functools.partial(integrators.imex_array, inverse=self._kernel.inverse)
         m = self.model
