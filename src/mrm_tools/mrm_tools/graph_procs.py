@@ -5,6 +5,7 @@ ROS-free: it only starts executables and reads ``/proc``.
 
 from __future__ import annotations
 
+import functools
 import os
 import random
 import shutil
@@ -86,18 +87,18 @@ def in_netns(argv: list[str]) -> list[str]:
     return ["unshare", "-n", "bash", "-c", NETNS_SCRIPT, "bash", *argv]
 
 
-def _die_with_parent() -> None:
-    """preexec: SIGTERM this child when the launcher dies (no orphaned nodes; the recorder still finalises)."""
+def _preexec(rt_priority: int = 0) -> None:
+    """preexec: SIGTERM this child when the launcher dies (no orphaned nodes; the recorder still
+    finalises); SCHED_FIFO at ``rt_priority`` if > 0 and permitted."""
     try:
         import ctypes
 
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
         pass
-    prio = int(os.environ.get("MRM_RT_PRIORITY", "0") or 0)
-    if prio > 0:
+    if rt_priority > 0:
         try:  # real-time scheduling where permitted (root / CAP_SYS_NICE); silently normal otherwise
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
         except (OSError, AttributeError):
             pass
 
@@ -134,7 +135,7 @@ class ManagedProcess:
     def start(self) -> "ManagedProcess":
         self.proc = subprocess.Popen(self.argv, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, start_new_session=True, text=True, bufsize=1,
-                                     preexec_fn=_die_with_parent)
+                                     preexec_fn=functools.partial(_preexec, int(self.env.get("MRM_RT_PRIORITY", 0) or 0)))
         self.started_at = time.monotonic()
         log = None
         if self.log_dir is not None:

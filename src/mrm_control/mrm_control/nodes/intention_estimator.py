@@ -32,7 +32,7 @@ class IntentionEstimatorNode(MrmNode):
     def __init__(self) -> None:
         super().__init__("intention_estimator")
         p = declare_common(self, {"late_after_periods": Field(
-            "float", default=1.0, low=0.1, high=1000.0,
+            "float", default=2.0, low=0.1, high=1000.0,
             doc="real time: samples older than this many periods when complete are skipped (late)")})
         sc = load_node_scenario(p)
         from mrm_control.estimator_factory import make_estimator

@@ -32,7 +32,7 @@ from mrm_control.nodes.player_core import PlayerScheduler
 
 CONTROLLER_FIELDS = {
     "joint_index": Field("int", default=1, low=1, high=64, doc="i: the joint this player drives (1-based)"),
-    "late_after_periods": Field("float", default=1.0, low=0.1, high=1000.0,
+    "late_after_periods": Field("float", default=2.0, low=0.1, high=1000.0,
                                 doc="real time: joint_states older than this many periods on arrival are "
                                     "skipped (counted as late) so a player that fell behind catches up"),
 }
