@@ -78,3 +78,15 @@ def test_overrides_are_validated(tmp_path, robot_file):
     assert sc["controller"]["name"] == "pd" and sc["seed"] == 7 and sc["duration_s"] == 22.0
     with pytest.raises(ScenarioError, match="controller.name"):
         load_scenario(path, overrides={"controller.name": "nope"})
+
+
+def test_robot_named_like_the_scenario_resolves_to_the_robot(tmp_path, monkeypatch):
+    cfg = tmp_path / "config"
+    (cfg / "robots").mkdir(parents=True)
+    (cfg / "scenarios").mkdir()
+    (cfg / "robots" / "chain3.yaml").write_text("name: chain3\n")
+    sc_file = cfg / "scenarios" / "chain3.yaml"
+    sc_file.write_text(yaml.safe_dump({"name": "c3", "robot": "chain3.yaml"}))
+    monkeypatch.setenv("MRM_CONFIG_DIR", str(cfg))
+    sc = load_scenario(sc_file)
+    assert sc.robot_path == (cfg / "robots" / "chain3.yaml").resolve()

@@ -127,9 +127,10 @@ def resolve_config_path(name: str, relative_to: Path | None, sub: str) -> Path:
     candidates = [p] if p.is_absolute() else []
     if relative_to is not None:
         candidates.append(relative_to.parent / p)
-    candidates += [config_dir() / p, config_dir() / sub / p]
+    candidates += [config_dir() / sub / p, config_dir() / p]
     for c in candidates:
-        if c.is_file():
+        # A scenario naming "chain3.yaml" means the robot, never the scenario file itself.
+        if c.is_file() and (relative_to is None or c.resolve() != relative_to.resolve()):
             return c.resolve()
     raise ScenarioError(sub.rstrip("s"), f"file {name!r} not found (looked in {', '.join(str(c.parent) for c in candidates)})")
 

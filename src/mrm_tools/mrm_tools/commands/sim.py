@@ -55,10 +55,15 @@ def register(app: typer.Typer) -> None:
         print_metrics([run.metrics])
         write_metrics_json(out_dir / "metrics.json", run.metrics,
                            {"realtime_factor": run.realtime_factor, "scenario": sc.data})
-        for p in run.players:
-            if hasattr(p, "save_weights") and getattr(p, "has_critic", False):
-                p.save_weights(out_dir / f"weights_joint_{p.joint_index}.npz")
+        learners = [p for p in run.players if getattr(p, "has_critic", False)]
+        weights = out_dir / "weights.npz"
+        if weights.exists():
+            weights.unlink()
+        for p in learners:
+            p.save_weights(weights)   # one file for the chain (controller.weights_file)
         console.print(f"metrics: {out_dir / 'metrics.json'}")
+        if learners:
+            console.print(f"weights: {weights}  (reuse with controller.weights_file)")
         if bag:
             console.print(f"bag:     {out_dir / 'bag'}")
         if figures:
