@@ -7,7 +7,8 @@ publishes ``joint_states``/``wrench`` stamped t_k; the command frames go out as 
 player's t_k command is in, at the latest at the next tick (the supervisor then applies the
 newest command, or the safe torque for a stale one). Lockstep: SYNC(k+1) only once every command
 of cycle k arrived; waiting longer than ``lockstep_timeout_s`` stops the run (exit code 3, torque
-off). ``estop`` sends torque-off frames at once. The node stops after the scenario's duration
+off); a feedback frame missing after 0.2 s is lost (counted, held), no feedback at all for
+``feedback_loss_cycles`` cycles stops the run. ``estop`` sends torque-off frames at once. The node stops after the scenario's duration
 (``exit_when_done``). Only data movement here: the logic is in CanBridgeCore.
 """
 
@@ -34,6 +35,12 @@ from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_hw_bridge.build import make_bridge
 from mrm_hw_bridge.settings import BRIDGE_FIELDS, finish
 from mrm_hw_bridge.transport import open_bus
+
+
+LOCKSTEP_FEEDBACK_WAIT_S = 0.2
+"""Lockstep: how long to wait for a cycle's feedback before it counts as lost [s] (the emulator answers in < 1 ms)."""
+LOCKSTEP_BURST_S = 0.02
+"""Lockstep: after the cycle's first feedback frame, the rest must follow within this time [s]."""
 
 
 class CanBridgeNode(MrmNode):
@@ -92,8 +99,10 @@ class CanBridgeNode(MrmNode):
             msg.timestamp = time.time()
             self.log(msg)
 
-    def _drain(self, until: float | None) -> None:
-        """Feed received frames to the core until the sample is complete or ``until`` (monotonic) passes."""
+    def _drain(self, until: float | None, burst_s: float | None = None) -> None:
+        """Feed received frames to the core until the sample is complete or ``until`` (monotonic) passes;
+        with ``burst_s``, at most that long after the cycle's first feedback frame (the modules answer
+        a SYNC together: what is missing then was lost)."""
         while True:
             wait = 0.0 if until is None or self.core.sample_complete() else max(0.0, until - time.monotonic())
             msg = self.bus.recv(wait)
@@ -103,7 +112,10 @@ class CanBridgeNode(MrmNode):
                 continue
             if self.log is not None:
                 self.log(msg)
-            self.core.on_frame(msg)
+            dec = self.core.on_frame(msg)
+            if burst_s is not None and until is not None and dec is not None and dec.kind in ("feedback", "force") \
+                    and dec.values["Counter"] == self.core.cycle % 16:
+                until = min(until, time.monotonic() + burst_s)
         self.core.note_bus_state(getattr(self.bus, "state", can.BusState.ACTIVE) == can.BusState.ERROR)
 
     # ------------------------------------------------------------------ the cycle
@@ -111,7 +123,7 @@ class CanBridgeNode(MrmNode):
         self._drain(None)
         self._send(self.core.begin_cycle())
         self.sent_this_cycle = False
-        self._drain(time.monotonic() + wait_s)
+        self._drain(time.monotonic() + wait_s, LOCKSTEP_BURST_S if self.lockstep else None)
         js, wr = self.core.sample()
         self.last_js, self.last_wr, self.resent = js, wr, 0
         if self.pub_clock is not None:
@@ -143,7 +155,7 @@ class CanBridgeNode(MrmNode):
         self.started = True
         self.core.origin_ns = 0 if self.lockstep else self.get_clock().now().nanoseconds
         self.core.supervisor.set_origin(self.core.origin_ns)
-        self.start_cycle(self.p["lockstep_timeout_s"] if self.lockstep else self.p["feedback_deadline"] * self.T_ns * 1e-9)
+        self.start_cycle(LOCKSTEP_FEEDBACK_WAIT_S if self.lockstep else self.p["feedback_deadline"] * self.T_ns * 1e-9)
 
     def on_timer(self) -> None:
         if not self.started or self.done:
@@ -156,10 +168,17 @@ class CanBridgeNode(MrmNode):
         self.send_commands()
         if self.finished():
             return
-        self.start_cycle(self.p["lockstep_timeout_s"])
-        if not self.core.sample_complete():
-            self.stop_with_error(f"lockstep: feedback of cycle {self.core.cycle} incomplete after "
-                                 f"{self.p['lockstep_timeout_s']} s ({self.core.diagnostics(time.monotonic()).message})")
+        self.start_cycle(LOCKSTEP_FEEDBACK_WAIT_S)
+        self.check_feedback()
+
+    def check_feedback(self) -> None:
+        """Lockstep: a lost feedback frame is counted and held (as in real time); no feedback at all
+        from any module for ``feedback_loss_cycles`` cycles stops the run."""
+        if self.core.sample_complete():
+            return
+        if all(m.missing_cycles + 1 >= self.p["feedback_loss_cycles"] for m in self.core.modules):
+            self.stop_with_error(f"lockstep: no module feedback for {self.p['feedback_loss_cycles']} cycles "
+                                 f"(cycle {self.core.cycle}; {self.core.diagnostics(time.monotonic()).message})")
 
     def check_timeout(self) -> None:
         waited = time.monotonic() - self.wait_since
