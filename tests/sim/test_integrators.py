@@ -8,7 +8,8 @@ import pytest
 
 from mrm_sim import integrators as itg
 from mrm_sim.human import HandshakeIntention, HumanLimb
-from mrm_sim.kernels import ArrayKernel, FloatKernel, inverse_small, solve_small
+from mrm_sim.array_kernel import ArrayKernel
+from mrm_sim.kernels import FloatKernel, inverse_small, solve_small
 from mrm_sim.plant import Plant
 from mrm_sim.robot_spec import load_robot
 

@@ -19,8 +19,9 @@ so the total sliding friction stays dissipative.
 Sign function: the exact ``sgn`` is what the *controllers* may use (``smooth=0``);
 the plant uses ``tanh(q̇ / w)`` with a regularisation width w [rad/s] chosen by the
 plant so that the stiffest friction slope, γ(f_s + f_c + a_p)/w divided by the
-joint's smallest effective inertia, times the integrator step stays ≤ 1 (well
-inside the explicit RK4 stability interval of 2.78). See ``docs/robots.md``.
+joint's smallest effective inertia, times a reference step stays ≤ 1.5 (the RK4 step
+for the explicit integrator, T/2 for the linearly implicit one, which treats this
+slope implicitly via :meth:`FrictionModel.slope`). See ``docs/robots.md``.
 """
 
 from __future__ import annotations

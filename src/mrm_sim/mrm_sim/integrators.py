@@ -32,6 +32,8 @@ order conditions, energy, dissipation, breakaway and agreement with fine-step RK
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from mrm_sim.kernels import inverse_small, matvec_small
@@ -236,3 +238,13 @@ def imex_array(accel, q, v, gu, a1, h, substeps, zs, start, inverse=np.linalg.in
         q = q + hv + h6 * (k1 + k2 + k3)
         v = v + (k1 + 2.0 * (k2 + k3) + k4) / 6.0
     return q, v
+
+
+def period_function(integrator: str, n: int, floats: bool, inverse=None):
+    """The period integrator for a method, n joints and the kernel's number format
+    (``inverse``: the array kernel's SPD inverse)."""
+    if integrator == "rk4":
+        return rk4_float if floats else rk4_array
+    if floats:
+        return {2: imex_float2, 3: imex_float3}.get(n, imex_float)
+    return functools.partial(imex_array, inverse=inverse or np.linalg.inv)

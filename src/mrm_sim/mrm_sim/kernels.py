@@ -6,7 +6,7 @@ Two implementations of the same equations (the plant picks by the number of join
   arrays, everything else (friction, the human force, the n×n solve in closed form)
   is done with floats, which for n ≤ 3 is several times faster than numpy's per-call
   overhead on tiny arrays.
-* :class:`ArrayKernel` (n > 3): numpy arrays throughout, LAPACK solve.
+* :class:`~mrm_sim.array_kernel.ArrayKernel` (n > 3): numpy arrays, Cholesky solve.
 
 Each evaluation is four Pinocchio calls on the mimic-joint model (``RobotModel``):
 ``crba`` in the WORLD convention (which also leaves the joint placements and the joint
@@ -127,7 +127,7 @@ class FloatKernel:
         return friction_and_slope(self._rows, self._exact_sign, q, dq)
 
     def truth_terms(self, q: np.ndarray, dq: np.ndarray, gu: np.ndarray, z_hd, slope: bool, lists=None):
-        """Everything the plant's truth needs at one state (floats; see :meth:`ArrayKernel.truth_terms`);
+        """Everything the plant's truth needs at one state (floats; see ``ArrayKernel.truth_terms``);
         ``lists`` = (q, q̇, γu) as float lists when the caller has them."""
         fm, fd, fid = self._fm, self._fd, self._fid
         if self.n == 2 and z_hd is not None:
@@ -243,111 +243,6 @@ class FloatKernel:
                 f1 = G1 * (z_hd[1] - z1) - C1 * sum(map(mul, J1, dq))
                 f2 = G2 * (z_hd[2] - z2) - C2 * sum(map(mul, J2, dq))
                 tau = [t + a * f0 + b * f1 + c * f2 for t, a, b, c in zip(tau, J0, J1, J2)]
-            return solve(M, tau)
-
-        return accel
-
-
-def make_spd_solver(model: RobotModel):
-    """(solve(M, b) -> x, inverse(M) -> M⁻¹) for the n×n SPD matrices of the plant.
-
-    For a serial chain (every joint's parent is the previous one, as all module chains are)
-    Pinocchio's sparse LDLᵀ on a scratch copy of the link model's data is a dense Cholesky
-    of any n×n SPD matrix, ≈ 3× faster than ``numpy.linalg.solve`` from Python for n = 7;
-    otherwise numpy.
-    """
-    lm = model.link_model
-    if any(lm.parents[j] != j - 1 for j in range(1, lm.njoints)):
-        return np.linalg.solve, np.linalg.inv
-    ld = lm.createData()
-    Md = ld.M
-    decompose, chol_solve, chol_inv = pin.cholesky.decompose, pin.cholesky.solve, pin.cholesky.computeMinv
-
-    def solve(M: np.ndarray, b: np.ndarray) -> np.ndarray:
-        Md[:, :] = M
-        decompose(lm, ld)
-        return chol_solve(lm, ld, b)
-
-    def inverse(M: np.ndarray) -> np.ndarray:
-        Md[:, :] = M
-        decompose(lm, ld)
-        return chol_inv(lm, ld).copy()
-
-    return solve, inverse
-
-
-class ArrayKernel:
-    """The same as :class:`FloatKernel` with numpy arrays (any n; used for n > 3)."""
-
-    def __init__(self, model: RobotModel, friction: FrictionModel | None, stiffness, damping) -> None:
-        self.n = model.n
-        self._fm, self._fd, self._fid = model._fast_model, model._fast_data, model._fast_frame
-        self.solve, self.inverse = make_spd_solver(model)
-        self._friction = friction
-        self._G = None if stiffness is None else np.asarray(stiffness, dtype=float)
-        self._C = None if damping is None else np.asarray(damping, dtype=float)
-        self.accel = self._make_accel()
-
-    def friction(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """Friction per joint [N·m] (output side), a fresh array; zeros when frictionless."""
-        return np.zeros(self.n) if self._friction is None else np.array(self._friction(q, dq))
-
-    def friction_slope(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """max(0, ∂f/∂q̇) per joint [N·m·s/rad] (output side)."""
-        if self._friction is None:
-            return np.zeros(self.n)
-        return np.maximum(self._friction.slope(q, dq), 0.0)
-
-    def truth_terms(self, q: np.ndarray, dq: np.ndarray, gu: np.ndarray, z_hd, slope: bool):
-        """At one state: (M, q̈, D, friction, γu − friction, f, z, ż, z_Hd) [SI, output side].
-
-        M and q̈ in the kernel's own format (kept for the next period's first stage), D the
-        friction slope (or None unless ``slope``), f the human force (zeros without a human),
-        z_Hd = z without a human. All fresh objects.
-        """
-        fm, fd, fid = self._fm, self._fd, self._fid
-        M = pin.crba(fm, fd, q, _WORLD).copy()
-        bias = pin.nonLinearEffects(fm, fd, q, dq)
-        z = pin.updateFramePlacement(fm, fd, fid).translation.copy()
-        J = pin.getFrameJacobian(fm, fd, fid, _LWA)[:3]
-        if self._friction is None:
-            fr, D = np.zeros(self.n), (np.zeros(self.n) if slope else None)
-        elif slope:
-            fr, D = friction_and_slope(self._friction._rows, self._friction.exact, q.tolist(), dq.tolist())
-            fr, D = np.array(fr), np.array(D)
-        else:
-            fr, D = self.friction(q, dq), None
-        dz = J @ dq
-        net = gu - fr
-        if z_hd is None:
-            f, z_hd = np.zeros(3), z.copy()
-            rhs = net - bias
-        else:
-            f = self._G * (z_hd - z) - self._C * dz
-            rhs = net - bias + J.T @ f
-            z_hd = np.array(z_hd)
-        return M, self.solve(M, rhs), D, fr, net, f, z, dz, z_hd
-
-    def _make_accel(self):
-        fm, fd, fid = self._fm, self._fd, self._fid
-        crba, nle, ufp, gfj = pin.crba, pin.nonLinearEffects, pin.updateFramePlacement, pin.getFrameJacobian
-        world, lwa, solve, dot = _WORLD, _LWA, self.solve, np.dot
-        friction = self._friction
-        human = self._G is not None
-        G0, G1, G2 = self._G.tolist() if human else (0.0, 0.0, 0.0)
-        C0, C1, C2 = self._C.tolist() if human else (0.0, 0.0, 0.0)
-
-        def accel(q: np.ndarray, dq: np.ndarray, gu: np.ndarray, z_hd) -> np.ndarray:
-            M = crba(fm, fd, q, world)
-            tau = gu - nle(fm, fd, q, dq)
-            if friction is not None:
-                tau -= friction(q, dq)
-            if z_hd is not None:
-                z0, z1, z2 = ufp(fm, fd, fid).translation.tolist()
-                J = gfj(fm, fd, fid, lwa)[:3]
-                d0, d1, d2 = (J @ dq).tolist()
-                tau += dot((G0 * (z_hd[0] - z0) - C0 * d0, G1 * (z_hd[1] - z1) - C1 * d1,
-                            G2 * (z_hd[2] - z2) - C2 * d2), J)
             return solve(M, tau)
 
         return accel

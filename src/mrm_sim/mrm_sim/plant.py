@@ -32,12 +32,9 @@ The hot path is in ``mrm_sim.kernels`` (floats for n ≤ 3, numpy beyond).
 
 from __future__ import annotations
 
-import functools
 import math
-from typing import NamedTuple
 
 import numpy as np
-import pinocchio as pin
 
 from mrm_common import can_scaling
 from mrm_common.errors import DivergenceError, ModelError
@@ -45,47 +42,18 @@ from mrm_common.signals import JointStateSample, WrenchSample
 from mrm_sim import integrators
 from mrm_sim.friction import FrictionModel, FrictionParams
 from mrm_sim.human import HumanLimb
-from mrm_sim.kernels import FLOAT_KERNEL_MAX_JOINTS, ArrayKernel, FloatKernel, solve_small
+from mrm_sim.array_kernel import ArrayKernel
+from mrm_sim.kernels import FLOAT_KERNEL_MAX_JOINTS, FloatKernel, solve_small
 from mrm_sim.model import RobotModel
 from mrm_sim.robot_spec import RobotSpec
 from mrm_sim.sensors import ForceSensor, JointSensors, quantise_array
+from mrm_sim.truth import PlantTruth
+
+__all__ = ["Plant", "PlantTruth", "make_plant"]
 
 SIGN_WIDTH_MIN = 1e-3      # rad/s, floor of the friction sign regularisation
 SIGN_STABILITY_GAIN = 1.5  # λ_max·h kept ≤ this (RK4 real-axis limit 2.78)
 _TABLE_PERIODS = 1000      # z_Hd table length [control periods]
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-_WORLD = pin.Convention.WORLD
-
-
-class PlantTruth(NamedTuple):
-    """Ground truth at time t (evaluation only; controllers never read it).
-
-    Attributes:
-        t: time [s]. q [rad], dq [rad/s], ddq [rad/s²]: joint state, (n,).
-        tau_s: true link-side joint torque [N·m], (n,).
-        u_motor: motor torque applied [N·m] (motor side), (n,).
-        effort: γ·u applied (after clamping) [N·m], (n,).
-        friction_motor: true friction torque [N·m] (motor side), (n,).
-        f: force the human exerts on the handle [N], base_link, (3,).
-        z, dz: handle position [m] and velocity [m/s], (3,).
-        z_hd: the human's intended handle position (ground truth) [m], (3,); = z without a human.
-
-    An immutable named tuple; its arrays are not changed afterwards (each period makes new
-    ones), so keeping a truth is safe.
-    """
-
-    t: float
-    q: np.ndarray
-    dq: np.ndarray
-    ddq: np.ndarray
-    tau_s: np.ndarray
-    u_motor: np.ndarray
-    effort: np.ndarray
-    friction_motor: np.ndarray
-    f: np.ndarray
-    z: np.ndarray
-    dz: np.ndarray
-    z_hd: np.ndarray
 
 
 class Plant:
@@ -239,13 +207,8 @@ class Plant:
         kernel_cls = FloatKernel if self._floats else ArrayKernel
         self._kernel = kernel_cls(self.model, self._friction_out if self.friction_on else None,
                                   None if hu is None else hu.stiffness, None if hu is None else hu.damping)
-        self._period = {("rk4", True): integrators.rk4_float, ("rk4", False): integrators.rk4_array,
-                        ("imex", True): integrators.imex_float, ("imex", False): integrators.imex_array,
-                        }[(self.integrator, self._floats)]
-        if self.integrator == "imex" and self.n in (2, 3):
-            self._period = integrators.imex_float2 if self.n == 2 else integrators.imex_float3
-        if self._period is integrators.imex_array:
-            self._period = functools.partial(integrators.imex_array, inverse=self._kernel.inverse)
+        self._period = integrators.period_function(self.integrator, self.n, self._floats,
+                                                   getattr(self._kernel, "inverse", None))
         m = self.model
         self._fm, self._fd, self._fid = m._fast_model, m._fast_data, m._fast_frame
         self._gamma_list = self.gamma.tolist()
