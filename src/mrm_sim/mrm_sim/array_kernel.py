@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -102,11 +104,19 @@ class ArrayKernel:
         G0, G1, G2 = self._G.tolist() if human else (0.0, 0.0, 0.0)
         C0, C1, C2 = self._C.tolist() if human else (0.0, 0.0, 0.0)
 
+        rows = friction._rows if friction is not None and not friction.exact else None
+        tanh, exp, sin, array = math.tanh, math.exp, math.sin, np.array
+
         def accel(q: np.ndarray, dq: np.ndarray, gu: np.ndarray, z_hd) -> np.ndarray:
             M = crba(fm, fd, q, world)
-            tau = gu - nle(fm, fd, q, dq)
-            if friction is not None:
-                tau -= friction(q, dq)
+            if rows is not None:   # γu − h − friction in one pass over the joints
+                tau = array([g - c - b * v - (s * exp(-t * v * v) + fc + a * sin(k * x)) * tanh(v * w)
+                             for g, c, (b, fc, s, t, a, k, w), x, v in
+                             zip(gu.tolist(), nle(fm, fd, q, dq).tolist(), rows, q.tolist(), dq.tolist())])
+            else:
+                tau = gu - nle(fm, fd, q, dq)
+                if friction is not None:
+                    tau -= friction(q, dq)
             if z_hd is not None:
                 z0, z1, z2 = ufp(fm, fd, fid).translation.tolist()
                 J = gfj(fm, fd, fid, lwa)[:3]
