@@ -10,6 +10,7 @@ exit code 1 instead. A node ends its own run with :meth:`MrmNode.request_stop`.
 from __future__ import annotations
 
 import functools
+import gc
 import os
 import sys
 import traceback
@@ -79,6 +80,8 @@ def run_node(factory: Callable[[], MrmNode], args: list[str] | None = None, name
     code = 0
     try:
         node = factory()
+        gc.collect()
+        gc.freeze()  # start-up objects (models, tables, modules) leave the collector: shorter pauses in the cycle
         executor = make_executor()
         executor.add_node(node)
         while rclpy.ok() and node.exit_code is None:

@@ -75,6 +75,7 @@ class SimBridge(MrmNode):
         self.estop_heard = False
         self.start_pending = False
         self.published_stamps: deque[int] = deque(maxlen=64)
+        self.missed_at: list[int] = []
         self.stale_published: dict[int, int] = {}
         self.estop_wall: float | None = None
         self.estop_reaction_wall_s: float | None = None
@@ -230,6 +231,8 @@ class SimBridge(MrmNode):
         while self.core.k < due - 1 and not self.finished():
             self.advance()  # a missed tick: the plant keeps wall time, nothing is published
             self.missed += 1
+            if len(self.missed_at) < 500:
+                self.missed_at.append(self.core.k)
         if not self.finished():
             self.publish(self.advance())
 
@@ -274,7 +277,7 @@ class SimBridge(MrmNode):
     def close(self) -> None:
         if self.p["stats_file"]:
             stats = {"n_joints": self.n, "rate_hz": self.scenario.rate_hz, "cycles": self.core.k + 1,
-                     "missed_cycles": self.missed, **self.latency.summary()}
+                     "missed_cycles": self.missed, "missed_at": self.missed_at, **self.latency.summary()}
             if self.started:
                 stats["wall_s"] = time.monotonic() - self.t_start
             Path(self.p["stats_file"]).write_text(json.dumps(stats, indent=1))
