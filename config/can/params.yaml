@@ -20,6 +20,7 @@ can_bridge:
     feedback_loss_cycles: 10
     stale_periods: 2
     lockstep_timeout_s: 10.0
+    lockstep_feedback_wait_s: 0.0   # 0 = lockstep_timeout_s; > 0 (e.g. 0.2) when frames may be lost (faults)
     can_log: ""
     exit_when_done: true
 

@@ -233,3 +233,22 @@ def test_module_side_sees_every_command_in_order() -> None:
     run(rig, 5, pd(np.zeros(7)))
     st = rig.emu.codec.stats
     assert st.rx["command"] == 7 * 56 and st.lost["command"] == 0 and not st.rejected
+
+
+def test_feedback_after_the_sample_is_late_not_fresh() -> None:
+    """A cycle's feedback that comes after its sample was published is counted late and not used as fresh."""
+    rig = make_rig()
+    rig.core.set_enable(True)
+    run(rig, 3, pd(TARGET))
+    core = rig.core
+    rig.bus.send(core.begin_cycle())
+    frames = []
+    while (m := rig.bus.recv(0)) is not None:
+        frames.append(m)
+    core.sample()  # published before the frames were handled
+    for f in frames:
+        core.on_frame(f)
+    assert core.counters["late_feedback"] == 2 and core.counters["late_force"] == 1
+    assert not core.sample_complete()
+    rig.bus.send(core.begin_cycle())
+    assert core.counters["lost_feedback"] == 2

@@ -34,6 +34,9 @@ BRIDGE_FIELDS: dict[str, Field] = {
     **BUS_FIELDS,
     "lockstep_timeout_s": Field("float", default=10.0, low=0.01, high=3600.0,
                                 doc="lockstep: longest wait for a cycle's commands before the run stops [s]"),
+    "lockstep_feedback_wait_s": Field("float", default=0.0, low=0.0, high=3600.0,
+                                      doc="lockstep: wait this long for a cycle's feedback before it counts as lost, "
+                                      "then 20 ms for the rest of the burst [s]; 0 = lockstep_timeout_s (deterministic)"),
     "feedback_deadline": Field("float", default=0.5, low=0.05, high=0.95,
                                doc="real time: wait for a cycle's feedback at most this fraction of T"),
     "feedback_loss_cycles": Field("int", default=10, low=1, high=10_000,

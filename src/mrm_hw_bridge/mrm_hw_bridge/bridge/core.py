@@ -110,6 +110,8 @@ class CanBridgeCore:
         self._bits: deque[tuple[float, int]] = deque()
         self._first_s: float | None = None
         self._bus_state_error = False
+        self.sampled_cycle: int | None = None
+        """Cycle whose sample went out: later feedback of that cycle is late (held, not fresh)."""
         self.error_log: deque[tuple[int, int, str]] = deque(maxlen=20)
         self.last_output = None
 
@@ -165,18 +167,22 @@ class CanBridgeCore:
         dec = self.codec.decode(msg)
         if dec is None:
             return None
+        late_in_cycle = False
         if dec.kind in ("feedback", "force"):
-            if dec.values["Counter"] != self.cycle % COUNTER_MODULO:
+            if dec.values["Counter"] != self.cycle % COUNTER_MODULO or self.sampled_cycle == self.cycle:
                 self.counters[f"late_{dec.kind}"] += 1
                 if dec.kind == "feedback":
                     self._by_node[dec.node].counters["late"] += 1
-                return dec
+                if dec.values["Counter"] != self.cycle % COUNTER_MODULO:
+                    return dec
+                late_in_cycle = True  # this cycle's, but after its sample went out: newest value, not fresh
         if dec.node == self.config.force_id:
             if "State" in dec.values:
                 self.force_state = ModuleState(int(dec.values["State"]))
             if dec.kind == "force":
                 self.force = np.array([dec.values["ForceX"], dec.values["ForceY"], dec.values["ForceZ"]])
-                self.force_fresh_cycle = self.cycle
+                if not late_in_cycle:
+                    self.force_fresh_cycle = self.cycle
             if dec.kind == "heartbeat" and self.force_state == ModuleState.BOOT:
                 self.codec.reset_node(dec.node)
             return dec
@@ -189,8 +195,9 @@ class CanBridgeCore:
         m.report(state, self.cycle)
         if dec.kind == "feedback":
             m.position, m.velocity, m.effort = dec.values["Position"], dec.values["Velocity"], dec.values["JointTorque"]
-            m.fresh_cycle, m.missing_cycles = self.cycle, 0
             m.counters["feedback"] += 1
+            if not late_in_cycle:
+                m.fresh_cycle, m.missing_cycles = self.cycle, 0
         elif dec.kind == "error":
             m.last_error = ErrorCode(int(dec.values["ErrorCode"])) if int(dec.values["ErrorCode"]) in \
                 ErrorCode._value2member_map_ else ErrorCode.NONE
@@ -208,6 +215,7 @@ class CanBridgeCore:
     def sample(self) -> tuple[JointStateSample, WrenchSample]:
         """The cycle's joint state and wrench, stamped t_k (missing values are the last ones held)."""
         t = self.stamp()
+        self.sampled_cycle = self.cycle
         js = JointStateSample(t, np.array([m.position for m in self.modules]),
                               np.array([m.velocity for m in self.modules]),
                               np.array([m.effort for m in self.modules]))

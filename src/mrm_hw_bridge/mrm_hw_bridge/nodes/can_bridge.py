@@ -7,7 +7,8 @@ publishes ``joint_states``/``wrench`` stamped t_k; the command frames go out as 
 player's t_k command is in, at the latest at the next tick (the supervisor then applies the
 newest command, or the safe torque for a stale one). Lockstep: SYNC(k+1) only once every command
 of cycle k arrived; waiting longer than ``lockstep_timeout_s`` stops the run (exit code 3, torque
-off); a feedback frame missing after 0.2 s is lost (counted, held), no feedback at all for
+off); feedback is awaited as long (``lockstep_feedback_wait_s`` > 0: that long, for fault
+injection; a missing frame is then lost, counted and held), no feedback at all for
 ``feedback_loss_cycles`` cycles stops the run. ``estop`` sends torque-off frames at once. The node stops after the scenario's duration
 (``exit_when_done``). Only data movement here: the logic is in CanBridgeCore.
 """
@@ -37,10 +38,9 @@ from mrm_hw_bridge.settings import BRIDGE_FIELDS, finish
 from mrm_hw_bridge.transport import open_bus
 
 
-LOCKSTEP_FEEDBACK_WAIT_S = 0.2
-"""Lockstep: how long to wait for a cycle's feedback before it counts as lost [s] (the emulator answers in < 1 ms)."""
 LOCKSTEP_BURST_S = 0.02
-"""Lockstep: after the cycle's first feedback frame, the rest must follow within this time [s]."""
+"""Lockstep with ``lockstep_feedback_wait_s``: after the cycle's first feedback frame the rest must follow
+within this time [s]."""
 
 
 class CanBridgeNode(MrmNode):
@@ -123,7 +123,8 @@ class CanBridgeNode(MrmNode):
         self._drain(None)
         self._send(self.core.begin_cycle())
         self.sent_this_cycle = False
-        self._drain(time.monotonic() + wait_s, LOCKSTEP_BURST_S if self.lockstep else None)
+        burst = LOCKSTEP_BURST_S if self.lockstep and self.p["lockstep_feedback_wait_s"] > 0 else None
+        self._drain(time.monotonic() + wait_s, burst)
         js, wr = self.core.sample()
         self.last_js, self.last_wr, self.resent = js, wr, 0
         if self.pub_clock is not None:
@@ -155,7 +156,7 @@ class CanBridgeNode(MrmNode):
         self.started = True
         self.core.origin_ns = 0 if self.lockstep else self.get_clock().now().nanoseconds
         self.core.supervisor.set_origin(self.core.origin_ns)
-        self.start_cycle(LOCKSTEP_FEEDBACK_WAIT_S if self.lockstep else self.p["feedback_deadline"] * self.T_ns * 1e-9)
+        self.start_cycle(self.feedback_wait_s() if self.lockstep else self.p["feedback_deadline"] * self.T_ns * 1e-9)
 
     def on_timer(self) -> None:
         if not self.started or self.done:
@@ -168,8 +169,12 @@ class CanBridgeNode(MrmNode):
         self.send_commands()
         if self.finished():
             return
-        self.start_cycle(LOCKSTEP_FEEDBACK_WAIT_S)
+        self.start_cycle(self.feedback_wait_s())
         self.check_feedback()
+
+    def feedback_wait_s(self) -> float:
+        """Lockstep: how long a cycle's feedback may take (default: as long as a command may)."""
+        return self.p["lockstep_feedback_wait_s"] or self.p["lockstep_timeout_s"]
 
     def check_feedback(self) -> None:
         """Lockstep: a lost feedback frame is counted and held (as in real time); no feedback at all

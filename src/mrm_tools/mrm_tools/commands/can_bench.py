@@ -192,8 +192,11 @@ def can_params(out: Path, lockstep: bool, port: int, faults: dict) -> dict:
     bus = {"interface": "mrm_loopback", "channel": f"127.0.0.1:{port}"}
     emu = {**bus, "interface_args": "index=1, size=2", "command_timeout_s": 0.02}
     emu.update({f"fault_{k}": v for k, v in faults.items()})
-    return {BRIDGE: {**bus, "interface_args": "index=0, size=2", "can_log": str((out / CAN_LOG).resolve()),
-                     "exit_when_done": True},
+    bridge = {**bus, "interface_args": "index=0, size=2", "can_log": str((out / CAN_LOG).resolve()),
+              "exit_when_done": True}
+    if faults and lockstep:
+        bridge["lockstep_feedback_wait_s"] = 0.2  # lost frames are expected: count and hold them, go on
+    return {BRIDGE: bridge,
             EMULATOR: emu}
 
 
