@@ -31,7 +31,9 @@ SCENARIO_SCHEMA = {
     "initial_q": Field("floats", default=None, nullable=True, doc="initial joint positions [rad]; default: the robot's home"),
     "control": {
         "rate_hz": Field("float", default=1000.0, low=50.0, high=10000.0, doc="control rate [Hz]"),
-        "substeps": Field("int", default=2, low=1, high=100, doc="plant integrator steps per control period"),
+        "substeps": Field("int", default=1, low=1, high=100, doc="plant integrator steps per control period"),
+        "integrator": Field("str", default="imex", choices=("imex", "rk4"),
+                            doc="plant integrator: RK4 linearly implicit in the friction (imex) or plain RK4"),
         "effort_limit_scale": Field("float", default=1.0, low=0.01, high=1.0, doc="fraction of each module's torque limit allowed"),
     },
     "human": {

@@ -48,4 +48,4 @@ def plant_from_scenario(scenario, seed: int | None = None, integrator: str | Non
                  friction_scale=fs, friction_estimate_error=pl["friction_estimate_error"],
                  sensor_noise=pl["sensor_noise"], dbc_quantisation=pl["dbc_quantisation"],
                  effort_limit_scale=ctl["effort_limit_scale"], seed=int(sensor_ss.generate_state(1)[0]),
-                 initial_q=q_init, **({} if integrator is None else {"integrator": integrator}))
+                 initial_q=q_init, integrator=integrator or ctl["integrator"])
