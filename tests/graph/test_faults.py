@@ -46,3 +46,12 @@ def test_restarted_bridge_still_sees_the_latched_estop(faults):
     assert faults["restarted_bridge_cycle"] == "-1"  # never started a run: the latched enable was refused
     assert int(faults["restarted_bridge_refused_enables"]) >= 1
     assert faults["restarted_bridge_modes_later"] == "off,off"
+
+
+def test_lockstep_timeout_stops_the_run_with_an_error():
+    r = run_probe("lockstep_timeout", SCENARIO, timeout=120)
+    assert r["ran"]
+    assert r["bridge_exit_code"] == 3, r
+    assert 1.0 <= r["stopped_after_s"] < 8.0
+    assert r["last_level"] == 2, r  # the last /diagnostics says ERROR
+    assert any("lockstep timeout" in ln and "joint_1" in ln for ln in r["log"]), r["log"]

@@ -74,6 +74,7 @@ class SimBridge(MrmNode):
         self.wait_since = 0.0
         self.estop_heard = False
         self.start_pending = False
+        self.timeout_msg = ""
         self.published_stamps: deque[int] = deque(maxlen=64)
         self.missed_at: list[int] = []
         self.stale_published: dict[int, int] = {}
@@ -214,9 +215,10 @@ class SimBridge(MrmNode):
         waited = time.monotonic() - self.wait_since
         if waited > self.p["lockstep_timeout_s"]:
             missing = self.latency.missing(self.core.k)
+            self.timeout_msg = (f"lockstep timeout: no command for cycle {self.core.k} from "
+                                f"{', '.join(f'joint_{j}' for j in missing)} after {waited:.2f} s; stopping the run")
             self.diag.publish()
-            self.request_stop(3, f"lockstep timeout: no command for cycle {self.core.k} from "
-                                 f"{', '.join(f'joint_{j}' for j in missing)} after {waited:.2f} s; stopping the run")
+            self.request_stop(3, self.timeout_msg)
 
     def on_timer(self) -> None:
         if self.start_pending:
@@ -265,6 +267,8 @@ class SimBridge(MrmNode):
             kv["estop_to_torque_off_s"] = f"{(self.sup.torque_off_at_ns - self.sup.estop_at_ns) * 1e-9:.6f}"
             if self.estop_reaction_wall_s is not None:
                 kv["estop_reaction_wall_s"] = f"{self.estop_reaction_wall_s:.6f}"
+        if self.timeout_msg:
+            return ERROR, self.timeout_msg, kv
         if not self.started:
             return WARN, "waiting for enable", kv
         if self.done:
