@@ -90,39 +90,41 @@ def run_scenario(scenario: Scenario, *, observer: CycleObserver | None = None, p
     period_ns = int(round(1e9 / scenario.rate_hz))
     gear = np.array([m.gear_ratio for m in robot.modules], dtype=float)
 
-    q = np.zeros((K, n)); dq = np.zeros((K, n)); q_hat = np.zeros((K, n)); q_true = np.full((K, n), np.nan)
-    effort = np.zeros((K, n)); u = np.zeros((K, n)); tau_s = np.zeros((K, n)); force = np.zeros((K, 3))
-    z = np.zeros((K, 3)); z_hat = np.zeros((K, 3)); z_true = np.zeros((K, 3)); fallback = np.zeros(K, dtype=int)
-    weights: list[list[np.ndarray]] = [[] for _ in range(n)]
+    truths: list = []
+    intents: list[IntentionSample] = []
+    cmds: list[list[float]] = []
+    motor: list[list[float]] = []
+    fallback = np.zeros(K, dtype=int)
+    weights: list[list] = [[] for _ in range(n)]
 
     prev_intent: IntentionSample | None = None
     prev_states: dict = {}
+    wiring = [(p, p.joint_index - 1, tuple(p.neighbours)) for p in players]
     t0 = time.perf_counter()
     every = max(1, K // 50)
     for k in range(K):
         t_ns = k * period_ns
         js, wr = plant.measure(t_ns)
         intent = estimator.update(js, wr)
+        pos, vel, eff = js.position.tolist(), js.velocity.tolist(), js.effort.tolist()
         outs = []
-        for p in players:
-            i = p.joint_index - 1
-            meas = JointMeasurement(t_ns, float(js.position[i]), float(js.velocity[i]), float(js.effort[i]))
-            nb = {j: prev_states[j] for j in p.neighbours if j in prev_states}
-            outs.append(p.update(meas, prev_intent, nb))
-        cmd = np.array([o.command.effort for o in outs])
+        for p, i, neighbours in wiring:
+            nb = {j: prev_states[j] for j in neighbours if j in prev_states}
+            outs.append(p.update(JointMeasurement(t_ns, pos[i], vel[i], eff[i]), prev_intent, nb))
+        cmd = [o.command.effort for o in outs]
         truth = plant.truth
         if observer is not None:
             observer.on_cycle(k, js, wr, intent, outs, truth)
-        q[k] = truth.q; dq[k] = truth.dq; tau_s[k] = truth.tau_s; force[k] = truth.f
-        z[k] = truth.z; z_true[k] = truth.z_hd
-        q_hat[k] = intent.position; z_hat[k] = intent.cartesian
-        effort[k] = cmd
-        u[k] = [o.motor_torque for o in outs]
-        fallback[k] = sum(o.status == "fallback" for o in outs)
+        truths.append(truth)
+        intents.append(intent)
+        cmds.append(cmd)
+        motor.append([o.motor_torque for o in outs])
         for i, o in enumerate(outs):
+            if o.status == "fallback":
+                fallback[k] += 1
             if o.critic is not None:
-                weights[i].append(np.asarray(o.critic.weights, dtype=float).copy())
-        plant.step(cmd)
+                weights[i].append(o.critic.weights)
+        plant.step(np.array(cmd))
         prev_intent = intent
         prev_states = {o.player_state.joint_index: o.player_state for o in outs}
         if progress:
@@ -130,6 +132,12 @@ def run_scenario(scenario: Scenario, *, observer: CycleObserver | None = None, p
     wall = time.perf_counter() - t0
     if progress and sys.stderr.isatty():
         print(file=sys.stderr)
+    q = np.array([tr.q for tr in truths]); dq = np.array([tr.dq for tr in truths])
+    tau_s = np.array([tr.tau_s for tr in truths]); force = np.array([tr.f for tr in truths])
+    z = np.array([tr.z for tr in truths]); z_true = np.array([tr.z_hd for tr in truths])
+    q_hat = np.array([it.position for it in intents]); z_hat = np.array([it.cartesian for it in intents])
+    effort = np.array(cmds); u = np.array(motor)
+    q_true = np.full((K, n), np.nan)
     if true_intention_ik is not None:
         guess = q[0].copy()
         for k in range(K):
@@ -138,7 +146,7 @@ def run_scenario(scenario: Scenario, *, observer: CycleObserver | None = None, p
         label=f"{scenario.name}/{scenario['controller']['name']}",
         t=np.arange(K) * period_ns * 1e-9, q=q, dq=dq, q_hat=q_hat, effort=effort, tau_s=tau_s, force=force,
         gear_ratio=gear, q_true=q_true if true_intention_ik is not None else None, u_motor=u, z=z, z_hat=z_hat,
-        z_true=z_true, weights=[np.array(w) for w in weights if w], fallback=fallback,
+        z_true=z_true, weights=[np.array(w, dtype=float) for w in weights if w], fallback=fallback,
         settle_s=scenario["settle_s"],
         meta={"scenario": scenario.name, "controller": scenario["controller"]["name"], "seed": scenario["seed"],
               "rate_hz": scenario.rate_hz},
