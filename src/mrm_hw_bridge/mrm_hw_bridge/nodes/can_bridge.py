@@ -80,7 +80,7 @@ class CanBridgeNode(MrmNode):
             self.create_timer(0.05, self.guard(self.check_timeout))
         else:
             self.create_timer(self.T_ns * 1e-9, self.guard(self.on_timer))
-        self.create_timer(0.1, self.guard(lambda: self._drain(None)))  # heartbeats, errors while idle
+        self.create_timer(0.1, self.guard(self.on_idle_timer))
         self.get_logger().info(f"{self.scenario.name}: {self.n} modules {self.core.config.module_ids}, force sensor "
                                f"{self.core.config.force_id}, {1e9 / self.T_ns:g} Hz, "
                                f"{'lockstep' if self.lockstep else 'real time'}, bus {self.bus.channel_info}; "
@@ -117,6 +117,19 @@ class CanBridgeNode(MrmNode):
                     and dec.values["Counter"] == self.core.cycle % 16:
                 until = min(until, time.monotonic() + burst_s)
         self.core.note_bus_state(getattr(self.bus, "state", can.BusState.ACTIVE) == can.BusState.ERROR)
+
+    def on_idle_timer(self) -> None:
+        """Heartbeats and error reports between cycles; the CAN log reaches the disk at least every 0.1 s."""
+        self._drain(None)
+        self.flush_log()
+
+    def flush_log(self) -> None:
+        f = getattr(self.log, "file", None)
+        if f is not None:
+            try:
+                f.flush()
+            except (OSError, ValueError):
+                pass
 
     # ------------------------------------------------------------------ the cycle
     def start_cycle(self, wait_s: float) -> None:
@@ -239,6 +252,7 @@ class CanBridgeNode(MrmNode):
         if msg.data:
             for f in self.core.off_frames():
                 self._send(f)
+            self.flush_log()
         (self.get_logger().error if msg.data else self.get_logger().warn)(
             f"estop = {bool(msg.data)} → {self.core.supervisor.state}")
 

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import gc
+import time
+
 import numpy as np
 
 
@@ -14,6 +17,7 @@ class LatencyStats:
         self._pub: dict[int, int] = {}
         self._got: dict[int, set[int]] = {}
         self.samples_us: list[float] = []
+        np.percentile(np.arange(8.0), [50, 99])  # the first call costs ≈ 30 ms (lazy set-up): not in the cycle
         self._window: list[float] = []
         self.complete_cycles = 0
 
@@ -59,3 +63,48 @@ class LatencyStats:
         p50, p99, p999 = np.percentile(a, [50, 99, 99.9])
         return {"latency_samples": int(a.size), "latency_p50_us": float(p50), "latency_p99_us": float(p99),
                 "latency_p999_us": float(p999), "latency_max_us": float(a.max())}
+
+
+class TickMonitor:
+    """The bridge's own timing: missed ticks (and where), the longest gap between timer
+    callbacks, the longest callback and the longest GC pause (to tell a stalled machine from
+    slow work)."""
+
+    def __init__(self, keep: int = 500) -> None:
+        self.missed_count = 0
+        self.missed_at: list[int] = []
+        self.keep = keep
+        self._last = 0
+        self.worst_busy = (0, -1)  # [ns], tick
+        self.worst_gap = (0, -1)
+        self.gc_worst_ms = 0.0
+        self._gc_t0 = 0.0
+        gc.callbacks.append(self._on_gc)
+
+    def _on_gc(self, phase: str, _info: dict) -> None:
+        if phase == "start":
+            self._gc_t0 = time.perf_counter()
+        else:
+            self.gc_worst_ms = max(self.gc_worst_ms, (time.perf_counter() - self._gc_t0) * 1e3)
+
+    def enter(self) -> int:
+        return time.perf_counter_ns()
+
+    def exit(self, t_in: int, k: int) -> None:
+        busy = time.perf_counter_ns() - t_in
+        gap = t_in - self._last if self._last else 0
+        self._last = t_in
+        if busy > self.worst_busy[0]:
+            self.worst_busy = (busy, k)
+        if gap > self.worst_gap[0]:
+            self.worst_gap = (gap, k)
+
+    def missed(self, k: int) -> None:
+        self.missed_count += 1
+        if len(self.missed_at) < self.keep:
+            self.missed_at.append(k)
+
+    def summary(self) -> dict:
+        return {"missed_at": self.missed_at, "worst_tick_busy_us": self.worst_busy[0] * 1e-3,
+                "worst_tick_busy_at": self.worst_busy[1], "worst_tick_gap_us": self.worst_gap[0] * 1e-3,
+                "worst_tick_gap_at": self.worst_gap[1], "worst_gc_pause_ms": self.gc_worst_ms}

@@ -11,7 +11,6 @@ exits by itself after the scenario's duration (``exit_when_done``).
 
 from __future__ import annotations
 
-import gc
 import json
 import sys
 import time
@@ -35,7 +34,7 @@ from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_common.schema import Field
 from mrm_common import topics as T
 from mrm_sim.nodes.bridge_core import SimBridgeCore
-from mrm_sim.nodes.latency import LatencyStats
+from mrm_sim.nodes.latency import LatencyStats, TickMonitor
 
 BRIDGE_FIELDS = {
     "lockstep_timeout_s": Field("float", default=10.0, low=0.05, high=3600.0,
@@ -70,20 +69,13 @@ class SimBridge(MrmNode):
         self.latency = LatencyStats(self.n)
         self.started = False
         self.done = False
-        self.missed = 0
         self.recent: deque[int] = deque(maxlen=8)
         self.wait_since = 0.0
         self.estop_heard = False
         self.start_pending = False
         self.timeout_msg = ""
         self.published_stamps: deque[int] = deque(maxlen=64)
-        self.missed_at: list[int] = []
-        self.last_timer_ns = 0
-        self.worst_busy = (0, -1)  # longest timer callback [ns] and the tick it ended at
-        self.worst_gap = (0, -1)  # longest time between timer callbacks [ns]
-        self.gc_worst_ms = 0.0
-        self._gc_t0 = 0.0
-        gc.callbacks.append(self._on_gc)
+        self.ticks = TickMonitor()
         self.stale_published: dict[int, int] = {}
         self.estop_wall: float | None = None
         self.estop_reaction_wall_s: float | None = None
@@ -201,6 +193,10 @@ class SimBridge(MrmNode):
         self.rate.tick()
         self.wait_since = time.monotonic()
 
+    @property
+    def missed(self) -> int:
+        return self.ticks.missed_count
+
     def finished(self) -> bool:
         if self.core.k + 1 >= self.core.n_cycles:
             if not self.done:
@@ -228,18 +224,12 @@ class SimBridge(MrmNode):
             self.request_stop(3, self.timeout_msg)
 
     def on_timer(self) -> None:
-        t_in = time.perf_counter_ns()
-        gap = t_in - self.last_timer_ns if self.last_timer_ns else 0
-        self.last_timer_ns = t_in
+        t_in = self.ticks.enter()
         try:
             self._on_timer()
         finally:
-            busy = time.perf_counter_ns() - t_in
-            if self.started and (busy > self.worst_busy[0] or gap > self.worst_gap[0]):
-                if busy > self.worst_busy[0]:
-                    self.worst_busy = (busy, self.core.k)
-                if gap > self.worst_gap[0]:
-                    self.worst_gap = (gap, self.core.k)
+            if self.started:
+                self.ticks.exit(t_in, self.core.k)
 
     def _on_timer(self) -> None:
         if self.start_pending:
@@ -253,9 +243,7 @@ class SimBridge(MrmNode):
             return
         while self.core.k < due - 1 and not self.finished():
             self.advance()  # a missed tick: the plant keeps wall time, nothing is published
-            self.missed += 1
-            if len(self.missed_at) < 500:
-                self.missed_at.append(self.core.k)
+            self.ticks.missed(self.core.k)
         if not self.finished():
             self.publish(self.advance())
 
@@ -270,12 +258,6 @@ class SimBridge(MrmNode):
         if self.estop_wall is not None and self.estop_reaction_wall_s is None and self.sup.torque_off_at_ns is not None:
             self.estop_reaction_wall_s = time.monotonic() - self.estop_wall
         return s
-
-    def _on_gc(self, phase: str, info: dict) -> None:
-        if phase == "start":
-            self._gc_t0 = time.perf_counter()
-        else:
-            self.gc_worst_ms = max(self.gc_worst_ms, (time.perf_counter() - self._gc_t0) * 1e3)
 
     # ---------------------------------------------------------------- diagnostics
     def collect(self) -> tuple[int, str, dict[str, str]]:
@@ -308,11 +290,8 @@ class SimBridge(MrmNode):
     def close(self) -> None:
         if self.p["stats_file"]:
             stats = {"n_joints": self.n, "rate_hz": self.scenario.rate_hz, "cycles": self.core.k + 1,
-                     "missed_cycles": self.missed, "missed_at": self.missed_at,
-                     "worst_tick_busy_us": self.worst_busy[0] * 1e-3, "worst_tick_busy_at": self.worst_busy[1],
-                     "worst_tick_gap_us": self.worst_gap[0] * 1e-3, "worst_tick_gap_at": self.worst_gap[1],
-                     "worst_gc_pause_ms": self.gc_worst_ms,
-                     **self.latency.summary()}
+                     "missed_cycles": self.missed, **self.ticks.summary(), **self.latency.summary(),
+                     "worst_diagnostics_ms": getattr(self.diag, "worst_publish_ms", 0.0)}
             if self.started:
                 stats["wall_s"] = time.monotonic() - self.t_start
             Path(self.p["stats_file"]).write_text(json.dumps(stats, indent=1))
