@@ -67,8 +67,7 @@ class Diagnostics:
         self.collect = collect
         self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS.name, topic_qos(DIAGNOSTICS))
         self.timer = node.create_timer(period_s, node.guard(self.publish))
-        self.publish()  # at once: the first publish pays one-off costs (≈ 30 ms) outside the cycle
-        self.worst_publish_ms = 0.0
+        self.worst_publish_ms = 0.0  # longest publish [ms] (collect() included): must stay far below T
 
     def matched(self) -> dict[str, str]:
         """Readiness: ``matched:<topic>`` = subscriptions matched by each of the node's publishers,
@@ -86,7 +85,7 @@ class Diagnostics:
     def publish(self) -> None:
         t0 = time.perf_counter()
         self._publish()
-        self.worst_publish_ms = max(getattr(self, "worst_publish_ms", 0.0), (time.perf_counter() - t0) * 1e3)
+        self.worst_publish_ms = max(self.worst_publish_ms, (time.perf_counter() - t0) * 1e3)
 
     def _publish(self) -> None:
         level, message, values = self.collect()

@@ -291,7 +291,7 @@ class SimBridge(MrmNode):
         if self.p["stats_file"]:
             stats = {"n_joints": self.n, "rate_hz": self.scenario.rate_hz, "cycles": self.core.k + 1,
                      "missed_cycles": self.missed, **self.ticks.summary(), **self.latency.summary(),
-                     "worst_diagnostics_ms": getattr(self.diag, "worst_publish_ms", 0.0)}
+                     "worst_diagnostics_ms": self.diag.worst_publish_ms}
             if self.started:
                 stats["wall_s"] = time.monotonic() - self.t_start
             Path(self.p["stats_file"]).write_text(json.dumps(stats, indent=1))
