@@ -37,7 +37,7 @@ def _start(module: str, params: dict, log: Path, env: dict) -> subprocess.Popen:
     return p
 
 
-def _wait_for_graph(node, rclpy, topics, seconds: float = 30.0) -> None:
+def _wait_for_graph(node, rclpy, topics, seconds: float = 45.0, logs: tuple[Path, ...] = ()) -> None:
     """Until the emulator has its bus open (its publisher exists) and the bridge listens to enable."""
     end = time.monotonic() + seconds
     while time.monotonic() < end:
@@ -45,7 +45,8 @@ def _wait_for_graph(node, rclpy, topics, seconds: float = 30.0) -> None:
                 node.count_subscribers(topics.ENABLE.name) >= 1 and node.count_publishers(topics.JOINT_STATES.name) >= 1:
             return
         rclpy.spin_once(node, timeout_sec=0.05)
-    raise AssertionError("the CAN nodes did not come up")
+    raise AssertionError("the CAN nodes did not come up:\n" + "\n".join(
+        p.read_text()[-1500:] for p in logs if p.is_file()))
 
 
 @pytest.fixture(autouse=True)
@@ -103,7 +104,7 @@ def test_graph_estop_and_killed_bridge(tmp_path, ros_env) -> None:
             while time.monotonic() < end:
                 rclpy.spin_once(node, timeout_sec=0.01)
 
-        _wait_for_graph(node, rclpy, topics)
+        _wait_for_graph(node, rclpy, topics, logs=(tmp_path / "emu.log", tmp_path / "bridge.log"))
         enable.publish(Bool(data=True))  # latched: the bridge starts the run when it sees it
         deadline = time.monotonic() + 30
         while len(got) < 20 and time.monotonic() < deadline:
@@ -170,7 +171,7 @@ def test_killed_bridge_leaves_no_torque(tmp_path, ros_env) -> None:
                 cmd_pubs[i].publish(c)
 
         node.create_subscription(JointState, topics.JOINT_STATES.name, on_js, 10)
-        _wait_for_graph(node, rclpy, topics)
+        _wait_for_graph(node, rclpy, topics, logs=(tmp_path / "emu.log", tmp_path / "bridge.log"))
         enable.publish(Bool(data=True))
         deadline = time.monotonic() + 30
         while len(got) < 20 and time.monotonic() < deadline:
