@@ -16,14 +16,13 @@ import json
 import os
 import signal
 import sys
-import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import yaml
 
-from mrm_common.scenario import Scenario, config_dir, load_scenario
-from mrm_tools.graph_procs import (LaunchError, ManagedProcess, cpu_seconds, graph_env, in_netns, netns_permitted,
+from mrm_common.scenario import Scenario, config_dir
+from mrm_tools.graph_procs import (LaunchError, ManagedProcess,  # noqa: F401 (LaunchError re-exported) cpu_seconds, graph_env, in_netns, netns_permitted,
                                    resolve_executable)
 
 BAG_DIR = "bag"

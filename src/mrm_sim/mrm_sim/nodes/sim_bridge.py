@@ -17,7 +17,6 @@ import time
 from collections import deque
 from pathlib import Path
 
-import numpy as np
 from geometry_msgs.msg import PointStamped, WrenchStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState

@@ -212,7 +212,7 @@ def _parse_faults(text: str) -> dict:
 
 
 def _in_process(sc, out_dir: Path) -> None:
-    from mrm_hw_bridge.inprocess_bench import can_components
+    from mrm_tools.can_inprocess import can_components
     from mrm_tools.lockstep import run_scenario
     from mrm_tools.sim_recorder import SimRecorder
 
