@@ -10,7 +10,7 @@ from mrm_common.scenario import load_scenario
 
 @pytest.mark.parametrize("controller", ["pd_comp", "fuzzy_nzsg"])
 def test_can_lockstep_commands_equal_sim(controller, tmp_path) -> None:
-    from mrm_hw_bridge.inprocess_bench import can_components
+    from mrm_tools.can_inprocess import can_components
     from mrm_tools.lockstep import run_scenario
 
     over = {"duration_s": 0.4, "settle_s": 0.1, "plant.dbc_quantisation": True, "controller.name": controller}
@@ -31,7 +31,7 @@ def test_can_lockstep_commands_equal_sim(controller, tmp_path) -> None:
 
 def test_without_dbc_quantisation_the_can_path_differs() -> None:
     """The same comparison can fail: without the plant's quantisation only the CAN path rounds to the DBC."""
-    from mrm_hw_bridge.inprocess_bench import can_components
+    from mrm_tools.can_inprocess import can_components
     from mrm_tools.lockstep import run_scenario
 
     sc = load_scenario("nominal", {"duration_s": 0.2, "settle_s": 0.05, "controller.name": "pd_comp"})
