@@ -46,7 +46,8 @@ def resolve_executable(exe: str, install_dirs: list[Path] | None = None) -> list
         if cand.is_file() and os.access(cand, os.X_OK):
             return [str(cand)]
     cand = Path(sys.executable).parent / name
-    if cand.is_file() and os.access(cand, os.X_OK):
+    # python-can ships a `can_bridge` script too: take the venv's only if it is ours.
+    if cand.is_file() and os.access(cand, os.X_OK) and _MODULES[exe] in cand.read_text(errors="replace"):
         return [str(cand)]
     for prefix in filter(None, os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)):
         cand = Path(prefix) / "lib" / pkg / name
