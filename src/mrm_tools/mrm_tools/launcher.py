@@ -22,7 +22,8 @@ from pathlib import Path
 import yaml
 
 from mrm_common.scenario import Scenario, config_dir
-from mrm_tools.graph_procs import (LaunchError, ManagedProcess,  # noqa: F401 (LaunchError re-exported) cpu_seconds, graph_env, in_netns, netns_permitted,
+from mrm_tools.graph_procs import LaunchError  # noqa: F401  (re-exported for callers)
+from mrm_tools.graph_procs import (ManagedProcess, cpu_seconds, graph_env, in_netns, netns_permitted,
                                    resolve_executable)
 
 BAG_DIR = "bag"
