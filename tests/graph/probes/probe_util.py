@@ -17,12 +17,13 @@ def result(data: dict) -> None:
 
 
 def session(scenario: str, lockstep: bool = False, record: bool = False, duration: float = 0.0,
-            out: str | None = None, bridge: dict | None = None, **kw) -> GraphSession:
-    """A GraphSession in a temp folder, quiet, fast diagnostics."""
+            out: str | None = None, bridge: dict | None = None, rt_priority: int = 10, **kw) -> GraphSession:
+    """A GraphSession in a temp folder, quiet, fast diagnostics; SCHED_FIFO where permitted so
+    that the other work of a loaded CI machine does not trip the watchdog by accident."""
     out = out or tempfile.mkdtemp(prefix="mrm_probe_")
     plan = LaunchPlan(scenario=scenario, out_dir=out, lockstep=lockstep, record=record, duration=duration,
                       echo=False, bridge_params=dict(bridge or {}),
-                      node_params={"/**": {"diagnostics_period_s": 0.1}}, **kw)
+                      node_params={"/**": {"diagnostics_period_s": 0.1}}, rt_priority=rt_priority, **kw)
     return GraphSession(plan)
 
 
