@@ -107,3 +107,16 @@ def test_bridge_core_watchdog_counts_only_published_ticks():
     core.advance()
     assert core.last_output.modes == [MODE_DAMPING] * 2 and sup.stale_joints == [1, 2]
     assert np.all(np.abs(core.last_output.effort) <= sup.limits.effort)
+
+
+def test_new_run_detected_only_after_consecutive_rejected_ticks():
+    from mrm_control.nodes.player_core import NewRunDetector
+
+    d = NewRunDetector(T, needed=3)
+    assert not d.rejected(5 * T)  # one stale message: nothing
+    assert not d.rejected(2 * T)  # not one period after the previous: starts again
+    assert not d.rejected(3 * T)
+    assert d.rejected(4 * T)  # three consecutive ticks of a new run
+    assert not d.rejected(5 * T)  # detection resets the count
+    d.clear()
+    assert not d.rejected(6 * T) and not d.rejected(7 * T)

@@ -48,6 +48,12 @@ def test_restarted_bridge_still_sees_the_latched_estop(faults):
     assert faults["restarted_bridge_modes_later"] == "off,off"
 
 
+def test_restarted_bridge_runs_again_after_estop_cleared_and_enable(faults):
+    # the players and the estimator kept running: they recognise the new run's stamps and follow
+    assert faults["player_saw_new_run"]
+    assert faults["new_run_commands_applied"]
+
+
 def test_lockstep_timeout_stops_the_run_with_an_error():
     r = run_probe("lockstep_timeout", SCENARIO, timeout=120)
     assert r["ran"]

@@ -103,4 +103,15 @@ with session(scenario, duration=120.0) as g:
     op.spin_for(0.5)
     d = op.diagnostics.get("sim_bridge")
     out["restarted_bridge_modes_later"] = d[3]["modes"] if d else None
+
+    # 5. clear the estop and enable: the restarted bridge starts a new run (new stamp origin) and
+    #    the running players and estimator follow it (they recognise the new run and reset)
+    t_go = time.monotonic()
+    op.estop(False)
+    op.enable(True)
+    d = wait_diag(op, "sim_bridge", lambda d: d[3].get("modes") == "command,command"
+                  and int(d[3].get("cycle", -1)) > 50, 15.0, after=t_go)
+    out["new_run_commands_applied"] = d is not None
+    d = wait_diag(op, "joint_1_controller", lambda d: int(d[3].get("new_runs", 0)) >= 1, 5.0, after=t_go)
+    out["player_saw_new_run"] = d is not None
 result(out)

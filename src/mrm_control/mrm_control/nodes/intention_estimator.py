@@ -24,6 +24,7 @@ from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_common.schema import Field
+from mrm_control.nodes.player_core import NewRunDetector
 
 
 class IntentionEstimatorNode(MrmNode):
@@ -45,6 +46,7 @@ class IntentionEstimatorNode(MrmNode):
         self.late_ns = None if p["lockstep"] else p["late_after_periods"] * self.period_ns
         self.estimator = make_estimator(sc, robot)
         self.drops = DropCounter()
+        self.new_run = NewRunDetector(self.period_ns)
         self.rate = RateMeter()
         self._js: dict[int, object] = {}
         self._wr: dict[int, object] = {}
@@ -63,9 +65,17 @@ class IntentionEstimatorNode(MrmNode):
 
     def on_js(self, data: bytes) -> None:
         js, reason = wire.joint_state_in(data, self.n)
-        if js is None or self._stale(js.stamp_ns, self.last_js):
-            self.drops.drop(T.JOINT_STATES.name, reason or convert.STALE)
+        if js is not None and self._stale(js.stamp_ns, self.last_js):
+            if not self.new_run.rejected(js.stamp_ns):
+                js, reason = None, convert.STALE
+            else:  # the bridge started a new run (restart): start the estimate again
+                self.get_logger().warn(f"joint_states restarted at stamp {js.stamp_ns} (new run): estimator reset")
+                self.last_wr, self._js, self._wr = None, {}, {}
+                self.estimator.reset()
+        if js is None:
+            self.drops.drop(T.JOINT_STATES.name, reason)
             return
+        self.new_run.clear()
         self.last_js = js.stamp_ns
         self._js[js.stamp_ns] = js
         self.process()

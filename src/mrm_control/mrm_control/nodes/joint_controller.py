@@ -28,7 +28,7 @@ from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_common.schema import Field
 from mrm_common.signals import JointMeasurement
-from mrm_control.nodes.player_core import PlayerScheduler
+from mrm_control.nodes.player_core import NewRunDetector, PlayerScheduler
 
 CONTROLLER_FIELDS = {
     "joint_index": Field("int", default=1, low=1, high=64, doc="i: the joint this player drives (1-based)"),
@@ -63,6 +63,8 @@ class JointController(MrmNode):
         self.player = make_player(sc, robot, i)
         self.period_ns = int(round(1e9 / sc.rate_hz))
         self.sched = PlayerScheduler(tuple(self.player.neighbours), bool(p["lockstep"]))
+        self.new_run = NewRunDetector(self.period_ns)
+        self.new_runs = 0
         self.drops = DropCounter()
         self.rate = RateMeter()
         self.status_counts: dict[str, int] = {}
@@ -93,14 +95,29 @@ class JointController(MrmNode):
 
     def on_joint_states(self, data: bytes) -> None:
         js, reason = wire.joint_state_in(data, self.n)
-        if js is None or self._stale(js.stamp_ns, self.last_js_stamp):
-            self.drops.drop(T.JOINT_STATES.name, reason or convert.STALE)
+        if js is not None and self._stale(js.stamp_ns, self.last_js_stamp):
+            if not self.new_run.rejected(js.stamp_ns):
+                js, reason = None, convert.STALE
+            else:
+                self.start_new_run(js.stamp_ns)
+        if js is None:
+            self.drops.drop(T.JOINT_STATES.name, reason)
             return
+        self.new_run.clear()
         self.last_js_stamp = js.stamp_ns
         k = self.i - 1
         self.sched.add_measurement(JointMeasurement(js.stamp_ns, float(js.position[k]), float(js.velocity[k]),
                                                     float(js.effort[k])))
         self.compute()
+
+    def start_new_run(self, stamp_ns: int) -> None:
+        """The bridge started a new run (restart): forget the cycle state, keep learned weights."""
+        self.get_logger().warn(f"joint_states restarted at stamp {stamp_ns} (new run): player reset")
+        self.last_js_stamp = self.last_intent_stamp = None
+        self.last_state_stamp = {}
+        self.sched = PlayerScheduler(tuple(self.player.neighbours), bool(self.p["lockstep"]))
+        self.player.reset()
+        self.new_runs += 1
 
     def on_intention(self, data: bytes) -> None:
         s, reason = wire.intention_in(data, self.n)
@@ -137,7 +154,7 @@ class JointController(MrmNode):
 
     def collect(self) -> tuple[int, str, dict[str, str]]:
         kv = {"joint_index": str(self.i), "controller": self.scenario["controller"]["name"],
-              "rate_hz": f"{self.rate.rate_hz():.1f}", "cycles": str(self.rate.count),
+              "rate_hz": f"{self.rate.rate_hz():.1f}", "cycles": str(self.rate.count), "new_runs": str(self.new_runs),
               **{f"status_{k}": str(v) for k, v in sorted(self.status_counts.items())}, **self.drops.values()}
         if self.status_counts.get("fallback"):
             return WARN, "divergence guard tripped (fallback policy)", kv

@@ -91,3 +91,31 @@ class PlayerScheduler:
             if ts:
                 states[j] = buf[max(ts)]
         return intent, states
+
+
+class NewRunDetector:
+    """Recognises a bridge that started a new run (restarted: new stamp origin, or stamps from 0
+    again): ``needed`` consecutive rejected ``joint_states`` stamps, each exactly one period after
+    the previous. A single stale or off-grid message never qualifies.
+    """
+
+    def __init__(self, period_ns: int, needed: int = 3) -> None:
+        self.period_ns = period_ns
+        self.needed = needed
+        self._last: int | None = None
+        self._count = 0
+
+    def rejected(self, stamp_ns: int) -> bool:
+        """Note a rejected stamp; True when it completes a new run's sequence."""
+        if self._last is not None and stamp_ns - self._last == self.period_ns:
+            self._count += 1
+        else:
+            self._count = 1
+        self._last = stamp_ns
+        if self._count >= self.needed:
+            self.clear()
+            return True
+        return False
+
+    def clear(self) -> None:
+        self._last, self._count = None, 0
