@@ -79,12 +79,13 @@ class TickMonitor:
         self.worst_gap = (0, -1)
         self.gc_worst_ms = 0.0
         self._gc_t0 = 0.0
+        self.armed = False  # GC pauses count from the run's start (start-up collections do not matter)
         gc.callbacks.append(self._on_gc)
 
     def _on_gc(self, phase: str, _info: dict) -> None:
         if phase == "start":
             self._gc_t0 = time.perf_counter()
-        else:
+        elif self.armed:
             self.gc_worst_ms = max(self.gc_worst_ms, (time.perf_counter() - self._gc_t0) * 1e3)
 
     def enter(self) -> int:

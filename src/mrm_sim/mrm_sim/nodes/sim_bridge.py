@@ -176,6 +176,7 @@ class SimBridge(MrmNode):
     # ---------------------------------------------------------------- the cycle
     def start_run(self) -> None:
         self.started = True
+        self.ticks.armed = True
         origin = 0 if self.lockstep else self.now_ns()
         self.publish(self.core.start(origin))
         self.t_start = time.monotonic()
