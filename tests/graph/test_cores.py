@@ -84,7 +84,7 @@ def test_bridge_core_watchdog_counts_only_published_ticks():
     from mrm_common.ros.scenario_select import node_scenario
     from mrm_sim.nodes.bridge_core import SimBridgeCore
 
-    core = SimBridgeCore(node_scenario("nominal", duration=0.1))
+    core = SimBridgeCore(node_scenario("nominal", duration=0.1), arm_after_commands=1)
     sup = core.supervisor
     s = core.start(0)
     core.mark_published(0)

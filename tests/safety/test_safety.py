@@ -21,6 +21,7 @@ T = 2_000_000  # 500 Hz
 def make(n: int = 2, **cfg) -> SafetySupervisor:
     lim = JointLimits(effort=np.full(n, 5.0), velocity=np.full(n, 3.0), position_low=np.full(n, -2.0),
                       position_high=np.full(n, 2.0), damping=np.full(n, 1.5))
+    cfg.setdefault("arm_after_commands", 1)
     return SafetySupervisor(lim, SafetyConfig(period_ns=T, force_bound_n=cfg.pop("force_bound_n", 2.6), **cfg))
 
 
@@ -206,3 +207,18 @@ def test_oldest_current_stamp_counts_published_ticks_only():
     assert s.offer_command(1, 2.0, 6 * T, 6 * T, oldest_ns=6 * T) is None
     out = s.output(8 * T, [0, 0], [0, 0], oldest_ns=6 * T)  # joint 2 never answered tick 6
     assert out.modes == [MODE_COMMAND, MODE_DAMPING] and s.stale_joints == [2]
+
+
+def test_watchdog_latches_only_once_armed_by_enough_commands():
+    s = make(arm_after_commands=3)
+    s.set_enable(True, 0)
+    feed(s, 0, [1.0, 1.0])
+    out = s.output(3 * T, [0, 0], [1.0, 1.0])  # both stale after one command: damping, not latched
+    assert out.modes == [MODE_DAMPING] * 2 and out.reasons == ["stale_unarmed"] * 2 and s.stale_joints == []
+    for k in (3, 4, 5):
+        feed(s, k, [1.0, 1.0])
+        assert s.output((k + 1) * T, [0, 0], [0, 0]).modes == [MODE_COMMAND] * 2  # resumes by itself
+    out = s.output(8 * T, [0, 0], [1.0, 1.0])  # armed now (4 commands): stale latches
+    assert s.stale_joints == [1, 2] and out.reasons == ["stale"] * 2
+    feed(s, 8, [1.0, 1.0])
+    assert s.output(9 * T, [0, 0], [0, 0]).modes == [MODE_DAMPING] * 2  # latched until enable

@@ -15,8 +15,10 @@ and within ``±limits.effort``. Rules, in priority order:
    and the controllers stop pushing; latched until the next ``enable = true``.
 4. **stale command** (watchdog): the newest command of a joint is older than
    ``stale_periods`` periods at the tick, or none arrived yet: that joint gets the
-   safe torque. Once a joint has gone stale it is latched in damping until the
-   next ``enable = true``, so a restarted controller resumes only after enable.
+   safe torque. Once a joint's controller has delivered ``arm_after_commands``
+   commands since the last enable, going stale latches it in damping until the
+   next ``enable = true``, so a restarted controller resumes only after enable
+   (before that, during the start-up transient, the damping is not latched).
 5. **velocity limit**: ``|q̇| > limits.velocity`` → safe torque on that joint.
 6. **position limit**: outside ``[position_low, position_high]`` the part of the
    command that drives further out is removed and damping added.
@@ -92,12 +94,14 @@ class SafetyConfig:
         stale_periods: a command older than this many periods at the tick is stale.
         force_bound_n: b_f, the assumed bound on the human force [N] (inf = off).
         force_trip_cycles: consecutive ticks above b_f before the compliant stop.
+        arm_after_commands: accepted commands of a joint (since enable) before its watchdog latches.
     """
 
     period_ns: int
     stale_periods: int = 2
     force_bound_n: float = math.inf
     force_trip_cycles: int = 3
+    arm_after_commands: int = 20
 
     def __post_init__(self) -> None:
         if self.period_ns <= 0:
@@ -108,6 +112,8 @@ class SafetyConfig:
             raise ConfigError("safety.force_bound_n", f"must be > 0, got {self.force_bound_n}")
         if self.force_trip_cycles < 1:
             raise ConfigError("safety.force_trip_cycles", f"must be >= 1, got {self.force_trip_cycles}")
+        if self.arm_after_commands < 1:
+            raise ConfigError("safety.arm_after_commands", f"must be >= 1, got {self.arm_after_commands}")
 
 
 @dataclass
@@ -132,6 +138,7 @@ class _Slot:
     effort: float = 0.0
     stamp_ns: int | None = None
     stale_latched: bool = False
+    accepted: int = 0  # commands accepted since the last enable
 
 
 @dataclass
@@ -198,6 +205,7 @@ class SafetySupervisor:
         self._force_over = 0
         for s in self._slots:
             s.stale_latched = False
+            s.accepted = 0
         self.stale_at_ns.clear()
 
     def set_origin(self, origin_ns: int) -> None:
@@ -222,6 +230,7 @@ class SafetySupervisor:
             return reason
         slot = self._slots[joint_index - 1]
         slot.effort, slot.stamp_ns = float(effort), int(stamp_ns)
+        slot.accepted += 1
         return None
 
     def _check_command(self, joint_index: int, effort: float, stamp_ns: int, now_ns: int,
@@ -301,10 +310,14 @@ class SafetySupervisor:
             if self.state == COMPLIANT_STOP:
                 out[i], modes[i], reasons[i] = damp[i], MODE_DAMPING, COMPLIANT_STOP
                 continue
-            if slot.stamp_ns is not None and not slot.stale_latched and slot.stamp_ns < oldest_ns:
+            stale = slot.stamp_ns is not None and slot.stamp_ns < oldest_ns
+            if stale and not slot.stale_latched and slot.accepted >= self.config.arm_after_commands:
                 slot.stale_latched = True
                 self.counters.stale_events += 1
                 self.stale_at_ns[i + 1] = int(now_ns)
+            if stale and not slot.stale_latched:
+                out[i], modes[i], reasons[i] = damp[i], MODE_DAMPING, "stale_unarmed"
+                continue
             if slot.stale_latched or slot.stamp_ns is None:
                 out[i], modes[i] = damp[i], MODE_DAMPING
                 reasons[i] = "stale" if slot.stale_latched else "no_command"

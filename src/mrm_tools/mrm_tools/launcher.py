@@ -42,8 +42,9 @@ class LaunchPlan:
         ready_timeout_s, stop_timeout_s: start-up gate and per-process stop timeouts.
         bridge_params: extra sim_bridge parameters (e.g. stats_file).
         node_params: extra parameters per params-file section (``"/**"`` = every node).
-        rt_priority: > 0 runs every node with SCHED_FIFO at this priority where permitted (root or
-            CAP_SYS_NICE; the kernel's RT throttling still leaves 5 % to others), 0 = normal.
+        rt_priority: > 0 runs the cycle's nodes with SCHED_FIFO at this priority (the bridge one
+            above) where permitted (root or CAP_SYS_NICE; the kernel's RT throttling still leaves
+            5 % to others); the recorder keeps normal scheduling. 0 = normal for all.
     """
 
     scenario: str
@@ -121,6 +122,8 @@ class Graph:
         env = self.env
         if self.plan.rt_priority > 0 and name == "sim_bridge":  # the bridge paces the cycle: above the others
             env = {**env, "MRM_RT_PRIORITY": str(min(99, self.plan.rt_priority + 1))}
+        elif name == "recorder":  # not part of the loop: a SCHED_FIFO writer burst would hold a core from it
+            env = {**env, "MRM_RT_PRIORITY": "0"}
         p = ManagedProcess(name, self.specs[name], env, self.plan.out / "logs",
                            sys.stdout if self.plan.echo else None).start()
         self.procs[name] = p

@@ -38,6 +38,7 @@ with session(scenario, duration=120.0) as g:
     op.enable(True)
     d = wait_diag(op, "sim_bridge", lambda d: d[3].get("modes") == "command,command", 10.0, after=t_clean)
     out["clean_before_kill"] = d is not None and d[3].get("stale_joints") == ""
+    op.spin_for(1.0)  # past the watchdog's arming time after enable (watchdog_arm_s = 0.5 s)
 
     # 1. kill joint_2_controller (SIGKILL: a crash, no goodbye)
     victim = g.graph.procs["joint_2_controller"]

@@ -37,12 +37,14 @@ class BridgeSample:
 
 
 def supervisor_for(scenario: Scenario, robot, period_ns: int, stale_periods: int = 2,
-                   damping: float | None = None, force_trip_cycles: int = 3) -> SafetySupervisor:
+                   damping: float | None = None, force_trip_cycles: int = 3,
+                   arm_after_commands: int = 20) -> SafetySupervisor:
     """The safety supervisor of a scenario's robot (limits × ``control.effort_limit_scale``, b_f)."""
     limits: JointLimits = limits_from_robot(robot, damping=damping,
                                             effort_scale=scenario["control"]["effort_limit_scale"])
     cfg = SafetyConfig(period_ns=period_ns, stale_periods=stale_periods,
-                       force_bound_n=float(scenario["human"]["force_bound_n"]), force_trip_cycles=force_trip_cycles)
+                       force_bound_n=float(scenario["human"]["force_bound_n"]), force_trip_cycles=force_trip_cycles,
+                       arm_after_commands=arm_after_commands)
     return SafetySupervisor(limits, cfg)
 
 
@@ -51,11 +53,12 @@ class SimBridgeCore:
 
     Args:
         scenario: the validated scenario.
-        stale_periods, damping, force_trip_cycles: supervisor settings (damping None = module default).
+        stale_periods, damping, force_trip_cycles, arm_after_commands: supervisor settings
+            (damping None = module default).
     """
 
     def __init__(self, scenario: Scenario, stale_periods: int = 2, damping: float | None = None,
-                 force_trip_cycles: int = 3) -> None:
+                 force_trip_cycles: int = 3, arm_after_commands: int = 20) -> None:
         from mrm_sim.plant import make_plant
         from mrm_sim.robot_spec import load_robot
 
@@ -65,7 +68,7 @@ class SimBridgeCore:
         self.period_ns = int(round(1e9 / scenario.rate_hz))
         self.plant = make_plant(scenario)
         self.supervisor = supervisor_for(scenario, self.robot, self.period_ns, stale_periods, damping,
-                                         force_trip_cycles)
+                                         force_trip_cycles, arm_after_commands)
         self.origin_ns = 0
         self.k = -1
         self.published: list[int] = []

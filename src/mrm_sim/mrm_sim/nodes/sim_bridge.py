@@ -44,6 +44,9 @@ BRIDGE_FIELDS = {
                           doc="safe-torque damping [N·m·s/rad]; 0 = 5 % of each module's effort limit per rad/s"),
     "force_trip_cycles": Field("int", default=3, low=1, high=100000,
                                doc="ticks with |f| > b_f before the compliant stop"),
+    "watchdog_arm_s": Field("float", default=0.5, low=0.0, high=60.0,
+                            doc="time a joint delivers commands after enable before a stale command latches "
+                                "it in damping [s] (start-up transient: damping, not latched)"),
     "exit_when_done": Field("bool", default=True, doc="stop the node after the scenario's duration"),
     "stats_file": Field("str", default="", doc="write timing statistics (JSON) here at exit ('' = none)"),
 }
@@ -57,7 +60,9 @@ class SimBridge(MrmNode):
         p = declare_common(self, BRIDGE_FIELDS)
         self.p = p
         self.scenario = load_node_scenario(p)
-        self.core = SimBridgeCore(self.scenario, p["stale_periods"], p["safe_damping"] or None, p["force_trip_cycles"])
+        arm = max(1, int(round(p["watchdog_arm_s"] * self.scenario.rate_hz)))
+        self.core = SimBridgeCore(self.scenario, p["stale_periods"], p["safe_damping"] or None, p["force_trip_cycles"],
+                                  arm)
         self.n = self.core.n
         self.names = joint_names(self.n)
         self.lockstep = bool(p["lockstep"])
