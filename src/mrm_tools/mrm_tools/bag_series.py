@@ -84,6 +84,12 @@ def series_from_bag(path: Path | str, label: str | None = None, true_intention: 
     for i in range(1, n + 1):
         c = ser.get(T.CRITIC.for_joint(i).name)
         if c is not None and len(c):
+            # Float64MultiArray has no header: its stamp is the log time, which is the receive
+            # time in a graph bag. The player publishes one critic per effort_command, in order,
+            # so the n-th critic belongs to the n-th command's cycle.
+            cmd = ser.get(T.EFFORT_COMMAND.for_joint(i).name)
+            if cmd is not None and len(cmd) == len(c):
+                c.stamp_ns = cmd.stamp_ns
             w = _align(base, c, "data", c.fields["data"].shape[1])[:, :-2]   # drop cost, residual
             weights.append(w)
     gear = np.ones(n)
