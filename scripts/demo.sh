@@ -1,7 +1,13 @@
 #!/usr/bin/env bash
-# The main job (README): set up, then the nominal emulated handshake with no hardware and
-# no ROS install; prints the metrics table and where the bag and figures went.
+# The main job (README): set up, then the nominal emulated handshake as the ROS 2 node graph
+# (sim_bridge, intention_estimator, one joint_<i>_controller per joint, recorder; separate
+# processes, rclpy from PyPI, lockstep so the result does not depend on the machine's load),
+# in a private network namespace. No hardware, no ROS install. Prints the metrics table and
+# where the bag and the figures went. Extra arguments go to `mrm launch`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-exec bash scripts/in_netns.sh .venv/bin/mrm sim nominal --out runs/nominal "$@"
+out="runs/nominal_$(date -u +%Y%m%dT%H%M%SZ)"
+bash scripts/in_netns.sh .venv/bin/mrm launch nominal --lockstep --out "$out" "$@"
+.venv/bin/mrm report "$out/bag" --out "$out/report"
+echo "report:  $out/report (figures like the paper's Figs. 3-7)"

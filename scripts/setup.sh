@@ -11,5 +11,11 @@ UV=$(command -v uv || echo "python3 -m uv")
 # Only the package registries are reachable: use an installed interpreter, never download one.
 export UV_PYTHON_DOWNLOADS="${UV_PYTHON_DOWNLOADS:-never}"
 echo "[mrm setup] uv sync --frozen (Python 3.11-3.13)" >&2
-$UV sync --frozen --python "${MRM_PYTHON:-3.11}" --quiet
+# --inexact: the ROS wheels carry colcon egg-info folders (e.g. rclpy-7.1.5.egg-info) that uv sees
+# as extra distributions; an exact sync would "uninstall" them and delete rclpy's own files.
+$UV sync --frozen --inexact --python "${MRM_PYTHON:-3.11}" --quiet
+if ! .venv/bin/python -c "import rclpy, std_msgs.msg, pinocchio, can, mcap, rosbags" 2>/dev/null; then
+  echo "[mrm setup] the environment is broken (an import failed); repairing with a full reinstall" >&2
+  $UV sync --frozen --inexact --reinstall --python "${MRM_PYTHON:-3.11}" --quiet
+fi
 echo "[mrm setup] ready: .venv/bin/mrm" >&2
