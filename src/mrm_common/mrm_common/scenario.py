@@ -116,11 +116,14 @@ def config_dir() -> Path:
     env = os.environ.get("MRM_CONFIG_DIR")
     if env:
         return Path(env)
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        if (parent / "config" / "robots").is_dir():
-            return parent / "config"
-    raise ScenarioError("", "cannot find the config/ folder; set MRM_CONFIG_DIR")
+    # The source checkout (editable installs), then the working directory and its parents
+    # (a colcon install copies the packages, not config/: run from the repo or ros2_ws/).
+    for start in (Path(__file__).resolve(), Path.cwd().resolve() / "_"):
+        for parent in start.parents:
+            if (parent / "config" / "robots").is_dir():
+                return parent / "config"
+    raise ScenarioError("", "cannot find the mrm config/ folder (robots, scenarios); run from the repository "
+                            "or set MRM_CONFIG_DIR=/path/to/mrm/config")
 
 
 def resolve_config_path(name: str, relative_to: Path | None, sub: str) -> Path:
