@@ -13,7 +13,6 @@ the nonzero-sum game:
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -25,7 +24,7 @@ from mrm_control.critic import CostDesign, Critic
 from mrm_control.fuzzy import PolynomialBasis
 from mrm_control.guard import DivergenceGuard
 from mrm_control.player import LEARNING_PARAMS
-from mrm_control.player_common import (DESIGN_PARAMS, DesiredTrajectory, build_output, check_params, critic_state,
+from mrm_control.player_common import (DESIGN_PARAMS, JointInput, build_output, check_params, critic_state,
                                        safe_output, saturate)
 from mrm_control.weights import load_joint_weights, save_joint_weights
 
@@ -68,7 +67,7 @@ class ActorCriticPlayer(JointPlayer):
         self.guard = DivergenceGuard(p["guard_max_error_rad"], p["guard_max_velocity_error_rad_s"],
                                      p["guard_weight_radius"], p["guard_max_residual"], self.optimum * 2)
         self.guard.check_weights(self.actor, 1)
-        self.desired = DesiredTrajectory(est.joint_index)
+        self.inputs = JointInput(est.joint_index, 0.0, period_s)  # no observer, τ_s unused
 
     @property
     def labels(self) -> tuple[tuple[str, int], ...]:
@@ -80,7 +79,7 @@ class ActorCriticPlayer(JointPlayer):
         return f"{self.name} E={d.e_range:.6g} V={d.v_range:.6g} wn={d.bandwidth:.6g} zeta={d.damping:.6g}"
 
     def reset(self) -> None:
-        self.desired.reset()
+        self.inputs.reset()
         self.guard.clear()
         self.guard.check_weights(self.actor, 1)
         self.guard.check_learning(self.critic.w + self.actor, 0.0, 0.0)
@@ -97,10 +96,11 @@ class ActorCriticPlayer(JointPlayer):
     def update(self, measurement: JointMeasurement, intention: IntentionSample | None,
                neighbour_states: Mapping[int, PlayerState]) -> ControlOutput:
         m = measurement
-        q, dq = m.position, m.velocity
-        if not (math.isfinite(q) and math.isfinite(dq)):
-            return safe_output(m.stamp_ns, self.joint_index, self._gamma, dq, self._kd / self._g, self._limit, q)
-        qd, vd, ad = self.desired(intention, q)
+        read = self.inputs.read(m, intention)
+        if read is None:
+            return safe_output(m.stamp_ns, self.joint_index, self._gamma, m.velocity, self._kd / self._g, self._limit,
+                               m.position)
+        q, dq, _, qd, vd, ad = read
         e, de = q - qd, dq - vd
         guard, critic, actor = self.guard, self.critic, self.actor
         learning = not (guard.tripped or guard.check_state(e, de))

@@ -7,16 +7,14 @@ the fuzzy critic starts from at its nominal optimum, so differences come from le
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 
 from mrm_common.signals import ControlOutput, IntentionSample, JointMeasurement, PlayerState
 from mrm_control.base import JointPlayer
 from mrm_control.compensator import Compensator, JointEstimate
 from mrm_control.critic import CostDesign
-from mrm_control.observer import NominalObserver
-from mrm_control.player_common import (COMPENSATOR_PARAMS, DESIGN_PARAMS, DesiredTrajectory, build_output,
-                                       check_params, safe_output, saturate)
+from mrm_control.player_common import (COMPENSATOR_PARAMS, DESIGN_PARAMS, JointInput, build_output, check_params,
+                                       safe_output, saturate)
 
 
 class PdPlayer(JointPlayer):
@@ -43,39 +41,27 @@ class PdPlayer(JointPlayer):
                                         p["tau_s_filter_hz"], p["coupling_compensation"],
                                        p["acceleration_filter_hz"], p["friction_velocity_filter_hz"])
                             if self.with_compensator else None)
-        self.desired = DesiredTrajectory(est.joint_index)
-        obs_hz = p.get("velocity_observer_hz", 0.0)
-        self.observer = NominalObserver(obs_hz, period_s) if obs_hz > 0 else None
-        self._last_tau = 0.0
+        self.inputs = JointInput(est.joint_index, p.get("velocity_observer_hz", 0.0), period_s)
 
     def reset(self) -> None:
-        if self.observer is not None:
-            self.observer.reset()
-        self.desired.reset()
-        self._last_tau = 0.0
+        self.inputs.reset()
         if self.compensator is not None:
             self.compensator.reset()
 
     def update(self, measurement: JointMeasurement, intention: IntentionSample | None,
                neighbour_states: Mapping[int, PlayerState]) -> ControlOutput:
         m = measurement
-        q, dq, tau = m.position, m.velocity, m.effort
-        if not (math.isfinite(q) and math.isfinite(dq)):
-            return safe_output(m.stamp_ns, self.joint_index, self._gamma, dq, self._kd / self._g, self._limit, q)
-        if math.isfinite(tau):
-            self._last_tau = tau
-        else:
-            tau = self._last_tau
-        qd, vd, ad = self.desired(intention, q)
-        if self.observer is not None:
-            q, dq = self.observer.correct(q, dq)
+        read = self.inputs.read(m, intention)
+        if read is None:
+            return safe_output(m.stamp_ns, self.joint_index, self._gamma, m.velocity, self._kd / self._g, self._limit,
+                               m.position)
+        q, dq, tau, qd, vd, ad = read
         e, de = q - qd, dq - vd
         u1 = self.compensator(vd, ad, tau, neighbour_states) if self.compensator is not None else 0.0
         a2 = -(self._kp * e + self._kd * de)
         u, clipped = saturate(u1 + a2 / self._g, self._limit)
         u2 = u - u1
-        if self.observer is not None:
-            self.observer.predict(ad + self._g * u2)
+        self.inputs.predict(ad + self._g * u2)
         return build_output(m.stamp_ns, self.joint_index, self._gamma, u, q, dq, ad + self._g * u2, u2,
                             "saturated" if clipped else "ok", None, {"e": e, "de": de, "u1": u1, "u2": u2})
 

@@ -27,11 +27,10 @@ from mrm_common.signals import ControlOutput, IntentionSample, JointMeasurement,
 from mrm_control.base import JointPlayer
 from mrm_control.compensator import Compensator, JointEstimate
 from mrm_control.critic import CostDesign, Critic
-from mrm_control.observer import NominalObserver
 from mrm_control.fuzzy import N_RULES, FuzzyQuadraticBasis, quadratic_weights
 from mrm_control.guard import DivergenceGuard
-from mrm_control.player_common import (COMPENSATOR_PARAMS, DESIGN_PARAMS, DesiredTrajectory, build_output,
-                                       check_params, critic_state, safe_output, saturate)
+from mrm_control.player_common import (COMPENSATOR_PARAMS, DESIGN_PARAMS, JointInput, build_output, check_params,
+                                       critic_state, safe_output, saturate)
 from mrm_control.weights import load_joint_weights, save_joint_weights
 
 LEARNING_PARAMS: dict[str, Field] = {
@@ -115,19 +114,14 @@ class FuzzyNzsgPlayer(JointPlayer):
         self.guard = DivergenceGuard(p["guard_max_error_rad"], p["guard_max_velocity_error_rad_s"],
                                      p["guard_weight_radius"], p["guard_max_residual"], self.optimum)
         self.guard.check_weights(self.critic.w, N_RULES)
-        self.desired = DesiredTrajectory(est.joint_index)
-        self.observer = NominalObserver(p["velocity_observer_hz"], period_s) if p["velocity_observer_hz"] > 0 else None
-        self._last_tau = 0.0
+        self.inputs = JointInput(est.joint_index, p["velocity_observer_hz"], period_s)
         self._cycles = 0
         self._prev_intention: IntentionSample | None = None
 
     # -- JointPlayer -------------------------------------------------------------------------
     def reset(self) -> None:
-        if self.observer is not None:
-            self.observer.reset()
+        self.inputs.reset()
         self.compensator.reset()
-        self.desired.reset()
-        self._last_tau = 0.0
         self._cycles = 0
         self._prev_intention = None
         # a latched trip is re-evaluated on the kept weights: bad weights trip again at once
@@ -151,16 +145,11 @@ class FuzzyNzsgPlayer(JointPlayer):
     def update(self, measurement: JointMeasurement, intention: IntentionSample | None,
                neighbour_states: Mapping[int, PlayerState]) -> ControlOutput:
         m = measurement
-        q, dq, tau = m.position, m.velocity, m.effort
-        if not (math.isfinite(q) and math.isfinite(dq)):
-            return safe_output(m.stamp_ns, self.joint_index, self._gamma, dq, self._kd / self._g, self._limit, q)
-        if math.isfinite(tau):
-            self._last_tau = tau
-        else:
-            tau = self._last_tau
-        qd, vd, ad = self.desired(intention, q)
-        if self.observer is not None:
-            q, dq = self.observer.correct(q, dq)
+        read = self.inputs.read(m, intention)
+        if read is None:
+            return safe_output(m.stamp_ns, self.joint_index, self._gamma, m.velocity, self._kd / self._g, self._limit,
+                               m.position)
+        q, dq, tau, qd, vd, ad = read
         e, de = q - qd, dq - vd
         u1 = self.compensator(vd, ad, tau, neighbour_states)
         guard = self.guard
@@ -182,7 +171,7 @@ class FuzzyNzsgPlayer(JointPlayer):
                 slot = self._slot.get(j)
                 if slot is None:
                     continue
-                qj, vj = self.desired.joint(self._prev_intention, j)  # what player j used at k−1
+                qj, vj = self.inputs.desired.joint(self._prev_intention, j)  # what player j used at k−1
                 aj = self.est.g_of(j) * st.u2
                 ej, dej = st.position - qj, st.velocity - vj
                 if not (math.isfinite(ej) and math.isfinite(dej) and math.isfinite(aj)):
@@ -200,8 +189,7 @@ class FuzzyNzsgPlayer(JointPlayer):
         else:
             status = "fallback"
         self._prev_intention = intention
-        if self.observer is not None:
-            self.observer.predict(ad + a2)
+        self.inputs.predict(ad + a2)
         cstate = critic_state(m.stamp_ns, self.joint_index, critic.w, critic.value * self._j0, critic.residual,
                               critic.labels)
         return build_output(m.stamp_ns, self.joint_index, self._gamma, u, q, dq, ad + a2, u2, status, cstate,

@@ -1,4 +1,4 @@
-"""Pieces every joint player shares: parameter validation, the desired trajectory, saturation, output."""
+"""Pieces every joint player shares: parameter validation, the input stage, saturation, output."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ import numpy as np
 
 from mrm_common.errors import ParameterError
 from mrm_common.schema import Field, validate
-from mrm_common.signals import ControlOutput, CriticState, EffortCommand, IntentionSample, PlayerState
+from mrm_common.signals import ControlOutput, CriticState, EffortCommand, IntentionSample, JointMeasurement, PlayerState
+from mrm_control.observer import NominalObserver
 
 #: Parameters shared by every controller (the LQR design of the error loop).
 DESIGN_PARAMS: dict[str, Field] = {
@@ -77,6 +78,53 @@ class DesiredTrajectory:
         if intention is None:
             return math.nan, math.nan
         return float(intention.position[m - 1]), float(intention.velocity[m - 1])
+
+
+class JointInput:
+    """Input stage of a player: measurement hygiene, the desired trajectory and the (q, q̇) observer.
+
+    Args:
+        joint_index: i, 1-based.
+        observer_hz: bandwidth of the :class:`NominalObserver` [Hz] (<= 0: q, q̇ used as measured).
+        period_s: control period T [s].
+    """
+
+    __slots__ = ("desired", "observer", "last_tau")
+
+    def __init__(self, joint_index: int, observer_hz: float, period_s: float) -> None:
+        self.desired = DesiredTrajectory(joint_index)
+        self.observer = NominalObserver(observer_hz, period_s) if observer_hz > 0 else None
+        self.last_tau = 0.0
+
+    def reset(self) -> None:
+        if self.observer is not None:
+            self.observer.reset()
+        self.desired.reset()
+        self.last_tau = 0.0
+
+    def read(self, m: JointMeasurement, intention: IntentionSample | None
+             ) -> tuple[float, float, float, float, float, float] | None:
+        """(q, q̇, τ_s, q_d, q̇_d, q̈_d) of this cycle, or None if q or q̇ is not finite.
+
+        A non-finite τ_s is replaced by the last finite one; q, q̇ are the observer's
+        estimates when it is on (q_d follows from the measured q before the first intention).
+        """
+        q, dq, tau = m.position, m.velocity, m.effort
+        if not (math.isfinite(q) and math.isfinite(dq)):
+            return None
+        if math.isfinite(tau):
+            self.last_tau = tau
+        else:
+            tau = self.last_tau
+        qd, vd, ad = self.desired(intention, q)
+        if self.observer is not None:
+            q, dq = self.observer.correct(q, dq)
+        return q, dq, tau, qd, vd, ad
+
+    def predict(self, acceleration: float) -> None:
+        """Propagate the observer (if on) with this cycle's nominal acceleration [rad/s²]."""
+        if self.observer is not None:
+            self.observer.predict(acceleration)
 
 
 def saturate(u: float, limit: float) -> tuple[float, bool]:
