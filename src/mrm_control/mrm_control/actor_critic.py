@@ -18,14 +18,12 @@ from pathlib import Path
 
 from mrm_common.schema import Field
 from mrm_common.signals import ControlOutput, IntentionSample, JointMeasurement, PlayerState
-from mrm_control.base import JointPlayer
 from mrm_control.compensator import JointEstimate
 from mrm_control.critic import CostDesign, Critic
 from mrm_control.fuzzy import PolynomialBasis
-from mrm_control.guard import DivergenceGuard
 from mrm_control.player import LEARNING_PARAMS
-from mrm_control.player_common import (DESIGN_PARAMS, JointInput, build_output, check_params, critic_state,
-                                       safe_output, saturate)
+from mrm_control.player_common import (DESIGN_PARAMS, JointInput, LearningPlayer, build_output, check_params,
+                                       critic_state, safe_output, saturate)
 from mrm_control.weights import load_joint_weights, save_joint_weights
 
 PARAMS: dict[str, Field] = {
@@ -35,11 +33,10 @@ PARAMS: dict[str, Field] = {
 }
 
 
-class ActorCriticPlayer(JointPlayer):
+class ActorCriticPlayer(LearningPlayer):
     """Single-joint actor–critic without fuzzy logic and without compensation."""
 
     name = "actor_critic"
-    has_critic = True
     PARAMS = PARAMS
 
     def __init__(self, est: JointEstimate, params: Mapping | None, period_s: float,
@@ -51,12 +48,7 @@ class ActorCriticPlayer(JointPlayer):
         self.neighbours = ()
         d = CostDesign(p["bandwidth_rad_s"], p["damping_ratio"], 0.0, p["mf_position_range_rad"],
                        p["mf_velocity_range_rad_s"])
-        self.design = d
-        self._kp, self._kd = d.gains
-        self._E, self._V, self._j0, self._r = d.e_range, d.v_range, d.j0, d.r
-        self._policy_scale = d.j0 / (2.0 * d.r * d.v_range)
-        self._qe, self._qv = d.q_e / d.j0, d.q_v / d.j0
-        self._g, self._gamma, self._limit = est.g, est.gear_ratio, est.motor_torque_limit
+        self._use_design(d, est)
         self._rate = p["learning_rate"] * period_s
         self._actor_rate = min(1.0, p["actor_rate"] * period_s)
         self.optimum = list(d.own_weights())
@@ -64,19 +56,13 @@ class ActorCriticPlayer(JointPlayer):
             weights = [p["initial_weight_scale"] * w for w in self.optimum] * 2
         self.critic = Critic(PolynomialBasis, 0, weights[:3])
         self.actor = [float(w) for w in weights[3:6]]
-        self.guard = DivergenceGuard(p["guard_max_error_rad"], p["guard_max_velocity_error_rad_s"],
-                                     p["guard_weight_radius"], p["guard_max_residual"], self.optimum * 2)
+        self.guard = self._make_guard(p, self.optimum * 2)
         self.guard.check_weights(self.actor, 1)
         self.inputs = JointInput(est.joint_index, 0.0, period_s)  # no observer, τ_s unused
 
     @property
     def labels(self) -> tuple[tuple[str, int], ...]:
         return (("critic", 3), ("actor", 3))
-
-    @property
-    def meta(self) -> str:
-        d = self.design
-        return f"{self.name} E={d.e_range:.6g} V={d.v_range:.6g} wn={d.bandwidth:.6g} zeta={d.damping:.6g}"
 
     def reset(self) -> None:
         self.inputs.reset()

@@ -24,13 +24,11 @@ from pathlib import Path
 
 from mrm_common.schema import Field
 from mrm_common.signals import ControlOutput, IntentionSample, JointMeasurement, PlayerState
-from mrm_control.base import JointPlayer
 from mrm_control.compensator import Compensator, JointEstimate
 from mrm_control.critic import CostDesign, Critic
 from mrm_control.fuzzy import N_RULES, FuzzyQuadraticBasis, quadratic_weights
-from mrm_control.guard import DivergenceGuard
-from mrm_control.player_common import (COMPENSATOR_PARAMS, DESIGN_PARAMS, JointInput, build_output, check_params,
-                                       critic_state, safe_output, saturate)
+from mrm_control.player_common import (COMPENSATOR_PARAMS, DESIGN_PARAMS, JointInput, LearningPlayer, build_output,
+                                       check_params, critic_state, safe_output, saturate)
 from mrm_control.weights import load_joint_weights, save_joint_weights
 
 LEARNING_PARAMS: dict[str, Field] = {
@@ -59,7 +57,7 @@ PARAMS: dict[str, Field] = {**DESIGN_PARAMS, **COMPENSATOR_PARAMS, **LEARNING_PA
 _ADMISSIBILITY_EVERY = 200  # cycles between admissibility checks of the rule consequents
 
 
-class FuzzyNzsgPlayer(JointPlayer):
+class FuzzyNzsgPlayer(LearningPlayer):
     """The paper's player for joint ``est.joint_index``.
 
     Args:
@@ -74,7 +72,6 @@ class FuzzyNzsgPlayer(JointPlayer):
     """
 
     name = "fuzzy_nzsg"
-    has_critic = True
     PARAMS = PARAMS
 
     def __init__(self, est: JointEstimate, params: Mapping | None, period_s: float,
@@ -87,17 +84,10 @@ class FuzzyNzsgPlayer(JointPlayer):
             m for m in range(1, est.n_joints + 1) if m != est.joint_index)
         self._slot = {m: s for s, m in enumerate(self.neighbours)}
         self.period_s = period_s
-        self.design = CostDesign(p["bandwidth_rad_s"], p["damping_ratio"], p["neighbour_cost_weight"],
-                                 p["mf_position_range_rad"], p["mf_velocity_range_rad_s"])
-        d = self.design
-        self._kp, self._kd = d.gains
-        self._E, self._V, self._j0, self._r = d.e_range, d.v_range, d.j0, d.r
-        self._policy_scale = d.j0 / (2.0 * d.r * d.v_range)
-        self._qe, self._qv = d.q_e / d.j0, d.q_v / d.j0
+        d = CostDesign(p["bandwidth_rad_s"], p["damping_ratio"], p["neighbour_cost_weight"],
+                       p["mf_position_range_rad"], p["mf_velocity_range_rad_s"])
+        self._use_design(d, est)
         self._rho_r = d.neighbour_weight * d.r / d.j0
-        self._g = est.g
-        self._gamma = est.gear_ratio
-        self._limit = est.motor_torque_limit
         self._rate = p["learning_rate"] * period_s
         self._blended = p["policy_gradient"] == "blended"
         self.optimum = quadratic_weights(*d.own_weights(), N_RULES) + list(d.neighbour_weights()) * len(self.neighbours)
@@ -111,8 +101,7 @@ class FuzzyNzsgPlayer(JointPlayer):
         self.compensator = Compensator(est, period_s, p["friction_sign_velocity_rad_s"], p["tau_s_feedforward_gain"],
                                        p["tau_s_filter_hz"], p["coupling_compensation"],
                                        p["acceleration_filter_hz"], p["friction_velocity_filter_hz"])
-        self.guard = DivergenceGuard(p["guard_max_error_rad"], p["guard_max_velocity_error_rad_s"],
-                                     p["guard_weight_radius"], p["guard_max_residual"], self.optimum)
+        self.guard = self._make_guard(p, self.optimum)
         self.guard.check_weights(self.critic.w, N_RULES)
         self.inputs = JointInput(est.joint_index, p["velocity_observer_hz"], period_s)
         self._cycles = 0
@@ -128,11 +117,6 @@ class FuzzyNzsgPlayer(JointPlayer):
         self.guard.clear()
         self.guard.check_weights(self.critic.w, N_RULES)
         self.guard.check_learning(self.critic.w, 0.0, 0.0)
-
-    @property
-    def meta(self) -> str:
-        d = self.design
-        return f"{self.name} E={d.e_range:.6g} V={d.v_range:.6g} wn={d.bandwidth:.6g} zeta={d.damping:.6g}"
 
     def save_weights(self, path: Path) -> None:
         save_joint_weights(path, self.joint_index, self.critic.w, self.critic.labels, self.meta)

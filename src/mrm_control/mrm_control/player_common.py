@@ -11,6 +11,10 @@ import numpy as np
 from mrm_common.errors import ParameterError
 from mrm_common.schema import Field, validate
 from mrm_common.signals import ControlOutput, CriticState, EffortCommand, IntentionSample, JointMeasurement, PlayerState
+from mrm_control.base import JointPlayer
+from mrm_control.compensator import JointEstimate
+from mrm_control.critic import CostDesign
+from mrm_control.guard import DivergenceGuard
 from mrm_control.observer import NominalObserver
 
 #: Parameters shared by every controller (the LQR design of the error loop).
@@ -125,6 +129,37 @@ class JointInput:
         """Propagate the observer (if on) with this cycle's nominal acceleration [rad/s²]."""
         if self.observer is not None:
             self.observer.predict(acceleration)
+
+
+class LearningPlayer(JointPlayer):
+    """What the learning players (``fuzzy_nzsg``, ``actor_critic``) share: the cost design with its
+    normalised constants, the divergence guard from the ``guard_*`` parameters, the weights meta line."""
+
+    has_critic = True
+    name: str
+    design: CostDesign
+
+    def _use_design(self, d: CostDesign, est: JointEstimate) -> None:
+        """Keep ``d`` and the per-cycle constants: PD gains, E, V, J₀, r, policy scale J₀/(2rV),
+        Q_e/J₀, Q_v/J₀, and g, γ, the motor torque limit of ``est``."""
+        self.design = d
+        self._kp, self._kd = d.gains
+        self._E, self._V, self._j0, self._r = d.e_range, d.v_range, d.j0, d.r
+        self._policy_scale = d.j0 / (2.0 * d.r * d.v_range)
+        self._qe, self._qv = d.q_e / d.j0, d.q_v / d.j0
+        self._g, self._gamma, self._limit = est.g, est.gear_ratio, est.motor_torque_limit
+
+    @staticmethod
+    def _make_guard(p: Mapping[str, Any], reference_weights: list[float]) -> DivergenceGuard:
+        """The divergence guard from the validated ``guard_*`` parameters around ``reference_weights``."""
+        return DivergenceGuard(p["guard_max_error_rad"], p["guard_max_velocity_error_rad_s"],
+                               p["guard_weight_radius"], p["guard_max_residual"], reference_weights)
+
+    @property
+    def meta(self) -> str:
+        """Design line stored with the weights (a load checks it)."""
+        d = self.design
+        return f"{self.name} E={d.e_range:.6g} V={d.v_range:.6g} wn={d.bandwidth:.6g} zeta={d.damping:.6g}"
 
 
 def saturate(u: float, limit: float) -> tuple[float, bool]:
