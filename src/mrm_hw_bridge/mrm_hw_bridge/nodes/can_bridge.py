@@ -29,6 +29,7 @@ from mrm_common import topics as T
 from mrm_common.errors import SafetyError
 from mrm_common.messages import joint_names
 from mrm_common.ros import convert
+from mrm_common.ros.command_intake import intake_command
 from mrm_common.ros.diagnostics import Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
@@ -219,17 +220,8 @@ class CanBridgeNode(MrmNode):
 
     # ------------------------------------------------------------------ inputs
     def on_command(self, i: int, msg: JointState) -> None:
-        topic = T.EFFORT_COMMAND.name.format(i=i)
-        cmd, reason = convert.effort_command_in(msg, i)
-        if cmd is None:
-            self.drops.drop(topic, reason)
-            return
-        if not self.started:
-            self.drops.drop(topic, "not_started")
-            return
-        reason = self.core.offer_command(cmd)
-        if reason is not None:
-            self.drops.drop(topic, "stale" if reason in ("off_grid", "future", "stale", "old") else reason)
+        if intake_command(self.drops, i, convert.effort_command_in(msg, i), self.started,
+                          self.core.offer_command) is None:
             return
         if self.core.commands_complete():
             if self.lockstep:

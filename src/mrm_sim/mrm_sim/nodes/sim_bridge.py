@@ -26,6 +26,7 @@ from mrm_common.errors import SafetyError
 from mrm_common import messages as M
 from mrm_common.messages import joint_names
 from mrm_common.ros import wire
+from mrm_common.ros.command_intake import intake_command
 from mrm_common.ros.diagnostics import ERROR, OK, WARN, Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
@@ -162,17 +163,11 @@ class SimBridge(MrmNode):
             self.check_pending_enable()
 
     def on_command(self, i: int, data: bytes) -> None:
-        topic = T.EFFORT_COMMAND.name.format(i=i)
-        cmd, reason = wire.effort_command_in(data, i)
+        def offer(c) -> str | None:
+            return self.sup.offer_command(i, c.effort, c.stamp_ns, self.tick_ref_ns(), self.core.oldest_current_ns())
+
+        cmd = intake_command(self.drops, i, wire.effort_command_in(data, i), self.started, offer)
         if cmd is None:
-            self.drops.drop(topic, reason)
-            return
-        if not self.started:
-            self.drops.drop(topic, "not_started")
-            return
-        reason = self.sup.offer_command(i, cmd.effort, cmd.stamp_ns, self.tick_ref_ns(), self.core.oldest_current_ns())
-        if reason is not None:
-            self.drops.drop(topic, "stale" if reason in ("off_grid", "future", "stale", "old") else reason)
             return
         k = (cmd.stamp_ns - self.core.origin_ns) // self.T
         if self.latency.command(k, i, time.perf_counter_ns()) and self.lockstep and k == self.core.k:
