@@ -15,6 +15,7 @@ import sys
 import threading
 import time
 from dataclasses import dataclass, field
+from collections.abc import Callable
 from pathlib import Path
 from typing import TextIO
 
@@ -86,6 +87,30 @@ def netns_permitted() -> bool:
 def in_netns(argv: list[str]) -> list[str]:
     """``argv`` wrapped to run in a private network namespace with only loopback up."""
     return ["unshare", "-n", "bash", "-c", NETNS_SCRIPT, "bash", *argv]
+
+
+def private_netns(argv: list[str], env: dict[str, str], refused_note: str,
+                  say: Callable[[str], object] = print) -> list[str]:
+    """``argv`` to run in a private network namespace unless this process is in one already
+    (``MRM_IN_NETNS=1``); sets ``env["MRM_IN_NETNS"] = "1"`` when it wraps. Where ``unshare -n``
+    is not permitted, ``say(refused_note)`` and ``argv`` unchanged (localhost-only DDS still)."""
+    if os.environ.get("MRM_IN_NETNS") == "1":
+        return argv
+    if netns_permitted():
+        env["MRM_IN_NETNS"] = "1"
+        return in_netns(argv)
+    say(refused_note)
+    return argv
+
+
+def wait_forwarding_sigint(proc: subprocess.Popen) -> int:
+    """Exit code of ``proc``; a Ctrl-C meanwhile is passed on to it as SIGINT and the wait goes on
+    (the child shuts down cleanly and finalises its outputs)."""
+    while True:
+        try:
+            return proc.wait()
+        except KeyboardInterrupt:
+            proc.send_signal(signal.SIGINT)
 
 
 def _preexec(rt_priority: int = 0) -> None:

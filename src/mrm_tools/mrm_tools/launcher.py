@@ -24,7 +24,7 @@ import yaml
 from mrm_common.scenario import Scenario, config_dir
 from mrm_tools.graph_procs import LaunchError  # noqa: F401  (re-exported for callers)
 from mrm_tools.graph_procs import (ManagedProcess, cpu_seconds, graph_env, in_netns, netns_permitted,
-                                   resolve_executable)
+                                   resolve_executable, wait_forwarding_sigint)
 
 BAG_DIR = "bag"
 
@@ -182,12 +182,7 @@ def launch(plan: LaunchPlan) -> int:
 
     env = graph_env(plan.domain_id, plan.network)
     env["MRM_IN_NETNS"] = "1" if argv[0] == "unshare" else env.get("MRM_IN_NETNS", "0")
-    proc = subprocess.Popen(argv, env=env)
-    while True:
-        try:
-            return proc.wait()
-        except KeyboardInterrupt:
-            proc.send_signal(signal.SIGINT)
+    return wait_forwarding_sigint(subprocess.Popen(argv, env=env))
 
 
 def _main() -> None:

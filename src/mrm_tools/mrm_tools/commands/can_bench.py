@@ -283,22 +283,13 @@ def _launch_inner(plan_file: Path) -> int:
     """Run the inner part in a private network namespace (as ``launcher.launch`` does)."""
     import subprocess
 
-    from mrm_tools.graph_procs import graph_env, in_netns, netns_permitted
+    from mrm_tools.graph_procs import graph_env, private_netns, wait_forwarding_sigint
 
-    argv = [sys.executable, "-m", "mrm_tools.commands.can_bench", str(plan_file)]
     env = graph_env()
-    if os.environ.get("MRM_IN_NETNS") != "1":
-        if netns_permitted():
-            argv = in_netns(argv)
-            env["MRM_IN_NETNS"] = "1"
-        else:
-            console.print("[yellow]unshare -n not permitted: localhost-only DDS and a 127.0.0.1 CAN bus[/yellow]")
-    proc = subprocess.Popen(argv, env=env)
-    while True:
-        try:
-            return proc.wait()
-        except KeyboardInterrupt:
-            proc.send_signal(signal.SIGINT)
+    argv = private_netns([sys.executable, "-m", "mrm_tools.commands.can_bench", str(plan_file)], env,
+                         "[yellow]unshare -n not permitted: localhost-only DDS and a 127.0.0.1 CAN bus[/yellow]",
+                         console.print)
+    return wait_forwarding_sigint(subprocess.Popen(argv, env=env))
 
 
 def _report(out_dir: Path, sc, lockstep: bool) -> None:

@@ -34,19 +34,14 @@ def _regress(bag: Path, tolerance: float, graph: bool) -> None:
 
 def _regress_graph(bag: Path, tolerance: float) -> bool:
     """The graph variant in its own process, inside a private network namespace where permitted."""
-    import os
     import subprocess
 
-    from mrm_tools.graph_procs import graph_env, in_netns, netns_permitted
+    from mrm_tools.graph_procs import graph_env, private_netns
 
-    argv = [sys.executable, "-m", "mrm_tools.nodes.regression_graph", str(bag), repr(tolerance)]
     env = graph_env()
-    if os.environ.get("MRM_IN_NETNS") != "1":
-        if netns_permitted():
-            argv = in_netns(argv)
-            env["MRM_IN_NETNS"] = "1"
-        else:
-            console.print("[yellow]unshare -n not permitted: graph regression with localhost-only DDS[/yellow]")
+    argv = private_netns([sys.executable, "-m", "mrm_tools.nodes.regression_graph", str(bag), repr(tolerance)], env,
+                         "[yellow]unshare -n not permitted: graph regression with localhost-only DDS[/yellow]",
+                         console.print)
     return subprocess.run(argv, env=env).returncode == 0
 
 
