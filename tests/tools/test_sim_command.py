@@ -43,7 +43,7 @@ def test_bag_has_every_contract_topic_and_the_run_commands(sim_out: Path):
         for name in ["/mrm/joint_states", "/mrm/wrench", "/mrm/intention", "/mrm/intention_cartesian",
                      "/mrm/joint_1/player_state", "/mrm/joint_2/effort_command", "/mrm/joint_1/critic",
                      "/mrm/estop", "/mrm/enable", "/mrm/robot_description", "/mrm/run_info", "/diagnostics",
-                     "/clock", "/mrm/human/intention_true"]:
+                     "/clock", "/mrm/human/intention_true", "/mrm/human/force_true"]:
             assert name in topics, name
         cmds = [[], []]
         for conn, _t, raw in reader.messages([topics["/mrm/joint_1/effort_command"], topics["/mrm/joint_2/effort_command"]]):
@@ -67,4 +67,7 @@ def test_bag_series_reproduces_the_run_metrics(sim_out: Path):
     np.testing.assert_allclose(m["chattering_nm_per_s"], direct["chattering_nm_per_s"], rtol=1e-9)
     np.testing.assert_allclose(m["track_rms_mrad"], direct["track_rms_mrad"], rtol=0.05, atol=0.02)
     np.testing.assert_allclose(m["true_rms_mrad"], direct["true_rms_mrad"], rtol=0.05, atol=0.05)
-    assert abs(m["force_rms_n"] - direct["force_rms_n"]) < 0.03
+    # the bag carries the true force (human/force_true): the force metrics are the run's own
+    assert s.meta["force_source"] == "true"
+    assert m["force_rms_n"] == pytest.approx(direct["force_rms_n"], rel=1e-12)
+    assert m["force_comfort_fraction"] == pytest.approx(direct["force_comfort_fraction"], abs=1e-12)

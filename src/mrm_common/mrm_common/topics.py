@@ -67,10 +67,12 @@ RUN_INFO = TopicInfo(f"{NAMESPACE}/run_info", "std_msgs/msg/String", QosSpec(dur
 DIAGNOSTICS = TopicInfo("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray")
 CLOCK = TopicInfo("/clock", "rosgraph_msgs/msg/Clock")
 HUMAN_INTENTION_TRUE = TopicInfo(f"{NAMESPACE}/human/intention_true", "geometry_msgs/msg/PointStamped")
+HUMAN_FORCE_TRUE = TopicInfo(f"{NAMESPACE}/human/force_true", "geometry_msgs/msg/WrenchStamped")
+"""Emulation only (beyond contract v2): the true human force, for evaluation; no controller reads it."""
 
 GLOBAL_TOPICS = (
     JOINT_STATES, WRENCH, INTENTION, INTENTION_CARTESIAN, ESTOP, ENABLE,
-    ROBOT_DESCRIPTION, RUN_INFO, DIAGNOSTICS, CLOCK, HUMAN_INTENTION_TRUE,
+    ROBOT_DESCRIPTION, RUN_INFO, DIAGNOSTICS, CLOCK, HUMAN_INTENTION_TRUE, HUMAN_FORCE_TRUE,
 )
 PER_JOINT_TOPICS = (PLAYER_STATE, EFFORT_COMMAND, CRITIC)
 

@@ -74,7 +74,11 @@ def series_from_bag(path: Path | str, label: str | None = None, true_intention: 
     dq = js.fields["velocity"][first]
     tau_s = js.fields["effort"][first]
     q_hat = _align(base, ser.get(T.INTENTION.name), "positions", n)
-    force = _align(base, ser.get(T.WRENCH.name), "force", 3)
+    # Evaluation uses the true human force where the emulation recorded it (human/force_true);
+    # the measured wrench carries sensor noise (0.02 N per axis) that alone moves "|f| ≤ 0.1 N".
+    true_force = ser.get(T.HUMAN_FORCE_TRUE.name)
+    force_source = "true" if true_force is not None and len(true_force) else "measured"
+    force = _align(base, true_force if force_source == "true" else ser.get(T.WRENCH.name), "force", 3)
     z_true = _align(base, ser.get(T.HUMAN_INTENTION_TRUE.name), "point", 3)
     z_hat = _align(base, ser.get(T.INTENTION_CARTESIAN.name), "point", 3)
     effort = np.column_stack([
@@ -117,6 +121,6 @@ def series_from_bag(path: Path | str, label: str | None = None, true_intention: 
         t=t[sl], q=q[sl], dq=dq[sl], q_hat=q_hat[sl], effort=effort[sl], tau_s=tau_s[sl], force=force[sl],
         gear_ratio=gear, q_true=None if q_true is None else q_true[sl], z_hat=z_hat[sl], z_true=z_true[sl],
         weights=[w[sl] for w in weights], settle_s=sc["settle_s"] if sc else 0.0,
-        meta={"mode": info.get("mode"), "bag": str(path), "controller": sc["controller"]["name"] if sc else None,
+        meta={"mode": info.get("mode"), "bag": str(path), "force_source": force_source, "controller": sc["controller"]["name"] if sc else None,
               "scenario": sc.name if sc else None},
     )

@@ -65,6 +65,7 @@ class SimRecorder:
         w(T.JOINT_STATES.name, t, msg.joint_state_to_cdr(js, self.names))
         w(T.WRENCH.name, t, msg.wrench_to_cdr(wr))
         w(T.HUMAN_INTENTION_TRUE.name, t, msg.encode_point_stamped(t, truth.z_hd))
+        w(T.HUMAN_FORCE_TRUE.name, t, msg.encode_wrench_stamped(t, truth.f))
         w(T.INTENTION.name, t, msg.intention_to_cdr(intent, self.names))
         w(T.INTENTION_CARTESIAN.name, t, msg.intention_cartesian_to_cdr(intent))
         for (ps_topic, cmd_topic, critic_topic), o in zip(self._per_joint, outs):

@@ -15,7 +15,8 @@ import threading
 import time
 
 import can
-from geometry_msgs.msg import PointStamped
+import numpy as np
+from geometry_msgs.msg import PointStamped, WrenchStamped
 
 from mrm_common import topics
 from mrm_common.errors import MrmError
@@ -24,6 +25,7 @@ from mrm_common.ros.diagnostics import Diagnostics
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
+from mrm_common.signals import WrenchSample
 from mrm_hw_bridge.build import make_emulator
 from mrm_hw_bridge.settings import EMULATOR_FIELDS, finish
 from mrm_hw_bridge.transport import open_bus
@@ -39,6 +41,8 @@ class ModuleEmulatorNode(MrmNode):
         self.bus = open_bus(self.p["interface"], self.p["channel"], self.p["bitrate"], **self.p["interface_args"])
         self.pub_truth = self.create_publisher(PointStamped, topics.HUMAN_INTENTION_TRUE.name,
                                                topic_qos(topics.HUMAN_INTENTION_TRUE))
+        self.pub_force_true = self.create_publisher(WrenchStamped, topics.HUMAN_FORCE_TRUE.name,
+                                                    topic_qos(topics.HUMAN_FORCE_TRUE))
         self.diag = Diagnostics(self, self._collect, self.p["diagnostics_period_s"])
         self.lock = threading.Lock()
         self.stop = threading.Event()
@@ -83,7 +87,9 @@ class ModuleEmulatorNode(MrmNode):
 
     def _publish_truth(self) -> None:
         stamp = self.emu.stamp_ns if self.p["lockstep"] else self.get_clock().now().nanoseconds
-        self.pub_truth.publish(convert.point_msg(stamp, self.emu.truth.z_hd))
+        truth = self.emu.truth
+        self.pub_truth.publish(convert.point_msg(stamp, truth.z_hd))
+        self.pub_force_true.publish(convert.wrench_msg(WrenchSample(stamp, np.asarray(truth.f, dtype=float))))
 
     def _report_timeouts(self) -> None:
         trips = self.emu.timeouts

@@ -34,6 +34,7 @@ class BridgeSample:
     joint_state: JointStateSample
     wrench: WrenchSample
     z_hd: np.ndarray
+    force_true: np.ndarray
 
 
 def supervisor_for(scenario: Scenario, robot, period_ns: int, stale_periods: int = 2,
@@ -115,5 +116,7 @@ class SimBridgeCore:
     def _sample(self) -> BridgeSample:
         t = self.stamp(self.k)
         js, wr = self.plant.measure(t)
-        self.last = BridgeSample(self.k, t, js, wr, np.asarray(self.plant.truth.z_hd, dtype=float))
+        truth = self.plant.truth
+        self.last = BridgeSample(self.k, t, js, wr, np.asarray(truth.z_hd, dtype=float),
+                                 np.asarray(truth.f, dtype=float))
         return self.last

@@ -89,6 +89,8 @@ class SimBridge(MrmNode):
         self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.name, topic_qos(T.JOINT_STATES))
         self.pub_wr = self.create_publisher(WrenchStamped, T.WRENCH.name, topic_qos(T.WRENCH))
         self.pub_true = self.create_publisher(PointStamped, T.HUMAN_INTENTION_TRUE.name, topic_qos(T.HUMAN_INTENTION_TRUE))
+        self.pub_force_true = self.create_publisher(WrenchStamped, T.HUMAN_FORCE_TRUE.name,
+                                                    topic_qos(T.HUMAN_FORCE_TRUE))
         self.pub_desc = self.create_publisher(String, T.ROBOT_DESCRIPTION.name, topic_qos(T.ROBOT_DESCRIPTION))
         self.pub_clock = (self.create_publisher(Clock, T.CLOCK.name, topic_qos(T.CLOCK)) if self.lockstep else None)
         self.pub_desc.publish(String(data=self.core.robot.to_urdf()))
@@ -190,6 +192,7 @@ class SimBridge(MrmNode):
         self.core.mark_published(s.k)
         self.published_stamps.append(s.stamp_ns)
         self.pub_true.publish(M.encode_point_stamped(s.stamp_ns, s.z_hd))
+        self.pub_force_true.publish(M.encode_wrench_stamped(s.stamp_ns, s.force_true))
         self.rate.tick()
         self.wait_since = time.monotonic()
 
