@@ -94,3 +94,29 @@ class SimRecorder:
 def critic_matrix(outs: list[ControlOutput]) -> list[np.ndarray]:
     """Critic weights of each player with a critic (helper for tests)."""
     return [np.asarray(o.critic.weights) for o in outs if o.critic is not None]
+
+
+def record_lockstep_bag(path: Path, scenario: str = "nominal", duration_s: float = 1.0, controller: str | None = None,
+                        prepare=None) -> Path:
+    """Run ``scenario`` in lockstep for ``duration_s`` [s] (settle = duration/4) and record its bag at ``path``.
+
+    ``controller`` overrides the scenario's controller; ``prepare(components)`` may change the
+    players before the run (e.g. their initial weights). The true intention is kept in joint
+    space (no IK). Returns ``path``.
+    """
+    from mrm_common.scenario import load_scenario
+    from mrm_tools.lockstep import build, run_scenario
+
+    over: dict = {"duration_s": duration_s, "settle_s": duration_s / 4}
+    if controller:
+        over["controller.name"] = controller
+    sc = load_scenario(scenario, overrides=over)
+    comps = build(sc)
+    if prepare is not None:
+        prepare(comps)
+    rec = SimRecorder(path, sc, comps)
+    try:
+        run_scenario(sc, observer=rec, components=comps, true_intention_ik=lambda z, q: q)
+    finally:
+        rec.close()
+    return path

@@ -27,22 +27,6 @@ PROBE_TOPICS = ["/clock:rosgraph_msgs/msg/Clock", "/mrm/joint_states:sensor_msgs
                 "/mrm/wrench:geometry_msgs/msg/WrenchStamped"]
 
 
-def make_bag(path: Path, duration_s: float) -> Path:
-    """A nominal lockstep bag of ``duration_s`` at 1 kHz."""
-    from mrm_common.scenario import load_scenario
-    from mrm_tools.lockstep import build, run_scenario
-    from mrm_tools.sim_recorder import SimRecorder
-
-    sc = load_scenario("nominal", overrides={"duration_s": duration_s, "settle_s": duration_s / 4})
-    comps = build(sc)
-    rec = SimRecorder(path, sc, comps)
-    try:
-        run_scenario(sc, observer=rec, components=comps, true_intention_ik=lambda z, q: q)
-    finally:
-        rec.close()
-    return path
-
-
 def replay_once(bag: Path, rate: float, realtime: bool, work: Path, rt_probe: bool = False) -> tuple[dict, list]:
     """One replay with a subscriber, in a private network namespace; (publisher stats, probe messages).
 
@@ -90,10 +74,12 @@ def subscriber_rows(msgs: list, rate: float, case: str) -> list[dict]:
 
 def run(quick: bool = False) -> list[dict]:
     """Rows for ``mrm bench`` (see module docstring)."""
+    from mrm_tools.sim_recorder import record_lockstep_bag
+
     out: list[dict] = []
     with tempfile.TemporaryDirectory(prefix="mrm_bench_replay_") as tmp:
         work = Path(tmp)
-        bag = make_bag(work / "bag", 1.0 if quick else 2.0)
+        bag = record_lockstep_bag(work / "bag", "nominal", 1.0 if quick else 2.0)
         for rate, realtime, rt_probe in ((1.0, False, False), (1.0, True, False), (1.0, True, True),
                                          (10.0, False, False)):
             case = f"×{rate:g}" + (" --realtime" if realtime else "") + (" (subscriber SCHED_FIFO)" if rt_probe else "")
