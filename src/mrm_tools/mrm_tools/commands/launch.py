@@ -23,9 +23,10 @@ def register(app: typer.Typer) -> None:
                                      "localhost-only DDS (the graph becomes visible on the network)"),
         domain_id: Optional[int] = typer.Option(None, "--domain-id", min=0, max=232, help="ROS_DOMAIN_ID (default random)"),
         record: bool = typer.Option(True, help="run the recorder (bag in OUT/bag)"),
-        rt_priority: int = typer.Option(0, "--rt-priority", min=0, max=99,
+        rt_priority: int = typer.Option(20, "--rt-priority", min=0, max=99,
                                         help="run the nodes with SCHED_FIFO at this priority where permitted "
-                                             "(real-time mode on a busy machine); 0 = normal scheduling"),
+                                             "(root / CAP_SYS_NICE; normal scheduling otherwise): on a 2-core "
+                                             "machine real time needs it; 0 = normal scheduling"),
     ) -> None:
         """Run a scenario as the node graph (separate processes), recorded; Ctrl-C stops it cleanly."""
         from mrm_common.ros.scenario_select import node_scenario
