@@ -7,6 +7,7 @@ so a bag alone is enough to re-run or regress it (``mrm replay --regress``).
 from __future__ import annotations
 
 import datetime as _dt
+import importlib.util
 import platform
 from importlib import metadata
 from typing import Any
@@ -28,12 +29,8 @@ def versions() -> dict[str, str]:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             continue
-    try:
-        import rclpy  # noqa: F401  (only the version string is read)
-
+    if importlib.util.find_spec("rclpy") is not None:   # located, not imported: run_info stays ROS-free
         out["rclpy"] = metadata.version("ros-jazzy-rclpy") if _has("ros-jazzy-rclpy") else "system"
-    except ImportError:
-        pass
     return out
 
 
