@@ -16,7 +16,7 @@ from typing import Any
 
 import yaml
 
-from mrm_common.errors import ScenarioError
+from mrm_common.errors import ConfigError, ScenarioError
 from mrm_common.schema import Field, validate
 
 CONTROLLERS = ("fuzzy_nzsg", "actor_critic", "pd", "pd_comp")
@@ -140,6 +140,23 @@ def resolve_config_path(name: str, relative_to: Path | None, sub: str) -> Path:
     raise ScenarioError(sub.rstrip("s"), f"file {name!r} not found (looked in {', '.join(str(c.parent) for c in candidates)})")
 
 
+def read_config_yaml(path: str | Path, sub: str, what: str, error: type[ConfigError]) -> tuple[Any, Path]:
+    """(YAML content, file) of ``path``, or of ``config/<sub>/<path>`` (``.yaml`` optional) if ``path``
+    is no file. Raises ``error`` (``what`` names the kind of file) if none exists or the YAML is bad."""
+    p = Path(path)
+    if not p.is_file():
+        for cand in (config_dir() / sub / p, config_dir() / sub / f"{p}.yaml"):
+            if cand.is_file():
+                p = cand
+                break
+        else:
+            raise error("", f"{what} file {str(path)!r} not found")
+    try:
+        return yaml.safe_load(p.read_text()), p
+    except yaml.YAMLError as exc:
+        raise error("", f"not valid YAML: {exc}", str(p)) from exc
+
+
 def apply_overrides(data: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
     """Return a copy of ``data`` with dotted-key overrides applied (``controller.name: pd``)."""
     out = copy.deepcopy(data)
@@ -180,16 +197,5 @@ def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> 
     Raises:
         ScenarioError: unreadable file, bad YAML, unknown key or bad value (the key is named).
     """
-    p = Path(path)
-    if not p.is_file():
-        for cand in (config_dir() / "scenarios" / p, config_dir() / "scenarios" / f"{p}.yaml"):
-            if cand.is_file():
-                p = cand
-                break
-        else:
-            raise ScenarioError("", f"scenario file {str(path)!r} not found")
-    try:
-        data = yaml.safe_load(p.read_text())
-    except yaml.YAMLError as exc:
-        raise ScenarioError("", f"not valid YAML: {exc}", str(p)) from exc
+    data, p = read_config_yaml(path, "scenarios", "scenario", ScenarioError)
     return scenario_from_dict(data, p.resolve(), overrides)

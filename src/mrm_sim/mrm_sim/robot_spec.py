@@ -19,7 +19,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from mrm_common.errors import RobotDescriptionError
 from mrm_common.schema import Field, validate
@@ -285,18 +284,7 @@ def load_robot(path: str | Path) -> RobotSpec:
     Raises:
         RobotDescriptionError: unreadable file, bad YAML, unknown key or bad value (key named).
     """
-    p = Path(path)
-    if not p.is_file():
-        from mrm_common.scenario import config_dir
+    from mrm_common.scenario import read_config_yaml
 
-        for cand in (config_dir() / "robots" / p, config_dir() / "robots" / f"{p}.yaml"):
-            if cand.is_file():
-                p = cand
-                break
-        else:
-            raise RobotDescriptionError("", f"robot file {str(path)!r} not found")
-    try:
-        data = yaml.safe_load(p.read_text())
-    except yaml.YAMLError as exc:
-        raise RobotDescriptionError("", f"not valid YAML: {exc}", str(p)) from exc
+    data, p = read_config_yaml(path, "robots", "robot", RobotDescriptionError)
     return robot_from_dict(data, p.resolve())
