@@ -49,6 +49,44 @@ def _wait_for_graph(node, rclpy, topics, seconds: float = 45.0, logs: tuple[Path
         p.read_text()[-1500:] for p in logs if p.is_file()))
 
 
+def _start_can_graph(tmp_path: Path, env: dict, port: int) -> tuple[subprocess.Popen, subprocess.Popen, Path]:
+    """module_emulator + can_bridge (250 Hz, nominal) on the 127.0.0.1 UDP CAN bus at ``port``:
+    (emulator, bridge, CAN log of the bridge); their logs are emu.log and bridge.log in ``tmp_path``."""
+    common = {"scenario": "nominal", "rate_hz": 250.0, "channel": f"127.0.0.1:{port}"}
+    can_log = tmp_path / "bus.log"
+    emu = _start("mrm_hw_bridge.nodes.module_emulator",
+                 {**common, "interface_args": '"index=1, size=2"', "command_timeout_s": TIMEOUT_MS / 1e3},
+                 tmp_path / "emu.log", env)
+    bridge = _start("mrm_hw_bridge.nodes.can_bridge",
+                    {**common, **TOLERANT, "interface_args": '"index=0, size=2"', "can_log": str(can_log)},
+                    tmp_path / "bridge.log", env)
+    return emu, bridge, can_log
+
+
+def _stand_in_players(node, effort) -> tuple[list, object]:
+    """Players of joints 1, 2 on ``node``: each joint_states is answered with ``effort(msg, i)`` [N·m]
+    for i = 0, 1. Returns (the joint_states received, the enable publisher)."""
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Bool
+
+    from mrm_common import topics
+    from mrm_common.ros.qos import topic_qos
+
+    cmd_pubs = [node.create_publisher(JointState, topics.EFFORT_COMMAND.for_joint(i).name, 10) for i in (1, 2)]
+    enable = node.create_publisher(Bool, topics.ENABLE.name, topic_qos(topics.ENABLE))
+    got = []
+
+    def on_js(m):
+        got.append(m)
+        for i in range(2):
+            c = JointState()
+            c.header.stamp, c.name, c.effort = m.header.stamp, [f"joint_{i + 1}"], [effort(m, i)]
+            cmd_pubs[i].publish(c)
+
+    node.create_subscription(JointState, topics.JOINT_STATES.name, on_js, 10)
+    return got, enable
+
+
 @pytest.fixture(autouse=True)
 def _no_leftovers():
     """Whatever happens, no node started here outlives its test."""
@@ -67,37 +105,17 @@ def _no_leftovers():
 def test_graph_estop_and_killed_bridge(tmp_path, ros_env) -> None:
     import rclpy
     from rclpy.node import Node
-    from sensor_msgs.msg import JointState
     from std_msgs.msg import Bool
 
     from mrm_common import topics
     from mrm_common.ros.qos import topic_qos
 
-    port = 47000 + (os.getpid() % 500) * 4
-    common = {"scenario": "nominal", "rate_hz": 250.0, "channel": f"127.0.0.1:{port}"}
-    can_log = tmp_path / "bus.log"
-    emu = _start("mrm_hw_bridge.nodes.module_emulator",
-                 {**common, "interface_args": '"index=1, size=2"', "command_timeout_s": TIMEOUT_MS / 1e3},
-                 tmp_path / "emu.log", ros_env)
-    bridge = _start("mrm_hw_bridge.nodes.can_bridge",
-                    {**common, **TOLERANT, "interface_args": '"index=0, size=2"', "can_log": str(can_log)},
-                    tmp_path / "bridge.log", ros_env)
+    emu, bridge, can_log = _start_can_graph(tmp_path, ros_env, 47000 + (os.getpid() % 500) * 4)
     rclpy.init()
     node = Node("can_test_player")
     try:
-        cmd_pubs = [node.create_publisher(JointState, topics.EFFORT_COMMAND.for_joint(i).name, 10) for i in (1, 2)]
-        enable = node.create_publisher(Bool, topics.ENABLE.name, topic_qos(topics.ENABLE))
+        got, enable = _stand_in_players(node, lambda m, i: 0.5 - m.velocity[i])
         estop = node.create_publisher(Bool, topics.ESTOP.name, topic_qos(topics.ESTOP))
-        got = []
-
-        def on_js(m):
-            got.append(m)
-            for i in range(2):
-                c = JointState()
-                c.header.stamp, c.name, c.effort = m.header.stamp, [f"joint_{i + 1}"], [0.5 - m.velocity[i]]
-                cmd_pubs[i].publish(c)
-
-        node.create_subscription(JointState, topics.JOINT_STATES.name, on_js, 10)
 
         def spin(seconds: float) -> None:
             end = time.monotonic() + seconds
@@ -142,35 +160,15 @@ def test_graph_estop_and_killed_bridge(tmp_path, ros_env) -> None:
 def test_killed_bridge_leaves_no_torque(tmp_path, ros_env) -> None:
     import rclpy
     from rclpy.node import Node
-    from sensor_msgs.msg import JointState
     from std_msgs.msg import Bool
 
     from mrm_common import topics
-    from mrm_common.ros.qos import topic_qos
 
-    port = 47000 + (os.getpid() % 500) * 4 + 2
-    common = {"scenario": "nominal", "rate_hz": 250.0, "channel": f"127.0.0.1:{port}"}
-    emu = _start("mrm_hw_bridge.nodes.module_emulator",
-                 {**common, "interface_args": '"index=1, size=2"', "command_timeout_s": TIMEOUT_MS / 1e3},
-                 tmp_path / "emu.log", ros_env)
-    can_log = tmp_path / "bus.log"
-    bridge = _start("mrm_hw_bridge.nodes.can_bridge", {**common, **TOLERANT, "interface_args": '"index=0, size=2"',
-                                                       "can_log": str(can_log)}, tmp_path / "bridge.log", ros_env)
+    emu, bridge, can_log = _start_can_graph(tmp_path, ros_env, 47000 + (os.getpid() % 500) * 4 + 2)
     rclpy.init()
     node = Node("can_test_player2")
     try:
-        cmd_pubs = [node.create_publisher(JointState, topics.EFFORT_COMMAND.for_joint(i).name, 10) for i in (1, 2)]
-        enable = node.create_publisher(Bool, topics.ENABLE.name, topic_qos(topics.ENABLE))
-        got = []
-
-        def on_js(m):
-            got.append(m)
-            for i in range(2):
-                c = JointState()
-                c.header.stamp, c.name, c.effort = m.header.stamp, [f"joint_{i + 1}"], [0.3]
-                cmd_pubs[i].publish(c)
-
-        node.create_subscription(JointState, topics.JOINT_STATES.name, on_js, 10)
+        got, enable = _stand_in_players(node, lambda m, i: 0.3)
         _wait_for_graph(node, rclpy, topics, logs=(tmp_path / "emu.log", tmp_path / "bridge.log"))
         enable.publish(Bool(data=True))
         deadline = time.monotonic() + 30
