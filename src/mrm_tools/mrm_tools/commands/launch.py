@@ -26,7 +26,8 @@ def register(app: typer.Typer) -> None:
         rt_priority: int = typer.Option(20, "--rt-priority", min=0, max=99,
                                         help="run the nodes with SCHED_FIFO at this priority where permitted "
                                              "(root / CAP_SYS_NICE; normal scheduling otherwise): on a 2-core "
-                                             "machine real time needs it; 0 = normal scheduling"),
+                                             "machine real time needs it; 0 = normal scheduling; "
+                                             "not used with --lockstep"),
     ) -> None:
         """Run a scenario as the node graph (separate processes), recorded; Ctrl-C stops it cleanly."""
         from mrm_common.ros.scenario_select import node_scenario
@@ -41,7 +42,10 @@ def register(app: typer.Typer) -> None:
                       f"{'lockstep' if lockstep else 'real time'}")
         plan = LaunchPlan(scenario=str(sc.path or scenario), out_dir=str(out_dir.resolve()), lockstep=lockstep,
                           record=record, controller=controller or "", seed=-1 if seed is None else seed,
-                          duration=duration or 0.0, domain_id=domain_id, network=network, rt_priority=rt_priority)
+                          duration=duration or 0.0, domain_id=domain_id, network=network,
+                          # lockstep is paced by the data, not the clock: real-time priority only starves
+                          # the recorder there
+                          rt_priority=0 if lockstep else rt_priority)
         code = launch(plan)
         bag = out_dir / BAG_DIR
         if record and (bag / "metadata.yaml").is_file():
