@@ -1,0 +1,119 @@
+"""The rclpy side of ``mrm can-bench``: start the CAN graph, gate on readiness, enable, wait, stop.
+
+Moved out of :mod:`mrm_tools.commands.can_bench` so the command module stays ROS-free; this
+runs in the launcher process (inside the private network namespace).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+from dataclasses import asdict
+
+import yaml
+
+from mrm_tools.commands.can_bench import BRIDGE, EMULATOR, can_graph_class
+
+
+def run_can_plan(plan, params: dict) -> int:
+    """Start, gate, enable, wait for can_bridge to finish, stop (``plan``: a ``launcher.LaunchPlan``). Exit code."""
+    import rclpy
+
+    from mrm_tools.graph_procs import LaunchError
+    from mrm_tools.launcher import plan_scenario
+
+    from mrm_control.factory import make_players
+    from mrm_sim.robot_spec import load_robot
+    from mrm_tools.operator_node import OperatorNode
+    from mrm_tools.run_info import make_run_info, run_info_yaml
+
+    sc = plan_scenario(plan)
+    robot = load_robot(sc.robot_path)
+    players = make_players(sc, robot)
+    graph = can_graph_class()(plan, robot.n, params)
+    info = make_run_info(sc, players, "can-bench-lockstep" if plan.lockstep else "can-bench-realtime",
+                         {"parameters": yaml.safe_load(graph.params.read_text()),
+                          "ros_domain_id": graph.env["ROS_DOMAIN_ID"], "network": "localhost"})
+    os.environ.update({k: graph.env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
+                                                  "FASTRTPS_DEFAULT_PROFILES_FILE") if k in graph.env})
+    rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    op = OperatorNode("mrm_can_bench")
+    stop = {"sig": False}
+    signal.signal(signal.SIGINT, lambda *_: stop.__setitem__("sig", True))
+    signal.signal(signal.SIGTERM, lambda *_: stop.__setitem__("sig", True))
+    summary: dict = {"plan": asdict(plan), "can_params": params, "domain_id": graph.env["ROS_DOMAIN_ID"]}
+    code = 0
+    t0 = time.monotonic()
+    try:
+        graph.start_all()
+        op.publish_run_info(run_info_yaml(info))
+        nodes, subs, pubs = graph.expected({p.joint_index: tuple(p.neighbours) for p in players})
+        missing: list[str] = []
+
+        def ready() -> bool:
+            nonlocal missing
+            missing = op.graph_ready(nodes, subs, pubs)
+            return not missing or stop["sig"] or any(p.poll() is not None for p in graph.procs.values())
+
+        op.spin_for(plan.ready_timeout_s, ready)
+        dead = {k: p.poll() for k, p in graph.procs.items() if p.poll() is not None}
+        if dead:
+            raise LaunchError(f"node(s) exited during start-up: {dead}")
+        if missing and not stop["sig"]:
+            raise LaunchError(f"graph not ready after {plan.ready_timeout_s:g} s: {'; '.join(missing)}")
+        op.spin_for(0.5)
+        n_readers = robot.n + 1 + int(plan.record)  # players, estimator, recorder
+
+        def matched() -> bool:
+            """can_bridge's own view: its writers and readers matched (the gate above sees the graph only)."""
+            d = op.diagnostics.get(BRIDGE)
+            if d is None or int(d[3].get("matched_joint_states_readers", "0")) < n_readers:
+                return False
+            if any(int(c) < 1 for c in d[3].get("matched_effort_command_writers", "0").split(",")):
+                return False
+            rec = op.diagnostics.get("recorder")
+            return not plan.record or (rec is not None and int(rec[3].get("count_mrm.robot_description", "0")) >= 1)
+
+        if not op.spin_for(20.0, matched):
+            print("[mrm can-bench] warning: can_bridge has not matched every reader/writer yet", flush=True)
+        summary["ready_s"] = time.monotonic() - t0
+        print(f"[mrm can-bench] graph up in {summary['ready_s']:.1f} s: enabling", flush=True)
+        op.estop(False)
+        op.enable(True)
+        bridge = graph.procs[BRIDGE]
+        guard_s = None if plan.lockstep else sc["duration_s"] + 30.0
+        t_run = time.monotonic()
+        while not stop["sig"] and bridge.poll() is None:
+            op.spin_for(0.2)
+            graph.sample_cpu()
+            if guard_s is not None and time.monotonic() - t_run > guard_s:
+                print("[mrm can-bench] can_bridge did not finish in time: stopping", flush=True)
+                break
+            others = {k: p.poll() for k, p in graph.procs.items() if k != BRIDGE and p.poll() is not None}
+            if others:
+                print(f"[mrm can-bench] node(s) stopped unexpectedly: {others}; stopping the run", flush=True)
+                code = 1
+                break
+        summary["run_s"] = time.monotonic() - t_run
+        if bridge.poll() is not None:
+            code = code or bridge.poll() or 0
+            op.spin_for(1.0)  # the recorder takes the last messages, the emulator its last diagnostics
+        summary["diagnostics"] = {k: {"level": v[1], "message": v[2], "values": v[3]}
+                                  for k, v in op.diagnostics.items() if k in (BRIDGE, EMULATOR)}
+        if stop["sig"]:
+            print("[mrm can-bench] interrupted: stopping the graph", flush=True)
+    except LaunchError as exc:
+        print(f"[mrm can-bench] error: {exc}", flush=True)
+        code = 2
+    finally:
+        summary["exit_codes"] = graph.stop_all()
+        summary["cpu_s"] = graph.cpu
+        summary["exit_code"] = code
+        (plan.out / "can_bench.json").write_text(json.dumps(summary, indent=1, default=str))
+        op.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
