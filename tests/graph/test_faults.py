@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from conftest import HERE, run_probe
+from graph_support import HERE, run_probe
 
 SCENARIO = str(HERE / "data" / "graph200.yaml")
 

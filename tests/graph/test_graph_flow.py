@@ -8,7 +8,7 @@ import re
 import pytest
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
-from conftest import HERE, run_probe
+from graph_support import HERE, run_probe
 
 SCENARIO = str(HERE / "data" / "graph200.yaml")
 CYCLIC = ("joint_states", "wrench", "intention", "intention_cartesian", "human/intention_true",

@@ -16,7 +16,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from conftest import HERE, run_probe
+from graph_support import HERE, run_probe
 from mrm_common.ros import wire
 from mrm_common.ros.convert import to_time
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from conftest import HERE, _netns_ok
+from graph_support import HERE, _netns_ok
 from mrm_tools.graph_procs import graph_env, in_netns
 
 MRM = str(Path(sys.executable).parent / "mrm")

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import run_in_private_netns
+from graph_support import run_in_private_netns
 
 from mrm_common.bag import read_series
 from mrm_common.ros.scenario_select import node_scenario

@@ -8,7 +8,7 @@ import sys
 import pytest
 from rcl_interfaces.msg import ParameterType
 
-from conftest import run_probe
+from graph_support import run_probe
 from mrm_common.ros.params import allowed_text, descriptor
 from mrm_common.ros.run_params import COMMON_FIELDS
 from mrm_common.schema import Field

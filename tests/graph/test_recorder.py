@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import yaml
 
-from conftest import run_probe
+from graph_support import run_probe
 
 
 def test_recorder_finalises_on_sigint_and_sigterm(tmp_path):

@@ -1,37 +1,46 @@
-"""``human.force_source: estimated``: the handle force computed from τ_s instead of a force sensor.
+"""``human.force_source: estimated``: the intention estimator runs on f̂ from τ_s, not a force sensor.
 
-:class:`EstimatedWrenchPlant` wraps a plant so that :meth:`measure` returns
-``WrenchSample(f̂, estimated=True)`` with f̂ = J⁻ᵀ(τ_link − τ_s) from
-:class:`~mrm_control.force_estimate.ForceEstimator`; everything else is the
-plant's own. Used by the in-process lockstep runner (``mrm sim``); the graph
-bridges publish the force sensor only (they refuse ``estimated``).
+:class:`EstimatedForceIntention` wraps an intention estimator: each cycle it
+computes f̂ = J⁻ᵀ(τ_link − τ_s) from the ``joint_states`` it is given
+(:class:`~mrm_control.force_estimate.ForceEstimator`) and passes
+``WrenchSample(f̂, estimated=True)`` on; the ``wrench`` input is ignored (a robot
+without a handle force sensor may publish NaN there). :func:`make_estimator`
+applies it, so ``mrm sim``, the ``intention_estimator`` node (sim or CAN bridge)
+and the regression check all estimate the force the same way.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from mrm_common.signals import JointStateSample, WrenchSample
+from mrm_common.signals import IntentionSample, JointStateSample, WrenchSample
+from mrm_control.base import IntentionEstimatorBase
 from mrm_control.force_estimate import ForceEstimator
 
 
-class EstimatedWrenchPlant:
-    """A plant whose wrench is estimated from the joint torque sensors.
+class EstimatedForceIntention(IntentionEstimatorBase):
+    """An intention estimator fed with the handle force estimated from the joint torque sensors.
 
     Args:
-        plant: the emulated plant (``mrm_sim.plant.Plant``).
-        model: its ``RobotModel`` (links + rotors), for J and the link-side torque.
+        inner: the intention estimator proper.
+        model: the chain's ``RobotModel`` (links + rotors), for J and the link-side torque.
         period_s: control period [s].
     """
 
-    def __init__(self, plant: Any, model: Any, period_s: float) -> None:
-        self._plant = plant
-        self._estimator = ForceEstimator(model, period_s)
+    def __init__(self, inner: IntentionEstimatorBase, model: Any, period_s: float) -> None:
+        self.inner = inner
+        self._model, self._period_s = model, period_s
+        self.force = ForceEstimator(model, period_s)
 
-    def measure(self, stamp_ns: int) -> tuple[JointStateSample, WrenchSample]:
-        js, _sensor = self._plant.measure(stamp_ns)
-        f = self._estimator.update(js.position, js.velocity, js.effort)
-        return js, WrenchSample(stamp_ns, f, True)
+    def update(self, joint_state: JointStateSample, wrench: WrenchSample | None) -> IntentionSample:
+        f = self.force.update(joint_state.position, joint_state.velocity, joint_state.effort)
+        return self.inner.update(joint_state, WrenchSample(joint_state.stamp_ns, f, True))
 
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._plant, name)
+    def reset(self) -> None:
+        self.inner.reset()
+        self.force = ForceEstimator(self._model, self._period_s)
+
+    def __getattr__(self, name: str) -> Any:   # inverse_kinematics, counts, … of the inner estimator
+        if name == "inner":
+            raise AttributeError(name)
+        return getattr(self.inner, name)

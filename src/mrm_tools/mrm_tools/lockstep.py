@@ -63,11 +63,6 @@ def build(scenario: Scenario):
 
     robot = load_robot(scenario.robot_path)
     plant = make_plant(scenario)
-    if scenario["human"]["force_source"] == "estimated":
-        from mrm_control.estimated_wrench import EstimatedWrenchPlant
-        from mrm_sim.model import RobotModel
-
-        plant = EstimatedWrenchPlant(plant, RobotModel(robot), scenario.period_s)
     players = make_players(scenario, robot)
     estimator = make_estimator(scenario, robot)
     return robot, plant, players, estimator

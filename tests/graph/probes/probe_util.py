@@ -12,7 +12,7 @@ from mrm_tools.launcher_node import GraphSession
 
 
 def result(data: dict) -> None:
-    """Print the probe's findings as the line tests/graph/conftest.probe_result reads."""
+    """Print the probe's findings as the line tests/graph/graph_support.probe_result reads."""
     print("RESULT " + json.dumps(data, default=float), flush=True)
 
 

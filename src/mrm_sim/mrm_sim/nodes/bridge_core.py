@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mrm_common.errors import ScenarioError
 from mrm_common.safety import JointLimits, SafetyConfig, SafetyOutput, SafetySupervisor, limits_from_robot
 from mrm_common.scenario import Scenario
 from mrm_common.signals import JointStateSample, WrenchSample
@@ -68,9 +67,6 @@ class SimBridgeCore:
         self.robot = load_robot(scenario.robot_path)
         self.n = self.robot.n
         self.period_ns = int(round(1e9 / scenario.rate_hz))
-        if scenario["human"]["force_source"] == "estimated":
-            raise ScenarioError("human.force_source", "'estimated' is supported by `mrm sim` only; sim_bridge "
-                                "publishes the handle force sensor (use 'measured')")
         self.plant = make_plant(scenario)
         self.supervisor = supervisor_for(scenario, self.robot, self.period_ns, stale_periods, damping,
                                          force_trip_cycles, arm_after_commands)
