@@ -164,6 +164,12 @@ class Graph:
             readers = sum(1 for j, nb in neighbours.items() if i in nb)
             subs[T.PLAYER_STATE.for_joint(i).name] = readers + rec
         pubs = {T.EFFORT_COMMAND.for_joint(i).name: 1 for i in range(1, self.n + 1)}
+        # the bridge's (or module emulator's) outputs, incl. the evaluation-only ground truth the
+        # recorder must not miss at the start of a short run
+        for t in (T.JOINT_STATES, T.WRENCH, T.HUMAN_INTENTION_TRUE, T.HUMAN_FORCE_TRUE):
+            pubs[t.name] = 1
+            if rec:
+                subs.setdefault(t.name, rec)
         return list(self.specs), subs, pubs
 
 
