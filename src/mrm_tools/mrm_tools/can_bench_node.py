@@ -16,6 +16,8 @@ import yaml
 
 from mrm_tools.commands.can_bench import BRIDGE, EMULATOR, can_graph_class
 
+RECORDER_MUST_MATCH = ("mrm.joint_states", "mrm.wrench", "mrm.human.intention_true", "mrm.human.force_true")
+
 
 def run_can_plan(plan, params: dict) -> int:
     """Start, gate, enable, wait for can_bridge to finish, stop (``plan``: a ``launcher.LaunchPlan``). Exit code."""
@@ -74,7 +76,12 @@ def run_can_plan(plan, params: dict) -> int:
             if any(int(c) < 1 for c in d[3].get("matched_effort_command_writers", "0").split(",")):
                 return False
             rec = op.diagnostics.get("recorder")
-            return not plan.record or (rec is not None and int(rec[3].get("count_mrm.robot_description", "0")) >= 1)
+            if not plan.record:
+                return True
+            if rec is None or int(rec[3].get("count_mrm.robot_description", "0")) < 1:
+                return False
+            # the recorder itself matched the emulator's ground truth and the bridge's outputs
+            return all(int(rec[3].get(f"matched_{t}", "0")) >= 1 for t in RECORDER_MUST_MATCH)
 
         if not op.spin_for(20.0, matched):
             print("[mrm can-bench] warning: can_bridge has not matched every reader/writer yet", flush=True)

@@ -84,12 +84,14 @@ class Recorder(MrmNode):
         write = self.writer.write
         counts = self.counts
         clock = time.time_ns
+        self._subs: dict = {}
         for info in self.topics:
             def on_raw(data: bytes, name: str = info.name) -> None:
                 write(name, clock(), data)
                 counts[name] += 1
             qos = qos_profile(replace(info.qos, depth=max(info.qos.depth, p["queue_depth"])))
-            self.create_subscription(msg_class(info.msgtype), info.name, self.guard(on_raw), qos, raw=True)
+            self._subs[info.name] = self.create_subscription(msg_class(info.msgtype), info.name,
+                                                             self.guard(on_raw), qos, raw=True)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
         self.get_logger().info(f"recording {len(self.topics)} topics to {p['out']}")
 
@@ -97,6 +99,9 @@ class Recorder(MrmNode):
         err = self.writer.error if hasattr(self.writer, "error") else None
         kv = {"messages": str(sum(self.counts.values())), "bag": str(self.writer.path)}
         kv.update({f"count_{k.strip('/').replace('/', '.')}": str(v) for k, v in self.counts.items()})
+        # matched publishers per topic: launchers gate on these before enabling a run
+        kv.update({f"matched_{k.strip('/').replace('/', '.')}": str(s.get_publisher_count())
+                   for k, s in self._subs.items()})
         if err:
             return ERROR, f"bag write failed: {err}", kv
         return OK, "recording", kv
