@@ -50,7 +50,7 @@ def test_bag_has_every_contract_topic_and_the_run_commands(sim_out: Path):
             m = reader.deserialize(raw, conn.msgtype)
             cmds[int(m.name[0].split("_")[1]) - 1].append(m.effort[0])
     # An independent in-process run with the same scenario and seed commands the same torques.
-    sc = load_scenario("nominal", overrides={"duration_s": 1.0, "settle_s": 0.25})
+    sc = load_scenario("nominal", overrides={"duration_s": 1.0, "settle_s": 0.0})
     run = run_scenario(sc, true_intention_ik=lambda z, q: q)
     np.testing.assert_allclose(np.array(cmds).T, run.series.effort, rtol=0, atol=1e-12)
 

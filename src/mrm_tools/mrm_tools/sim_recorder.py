@@ -9,8 +9,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from mrm_common import messages as msg
 from mrm_common import topics as T
 from mrm_common.bag import BagWriter, TopicSpec
@@ -89,11 +87,6 @@ class SimRecorder:
     def close(self) -> None:
         """Finalise the bag (metadata.yaml + MCAP summary)."""
         self.writer.close()
-
-
-def critic_matrix(outs: list[ControlOutput]) -> list[np.ndarray]:
-    """Critic weights of each player with a critic (helper for tests)."""
-    return [np.asarray(o.critic.weights) for o in outs if o.critic is not None]
 
 
 def record_lockstep_bag(path: Path, scenario: str = "nominal", duration_s: float = 1.0, controller: str | None = None,

@@ -10,7 +10,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from mrm_common.scenario import Scenario, load_scenario
+from mrm_common.scenario import Scenario
 from mrm_tools.metrics import metrics_table_rows
 
 console = Console(width=None if Console().is_terminal else 140)
@@ -21,14 +21,18 @@ DurationOpt = typer.Option(None, "--duration", help="override the scenario's dur
 
 
 def scenario_with_overrides(path: str, controller: Optional[str], seed: Optional[int], duration: Optional[float]) -> Scenario:
-    """Load a scenario applying the common run-command overrides (validated like the file)."""
-    over: dict = {"controller.name": controller, "seed": seed, "duration_s": duration}
-    base = load_scenario(path)
-    if duration is not None and duration <= base["settle_s"]:
-        over["settle_s"] = 0.25 * duration
-        console.print(f"[yellow]--duration {duration:g} s is not longer than the scenario's settle time "
-                      f"({base['settle_s']:g} s): metrics start at {0.25 * duration:g} s[/yellow]")
-    return load_scenario(path, overrides=over)
+    """Load a scenario applying the common run-command overrides (validated like the file).
+
+    The same rule as the nodes and ``mrm launch`` (:func:`mrm_common.ros.scenario_select.node_scenario`),
+    so ``mrm sim`` and the graph compute their metrics over the same window.
+    """
+    from mrm_common.ros.scenario_select import node_scenario
+
+    sc = node_scenario(path, controller or "", -1 if seed is None else seed, duration or 0.0)
+    if duration is not None and sc["settle_s"] == 0.0:
+        console.print(f"[yellow]--duration {duration:g} s is not longer than the scenario's settle time: "
+                      "metrics use every sample[/yellow]")
+    return sc
 
 
 def default_out_dir(sc: Scenario, kind: str) -> Path:
