@@ -62,7 +62,8 @@ def test_structure_with_stand_in_launch(fake_launch, scenario, n):
     assert env["FASTRTPS_DEFAULT_PROFILES_FILE"].endswith("config/fastdds_localhost.xml")
     nodes = [a.kwargs for a in actions if type(a).__name__ == "Node"]
     names = [k["name"] for k in nodes]
-    assert names == ["sim_bridge", "intention_estimator"] + [f"joint_{i}_controller" for i in range(1, n + 1)] + ["recorder"]
+    # the order and names of the graph description (recorder first: it misses nothing)
+    assert names == ["recorder", "sim_bridge"] + [f"joint_{i}_controller" for i in range(1, n + 1)] + ["intention_estimator"]
     for k in nodes:
         params_file, overrides = k["parameters"]
         assert params_file.endswith("config/params/mrm.yaml") and Path(params_file).is_file()
@@ -70,4 +71,20 @@ def test_structure_with_stand_in_launch(fake_launch, scenario, n):
     ctrl = [k for k in nodes if k["executable"] == "joint_controller"]
     assert [k["parameters"][1]["joint_index"] for k in ctrl] == list(range(1, n + 1))
     assert {k["package"] for k in ctrl} == {"mrm_control"}
-    assert nodes[0]["package"] == "mrm_sim"
+    assert nodes[1]["package"] == "mrm_sim"
+    assert nodes[0]["parameters"][1]["out"] == declared["out"]
+
+
+def test_composed_launch_is_one_process(fake_launch):
+    ld = load().generate_launch_description()
+    entities = ld.args[0]
+    declared = {a.args[0]: a.kwargs["default_value"] for a in entities if type(a).__name__ == "DeclareLaunchArgument"}
+    assert declared["composed"] == "false"
+    fn = [a for a in entities if type(a).__name__ == "OpaqueFunction"][0].kwargs["function"]
+    ctx = types.SimpleNamespace(launch_configurations={**declared, "scenario": "chain3", "composed": "true"})
+    nodes = [a.kwargs for a in fn(ctx) if type(a).__name__ == "Node"]
+    assert [k["name"] for k in nodes] == ["recorder", "control_graph"]
+    cg = nodes[1]
+    assert (cg["package"], cg["executable"]) == ("mrm_bringup", "control_graph")
+    assert cg["arguments"] == ["--bridge", "sim", "--nodes",
+                               "sim_bridge,joint_1_controller,joint_2_controller,joint_3_controller,intention_estimator"]

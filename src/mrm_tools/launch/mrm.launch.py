@@ -3,7 +3,8 @@
 Arguments: ``scenario`` (YAML path or name under config/scenarios/), ``robot`` (module-chain
 YAML overriding the scenario's), ``controller`` (fuzzy_nzsg | actor_critic | pd | pd_comp),
 ``lockstep`` (true/false), ``params_file`` (default config/params/mrm.yaml), ``record``
-(true/false) and ``out`` (bag directory), ``network`` (true = do not restrict DDS to this
+(true/false) and ``out`` (bag directory), ``composed`` (true = the cycle's nodes in one
+process, ``mrm_bringup control_graph``), ``network`` (true = do not restrict DDS to this
 host). One ``joint_<i>_controller`` is started per module of the robot (read from the
 scenario when the launch runs), all with the same parameter file as ``mrm launch``.
 
@@ -17,14 +18,32 @@ imported (and its structure tested) where the ``launch`` package is absent (the 
 
 from __future__ import annotations
 
-NODE_EXECUTABLES = (("mrm_sim", "sim_bridge"), ("mrm_control", "intention_estimator"))
+def graph_actions(desc, params_file: str, common: dict, record_out: str) -> list:
+    """One ``launch_ros`` Node action per process of the graph description (the composed process
+    ``control_graph`` holds its nodes; ``--nodes`` names them)."""
+    from launch_ros.actions import Node
+
+    from mrm_bringup.graph_description import COMPOSED_PROCESS
+
+    actions = []
+    for process, nodes in desc.processes().items():
+        if process == COMPOSED_PROCESS:
+            actions.append(Node(package="mrm_bringup", executable=COMPOSED_PROCESS, name=COMPOSED_PROCESS,
+                                output="screen", parameters=[params_file, common],
+                                arguments=["--bridge", desc.bridge, "--nodes", ",".join(n.name for n in nodes)]))
+            continue
+        nd = nodes[0]
+        extra = {"out": record_out} if nd.role == "recorder" else {}
+        actions.append(Node(package=nd.package, executable=nd.executable, name=nd.name, output="screen",
+                            parameters=[params_file, {**common, **nd.params, **extra}]))
+    return actions
 
 
 def _graph_nodes(context, *args, **kwargs):
-    """OpaqueFunction body: read the scenario, then one Node action per process."""
+    """OpaqueFunction body: read the scenario, then the graph of :mod:`mrm_bringup.graph_description`."""
     from launch.actions import SetEnvironmentVariable
-    from launch_ros.actions import Node
 
+    from mrm_bringup.graph_description import describe_graph
     from mrm_common.ros.scenario_select import node_scenario
     from mrm_common.scenario import config_dir
     from mrm_sim.robot_spec import load_robot
@@ -42,16 +61,9 @@ def _graph_nodes(context, *args, **kwargs):
         actions += [SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"),
                     SetEnvironmentVariable("FASTRTPS_DEFAULT_PROFILES_FILE", profile),
                     SetEnvironmentVariable("FASTDDS_DEFAULT_PROFILES_FILE", profile)]
-    for pkg, exe in NODE_EXECUTABLES:
-        actions.append(Node(package=pkg, executable=exe, name=exe, output="screen",
-                            parameters=[params_file, common]))
-    for i in range(1, n + 1):
-        actions.append(Node(package="mrm_control", executable="joint_controller", name=f"joint_{i}_controller",
-                            output="screen", parameters=[params_file, {**common, "joint_index": i}]))
-    if cfg.get("record", "true").lower() == "true":
-        actions.append(Node(package="mrm_control", executable="recorder", name="recorder", output="screen",
-                            parameters=[params_file, {**common, "out": cfg.get("out", "runs/ros2_launch/bag")}]))
-    return actions
+    desc = describe_graph(n, lockstep=lockstep, record=cfg.get("record", "true").lower() == "true",
+                          composed=cfg.get("composed", "false").lower() == "true")
+    return actions + graph_actions(desc, params_file, common, cfg.get("out", "runs/ros2_launch/bag"))
 
 
 def generate_launch_description():
@@ -68,6 +80,8 @@ def generate_launch_description():
                               "('' = config/params/mrm.yaml)"),
         DeclareLaunchArgument("record", default_value="true", description="start the recorder"),
         DeclareLaunchArgument("out", default_value="runs/ros2_launch/bag", description="bag directory"),
+        DeclareLaunchArgument("composed", default_value="false",
+                              description="true: bridge, controllers and estimator in one process (control_graph)"),
         DeclareLaunchArgument("network", default_value="false",
                               description="true: do not restrict DDS discovery to this host"),
     ]

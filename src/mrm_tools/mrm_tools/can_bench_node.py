@@ -34,7 +34,8 @@ def run_can_plan(plan, params: dict) -> int:
     sc = plan_scenario(plan)
     robot = load_robot(sc.robot_path)
     players = make_players(sc, robot)
-    graph = can_graph_class()(plan, robot.n, params)
+    graph = can_graph_class()(plan, robot.n, params,
+                              neighbours={p.joint_index: tuple(p.neighbours) for p in players})
     info = make_run_info(sc, players, "can-bench-lockstep" if plan.lockstep else "can-bench-realtime",
                          {"parameters": yaml.safe_load(graph.params.read_text()),
                           "ros_domain_id": graph.env["ROS_DOMAIN_ID"], "network": "localhost"})
@@ -89,7 +90,7 @@ def run_can_plan(plan, params: dict) -> int:
         print(f"[mrm can-bench] graph up in {summary['ready_s']:.1f} s: enabling", flush=True)
         op.estop(False)
         op.enable(True)
-        bridge = graph.procs[BRIDGE]
+        bridge = graph.procs[graph.bridge_process]
         guard_s = None if plan.lockstep else sc["duration_s"] + 30.0
         t_run = time.monotonic()
         while not stop["sig"] and bridge.poll() is None:
@@ -98,7 +99,7 @@ def run_can_plan(plan, params: dict) -> int:
             if guard_s is not None and time.monotonic() - t_run > guard_s:
                 print("[mrm can-bench] can_bridge did not finish in time: stopping", flush=True)
                 break
-            others = {k: p.poll() for k, p in graph.procs.items() if k != BRIDGE and p.poll() is not None}
+            others = {k: p.poll() for k, p in graph.procs.items() if k != graph.bridge_process and p.poll() is not None}
             if others:
                 print(f"[mrm can-bench] node(s) stopped unexpectedly: {others}; stopping the run", flush=True)
                 code = 1

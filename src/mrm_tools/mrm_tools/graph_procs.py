@@ -22,10 +22,12 @@ from typing import TextIO
 from mrm_common.errors import MrmError
 
 NETNS_SCRIPT = 'ip link set lo up && (ip route add 224.0.0.0/4 dev lo 2>/dev/null || true); exec "$@"'
-EXECUTABLES = {"sim_bridge": ("mrm_sim", "sim_bridge"), "joint_controller": ("mrm_control", "joint_controller"),
-               "intention_estimator": ("mrm_control", "intention_estimator"), "recorder": ("mrm_control", "recorder")}
-_MODULES = {"sim_bridge": "mrm_sim.nodes.sim_bridge", "joint_controller": "mrm_control.nodes.joint_controller",
-            "intention_estimator": "mrm_control.nodes.intention_estimator", "recorder": "mrm_control.nodes.recorder"}
+EXECUTABLES = {"sim_bridge": ("mrm_sim", "sim_bridge", "mrm_sim.nodes.sim_bridge"),
+               "joint_controller": ("mrm_control", "joint_controller", "mrm_control.nodes.joint_controller"),
+               "intention_estimator": ("mrm_control", "intention_estimator", "mrm_control.nodes.intention_estimator"),
+               "recorder": ("mrm_control", "recorder", "mrm_control.nodes.recorder")}
+"""Short names of the executables tests start by hand (package, executable, module); the graph's
+nodes come from :mod:`mrm_bringup.graph_description`."""
 
 
 def repo_root() -> Path:
@@ -34,30 +36,44 @@ def repo_root() -> Path:
     return config_dir().parent
 
 
-def resolve_executable(exe: str, install_dirs: list[Path] | None = None) -> list[str]:
+def _ours(cand: Path, module: str) -> bool:
+    """An executable file that runs ``module`` (python-can ships a ``can_bridge`` script too)."""
+    if not (cand.is_file() and os.access(cand, os.X_OK)):
+        return False
+    try:
+        head = cand.read_bytes()[:4096].decode(errors="replace")
+    except OSError:
+        return False
+    return not head.startswith("#!") or "python" not in head.split("\n", 1)[0] or module in head
+
+
+def resolve_executable(exe: str, install_dirs: list[Path] | None = None, package: str | None = None,
+                       module: str | None = None) -> list[str]:
     """argv prefix of an mrm executable, as ``ros2 run`` would find it.
 
-    Order: ``install/<pkg>/lib/<pkg>/<exe>`` of the given colcon install folders, the
-    virtualenv's ``bin/`` (next to this Python), ``lib/<pkg>/<exe>`` under every
-    ``AMENT_PREFIX_PATH`` entry, ``PATH``, and finally ``python -m <module>``.
+    ``exe`` is a short name of :data:`EXECUTABLES`, or any executable with its ``package`` and
+    ``module`` given. Order: ``install/<pkg>/lib/<pkg>/<exe>`` of the given colcon install folders,
+    the virtualenv's ``bin/`` (next to this Python), ``lib/<pkg>/<exe>`` under every
+    ``AMENT_PREFIX_PATH`` entry, ``PATH`` (a Python script there only if it runs our module), and
+    finally ``python -m <module>``.
     """
-    pkg, name = EXECUTABLES[exe]
+    if package is None or module is None:
+        package, exe, module = EXECUTABLES[exe]
     for base in install_dirs or []:
-        cand = Path(base) / pkg / "lib" / pkg / name
+        cand = Path(base) / package / "lib" / package / exe
         if cand.is_file() and os.access(cand, os.X_OK):
             return [str(cand)]
-    cand = Path(sys.executable).parent / name
-    # python-can ships a `can_bridge` script too: take the venv's only if it is ours.
-    if cand.is_file() and os.access(cand, os.X_OK) and _MODULES[exe] in cand.read_text(errors="replace"):
+    cand = Path(sys.executable).parent / exe
+    if cand.is_file() and _ours(cand, module) and module in cand.read_text(errors="replace"):
         return [str(cand)]
     for prefix in filter(None, os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)):
-        cand = Path(prefix) / "lib" / pkg / name
+        cand = Path(prefix) / "lib" / package / exe
         if cand.is_file() and os.access(cand, os.X_OK):
             return [str(cand)]
-    found = shutil.which(name)
-    if found:
+    found = shutil.which(exe)
+    if found and _ours(Path(found), module):
         return [found]
-    return [sys.executable, "-m", _MODULES[exe]]
+    return [sys.executable, "-m", module]
 
 
 def graph_env(domain_id: int | None = None, network: bool = False, base: dict | None = None) -> dict[str, str]:

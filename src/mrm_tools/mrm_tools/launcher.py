@@ -21,12 +21,15 @@ from pathlib import Path
 
 import yaml
 
+from mrm_bringup.graph_description import COMPOSED_PROCESS, GraphDescription, NodeSpec, describe_graph
 from mrm_common.scenario import Scenario, config_dir
 from mrm_tools.graph_procs import LaunchError  # noqa: F401  (re-exported for callers)
 from mrm_tools.graph_procs import (ManagedProcess, cpu_seconds, graph_env, in_netns, netns_permitted,
                                    resolve_executable, wait_forwarding_sigint)
 
 BAG_DIR = "bag"
+COUNTS_DIR = "counts"
+"""Per-process published-message counts (``<process>.json``), compared with the bag after the run."""
 
 
 @dataclass
@@ -42,6 +45,8 @@ class LaunchPlan:
         ready_timeout_s, stop_timeout_s: start-up gate and per-process stop timeouts.
         bridge_params: extra sim_bridge parameters (e.g. stats_file).
         node_params: extra parameters per params-file section (``"/**"`` = every node).
+        composed: bridge, controllers and estimator in one process (``mrm_bringup control_graph``,
+            in-process hand-over; :mod:`mrm_bringup.graph_description`); False = one process per node.
         rt_priority: > 0 runs the cycle's nodes with SCHED_FIFO at this priority (the bridge one
             above) where permitted (root or CAP_SYS_NICE; the kernel's RT throttling still leaves
             5 % to others); the recorder keeps normal scheduling. 0 = normal for all.
@@ -63,6 +68,7 @@ class LaunchPlan:
     node_params: dict = field(default_factory=dict)
     rt_priority: int = 0
     echo: bool = True
+    composed: bool = False
 
     @property
     def out(self) -> Path:
@@ -76,7 +82,7 @@ def plan_scenario(plan: LaunchPlan) -> Scenario:
     return node_scenario(plan.scenario, plan.controller, plan.seed, plan.duration)
 
 
-def write_params(plan: LaunchPlan, n: int) -> Path:
+def write_params(plan: LaunchPlan, desc: GraphDescription) -> Path:
     """``out_dir/params.yaml``: config/params/mrm.yaml with this run's values (one file for every node)."""
     base = yaml.safe_load((config_dir() / "params" / "mrm.yaml").read_text())
     common = base["/**"]["ros__parameters"]
@@ -84,8 +90,8 @@ def write_params(plan: LaunchPlan, n: int) -> Path:
                   duration=float(plan.duration), lockstep=bool(plan.lockstep))
     base["sim_bridge"]["ros__parameters"].update(plan.bridge_params)
     base["recorder"]["ros__parameters"]["out"] = str((plan.out / BAG_DIR).resolve())
-    for i in range(1, n + 1):
-        base[f"joint_{i}_controller"] = {"ros__parameters": {"joint_index": i}}
+    for section, values in desc.params_sections().items():
+        base.setdefault(section, {"ros__parameters": {}})["ros__parameters"].update(values["ros__parameters"])
     for section, values in plan.node_params.items():
         base.setdefault(section, {"ros__parameters": {}})["ros__parameters"].update(values)
     path = plan.out / "params.yaml"
@@ -93,34 +99,49 @@ def write_params(plan: LaunchPlan, n: int) -> Path:
     return path
 
 
-def node_argv(exe: str, node: str, params: Path, install_dirs: list[Path]) -> list[str]:
+def node_argv(exe: str, node: str, params: Path, install_dirs: list[Path], spec: NodeSpec | None = None) -> list[str]:
     """How ``ros2 run <pkg> <exe> --ros-args -r __node:=<node> --params-file <params>`` runs here."""
-    return [*resolve_executable(exe, install_dirs), "--ros-args", "-r", f"__node:={node}", "--params-file", str(params)]
+    where = resolve_executable(spec.executable, install_dirs, spec.package, spec.module) if spec else \
+        resolve_executable(exe, install_dirs)
+    return [*where, "--ros-args", "-r", f"__node:={node}", "--params-file", str(params)]
+
+
+def process_argv(desc: GraphDescription, process: str, params: Path, install_dirs: list[Path]) -> list[str]:
+    """argv of one process of the graph: a node's executable, or the composed ``control_graph``."""
+    if process == COMPOSED_PROCESS:
+        names = ",".join(nd.name for nd in desc.composed_nodes)
+        where = resolve_executable(COMPOSED_PROCESS, install_dirs, "mrm_bringup", "mrm_bringup.control_graph")
+        return [*where, "--bridge", desc.bridge, "--nodes", names, "--ros-args", "--params-file", str(params)]
+    spec = desc.node(process)
+    return node_argv(spec.executable, spec.name, params, install_dirs, spec)
 
 
 class Graph:
-    """The graph's processes (tests use it directly to kill and restart nodes)."""
+    """The graph's processes, built from its :class:`~mrm_bringup.graph_description.GraphDescription`
+    (tests use it directly to kill and restart nodes; ``procs`` is keyed by process name: the node
+    name, or ``control_graph`` for the composed process)."""
 
-    def __init__(self, plan: LaunchPlan, n: int, env: dict[str, str] | None = None) -> None:
+    def __init__(self, plan: LaunchPlan, n: int, env: dict[str, str] | None = None,
+                 neighbours: dict[int, tuple[int, ...]] | None = None, bridge: str = "sim") -> None:
         self.plan = plan
         self.n = n
+        self.desc = describe_graph(n, bridge=bridge, lockstep=plan.lockstep, record=plan.record,
+                                   composed=plan.composed, neighbours=neighbours)
         plan.out.mkdir(parents=True, exist_ok=True)
-        self.params = write_params(plan, n)
+        self.params = write_params(plan, self.desc)
         self.env = env or graph_env(plan.domain_id, plan.network)
         self.env["MRM_RT_PRIORITY"] = str(int(plan.rt_priority))
+        self.env["MRM_COUNTS_DIR"] = str((plan.out / COUNTS_DIR).resolve())
         dirs = [Path(d) for d in plan.install_dirs]
-        self.specs: dict[str, list[str]] = {"sim_bridge": node_argv("sim_bridge", "sim_bridge", self.params, dirs)}
-        for i in range(1, n + 1):
-            self.specs[f"joint_{i}_controller"] = node_argv("joint_controller", f"joint_{i}_controller", self.params, dirs)
-        self.specs["intention_estimator"] = node_argv("intention_estimator", "intention_estimator", self.params, dirs)
-        if plan.record:
-            self.specs["recorder"] = node_argv("recorder", "recorder", self.params, dirs)
+        self.specs: dict[str, list[str]] = {p: process_argv(self.desc, p, self.params, dirs)
+                                            for p in self.desc.processes()}
+        self.bridge_process = self.desc.process_of(self.desc.bridge_node.name)
         self.procs: dict[str, ManagedProcess] = {}
         self.cpu: dict[str, float] = {}
 
     def start(self, name: str) -> ManagedProcess:
         env = self.env
-        if self.plan.rt_priority > 0 and name == "sim_bridge":  # the bridge paces the cycle: above the others
+        if self.plan.rt_priority > 0 and name == self.bridge_process:  # the bridge paces the cycle: above the others
             env = {**env, "MRM_RT_PRIORITY": str(min(99, self.plan.rt_priority + 1))}
         elif name == "recorder":  # not part of the loop: a SCHED_FIFO writer burst would hold a core from it
             env = {**env, "MRM_RT_PRIORITY": "0"}
@@ -130,7 +151,7 @@ class Graph:
         return p
 
     def start_all(self) -> None:
-        for name in ["recorder"] * self.plan.record + [k for k in self.specs if k != "recorder"]:
+        for name in self.specs:  # the description's order: the recorder first, so it misses nothing
             self.start(name)
 
     def sample_cpu(self) -> None:
@@ -138,39 +159,38 @@ class Graph:
             if p.poll() is None:
                 self.cpu[name] = cpu_seconds(p.pid)
 
+    def stop_order(self) -> list[str]:
+        """Bridge first (torque off), the rest, the recorder last (bag finalised)."""
+        first = [self.bridge_process] if self.bridge_process in self.procs else []
+        last = ["recorder"] if "recorder" in self.procs else []
+        return first + [k for k in self.procs if k not in first + last] + last
+
     def stop_all(self) -> dict[str, int | None]:
-        """Bridge first (torque off), then players and estimator, the recorder last (bag finalised)."""
+        """One SIGINT each in :meth:`stop_order` (the bridge's given time to finish first), then
+        SIGTERM / SIGKILL for those still running after ``stop_timeout_s``."""
         self.sample_cpu()
-        order = [k for k in self.procs if k == "sim_bridge"] + \
-                [k for k in self.procs if k not in ("sim_bridge", "recorder")] + [k for k in self.procs if k == "recorder"]
+        order = self.stop_order()
         codes = {}
         for name in order:
             self.procs[name].signal(signal.SIGINT)
-            if name == "sim_bridge":
+            if name == self.bridge_process:
                 self.procs[name].wait(self.plan.stop_timeout_s)
         for name in order:
             codes[name] = self.procs[name].stop(self.plan.stop_timeout_s, interrupted=True)
         return codes
 
-    def expected(self, neighbours: dict[int, tuple[int, ...]]) -> tuple[list[str], dict[str, int], dict[str, int]]:
-        """Node names and minimum endpoint counts for the readiness gate."""
+    def expected(self, neighbours: dict[int, tuple[int, ...]] | None = None) -> tuple[list[str], dict[str, int], dict[str, int]]:
+        """Node names and minimum DDS endpoint counts for the readiness gate (from the description:
+        inside the composed process the hand-over needs no DDS subscription)."""
         from mrm_common import topics as T
 
-        rec = 1 if self.plan.record else 0
-        subs = {T.JOINT_STATES.name: self.n + 1 + rec, T.WRENCH.name: 1 + rec, T.INTENTION.name: self.n + rec,
-                T.ENABLE.name: 1, T.ESTOP.name: 1}
-        for i in range(1, self.n + 1):
-            subs[T.EFFORT_COMMAND.for_joint(i).name] = 1 + rec
-            readers = sum(1 for j, nb in neighbours.items() if i in nb)
-            subs[T.PLAYER_STATE.for_joint(i).name] = readers + rec
-        pubs = {T.EFFORT_COMMAND.for_joint(i).name: 1 for i in range(1, self.n + 1)}
-        # the bridge's (or module emulator's) outputs, incl. the evaluation-only ground truth the
-        # recorder must not miss at the start of a short run
-        for t in (T.JOINT_STATES, T.WRENCH, T.HUMAN_INTENTION_TRUE, T.HUMAN_FORCE_TRUE):
-            pubs[t.name] = 1
-            if rec:
-                subs.setdefault(t.name, rec)
-        return list(self.specs), subs, pubs
+        desc = self.desc if neighbours is None else describe_graph(
+            self.n, bridge=self.desc.bridge, lockstep=self.plan.lockstep, record=self.plan.record,
+            composed=self.plan.composed, neighbours=neighbours)
+        skip = {T.DIAGNOSTICS.name, T.ROBOT_DESCRIPTION.name, T.RUN_INFO.name, T.CLOCK.name}
+        subs = {t: k for t, k in desc.dds_subscribers().items() if t not in skip}
+        pubs = {t: 1 for t in desc.publishers() if t not in skip}
+        return desc.names, subs, pubs
 
 
 def launch(plan: LaunchPlan) -> int:

@@ -33,7 +33,8 @@ class GraphSession:
         self.scenario = plan_scenario(plan)
         self.robot = load_robot(self.scenario.robot_path)
         self.players = make_players(self.scenario, self.robot)
-        self.graph = Graph(plan, self.robot.n)
+        self.graph = Graph(plan, self.robot.n,
+                           neighbours={p.joint_index: tuple(p.neighbours) for p in self.players})
         self.handle_signals = handle_signals
         self.stop_requested = False
         self.summary: dict = {"plan": asdict(plan), "domain_id": self.graph.env["ROS_DOMAIN_ID"]}
@@ -126,7 +127,7 @@ def run_plan(plan: LaunchPlan) -> int:
         with session as g:
             print(f"[mrm launch] graph up in {g.summary['ready_s']:.1f} s: enabling", flush=True)
             g.enable()
-            bridge = g.graph.procs["sim_bridge"]
+            bridge = g.graph.procs[g.graph.bridge_process]
             guard_s = None if plan.lockstep else g.scenario["duration_s"] + 30.0
             t_run = time.monotonic()
             while not g.stop_requested and bridge.poll() is None:
@@ -135,7 +136,7 @@ def run_plan(plan: LaunchPlan) -> int:
                 if guard_s is not None and time.monotonic() - t_run > guard_s:
                     print("[mrm launch] the bridge did not finish in time: stopping", flush=True)
                     break
-                others = {k: c for k, c in g.dead().items() if k != "sim_bridge"}
+                others = {k: c for k, c in g.dead().items() if k != g.graph.bridge_process}
                 if others:
                     print(f"[mrm launch] node(s) stopped unexpectedly: {others}; stopping the run", flush=True)
                     code = 1

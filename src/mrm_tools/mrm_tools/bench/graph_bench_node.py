@@ -24,7 +24,7 @@ def measure(scenario: str, seconds: float, record: bool, out: str, rt_priority: 
                       rt_priority=rt_priority)
     with GraphSession(plan) as g:
         g.enable()
-        bridge = g.graph.procs["sim_bridge"]
+        bridge = g.graph.procs[g.graph.bridge_process]
         cpu0, t0 = g.cpu_snapshot(), time.monotonic()
         g.op.spin_for(seconds + 0.5, lambda: bridge.poll() is not None)
         cpu1, t1 = g.cpu_snapshot(), time.monotonic()

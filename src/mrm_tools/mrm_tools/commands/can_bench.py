@@ -16,7 +16,6 @@ sim_bridge); if the launcher gains a bridge choice, :func:`mrm_tools.can_bench_n
 from __future__ import annotations
 
 import json
-import signal
 import sys
 from dataclasses import asdict
 from pathlib import Path
@@ -31,56 +30,28 @@ from mrm_tools.commands.common import ControllerOpt, DurationOpt, SeedOpt, conso
 CAN_LOG = "can.log"
 BRIDGE = "can_bridge"
 EMULATOR = "module_emulator"
-MODULES = {BRIDGE: "mrm_hw_bridge.nodes.can_bridge", EMULATOR: "mrm_hw_bridge.nodes.module_emulator"}
-
-
-def can_argv(name: str, params: Path) -> list[str]:
-    """How ``ros2 run mrm_hw_bridge <name> --ros-args --params-file <params>`` runs here.
-
-    Always ``python -m``: in a virtualenv ``bin/can_bridge`` is python-can's own CLI of that name.
-    """
-    return [sys.executable, "-m", MODULES[name], "--ros-args", "-r", f"__node:={name}", "--params-file", str(params)]
 
 
 def can_graph_class():
-    """``launcher.Graph`` with the CAN path in place of sim_bridge (built lazily: the launcher is imported on use)."""
+    """``launcher.Graph`` of the CAN description (``bridge="can"``: can_bridge + module_emulator in
+    place of sim_bridge), with the CAN nodes' parameter sections; built lazily (the launcher is imported on use)."""
     from mrm_tools.launcher import Graph, LaunchPlan
 
     class CanGraph(Graph):
         """The graph with the CAN path in place of sim_bridge."""
 
-        def __init__(self, plan: LaunchPlan, n: int, can_params: dict, env: dict[str, str] | None = None) -> None:
-            super().__init__(plan, n, env)
+        def __init__(self, plan: LaunchPlan, n: int, can_params: dict, env: dict[str, str] | None = None,
+                     neighbours: dict[int, tuple[int, ...]] | None = None) -> None:
+            super().__init__(plan, n, env, neighbours=neighbours, bridge="can")
             data = yaml.safe_load(self.params.read_text())
             for name in (BRIDGE, EMULATOR):
                 data[name] = {"ros__parameters": dict(can_params.get(name, {}))}
             self.params.write_text("# written by mrm can-bench\n" + yaml.safe_dump(data, sort_keys=False))
-            rest = {k: v for k, v in self.specs.items() if k != "sim_bridge"}
-            self.specs = {EMULATOR: can_argv(EMULATOR, self.params), BRIDGE: can_argv(BRIDGE, self.params), **rest}
 
-        def stop_all(self) -> dict[str, int | None]:
-            """can_bridge first (torque off), the emulator, players and estimator, the recorder last.
-
-            One SIGINT each, then time to finish (a second SIGINT during rclpy's clean-up aborts a
-            node), then SIGTERM / SIGKILL for those still running.
-            """
-            self.sample_cpu()
-            order = [BRIDGE, EMULATOR] + [k for k in self.procs if k not in (BRIDGE, EMULATOR, "recorder")]
-            order = [k for k in order if k in self.procs] + (["recorder"] if "recorder" in self.procs else [])
-            for name in order:
-                self.procs[name].signal(signal.SIGINT)
-                if name == BRIDGE:
-                    self.procs[name].wait(self.plan.stop_timeout_s)
-            codes = {}
-            for name in order:
-                p = self.procs[name]
-                if p.wait(self.plan.stop_timeout_s) is None:
-                    for sig in (signal.SIGTERM, signal.SIGKILL):
-                        p.signal(sig)
-                        if p.wait(self.plan.stop_timeout_s) is not None:
-                            break
-                codes[name] = p.poll()
-            return codes
+        def stop_order(self) -> list[str]:
+            """can_bridge first (torque off), the emulator, players and estimator, the recorder last."""
+            order = super().stop_order()
+            return order[:1] + [k for k in order[1:] if k == EMULATOR] + [k for k in order[1:] if k != EMULATOR]
 
     return CanGraph
 

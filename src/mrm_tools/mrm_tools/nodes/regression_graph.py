@@ -22,6 +22,7 @@ from pathlib import Path
 
 import yaml
 
+from mrm_bringup.graph_description import ROLE_CONTROLLER, describe_graph
 from mrm_common import messages as msg
 from mrm_common import topics as T
 from mrm_common.bag import iter_raw
@@ -50,9 +51,8 @@ def write_node_config(run_info: dict, folder: Path) -> Path:
     sc_file = folder / "scenario.yaml"
     sc_file.write_text(yaml.safe_dump(data, sort_keys=False))
     n = len(scenario_robot_modules(scenario))
-    params = {"/**": {"ros__parameters": {"scenario": str(sc_file), "lockstep": True}}}
-    for i in range(1, n + 1):
-        params[f"joint_{i}_controller"] = {"ros__parameters": {"joint_index": i}}
+    params = {"/**": {"ros__parameters": {"scenario": str(sc_file), "lockstep": True}},
+              **describe_graph(n, lockstep=True, record=False).only((ROLE_CONTROLLER,)).params_sections()}
     path = folder / "params.yaml"
     path.write_text(yaml.safe_dump(params, sort_keys=False))
     return path
@@ -139,6 +139,7 @@ def regress_bag_graph(path: Path | str, *, tolerance: float = DEFAULT_TOLERANCE,
     import rclpy
 
     from mrm_tools.graph_procs import LaunchError, ManagedProcess, graph_env
+    from mrm_bringup.graph_description import ROLE_ESTIMATOR
     from mrm_tools.launcher import node_argv
 
     rec = read_recorded_run(path)
@@ -150,11 +151,9 @@ def regress_bag_graph(path: Path | str, *, tolerance: float = DEFAULT_TOLERANCE,
         folder = Path(tmp)
         params = write_node_config(rec.run_info, folder)
         env = graph_env()
-        procs = [ManagedProcess("intention_estimator", node_argv("intention_estimator", "intention_estimator",
-                                                                 params, []), env, folder / "logs", None)]
-        procs += [ManagedProcess(f"joint_{i}_controller", node_argv("joint_controller", f"joint_{i}_controller",
-                                                                     params, []), env, folder / "logs", None)
-                  for i in range(1, n + 1)]
+        desc = describe_graph(n, lockstep=True, record=False).only((ROLE_ESTIMATOR, ROLE_CONTROLLER))
+        procs = [ManagedProcess(nd.name, node_argv(nd.executable, nd.name, params, [], nd), env, folder / "logs", None)
+                 for nd in desc.nodes]
         import os
 
         for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE",
