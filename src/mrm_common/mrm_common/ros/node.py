@@ -13,7 +13,11 @@ import functools
 import gc
 import os
 import sys
+import json
+import time
 import traceback
+from pathlib import Path
+from time import thread_time_ns
 from collections.abc import Callable
 
 import rclpy
@@ -21,6 +25,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from mrm_common.errors import MrmError
+from mrm_common.ros import intra_process
 
 
 def make_executor(kind: str | None = None):
@@ -40,8 +45,48 @@ class MrmNode(Node):
     """A node that can stop its own run and never lets a callback exception hang the executor."""
 
     def __init__(self, name: str, **kwargs) -> None:
-        super().__init__(name, **kwargs)
+        super().__init__(name, **{**intra_process.node_options(), **kwargs})
         self.exit_code: int | None = None
+        self.callback_cpu_ns = 0  # CPU time of this node's callbacks (thread time; composed processes)
+
+    # ------------------------------------------------------------ publishers / subscriptions
+    def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
+        """An rclpy publisher that counts its messages (:class:`~mrm_common.ros.intra_process.CountingPublisher`);
+        in a composed process it also hands them over to the process' own subscribers."""
+        pub = super().create_publisher(msg_type, topic, qos_profile, **kwargs)
+        ipc = intra_process.active()
+        wrapped = ipc.add_publisher(pub, msg_type) if ipc is not None else intra_process.CountingPublisher(pub, msg_type)
+        self.__dict__.setdefault("_mrm_publishers", []).append(wrapped)
+        return wrapped
+
+    def create_subscription(self, msg_type, topic, callback, qos_profile, *, raw: bool = False, **kwargs):
+        """A DDS subscription, or in a composed process one served in-process where the topic has an
+        in-process publisher (:mod:`mrm_common.ros.intra_process`)."""
+        ipc = intra_process.active()
+        if ipc is None:
+            return super().create_subscription(msg_type, topic, callback, qos_profile, raw=raw, **kwargs)
+        return ipc.add_subscription(self, msg_type, topic, callback, qos_profile, raw, kwargs)
+
+    def dds_subscription(self, msg_type, topic, callback, qos_profile, *, raw: bool = False, **kwargs):
+        """rclpy's own ``create_subscription`` (always DDS)."""
+        return super().create_subscription(msg_type, topic, callback, qos_profile, raw=raw, **kwargs)
+
+    def publish_counts(self) -> dict[str, int]:
+        """Messages published per topic so far (the launcher compares them with the bag)."""
+        out: dict[str, int] = {}
+        for p in self.__dict__.get("_mrm_publishers", []):
+            out[p.topic_name] = out.get(p.topic_name, 0) + p.count
+        return out
+
+    def wait_acknowledged(self, timeout_s: float = 1.0) -> None:
+        """Before the node goes: let every reliable DDS subscriber (the recorder) take every sample."""
+        deadline = time.monotonic() + timeout_s
+        for p in self.__dict__.get("_mrm_publishers", []):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
+            if p.count and p.get_subscription_count():
+                p.wait_for_all_acked(left)
 
     def request_stop(self, code: int = 0, reason: str = "") -> None:
         """End :func:`run_node`'s spin loop with this exit code (first request wins)."""
@@ -52,6 +97,8 @@ class MrmNode(Node):
 
     def guard(self, fn: Callable) -> Callable:
         """Wrap a callback: an exception is logged and stops the node (exit code 1)."""
+        ipc = intra_process.active()
+
         @functools.wraps(fn)
         def wrapped(*args):
             if self.exit_code is not None:
@@ -62,10 +109,38 @@ class MrmNode(Node):
                 self.get_logger().error(f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}")
                 self.request_stop(3 if isinstance(exc, MrmError) else 1)
                 return None
-        return wrapped
+
+        if ipc is None:
+            return wrapped
+
+        @functools.wraps(fn)
+        def composed(*args):
+            # composed process: account this node's CPU, then (outermost callback) deliver what it published
+            ipc.enter()
+            t0 = thread_time_ns()
+            try:
+                return wrapped(*args)
+            finally:
+                self.callback_cpu_ns += thread_time_ns() - t0
+                ipc.exit()
+        return composed
 
     def close(self) -> None:
         """Release resources (override: e.g. finalise a bag). Called once at the end of the run."""
+
+
+def write_publish_counts(nodes: list[MrmNode], process: str) -> None:
+    """``$MRM_COUNTS_DIR/<process>.json``: per node, per topic, the messages it published (if the variable is set)."""
+    folder = os.environ.get("MRM_COUNTS_DIR")
+    if not folder:
+        return
+    try:
+        Path(folder).mkdir(parents=True, exist_ok=True)
+        data = {n.get_name(): {"published": n.publish_counts(), "callback_cpu_s": n.callback_cpu_ns * 1e-9}
+                for n in nodes}
+        (Path(folder) / f"{process}.json").write_text(json.dumps(data, indent=1))
+    except OSError as exc:
+        print(f"[{process}] could not write publish counts: {exc}", file=sys.stderr, flush=True)
 
 
 def run_node(factory: Callable[[], MrmNode], args: list[str] | None = None, name: str = "mrm") -> int:
@@ -75,29 +150,58 @@ def run_node(factory: Callable[[], MrmNode], args: list[str] | None = None, name
     stderr naming it), 1 unexpected error, 3 an :class:`MrmError` during the run
     (e.g. a lockstep timeout), or the code the node requested.
     """
+    return run_nodes([factory], args, name)
+
+
+def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = None, name: str = "mrm",
+              composed: bool = False, stop_when: Callable[[list[MrmNode]], int | None] | None = None) -> int:
+    """:func:`run_node` for several nodes in one process under one executor (``composed``: with the
+    in-process hand-over of :mod:`mrm_common.ros.intra_process`). The run ends when ``stop_when(nodes)``
+    returns an exit code (default: the first node's stop request). At the end every node waits until
+    its reliable DDS subscribers acknowledged everything it published (up to 1 s), its publish counts
+    are written (:func:`write_publish_counts`) and the nodes are closed in start order (bridge first)."""
     rclpy.init(args=args if args is not None else sys.argv)
-    node: MrmNode | None = None
+    nodes: list[MrmNode] = []
     code = 0
+    ipc = intra_process.activate() if composed else None
+    stop_when = stop_when or _first_stop
     try:
-        node = factory()
+        for factory in factories:
+            nodes.append(factory())
+        if ipc is not None:
+            ipc.finalize(nodes[0])
         gc.collect()
         gc.freeze()  # start-up objects (models, tables, modules) leave the collector: shorter pauses in the cycle
         executor = make_executor()
-        executor.add_node(node)
-        while rclpy.ok() and node.exit_code is None:
+        for node in nodes:
+            executor.add_node(node)
+        while rclpy.ok() and (code := stop_when(nodes)) is None:
             executor.spin_once(timeout_sec=0.1)
-        code = node.exit_code or 0
+        code = code or 0
     except (KeyboardInterrupt, ExternalShutdownException):
-        code = (node.exit_code or 0) if node is not None else 0
+        code = stop_when(nodes) or 0
     except MrmError as exc:
-        who = node.get_name() if node is not None else name
+        who = name if composed or not nodes else nodes[0].get_name()
         print(f"[{who}] error: {exc}", file=sys.stderr, flush=True)
         code = 2
     finally:
-        if node is not None:
+        for node in nodes:
+            if rclpy.ok():
+                node.wait_acknowledged()
+        write_publish_counts(nodes, name if composed or not nodes else nodes[0].get_name())
+        for node in nodes:
             try:
                 node.close()
             finally:
                 node.destroy_node()
+        if ipc is not None:
+            intra_process.deactivate()
         rclpy.try_shutdown()
     return code
+
+
+def _first_stop(nodes: list[MrmNode]) -> int | None:
+    for n in nodes:
+        if n.exit_code is not None:
+            return n.exit_code
+    return None

@@ -28,8 +28,12 @@ def register(app: typer.Typer) -> None:
                                              "(root / CAP_SYS_NICE; normal scheduling otherwise): on a 2-core "
                                              "machine real time needs it; 0 = normal scheduling; "
                                              "not used with --lockstep"),
+        composed: bool = typer.Option(True, "--composed/--per-process",
+                                      help="bridge, controllers and estimator in one process (mrm_bringup "
+                                           "control_graph, in-process hand-over; the default) or one process per node"),
     ) -> None:
-        """Run a scenario as the node graph (separate processes), recorded; Ctrl-C stops it cleanly."""
+        """Run a scenario as the node graph, recorded; Ctrl-C stops it cleanly. Fails (exit code 4) when the
+        bag lacks a message the publishers counted."""
         from mrm_common.ros.scenario_select import node_scenario
         from mrm_tools.launcher import BAG_DIR, LaunchPlan, launch
 
@@ -39,13 +43,13 @@ def register(app: typer.Typer) -> None:
             raise typer.BadParameter(f"{out_dir / BAG_DIR} exists already; choose another --out", param_hint="--out")
         console.print(f"[bold]mrm launch[/bold] {sc.name}: controller {sc['controller']['name']}, "
                       f"{sc.rate_hz:g} Hz, {sc['duration_s']:g} s, seed {sc['seed']}, "
-                      f"{'lockstep' if lockstep else 'real time'}")
+                      f"{'lockstep' if lockstep else 'real time'}, {'composed' if composed else 'one process per node'}")
         plan = LaunchPlan(scenario=str(sc.path or scenario), out_dir=str(out_dir.resolve()), lockstep=lockstep,
                           record=record, controller=controller or "", seed=-1 if seed is None else seed,
                           duration=duration or 0.0, domain_id=domain_id, network=network,
                           # lockstep is paced by the data, not the clock: real-time priority only starves
                           # the recorder there
-                          rt_priority=0 if lockstep else rt_priority)
+                          rt_priority=0 if lockstep else rt_priority, composed=composed)
         code = launch(plan)
         bag = out_dir / BAG_DIR
         if record and (bag / "metadata.yaml").is_file():
@@ -55,8 +59,29 @@ def register(app: typer.Typer) -> None:
             series = series_from_bag(bag)
             metrics = compute_metrics(series)
             print_metrics([metrics])
-            write_metrics_json(out_dir / "metrics.json", metrics, {"mode": "graph-lockstep" if lockstep else "graph-realtime"})
+            check = completeness(plan, sc)
+            write_metrics_json(out_dir / "metrics.json", metrics,
+                               {"mode": "graph-lockstep" if lockstep else "graph-realtime",
+                                "deployment": "composed" if composed else "per-process",
+                                "completeness": check.as_dict()})
+            console.print(("[green]" if check.complete else "[red]") + check.summary())
             console.print(f"bag:     {bag}\nmetrics: {out_dir / 'metrics.json'}")
+            if not check.complete and not code:
+                console.print("[red]mrm launch: messages were lost between the graph and the bag "
+                              "(see completeness in metrics.json)[/red]")
+                raise typer.Exit(4)
         if code:
             console.print(f"[red]mrm launch: the graph stopped with exit code {code} (logs in {out_dir / 'logs'})[/red]")
             raise typer.Exit(code)
+
+
+def completeness(plan, sc):
+    """The bag against the publishers' counters (:mod:`mrm_tools.bag_completeness`)."""
+    from mrm_bringup.graph_description import describe_graph
+    from mrm_sim.robot_spec import load_robot
+    from mrm_tools.bag_completeness import check_completeness
+    from mrm_tools.launcher import BAG_DIR, COUNTS_DIR
+
+    desc = describe_graph(load_robot(sc.robot_path).n, lockstep=plan.lockstep, record=plan.record,
+                          composed=plan.composed)
+    return check_completeness(plan.out / BAG_DIR, plan.out / COUNTS_DIR, desc.cycle_topics(), list(desc.processes()))

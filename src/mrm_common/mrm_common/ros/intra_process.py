@@ -1,0 +1,255 @@
+"""In-process hand-over between the nodes of one process: rclcpp's intra-process model for rclpy.
+
+rclpy has no intra-process communication: two nodes of one process talk through DDS
+(serialise, loop back through the network stack, wake the executor, deserialise). In a
+composed process (:func:`activate`, then the nodes, then :meth:`IntraProcess.finalize`) every
+:class:`~mrm_common.ros.node.MrmNode` publisher and subscription goes through here:
+
+* a subscription to a topic that a node *of this process* publishes is served in-process only
+  (it gets no DDS subscription): the publisher hands the message (the CDR bytes the hot path
+  publishes, or a message object) directly to its callback. Such a subscription therefore
+  takes data only from its own process — e.g. a composed bridge takes ``effort_command`` only
+  from its in-process controllers, never from another process on the network;
+* every subscription to a topic with no in-process publisher (``enable``, ``estop``) is a
+  normal DDS subscription, created at :meth:`~IntraProcess.finalize`;
+* a publisher also publishes on DDS whenever DDS has a subscriber (recorder, observers):
+  with none, the DDS write is skipped (it is the largest cost left per message).
+
+Hand-over is a trampoline, never a recursive call: ``publish`` only queues; the queue is
+drained after the outermost callback returns (:meth:`MrmNode.guard` calls :meth:`exit`), so a
+lockstep cycle (bridge publishes → players → command → bridge steps → publishes …) runs as a
+flat loop. A drain longer than ``budget_s`` yields to the executor (a timer resumes
+it), so timers, ``estop`` and diagnostics keep being served while a lockstep run goes flat out.
+
+Every publisher counts what it published (:class:`CountingPublisher`, also outside a composed
+process): the launcher compares the counts with the bag (no message lost).
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from rclpy.serialization import deserialize_message, serialize_message
+
+DRAIN_BUDGET_S = 0.005
+"""Longest drain before yielding to the executor [s]: far below any control period's slack in
+real time (a 1 kHz cycle's whole hand-over takes ≈ 0.1 ms), a few lockstep cycles per slice."""
+
+WAKE_DELAY_S = 1e-5
+"""A drain that yielded resumes after the executor served what is pending, at the earliest after this [s]."""
+
+DDS_CHECK_PERIOD_S = 0.05
+"""How often a publisher re-reads its DDS subscription count [s] (a late subscriber misses at most this)."""
+
+
+class CountingPublisher:
+    """An rclpy publisher that counts its messages and, in a composed process, hands them over in-process.
+
+    Attributes:
+        pub: the rclpy publisher (DDS). count: messages published. topic_name: its topic.
+    """
+
+    def __init__(self, pub, msg_type, manager: "IntraProcess | None" = None) -> None:
+        self.pub = pub
+        self.msg_type = msg_type
+        self.topic_name = pub.topic_name
+        self.count = 0
+        self.manager = manager
+        self._dds = True
+        self._dds_checked = -1.0
+
+    def _dds_wanted(self) -> bool:
+        now = time.monotonic()
+        if now - self._dds_checked > DDS_CHECK_PERIOD_S:
+            self._dds_checked = now
+            self._dds = self.pub.get_subscription_count() > 0
+        return self._dds
+
+    def publish(self, msg) -> None:
+        self.count += 1
+        m = self.manager
+        if m is None:
+            self.pub.publish(msg)
+            return
+        subs = m.local.get(self.topic_name)
+        if subs:
+            m.enqueue(subs, msg)
+        if self._dds_wanted():
+            self.pub.publish(msg)
+
+    def get_subscription_count(self) -> int:
+        """DDS subscriptions matched (in-process subscribers are not counted: they need no DDS)."""
+        return self.pub.get_subscription_count()
+
+    def wait_for_all_acked(self, timeout_s: float) -> bool:
+        """Block until every reliable DDS subscriber acknowledged every sample (or ``timeout_s``)."""
+        from rclpy.duration import Duration
+
+        try:
+            return bool(self.pub.wait_for_all_acked(Duration(nanoseconds=int(timeout_s * 1e9))))
+        except Exception:  # noqa: BLE001 - best effort at shutdown (best-effort QoS, context gone)
+            return False
+
+    def __getattr__(self, name):
+        return getattr(self.pub, name)
+
+
+@dataclass
+class LocalSubscription:
+    """A subscription of a composed process' node; ``dds`` is its rclpy subscription, if it needs one."""
+
+    node: object
+    msg_type: type
+    topic_name: str
+    callback: Callable
+    qos: object
+    raw: bool
+    kwargs: dict = field(default_factory=dict)
+    dds: object = None
+    manager: "IntraProcess | None" = None
+
+    def get_publisher_count(self) -> int:
+        local = self.manager.publishers.get(self.topic_name, 0) if self.manager else 0
+        return local + (self.dds.get_publisher_count() if self.dds is not None else 0)
+
+
+class IntraProcess:
+    """The hand-over of one composed process (see module docstring)."""
+
+    def __init__(self, budget_s: float = DRAIN_BUDGET_S) -> None:
+        self.budget_s = budget_s
+        self.local: dict[str, list[LocalSubscription]] = {}
+        self.publishers: dict[str, int] = {}
+        self.pending: list[LocalSubscription] = []
+        self.queue: deque = deque()
+        self.depth = 0
+        self.draining = False
+        self.finalized = False
+        self.delivered = 0
+        self._wake = None
+
+    # ---------------------------------------------------------------- building
+    def add_publisher(self, pub, msg_type) -> CountingPublisher:
+        self.publishers[pub.topic_name] = self.publishers.get(pub.topic_name, 0) + 1
+        return CountingPublisher(pub, msg_type, self)
+
+    def add_subscription(self, node, msg_type, topic: str, callback: Callable, qos, raw: bool,
+                         kwargs: dict) -> LocalSubscription:
+        sub = LocalSubscription(node, msg_type, node.resolve_topic_name(topic), callback, qos, raw, kwargs,
+                                manager=self)
+        if self.finalized:
+            self._connect(sub)
+        else:
+            self.pending.append(sub)
+        return sub
+
+    def _connect(self, sub: LocalSubscription) -> None:
+        if self.publishers.get(sub.topic_name):
+            self.local.setdefault(sub.topic_name, []).append(sub)
+        else:
+            sub.dds = sub.node.dds_subscription(sub.msg_type, sub.topic_name, sub.callback, sub.qos, raw=sub.raw,
+                                                **sub.kwargs)
+
+    def finalize(self, wake_node) -> None:
+        """Every node is built: connect each subscription in-process or on DDS; ``wake_node`` hosts the
+        guard condition that resumes a drain that yielded."""
+        self.finalized = True
+        for sub in self.pending:
+            self._connect(sub)
+        self.pending = []
+        # rclpy's EventsExecutor has no guard conditions: a cancelled timer, reset to wake the executor
+        self._wake = wake_node.create_timer(WAKE_DELAY_S, self._on_wake)
+        self._wake.cancel()
+
+    def intra_topics(self) -> list[str]:
+        return sorted(self.local)
+
+    # ---------------------------------------------------------------- hand-over
+    def enqueue(self, subs: list[LocalSubscription], msg) -> None:
+        for s in subs:
+            self.queue.append((s, msg))
+        if self.depth == 0 and not self.draining:
+            self._kick()  # published outside any callback (e.g. at start-up): the executor delivers
+
+    def _kick(self) -> None:
+        if self._wake is not None and self._wake.is_canceled():
+            self._wake.reset()
+
+    def _on_wake(self) -> None:
+        self._wake.cancel()
+        self.drain()
+
+    def enter(self) -> None:
+        self.depth += 1
+
+    def exit(self) -> None:
+        self.depth -= 1
+        if self.depth == 0 and self.queue:
+            self.drain()
+
+    def drain(self) -> None:
+        """Deliver the queued messages in order, including those their callbacks publish (flat loop)."""
+        if self.draining:
+            return
+        self.draining = True
+        deadline = time.perf_counter() + self.budget_s
+        q = self.queue
+        try:
+            while q:
+                if time.perf_counter() > deadline:
+                    self._kick()
+                    break
+                sub, msg = q.popleft()
+                self.delivered += 1
+                sub.callback(_convert(msg, sub))
+        finally:
+            self.draining = False
+
+
+def _convert(msg, sub: LocalSubscription):
+    """The message as the subscriber asked for it (CDR bytes for ``raw``, else a message object)."""
+    if sub.raw and type(msg) is bytes:  # the hot path: the publisher's CDR bytes, no copy
+        return msg
+    if isinstance(msg, (bytes, bytearray, memoryview)):
+        return bytes(msg) if sub.raw else deserialize_message(bytes(msg), sub.msg_type)
+    return serialize_message(msg) if sub.raw else msg
+
+
+_active: IntraProcess | None = None
+_node_options: dict = {}
+
+
+def active() -> IntraProcess | None:
+    """The hand-over of this process, or None (one node per process: plain DDS)."""
+    return _active
+
+
+def activate(budget_s: float = DRAIN_BUDGET_S) -> IntraProcess:
+    """Make this a composed process (before its nodes are built)."""
+    global _active
+    _active = IntraProcess(budget_s)
+    return _active
+
+
+def deactivate() -> None:
+    global _active
+    _active = None
+
+
+def node_options() -> dict:
+    """rclpy ``Node`` keyword arguments the loader sets for the node being built (its name remap)."""
+    return dict(_node_options)
+
+
+def load_component(factory: Callable, name: str, cli_args: list[str] | None = None):
+    """Build one node of a composed process as ``ros2 run … --ros-args -r __node:=name`` would,
+    from a no-argument node class (the classes stay as they are: :class:`MrmNode` takes the options)."""
+    global _node_options
+    _node_options = {"cli_args": ["--ros-args", "-r", f"__node:={name}", *(cli_args or [])]}
+    try:
+        return factory()
+    finally:
+        _node_options = {}
