@@ -27,18 +27,24 @@ def _factory(path: str):
     return getattr(importlib.import_module(mod), cls)
 
 
-def _joints_from_params(argv: list[str]) -> int:
-    """The robot's module count from the ``--params-file`` scenario (when ``--nodes`` is not given)."""
+def _common_params(argv: list[str]) -> dict:
+    """The ``/**`` parameters of the ``--params-file`` files."""
     import yaml
-
-    from mrm_common.ros.scenario_select import node_scenario
-    from mrm_sim.robot_spec import load_robot
 
     files = [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--params-file"]
     common: dict = {}
     for f in files:
         data = yaml.safe_load(open(f, encoding="utf-8")) or {}
         common.update((data.get("/**") or {}).get("ros__parameters", {}))
+    return common
+
+
+def _joints_from_params(argv: list[str]) -> int:
+    """The robot's module count from the ``--params-file`` scenario (when ``--nodes`` is not given)."""
+    from mrm_common.ros.scenario_select import node_scenario
+    from mrm_sim.robot_spec import load_robot
+
+    common = _common_params(argv)
     sc = node_scenario(common.get("scenario", "nominal"), common.get("controller", ""), int(common.get("seed", -1)),
                        float(common.get("duration", 0.0)), robot=common.get("robot", ""))
     return load_robot(sc.robot_path).n
@@ -67,7 +73,7 @@ def main(args: list[str] | None = None) -> None:
         n = max(joints) if joints else _joints_from_params(ros_argv)
         desc = describe_graph(n, bridge=opts.bridge, record=False, composed=True)
         specs = [desc.node(x) for x in names] if names else list(desc.composed_nodes)
-    except (KeyError, ValueError, MrmError) as exc:
+    except (KeyError, ValueError, OSError, MrmError) as exc:
         print(f"[{COMPOSED_PROCESS}] error: {exc}", file=sys.stderr, flush=True)
         sys.exit(2)
     specs.sort(key=lambda s: s.role != ROLE_BRIDGE)  # the bridge first: it is closed first (torque off)

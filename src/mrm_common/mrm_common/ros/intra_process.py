@@ -13,7 +13,9 @@ composed process (:func:`activate`, then the nodes, then :meth:`IntraProcess.fin
 * every subscription to a topic with no in-process publisher (``enable``, ``estop``) is a
   normal DDS subscription, created at :meth:`~IntraProcess.finalize`;
 * a publisher also publishes on DDS whenever DDS has a subscriber (recorder, observers):
-  with none, the DDS write is skipped (it is the largest cost left per message).
+  with none, the DDS write is skipped (it is the largest cost left per message). Its writer
+  history is deep (:data:`mrm_common.ros.qos.WRITER_HISTORY_DEPTH`): a reader that lags (the
+  recorder) loses nothing unless it falls that many samples behind.
 
 Hand-over is a trampoline, never a recursive call: ``publish`` only queues; the queue is
 drained after the outermost callback returns (:meth:`MrmNode.guard` calls :meth:`exit`), so a

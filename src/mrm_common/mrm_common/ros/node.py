@@ -23,9 +23,11 @@ from collections.abc import Callable
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
 
 from mrm_common.errors import MrmError
 from mrm_common.ros import intra_process
+from mrm_common.ros.qos import writer_qos
 
 
 def make_executor(kind: str | None = None):
@@ -52,7 +54,10 @@ class MrmNode(Node):
     # ------------------------------------------------------------ publishers / subscriptions
     def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
         """An rclpy publisher that counts its messages (:class:`~mrm_common.ros.intra_process.CountingPublisher`);
-        in a composed process it also hands them over to the process' own subscribers."""
+        in a composed process it also hands them over to the process' own subscribers. A reliable
+        volatile writer keeps :data:`~mrm_common.ros.qos.WRITER_HISTORY_DEPTH` samples for a slow reader."""
+        if isinstance(qos_profile, QoSProfile):
+            qos_profile = writer_qos(qos_profile)
         pub = super().create_publisher(msg_type, topic, qos_profile, **kwargs)
         ipc = intra_process.active()
         wrapped = ipc.add_publisher(pub, msg_type) if ipc is not None else intra_process.CountingPublisher(pub, msg_type)

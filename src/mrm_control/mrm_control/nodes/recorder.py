@@ -5,7 +5,9 @@ Raw subscriptions (``raw=True``): the CDR bytes go straight to
 deserialised on the hot path. Each topic is subscribed with its contract reliability and
 durability but a deep reader history (``queue_depth``): the DDS thread acknowledges every
 sample at once even when Python falls behind, so the publishers' keep-last-10 history never
-overwrites a sample the recorder has not taken. The bag stores the contract QoS. Ctrl-C / SIGTERM (rclpy's handlers shut
+overwrites a sample the recorder has not taken. The bag stores the contract QoS. Log time: the
+wall clock in real time; in lockstep the run's own clock (the newest ``/clock``), as rosbag2 with
+``use_sim_time``. Ctrl-C / SIGTERM (rclpy's handlers shut
 the context down) end the spin loop and :meth:`Recorder.close` finalises the bag.
 
 Jazzy equivalent (same topics and QoS, see docs/graph.md)::
@@ -16,6 +18,7 @@ Jazzy equivalent (same topics and QoS, see docs/graph.md)::
 
 from __future__ import annotations
 
+import struct
 import sys
 import time
 from dataclasses import replace
@@ -83,10 +86,13 @@ class Recorder(MrmNode):
         self._closed = False
         write = self.writer.write
         counts = self.counts
-        clock = time.time_ns
+        clock = self.sim_clock if p["lockstep"] else time.time_ns
+        self._sim_ns = 0
         self._subs: dict = {}
         for info in self.topics:
             def on_raw(data: bytes, name: str = info.name) -> None:
+                if name == T.CLOCK.name:
+                    self.on_clock(data)
                 write(name, clock(), data)
                 counts[name] += 1
             qos = qos_profile(replace(info.qos, depth=max(info.qos.depth, p["queue_depth"])))
@@ -94,6 +100,15 @@ class Recorder(MrmNode):
                                                              self.guard(on_raw), qos, raw=True)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
         self.get_logger().info(f"recording {len(self.topics)} topics to {p['out']}")
+
+    def sim_clock(self) -> int:
+        """Lockstep: the run's own clock (newest ``/clock`` received, 0 before the first), as rosbag2
+        records with ``use_sim_time``: the bag then spans the run's duration, not the wall time it took."""
+        return self._sim_ns
+
+    def on_clock(self, data: bytes) -> None:
+        sec, nsec = struct.unpack_from("<iI", data, 4)  # rosgraph_msgs/Clock: CDR header, then builtin Time
+        self._sim_ns = max(self._sim_ns, sec * 1_000_000_000 + nsec)
 
     def collect(self):
         err = self.writer.error if hasattr(self.writer, "error") else None

@@ -7,4 +7,4 @@ returning rows such as ``{"section": "plant", "case": "...", "p50_us": 3.1, "p99
 
 from __future__ import annotations
 
-SECTIONS = ("plant", "bag", "control", "estimator", "lockstep", "graph", "can", "recorder", "replay")
+SECTIONS = ("plant", "bag", "control", "estimator", "lockstep", "graph", "can", "recorder", "replay", "realtime")
