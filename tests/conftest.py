@@ -44,3 +44,20 @@ def ros_env(monkeypatch) -> dict[str, str]:
     for k, v in env.items():
         monkeypatch.setenv(k, v)
     return dict(os.environ)
+
+
+@pytest.fixture
+def variant():
+    """variant(name, edit) -> RobotSpec: the shipped robot ``config/robots/<name>.yaml`` after ``edit(raw_dict)``."""
+    import yaml
+
+    from mrm_common.scenario import config_dir
+    from mrm_description.robot_spec import robot_from_dict
+
+    def make(name: str, edit=None):
+        d = yaml.safe_load((config_dir() / "robots" / f"{name}.yaml").read_text())
+        if edit is not None:
+            edit(d)
+        return robot_from_dict(d)
+
+    return make

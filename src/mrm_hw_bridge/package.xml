@@ -8,6 +8,8 @@
   <license>Apache-2.0</license>
 
   <exec_depend>mrm_common</exec_depend>
+  <exec_depend>mrm_description</exec_depend>
+  <!-- module_emulator only: the emulated modules run the mrm_sim plant (can_bridge does not import it) -->
   <exec_depend>mrm_sim</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>

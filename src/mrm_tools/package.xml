@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>mrm_common</exec_depend>
+  <exec_depend>mrm_description</exec_depend>
   <exec_depend>mrm_sim</exec_depend>
   <exec_depend>mrm_control</exec_depend>
   <exec_depend>mrm_hw_bridge</exec_depend>

@@ -13,7 +13,7 @@ from mrm_control.factory import (CONTROLLER_CLASSES, controller_params, coupling
 from mrm_control.pd import PdCompPlayer, PdPlayer
 from mrm_control.player import FuzzyNzsgPlayer
 from mrm_common.schema import Field
-from mrm_sim.robot_spec import load_robot
+from mrm_description.robot_spec import load_robot
 
 
 def scenario(name: str = "nominal", **over):
@@ -59,7 +59,7 @@ def test_planar_coupling_is_the_rotor_on_link_one():
 
 def test_chain3_couplings_match_the_axes():
     robot = load_robot(scenario("chain3").robot_path)
-    from mrm_sim.model import RobotModel
+    from mrm_description.model import RobotModel
 
     q = np.asarray(robot.home_q, float)
     v_l, v_m = RobotModel(robot).joint_axes_world(q)

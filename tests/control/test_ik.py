@@ -10,8 +10,8 @@ import pytest
 
 from mrm_common.errors import ModelError, ParameterError
 from mrm_control.ik import DampedLeastSquaresIK, Planar2Link, unwrap_near
-from mrm_sim.model import RobotModel
-from mrm_sim.robot_spec import load_robot
+from mrm_description.model import RobotModel
+from mrm_description.robot_spec import load_robot
 
 ROBOTS = Path(__file__).resolve().parents[2] / "config" / "robots"
 

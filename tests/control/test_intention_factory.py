@@ -11,7 +11,7 @@ from mrm_common.signals import JointStateSample, WrenchSample
 from mrm_control.base import IntentionEstimatorBase
 from mrm_control.estimator_factory import ESTIMATED_FORCE_LEARNING_RATE, make_estimator
 from mrm_control.ik import DampedLeastSquaresIK, Planar2Link
-from mrm_sim.robot_spec import load_robot
+from mrm_description.robot_spec import load_robot
 
 
 def build(overrides: dict | None = None):

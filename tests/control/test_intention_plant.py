@@ -9,9 +9,9 @@ from mrm_common.scenario import load_scenario
 from mrm_common.signals import JointMeasurement
 from mrm_control.estimator_factory import make_estimator
 from mrm_control.factory import make_players
-from mrm_sim.model import RobotModel
+from mrm_description.model import RobotModel
 from mrm_sim.plant import make_plant
-from mrm_sim.robot_spec import load_robot
+from mrm_description.robot_spec import load_robot
 
 
 def run(controller: str, offset, seconds: float, stiffness: float = 300.0, damping: float = 20.0):

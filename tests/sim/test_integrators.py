@@ -11,7 +11,7 @@ from mrm_sim.human import HandshakeIntention, HumanLimb
 from mrm_sim.array_kernel import ArrayKernel
 from mrm_sim.kernels import FloatKernel, inverse_small, solve_small
 from mrm_sim.plant import Plant
-from mrm_sim.robot_spec import load_robot
+from mrm_description.robot_spec import load_robot
 
 
 def _stability(z: complex, w: complex) -> complex:

@@ -9,7 +9,7 @@ from mrm_common.errors import ModelError, ScenarioError
 from mrm_common.scenario import scenario_from_dict
 from mrm_sim.human import HandshakeIntention, HumanLimb
 from mrm_sim.plant import Plant, make_plant
-from mrm_sim.robot_spec import load_robot
+from mrm_description.robot_spec import load_robot
 
 
 @pytest.mark.parametrize("integrator,h", [("rk4", 0.5e-3), (None, 1e-3)])

@@ -382,7 +382,7 @@ class SafetySupervisor:
 
 
 def limits_from_robot(robot, damping: float | None = None, effort_scale: float = 1.0) -> JointLimits:
-    """JointLimits from a :class:`mrm_sim.robot_spec.RobotSpec` (duck-typed ``modules``).
+    """JointLimits from a :class:`mrm_description.robot_spec.RobotSpec` (duck-typed ``modules``).
 
     Uses each module's ``effort_limit`` [N·m] (× ``effort_scale``), ``velocity_limit`` [rad/s] and
     ``lower``/``upper`` [rad]. The safe-torque damping is ``damping`` [N·m·s/rad] when given, else

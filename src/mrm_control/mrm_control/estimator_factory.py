@@ -18,7 +18,7 @@ ESTIMATED_FORCE_LEARNING_RATE = 0.02
 
 
 def make_kinematics(model: Any, params: dict[str, Any]):
-    """ξ and ξ⁻¹ for ``model`` (a ``mrm_sim.model.RobotModel``) per ``params["ik"]``.
+    """ξ and ξ⁻¹ for ``model`` (a ``mrm_description.model.RobotModel``) per ``params["ik"]``.
 
     ``auto``: the closed form for a 2-joint chain with parallel axes, else damped least squares.
 
@@ -46,7 +46,7 @@ def make_estimator(scenario, robot_spec, model: Any | None = None) -> IntentionE
         scenario: a validated ``mrm_common.scenario.Scenario`` (uses ``estimator.params``,
             ``control.rate_hz``, ``initial_q`` and ``human.force_source``: with an estimated force
             the default α_A is :data:`ESTIMATED_FORCE_LEARNING_RATE`).
-        robot_spec: the module chain (``mrm_sim.robot_spec.RobotSpec``).
+        robot_spec: the module chain (``mrm_description.robot_spec.RobotSpec``).
         model: an existing ``RobotModel`` of that chain (built here if None).
 
     Raises:
@@ -57,7 +57,7 @@ def make_estimator(scenario, robot_spec, model: Any | None = None) -> IntentionE
         raw["learning_rate"] = ESTIMATED_FORCE_LEARNING_RATE
     params = validate_params(raw, PREFIX)
     if model is None:
-        from mrm_sim.model import RobotModel
+        from mrm_description.model import RobotModel
 
         model = RobotModel(robot_spec)
     kin = make_kinematics(model, params)

@@ -1,6 +1,6 @@
 """Human force on the handle estimated from the joint torque sensors: f̂ = J⁻ᵀ(model − τ_s).
 
-The link side of every joint obeys (``mrm_sim.model``: τ_s is the torque the gearbox
+The link side of every joint obeys (``mrm_description.model``: τ_s is the torque the gearbox
 output transmits to link i, and the human force acts on tool0)
 
     τ_link(q, q̇, q̈) = τ_s + Jᵀ(q) f
@@ -38,7 +38,7 @@ MODEL_TERMS = ("links+rotors", "links")
 
 
 class ForceEstimator:
-    """f̂ from q, q̇ and τ_s on a ``mrm_sim.model.RobotModel``.
+    """f̂ from q, q̇ and τ_s on a ``mrm_description.model.RobotModel``.
 
     Args:
         model: the robot model (handle Jacobian, link and augmented Pinocchio models).

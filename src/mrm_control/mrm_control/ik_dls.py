@@ -76,7 +76,7 @@ class DampedLeastSquaresIK:
 
     @classmethod
     def from_robot_model(cls, model, **kwargs) -> DampedLeastSquaresIK:
-        """DLS on a ``mrm_sim.model.RobotModel``, with ξ and J from one Pinocchio pass per q."""
+        """DLS on a ``mrm_description.model.RobotModel``, with ξ and J from one Pinocchio pass per q."""
         import pinocchio as pin
 
         lm = model.link_model

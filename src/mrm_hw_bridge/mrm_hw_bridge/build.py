@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Callable
 
 from mrm_common.errors import MrmError, ParameterError
 import numpy as np
@@ -65,7 +65,7 @@ def supervisor_for(scenario: Scenario, robot: Any, period: int, stale_periods: i
 def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
                 clock=None) -> tuple[Scenario, Any, CanBridgeCore]:
     """(scenario, robot spec, CanBridgeCore) for the can_bridge parameters (scenario default: ``values``')."""
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.robot_spec import load_robot
 
     sc = with_rate(values, scenario or scenario_of(values))
     robot = load_robot(sc.robot_path)
@@ -76,10 +76,14 @@ def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
     return sc, robot, CanBridgeCore(cfg, supervisor_for(sc, robot, T, values["stale_periods"]), clock=clock)
 
 
-def make_emulator(values: dict[str, Any], scenario: Scenario | None = None) -> tuple[Scenario, ModuleEmulator]:
-    """(scenario, ModuleEmulator on mrm_sim.plant.make_plant(scenario)) for the module_emulator parameters."""
-    from mrm_sim.plant import make_plant
-    from mrm_sim.robot_spec import load_robot
+def make_emulator(values: dict[str, Any], make_plant: Callable[[Scenario], Any],
+                  scenario: Scenario | None = None) -> tuple[Scenario, ModuleEmulator]:
+    """(scenario, ModuleEmulator on ``make_plant(scenario)``) for the module_emulator parameters.
+
+    ``make_plant`` is injected (the module_emulator node passes ``mrm_sim.plant.make_plant``), so this
+    module, which can_bridge imports too, does not depend on the simulator.
+    """
+    from mrm_description.robot_spec import load_robot
 
     sc = with_rate(values, scenario or scenario_of(values))
     robot = load_robot(sc.robot_path)

@@ -1,1 +1,1 @@
-"""Pinocchio emulation of joint-torque-sensor robot modules and the human, plus the sim_bridge node."""
+"""The simulated plant (Pinocchio model from mrm_description, integrators, sensors) and the human, plus the sim_bridge node."""

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from mrm_sim.friction import FrictionModel
+from mrm_description.friction import FrictionModel
 from mrm_sim.kernels import friction_and_slope
-from mrm_sim.model import RobotModel
+from mrm_description.model import RobotModel
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _WORLD = pin.Convention.WORLD

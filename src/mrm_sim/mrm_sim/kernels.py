@@ -25,8 +25,8 @@ import operator
 import numpy as np
 import pinocchio as pin
 
-from mrm_sim.friction import FrictionModel
-from mrm_sim.model import RobotModel
+from mrm_description.friction import FrictionModel
+from mrm_description.model import RobotModel
 
 FLOAT_KERNEL_MAX_JOINTS = 3
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED

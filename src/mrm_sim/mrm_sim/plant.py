@@ -26,7 +26,7 @@ times, either classical RK4 (``integrator="rk4"``) or RK4 made linearly implicit
 stiff friction (``"imex"``, a Rosenbrock-W method that is exactly RK4 without friction).
 The friction sign is regularised (``tanh(q̇/w)``); for ``rk4`` w is chosen so the friction
 slope stays inside RK4's stability region at h, for ``imex`` it is the width RK4 needs at
-h = T/2, whatever the step (see ``mrm_sim.friction`` and docs/robots.md).
+h = T/2, whatever the step (see ``mrm_description.friction`` and docs/robots.md).
 The hot path is in ``mrm_sim.kernels`` (floats for n ≤ 3, numpy beyond).
 """
 
@@ -40,12 +40,12 @@ from mrm_common import can_scaling
 from mrm_common.errors import DivergenceError, ModelError
 from mrm_common.signals import JointStateSample, WrenchSample
 from mrm_sim import integrators
-from mrm_sim.friction import FrictionModel, FrictionParams
+from mrm_description.friction import FrictionModel, FrictionParams
 from mrm_sim.human import HumanLimb
 from mrm_sim.array_kernel import ArrayKernel
 from mrm_sim.kernels import FLOAT_KERNEL_MAX_JOINTS, FloatKernel, solve_small
-from mrm_sim.model import RobotModel
-from mrm_sim.robot_spec import RobotSpec
+from mrm_description.model import RobotModel
+from mrm_description.robot_spec import RobotSpec
 from mrm_sim.sensors import ForceSensor, JointSensors, quantise_array
 from mrm_sim.truth import PlantTruth
 

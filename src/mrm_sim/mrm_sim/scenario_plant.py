@@ -6,9 +6,9 @@ import numpy as np
 
 from mrm_common.errors import ScenarioError
 from mrm_sim.human import HandshakeIntention, HumanLimb
-from mrm_sim.model import RobotModel
+from mrm_description.model import RobotModel
 from mrm_sim.plant import Plant
-from mrm_sim.robot_spec import load_robot
+from mrm_description.robot_spec import load_robot
 
 
 def plant_from_scenario(scenario, seed: int | None = None, integrator: str | None = None) -> Plant:

@@ -27,7 +27,7 @@ def _graph_nodes(context, *args, **kwargs):
 
     from mrm_common.ros.scenario_select import node_scenario
     from mrm_common.scenario import config_dir
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.robot_spec import load_robot
 
     cfg = context.launch_configurations
     scenario, robot, controller = cfg["scenario"], cfg.get("robot", ""), cfg.get("controller", "")

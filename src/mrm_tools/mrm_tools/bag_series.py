@@ -99,7 +99,7 @@ def series_from_bag(path: Path | str, label: str | None = None, true_intention: 
     gear = np.ones(n)
     q_true = None
     if sc is not None:
-        from mrm_sim.robot_spec import load_robot
+        from mrm_description.robot_spec import load_robot
 
         robot = load_robot(sc.robot_path)
         gear = np.array([m.gear_ratio for m in robot.modules], dtype=float)

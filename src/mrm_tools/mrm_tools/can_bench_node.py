@@ -27,7 +27,7 @@ def run_can_plan(plan, params: dict) -> int:
     from mrm_tools.launcher import plan_scenario
 
     from mrm_control.factory import make_players
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.robot_spec import load_robot
     from mrm_tools.operator_node import OperatorNode
     from mrm_tools.run_info import make_run_info, run_info_yaml
 

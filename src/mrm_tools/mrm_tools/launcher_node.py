@@ -27,7 +27,7 @@ class GraphSession:
 
     def __init__(self, plan: LaunchPlan, handle_signals: bool = False) -> None:
         from mrm_control.factory import make_players
-        from mrm_sim.robot_spec import load_robot
+        from mrm_description.robot_spec import load_robot
 
         self.plan = plan
         self.scenario = plan_scenario(plan)

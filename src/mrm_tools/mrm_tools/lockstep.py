@@ -23,6 +23,7 @@ import numpy as np
 
 from mrm_common.scenario import Scenario
 from mrm_common.signals import ControlOutput, IntentionSample, JointMeasurement, JointStateSample, WrenchSample
+from mrm_sim.plant import make_plant
 from mrm_tools.series import RunSeries
 
 
@@ -58,8 +59,7 @@ def build(scenario: Scenario):
     """Robot spec, plant, players and estimator of a scenario (imports kept local: heavy)."""
     from mrm_control.estimator_factory import make_estimator
     from mrm_control.factory import make_players
-    from mrm_sim.plant import make_plant
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.robot_spec import load_robot
 
     robot = load_robot(scenario.robot_path)
     plant = make_plant(scenario)

@@ -137,7 +137,7 @@ def make_cores(scenario: Scenario, initial_weights: dict | None):
     """Fresh (estimator, players) of a scenario; ``initial_weights`` (run_info form) override the defaults."""
     from mrm_control.estimator_factory import make_estimator
     from mrm_control.factory import CONTROLLER_CLASSES, controller_params, joint_estimates, make_player
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.robot_spec import load_robot
 
     robot = load_robot(scenario.robot_path)
     ests = joint_estimates(scenario, robot)

@@ -17,7 +17,7 @@ import yaml
 
 from mrm_common.scenario import Scenario
 
-_PACKAGES = ("mrm_common", "mrm_sim", "mrm_control", "mrm_hw_bridge", "mrm_tools",
+_PACKAGES = ("mrm_common", "mrm_description", "mrm_sim", "mrm_control", "mrm_hw_bridge", "mrm_tools", "mrm_bringup",
              "numpy", "pin", "python-can", "cantools", "mcap", "rosbags")
 
 

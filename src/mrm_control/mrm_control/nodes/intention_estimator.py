@@ -37,7 +37,7 @@ class IntentionEstimatorNode(MrmNode):
             doc="real time: samples older than this many periods when complete are skipped (late)")})
         sc = load_node_scenario(p)
         from mrm_control.estimator_factory import make_estimator
-        from mrm_sim.robot_spec import load_robot
+        from mrm_description.robot_spec import load_robot
 
         robot = load_robot(sc.robot_path)
         self.n = robot.n

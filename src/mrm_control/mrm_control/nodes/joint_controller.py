@@ -48,7 +48,7 @@ class JointController(MrmNode):
         i = self.i = p["joint_index"]
         sc = load_node_scenario(p)
         from mrm_control.factory import controller_params, controller_params_schema, make_player
-        from mrm_sim.robot_spec import load_robot
+        from mrm_description.robot_spec import load_robot
 
         robot = load_robot(sc.robot_path)
         self.n = robot.n

@@ -74,7 +74,7 @@ class Recorder(MrmNode):
         if not p["out"]:
             raise ParameterError("out", "is required: the bag directory to create")
         sc = load_node_scenario(p)
-        from mrm_sim.robot_spec import load_robot
+        from mrm_description.robot_spec import load_robot
 
         n = load_robot(sc.robot_path).n
         self.topics = T.contract_topics(n, lockstep=bool(p["lockstep"]))

@@ -22,6 +22,7 @@ from can.bus import BusState
 from mrm_common.errors import ParameterError
 from mrm_hw_bridge.emulator.core import ModuleEmulator
 from mrm_hw_bridge.emulator.faults import FaultConfig
+from mrm_sim.plant import make_plant  # the emulated modules run the simulated plant
 
 
 class ManualClock:
@@ -45,8 +46,7 @@ def emulator_from_scenario(scenario: Any, module_ids: Sequence[int] | None = Non
                            stale_cycles: int = 2) -> ModuleEmulator:
     """A ModuleEmulator on ``mrm_sim.plant.make_plant(scenario)`` (scenario: path, name or Scenario)."""
     from mrm_common.scenario import Scenario, load_scenario
-    from mrm_sim.plant import make_plant
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.robot_spec import load_robot
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     robot = load_robot(sc.robot_path)

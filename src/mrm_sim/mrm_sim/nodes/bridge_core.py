@@ -61,7 +61,7 @@ class SimBridgeCore:
     def __init__(self, scenario: Scenario, stale_periods: int = 2, damping: float | None = None,
                  force_trip_cycles: int = 3, arm_after_commands: int = 20) -> None:
         from mrm_sim.plant import make_plant
-        from mrm_sim.robot_spec import load_robot
+        from mrm_description.robot_spec import load_robot
 
         self.scenario = scenario
         self.robot = load_robot(scenario.robot_path)

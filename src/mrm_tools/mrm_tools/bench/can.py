@@ -46,7 +46,7 @@ def _rig(n: int, rate: float, log_path: str | None, clock):
     from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
     from mrm_hw_bridge.emulator.bus import EmulatorBus, emulator_from_scenario
     from mrm_hw_bridge.loop import CanLoop
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.robot_spec import load_robot
 
     sc = load_scenario("nominal", {"robot": ROBOTS[n], "control.rate_hz": rate, "initial_q": None})
     robot = load_robot(sc.robot_path)

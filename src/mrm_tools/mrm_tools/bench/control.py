@@ -29,7 +29,7 @@ def _pct(ns: list[int]) -> tuple[float, float]:
 def player_case(controller: str, robot: str, steps: int) -> dict:
     """Time one player's ``update``; returns a bench row."""
     from mrm_control.factory import make_players
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.robot_spec import load_robot
 
     sc = load_scenario("nominal", {"controller.name": controller, "robot": f"../robots/{robot}.yaml"})
     spec = load_robot(sc.robot_path)

@@ -42,8 +42,8 @@ def estimator_case(robot: str, steps: int) -> dict:
     """Time ``IntentionEstimator.update`` on one robot; returns a bench row."""
     from mrm_control.estimator_factory import make_kinematics
     from mrm_control.intention import IntentionEstimator, validate_params
-    from mrm_sim.model import RobotModel
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.model import RobotModel
+    from mrm_description.robot_spec import load_robot
 
     spec = load_robot(config_dir() / "robots" / f"{robot}.yaml")
     model = RobotModel(spec)
@@ -69,8 +69,8 @@ def estimator_case(robot: str, steps: int) -> dict:
 def force_case(robot: str, steps: int) -> dict:
     """Time ``ForceEstimator.update`` (f̂ from τ_s) on one robot; returns a bench row."""
     from mrm_control.force_estimate import ForceEstimator
-    from mrm_sim.model import RobotModel
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.model import RobotModel
+    from mrm_description.robot_spec import load_robot
 
     spec = load_robot(config_dir() / "robots" / f"{robot}.yaml")
     model = RobotModel(spec)

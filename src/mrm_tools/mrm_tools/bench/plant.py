@@ -17,6 +17,7 @@ import time
 import numpy as np
 
 from mrm_common.scenario import load_scenario
+from mrm_sim.plant import make_plant
 
 CASES = (("planar2", "rk4", 2), ("planar2", "imex", 1), ("chain3", "rk4", 2), ("chain3", "imex", 1),
          ("chain7", "rk4", 2), ("chain7", "imex", 1))
@@ -29,8 +30,6 @@ def _pct(ns: list[int]) -> tuple[float, float]:
 
 def plant_case(robot: str, integrator: str, substeps: int, steps: int, with_measure: bool = True) -> list[dict]:
     """Time ``step`` (and ``measure``) of one plant; returns the bench rows."""
-    from mrm_sim.plant import make_plant
-
     sc = load_scenario("nominal", {"robot": f"../robots/{robot}.yaml", "control.substeps": substeps})
     plant = make_plant(sc, integrator=integrator)
     n, q_ref = plant.n, plant.initial_q.copy()

@@ -59,7 +59,7 @@ def write_node_config(run_info: dict, folder: Path) -> Path:
 
 
 def scenario_robot_modules(scenario) -> list:
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.robot_spec import load_robot
 
     return list(load_robot(scenario.robot_path).modules)
 

@@ -34,8 +34,8 @@ import numpy as np
 import pinocchio as pin
 
 from mrm_common.errors import ModelError
-from mrm_sim.robot_spec import RobotSpec
-from mrm_sim.urdf import read_rotors
+from mrm_description.robot_spec import RobotSpec
+from mrm_description.urdf import read_rotors
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

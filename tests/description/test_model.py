@@ -7,10 +7,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from mrm_sim.model import RobotModel
-from mrm_sim.robot_spec import load_robot
+from mrm_description.model import RobotModel
+from mrm_description.robot_spec import load_robot
 
-from sim_helpers import own_D_Theta, own_fk
+from description_helpers import own_D_Theta, own_fk
 
 
 # ----------------------------------------------------------------- analytic 2-link
@@ -248,7 +248,7 @@ def test_mimic_hot_path_equals_the_explicit_projection(name):
 
 # ------------------------------------------------------------------ random chains
 def _random_chain(seed: int, n: int = 4):
-    from mrm_sim.robot_spec import robot_from_dict
+    from mrm_description.robot_spec import robot_from_dict
 
     rng = np.random.default_rng(seed)
 

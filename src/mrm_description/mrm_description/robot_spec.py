@@ -23,7 +23,7 @@ import numpy as np
 from mrm_common.errors import RobotDescriptionError
 from mrm_common.schema import Field, validate
 
-from mrm_sim.friction import FrictionParams
+from mrm_description.friction import FrictionParams
 
 _XYZ = dict(kind="floats", length=3, low=-10.0, high=10.0)
 
@@ -196,7 +196,7 @@ class RobotSpec:
 
     def to_urdf(self) -> str:
         """The URDF (self-contained: rotor inertia, gear ratio and gravity in mrm tags)."""
-        from mrm_sim.urdf import spec_to_urdf
+        from mrm_description.urdf import spec_to_urdf
 
         return spec_to_urdf(self)
 

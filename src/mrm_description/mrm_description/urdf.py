@@ -10,7 +10,7 @@ carries γ as ``mechanicalReduction`` and the mrm extension
 inside its ``<actuator>``, and ``<mrm:gravity xyz="…"/>`` gives the gravity
 vector. Standard URDF parsers ignore the ``mrm:`` elements, so
 ``robot_description`` can be used by any tool, and :func:`read_rotors` reads them
-back so the dynamics are built from the same text (``mrm_sim.model``).
+back so the dynamics are built from the same text (``mrm_description.model``).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def _v(a) -> str:
 
 
 def spec_to_urdf(spec) -> str:
-    """URDF text of a :class:`~mrm_sim.robot_spec.RobotSpec` (full float precision)."""
+    """URDF text of a :class:`~mrm_description.robot_spec.RobotSpec` (full float precision)."""
     ET.register_namespace("mrm", MRM_NS)
     robot = ET.Element("robot", {"name": spec.name})
     ET.SubElement(robot, _MRM + "gravity", {"xyz": _v(spec.gravity)})

@@ -8,10 +8,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from mrm_sim.model import RobotModel
-from mrm_sim.robot_spec import load_robot
-from mrm_sim.urdf import read_rotors
-from sim_helpers import rpy_matrix
+from mrm_description.model import RobotModel
+from mrm_description.robot_spec import load_robot
+from mrm_description.urdf import read_rotors
+from description_helpers import rpy_matrix
 
 
 @pytest.fixture(params=["planar2", "chain3", "chain7"])

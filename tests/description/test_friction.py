@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from mrm_sim.friction import FrictionModel, FrictionParams, friction_torque
+from mrm_description.friction import FrictionModel, FrictionParams, friction_torque
 
 PAPER = FrictionParams(viscous=0.012, coulomb=0.030, static=0.040, stribeck=20.0)
 

@@ -7,9 +7,9 @@ import pytest
 import yaml
 
 from mrm_common.errors import ConfigError, RobotDescriptionError
-from mrm_sim.robot_spec import load_robot, robot_from_dict
+from mrm_description.robot_spec import load_robot, robot_from_dict
 
-from sim_helpers import robot_dict
+from description_helpers import robot_dict
 
 
 @pytest.mark.parametrize("name,n", [("planar2", 2), ("chain3", 3), ("chain7", 7)])

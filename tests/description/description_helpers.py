@@ -1,4 +1,4 @@
-"""Independent references for the mrm_sim tests (own kinematics, robot variants)."""
+"""Independent references for the mrm_description tests (own kinematics, robot variants)."""
 
 from __future__ import annotations
 
