@@ -46,7 +46,7 @@ def _graph_nodes(context, *args, **kwargs):
     from mrm_bringup.graph_description import describe_graph
     from mrm_common.ros.scenario_select import node_scenario
     from mrm_common.scenario import config_dir
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.robot_spec import load_robot
 
     cfg = context.launch_configurations
     scenario, robot, controller = cfg["scenario"], cfg.get("robot", ""), cfg.get("controller", "")
