@@ -16,5 +16,5 @@ setup(
     maintainer_email="mrm-dev@example.org",
     description="Jazzy launch files and the composed control process of the mrm node graph.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["control_graph = mrm_bringup.control_graph:main"]},
 )

@@ -12,6 +12,7 @@
   <exec_depend>mrm_sim</exec_depend>
   <exec_depend>mrm_control</exec_depend>
   <exec_depend>mrm_hw_bridge</exec_depend>
+  <exec_depend>mrm_bringup</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-typer</exec_depend>

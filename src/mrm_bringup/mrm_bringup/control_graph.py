@@ -42,7 +42,7 @@ def _common_params(argv: list[str]) -> dict:
 def _joints_from_params(argv: list[str]) -> int:
     """The robot's module count from the ``--params-file`` scenario (when ``--nodes`` is not given)."""
     from mrm_common.ros.scenario_select import node_scenario
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.robot_spec import load_robot
 
     common = _common_params(argv)
     sc = node_scenario(common.get("scenario", "nominal"), common.get("controller", ""), int(common.get("seed", -1)),

@@ -78,7 +78,7 @@ def register(app: typer.Typer) -> None:
 def completeness(plan, sc):
     """The bag against the publishers' counters (:mod:`mrm_tools.bag_completeness`)."""
     from mrm_bringup.graph_description import describe_graph
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.robot_spec import load_robot
     from mrm_tools.bag_completeness import check_completeness
     from mrm_tools.launcher import BAG_DIR, COUNTS_DIR
 
