@@ -201,12 +201,12 @@ class IntraProcess:
         q = self.queue
         try:
             while q:
-                if time.perf_counter() > deadline:
-                    self._kick()
-                    break
                 sub, msg = q.popleft()
                 self.delivered += 1
                 sub.callback(_convert(msg, sub))
+                if q and time.perf_counter() > deadline:
+                    self._kick()  # at least one message per drain: progress even on a stalled machine
+                    break
         finally:
             self.draining = False
 
