@@ -126,6 +126,7 @@ def run_plan(plan: LaunchPlan) -> int:
     try:
         with session as g:
             print(f"[mrm launch] graph up in {g.summary['ready_s']:.1f} s: enabling", flush=True)
+            cpu0 = g.cpu_snapshot()  # CPU per process from here on is the run's (start-up excluded)
             g.enable()
             bridge = g.graph.procs[g.graph.bridge_process]
             guard_s = None if plan.lockstep else g.scenario["duration_s"] + 30.0
@@ -142,6 +143,8 @@ def run_plan(plan: LaunchPlan) -> int:
                     code = 1
                     break
             g.summary["run_s"] = time.monotonic() - t_run
+            g.graph.sample_cpu()
+            g.summary["cpu_run_s"] = {k: g.graph.cpu[k] - c for k, c in cpu0.items() if k in g.graph.cpu}
             if bridge.poll() is not None:
                 code = code or bridge.poll() or 0
                 g.op.spin_for(0.5)  # let the recorder take the last messages

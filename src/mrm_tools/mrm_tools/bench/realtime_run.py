@@ -103,7 +103,7 @@ def run(spec: RealtimeSpec) -> dict:
     if launch_json.is_file():
         lj = json.loads(launch_json.read_text())
         run_s = lj.get("run_s") or float("nan")
-        result["cpu_percent"] = {k: 100.0 * v / run_s for k, v in (lj.get("cpu_s") or {}).items()}
+        result["cpu_percent"] = {k: 100.0 * v / run_s for k, v in (lj.get("cpu_run_s") or {}).items()}
         result["run_s"] = run_s
     bag = out / BAG_DIR
     if (bag / "metadata.yaml").is_file():
