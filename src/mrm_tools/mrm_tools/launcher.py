@@ -49,7 +49,7 @@ class LaunchPlan:
             in-process hand-over; :mod:`mrm_bringup.graph_description`); False = one process per node.
         rt_priority: > 0 runs the cycle's nodes with SCHED_FIFO at this priority (the bridge one
             above) where permitted (root or CAP_SYS_NICE; the kernel's RT throttling still leaves
-            5 % to others); the recorder keeps normal scheduling. 0 = normal for all.
+            5 % to others); the recorder runs below them (:func:`recorder_priority`). 0 = normal for all.
     """
 
     scenario: str
@@ -80,6 +80,20 @@ def plan_scenario(plan: LaunchPlan) -> Scenario:
     from mrm_common.ros.scenario_select import node_scenario
 
     return node_scenario(plan.scenario, plan.controller, plan.seed, plan.duration)
+
+
+RECORDER_PRIORITY_BELOW = 10
+"""The recorder's SCHED_FIFO priority is this far below the cycle's nodes."""
+
+
+def recorder_priority(rt_priority: int) -> int:
+    """SCHED_FIFO priority of the recorder for a cycle at ``rt_priority`` (0 = normal scheduling).
+
+    Below every cycle node, so a writer burst never holds a core from a player (measured at the same
+    priority: 38 ms), but above normal-priority work: at normal priority on a loaded 2-core machine
+    (CPU hogs, other work) the recorder got 0.4-22 % of a core for ≈ 12 000 messages/s and the bag
+    lost up to half of the messages (`mrm bench --only realtime`, docs/benchmarks.md)."""
+    return max(1, rt_priority - RECORDER_PRIORITY_BELOW) if rt_priority > 0 else 0
 
 
 def write_params(plan: LaunchPlan, desc: GraphDescription) -> Path:
@@ -143,8 +157,8 @@ class Graph:
         env = self.env
         if self.plan.rt_priority > 0 and name == self.bridge_process:  # the bridge paces the cycle: above the others
             env = {**env, "MRM_RT_PRIORITY": str(min(99, self.plan.rt_priority + 1))}
-        elif name == "recorder":  # not part of the loop: a SCHED_FIFO writer burst would hold a core from it
-            env = {**env, "MRM_RT_PRIORITY": "0"}
+        elif name == "recorder":  # below every cycle node (they preempt its writer bursts), above normal work
+            env = {**env, "MRM_RT_PRIORITY": str(recorder_priority(self.plan.rt_priority))}
         p = ManagedProcess(name, self.specs[name], env, self.plan.out / "logs",
                            sys.stdout if self.plan.echo else None).start()
         self.procs[name] = p
