@@ -18,7 +18,7 @@ can_bridge:
     rate_hz: 0.0               # 0 = the scenario's control rate
     feedback_deadline: 0.5
     feedback_loss_cycles: 10
-    stale_periods: 2
+    command_lifetime_s: 0.01   # [s] a late command is held (counted) this long at most
     lockstep_timeout_s: 10.0
     lockstep_feedback_wait_s: 0.0   # 0 = lockstep_timeout_s; > 0 (e.g. 0.2) when frames may be lost (faults)
     can_log: ""

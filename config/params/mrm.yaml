@@ -16,10 +16,10 @@
 sim_bridge:
   ros__parameters:
     lockstep_timeout_s: 10.0   # lockstep: longest wait for a cycle's commands [s]; then the run stops
-    stale_periods: 2           # a command older than this many periods is stale -> safe torque
+    command_lifetime_s: 0.01   # [s] a late command is held (counted) this long at most, then damping + report
     safe_damping: 0.0          # safe-torque damping [N.m.s/rad]; 0 = 5 % of the effort limit per rad/s
     force_trip_cycles: 3       # ticks with |f| > b_f before the compliant stop
-    watchdog_arm_s: 0.5        # [s] of commands per joint after enable before a stale command latches damping
+    watchdog_arm_s: 0.5        # [s] of commands per joint after enable before an expired command latches damping
     exit_when_done: true       # stop after the scenario's duration
     stats_file: ""             # timing statistics (JSON) at exit, '' = none
 

@@ -9,7 +9,7 @@ import pytest
 from mrm_common.safety import MODE_COMMAND, MODE_DAMPING
 from mrm_common.signals import IntentionSample, JointMeasurement, PlayerState
 from mrm_control.nodes.player_core import PlayerScheduler
-from mrm_sim.nodes.latency import LatencyStats
+from mrm_common.run_timing import LatencyStats
 
 T = 1_000_000
 
@@ -80,31 +80,36 @@ def test_latency_tracker_completes_a_cycle_when_every_player_answered():
     assert not lat.command(7, 1, 9_000)  # never published
 
 
-def test_bridge_core_watchdog_counts_only_published_ticks():
+def test_bridge_core_lifetime_counts_only_published_ticks():
     from mrm_common.ros.scenario_select import node_scenario
+    from mrm_common.signals import EffortCommand
     from mrm_sim.nodes.bridge_core import SimBridgeCore
 
-    core = SimBridgeCore(node_scenario("nominal", duration=0.1), arm_after_commands=1)
+    sc = node_scenario("nominal", duration=0.1)
+    T_ = int(round(1e9 / sc.rate_hz))
+    life = 3  # periods
+    core = SimBridgeCore(sc, command_lifetime_s=life * T_ * 1e-9, arm_after_commands=1)
     sup = core.supervisor
-    s = core.start(0)
-    core.mark_published(0)
+    published = []
+    core.sink = published.append
+    core.begin(0)
     sup.set_enable(True, 0)
     for i in (1, 2):
-        assert sup.offer_command(i, 0.01, 0, 0, core.oldest_current_ns()) is None
-    s = core.advance()  # tick 1: command(0) applied
-    assert core.last_output.modes == [MODE_COMMAND] * 2
-    # the bridge misses ticks 2..4 (nothing published): commands of tick 1 are not stale
-    core.mark_published(1)
+        assert core.offer_command(EffortCommand(0, i, 0.01)) is None
+    core.step(True)  # applies command(0) over [t_0, t_1): fresh
+    assert core.last_output.reasons == ["", ""] and [s_.k for s_ in published] == [0, 1]
     for i in (1, 2):
-        assert sup.offer_command(i, 0.01, T * 1, core.stamp(1), core.oldest_current_ns()) is None
-    for _ in range(3):
-        core.advance()
+        assert core.offer_command(EffortCommand(T_, i, 0.01)) is None
+    # the bridge misses ticks 2..6 (nothing published): command(1) is held, never stale
+    for _ in range(5):
+        core.step(False)
     assert core.last_output.modes == [MODE_COMMAND] * 2 and sup.stale_joints == []
-    core.mark_published(core.k)  # tick 4 published; no answer to it, nor to the next one
-    core.advance()
-    assert core.last_output.modes == [MODE_COMMAND] * 2  # one published tick unanswered: hold
-    core.mark_published(core.k)
-    core.advance()
+    assert sup.counters.held[1] == 4  # cycles 2..5 (cycle 1 had its own command)
+    # cycle 6 (unpublished) and the published ticks 7, 8, 9, never answered: held while within the lifetime
+    for _ in range(life + 1):
+        core.step(True)
+        assert core.last_output.modes == [MODE_COMMAND] * 2, core.k
+    core.step(True)
     assert core.last_output.modes == [MODE_DAMPING] * 2 and sup.stale_joints == [1, 2]
     assert np.all(np.abs(core.last_output.effort) <= sup.limits.effort)
 

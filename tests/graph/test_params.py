@@ -18,10 +18,14 @@ from mrm_sim.nodes.sim_bridge import BRIDGE_FIELDS
 
 
 def test_descriptor_carries_range_type_and_description():
-    d = descriptor("stale_periods", BRIDGE_FIELDS["stale_periods"])
+    d = descriptor("force_trip_cycles", BRIDGE_FIELDS["force_trip_cycles"])
     assert d.type == ParameterType.PARAMETER_INTEGER
-    assert (d.integer_range[0].from_value, d.integer_range[0].to_value, d.integer_range[0].step) == (1, 1000, 1)
-    assert "stale" in d.description and "[1, 1000]" in d.description
+    assert (d.integer_range[0].from_value, d.integer_range[0].to_value, d.integer_range[0].step) == (1, 100000, 1)
+    assert "compliant stop" in d.description and "[1, 100000]" in d.description
+    d = descriptor("command_lifetime_s", BRIDGE_FIELDS["command_lifetime_s"])
+    assert d.type == ParameterType.PARAMETER_DOUBLE
+    assert (d.floating_point_range[0].from_value, d.floating_point_range[0].to_value) == (0.0, 1.0)
+    assert "held" in d.description and "[0, 1]" in d.description
     d = descriptor("x", Field("float", default=1.0, low=0.05, high=3600.0, doc="a time [s]"))
     assert d.type == ParameterType.PARAMETER_DOUBLE
     assert (d.floating_point_range[0].from_value, d.floating_point_range[0].to_value) == (0.05, 3600.0)
@@ -58,7 +62,7 @@ def bad():
 
 
 @pytest.mark.parametrize("case,words", [
-    ("bridge_stale_periods", ["stale_periods", "[1, 1000]"]),
+    ("bridge_command_lifetime", ["command_lifetime_s", "[0, 1]"]),
     ("controller_joint_index", ["joint_index", "[1, 2]"]),
     ("controller_gain", ["controller.bandwidth_rad_s", "[1, 2000]"]),
     ("estimator_type", ["seed"]),

@@ -49,28 +49,76 @@ def test_no_command_yet_gives_damping_not_zero():
     np.testing.assert_allclose(out.effort, [-1.5 * 0.4, -1.5 * -2.0])
 
 
-def test_stale_detected_at_second_missed_cycle_and_latched_until_enable():
-    s = make()
+LIFE = 4  # periods: make() uses a lifetime of 4·T = 8 ms
+
+
+def test_late_command_is_held_and_counted_within_the_lifetime():
+    s = make(command_lifetime_s=LIFE * T * 1e-9)
+    s.set_enable(True, 0)
+    feed(s, 0, [1.0, 2.0])
+    assert s.output(0, [0, 0], [0, 0]).reasons == ["", ""]  # fresh: the command of its own cycle
+    assert s.held_cycles == 0
+    feed(s, 1, [1.5, 2.5])
+    for k in range(2, 2 + LIFE):  # joint 2 silent from k = 2: its command of cycle 1 is held
+        assert s.offer_command(1, 0.1 * k, k * T, k * T) is None
+        out = s.output(k * T, [0, 0], [1.0, 1.0])
+        assert out.modes == [MODE_COMMAND] * 2 and out.reasons == ["", "held"]
+        np.testing.assert_array_equal(out.effort, [0.1 * k, 2.5])  # zero-order hold, not damping
+    assert s.counters.held[2] == LIFE and s.counters.held[1] == 0 and s.held_cycles == LIFE
+    assert s.counters.longest_hold[2] == LIFE and s.level() == 0 and s.stale_joints == []
+    # the late command of cycle 4 arrives: accepted (newer than the held one), held once more, then fresh again
+    assert s.offer_command(2, -1.0, 4 * T, 5 * T) is None
+    assert s.output(5 * T, [0, 0], [0, 0]).effort[1] == -1.0 and s.counters.held[2] == LIFE + 1
+    feed(s, 6, [0.0, 0.5])
+    out = s.output(6 * T, [0, 0], [0, 0])
+    assert out.reasons == ["", ""] and s.counters.longest_hold[2] == LIFE + 1
+    st = s.status()
+    assert st["held_cycles"] == str(LIFE + 1) and st["joint_2_held_cycles"] == str(LIFE + 1)
+    assert st["longest_hold_cycles"] == str(LIFE + 1)
+
+
+def test_stale_past_the_lifetime_damped_and_latched_until_enable():
+    s = make(command_lifetime_s=LIFE * T * 1e-9)
     s.set_enable(True, 0)
     for k in range(5):
         feed(s, k, [1.0, 1.0])
-        assert s.output((k + 1) * T, [0, 0], [0, 0]).modes == [MODE_COMMAND] * 2
+        assert s.output(k * T, [0, 0], [0, 0]).modes == [MODE_COMMAND] * 2
     # joint 2 dies after its command for k = 4; joint 1 goes on
-    assert s.offer_command(1, 1.0, 5 * T, 5 * T) is None
-    out = s.output(6 * T, [0, 0], [1.0, 1.0])  # first missed cycle: hold cmd(4), age 2T
-    assert out.modes == [MODE_COMMAND, MODE_COMMAND]
-    assert s.offer_command(1, 1.0, 6 * T, 6 * T) is None
-    out = s.output(7 * T, [0, 0], [1.0, 1.0])  # second missed cycle: stale -> damping
+    for k in range(5, 5 + LIFE):
+        assert s.offer_command(1, 1.0, k * T, k * T) is None
+        out = s.output(k * T, [0, 0], [1.0, 1.0])  # age (k - 4)·T <= lifetime: held
+        assert out.modes == [MODE_COMMAND, MODE_COMMAND] and out.reasons[1] == "held"
+    k = 5 + LIFE
+    assert s.offer_command(1, 1.0, k * T, k * T) is None
+    out = s.output(k * T, [0, 0], [1.0, 1.0])  # age (LIFE + 1)·T > lifetime: stale -> damping
     assert out.modes == [MODE_COMMAND, MODE_DAMPING] and out.reasons[1] == "stale"
     assert out.effort[1] == pytest.approx(-1.5)
-    assert s.level() == 2 and s.stale_joints == [2] and s.stale_at_ns[2] == 7 * T
+    assert s.level() == 2 and s.stale_joints == [2] and s.stale_at_ns[2] == k * T
+    assert s.counters.held[2] == LIFE  # the held cycles before, not the damped one
     # the controller comes back: commands accepted but not applied until enable
-    feed(s, 7, [1.0, 2.0])
-    assert s.output(8 * T, [0, 0], [0, 0]).modes == [MODE_COMMAND, MODE_DAMPING]
-    s.set_enable(True, 8 * T)
-    feed(s, 8, [1.0, 2.0])
-    out = s.output(9 * T, [0, 0], [0, 0])
+    feed(s, k + 1, [1.0, 2.0])
+    assert s.output((k + 1) * T, [0, 0], [0, 0]).modes == [MODE_COMMAND, MODE_DAMPING]
+    s.set_enable(True, (k + 1) * T)
+    feed(s, k + 2, [1.0, 2.0])
+    out = s.output((k + 2) * T, [0, 0], [0, 0])
     assert out.modes == [MODE_COMMAND] * 2 and out.effort[1] == 2.0 and s.level() == 0
+
+
+def test_zero_lifetime_is_the_one_cycle_deadline():
+    s = make(command_lifetime_s=0.0)
+    s.set_enable(True, 0)
+    feed(s, 0, [1.0, 1.0])
+    assert s.output(0, [0, 0], [0, 0]).modes == [MODE_COMMAND] * 2
+    assert s.offer_command(1, 1.0, T, T) is None
+    out = s.output(T, [0, 0], [1.0, 1.0])
+    assert out.modes == [MODE_COMMAND, MODE_DAMPING] and s.stale_joints == [2] and s.held_cycles == 0
+
+
+def test_bad_lifetime_named():
+    with pytest.raises(ConfigError, match="command_lifetime_s"):
+        SafetyConfig(period_ns=T, command_lifetime_s=-0.001)
+    with pytest.raises(ConfigError, match="command_lifetime_s"):
+        SafetyConfig(period_ns=T, command_lifetime_s=math.nan)
 
 
 def test_estop_torque_off_next_tick_latched_and_refuses_enable():
@@ -131,9 +179,9 @@ def test_torque_velocity_and_position_limits():
     np.testing.assert_array_equal(out.effort, [-1.0, 1.0])
 
 
-@pytest.mark.parametrize("stamp,reason", [(3 * T + 1, "off_grid"), (6 * T, "future"), (3 * T, "stale"), (4 * T, "old")])
+@pytest.mark.parametrize("stamp,reason", [(3 * T + 1, "off_grid"), (6 * T, "future"), (0, "stale"), (4 * T, "old")])
 def test_command_stamp_checks(stamp, reason):
-    s = make()
+    s = make(command_lifetime_s=4 * T * 1e-9)  # at 5·T, stamps before 1·T are older than the lifetime
     assert s.offer_command(1, 1.0, 4 * T, 5 * T) is None
     assert s.offer_command(1, 1.0, stamp, 5 * T) == reason
     assert s.counters.rejected[reason] == 1
@@ -195,30 +243,39 @@ def test_output_never_exceeds_limits_for_arbitrary_inputs(ops):
                 assert np.all(out.effort == 0)
 
 
-def test_oldest_current_stamp_counts_published_ticks_only():
-    """A bridge that skipped ticks passes the stamp stale_periods-1 published ticks back."""
-    s = make()
+def test_lifetime_counts_published_ticks_only():
+    """A bridge that skipped ticks passes the stamp lifetime_periods published ticks back."""
+    s = make(command_lifetime_s=2 * T * 1e-9)
     s.set_enable(True, 0)
     feed(s, 0, [1.0, 1.0])
-    # ticks 1..5 skipped by the bridge, tick 6 published: command(0) is still current
-    out = s.output(7 * T, [0, 0], [0, 0], oldest_ns=0)
-    assert out.modes == [MODE_COMMAND] * 2
-    assert s.offer_command(1, 2.0, 0, 6 * T, oldest_ns=0) == "old"  # same stamp again
-    assert s.offer_command(1, 2.0, 6 * T, 6 * T, oldest_ns=6 * T) is None
-    out = s.output(8 * T, [0, 0], [0, 0], oldest_ns=6 * T)  # joint 2 never answered tick 6
+    published = [0]
+    # ticks 1..5 skipped by the bridge (nothing published): command(0) is held, never stale
+    for k in range(1, 6):
+        out = s.output(k * T, [0, 0], [0, 0], oldest_ns=s.oldest_within_lifetime(published))
+        assert out.modes == [MODE_COMMAND] * 2 and out.reasons == ["held"] * 2
+    published.append(6 * T)
+    assert s.offer_command(1, 2.0, 0, 6 * T, oldest_ns=s.oldest_within_lifetime(published)) == "old"  # same stamp
+    assert s.offer_command(1, 2.0, 6 * T, 6 * T, oldest_ns=s.oldest_within_lifetime(published)) is None
+    assert s.output(6 * T, [0, 0], [0, 0], oldest_ns=s.oldest_within_lifetime(published)).reasons == ["", "held"]
+    published += [7 * T, 8 * T]  # joint 2 answers none of ticks 6, 7, 8: past the lifetime at the third
+    for k in (7, 8):
+        assert s.offer_command(1, 2.0, k * T, k * T) is None
+    out = s.output(7 * T, [0, 0], [0, 0], oldest_ns=s.oldest_within_lifetime(published[:-1]))
+    assert out.modes == [MODE_COMMAND] * 2  # two published ticks unanswered = the lifetime: still held
+    out = s.output(8 * T, [0, 0], [0, 0], oldest_ns=s.oldest_within_lifetime(published))
     assert out.modes == [MODE_COMMAND, MODE_DAMPING] and s.stale_joints == [2]
 
 
 def test_watchdog_latches_only_once_armed_by_enough_commands():
-    s = make(arm_after_commands=3)
+    s = make(arm_after_commands=3, command_lifetime_s=T * 1e-9)
     s.set_enable(True, 0)
     feed(s, 0, [1.0, 1.0])
-    out = s.output(3 * T, [0, 0], [1.0, 1.0])  # both stale after one command: damping, not latched
+    out = s.output(2 * T, [0, 0], [1.0, 1.0])  # both stale after one command: damping, not latched
     assert out.modes == [MODE_DAMPING] * 2 and out.reasons == ["stale_unarmed"] * 2 and s.stale_joints == []
     for k in (3, 4, 5):
         feed(s, k, [1.0, 1.0])
-        assert s.output((k + 1) * T, [0, 0], [0, 0]).modes == [MODE_COMMAND] * 2  # resumes by itself
-    out = s.output(8 * T, [0, 0], [1.0, 1.0])  # armed now (4 commands): stale latches
+        assert s.output(k * T, [0, 0], [0, 0]).modes == [MODE_COMMAND] * 2  # resumes by itself
+    out = s.output(7 * T, [0, 0], [1.0, 1.0])  # armed now (4 commands): stale latches
     assert s.stale_joints == [1, 2] and out.reasons == ["stale"] * 2
     feed(s, 8, [1.0, 1.0])
-    assert s.output(9 * T, [0, 0], [0, 0]).modes == [MODE_DAMPING] * 2  # latched until enable
+    assert s.output(8 * T, [0, 0], [0, 0]).modes == [MODE_DAMPING] * 2  # latched until enable

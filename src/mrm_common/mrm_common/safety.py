@@ -13,12 +13,15 @@ and within ``±limits.effort``. Rules, in priority order:
    bound b_f for ``force_trip_cycles`` consecutive ticks (or is not finite). All
    joints go to the safe torque (damping) so the human can move the arm freely
    and the controllers stop pushing; latched until the next ``enable = true``.
-4. **stale command** (watchdog): the newest command of a joint is older than
-   ``stale_periods`` periods at the tick, or none arrived yet: that joint gets the
-   safe torque. Once a joint's controller has delivered ``arm_after_commands``
-   commands since the last enable, going stale latches it in damping until the
-   next ``enable = true``, so a restarted controller resumes only after enable
-   (before that, during the start-up transient, the damping is not latched).
+4. **command lifetime** (watchdog): a late command is not a fault. The torque for the
+   period starting at cycle stamp t_c is the joint's newest command; if that one is
+   older than t_c (the command for t_c is late or lost) it is *held* (zero-order hold,
+   counted per joint: ``held_cycles``, the longest hold) for up to ``command_lifetime_s``.
+   Only a command older than the lifetime is *stale*: the joint gets the safe torque, and
+   once its controller has delivered ``arm_after_commands`` commands since the last
+   enable this latches it in damping until the next ``enable = true`` (a killed
+   controller is detected; a restarted one resumes only after enable). Before that,
+   during the start-up transient, the damping is not latched. No command yet: damping.
 5. **velocity limit**: ``|q̇| > limits.velocity`` → safe torque on that joint.
 6. **position limit**: outside ``[position_low, position_high]`` the part of the
    command that drives further out is removed and damping added.
@@ -26,9 +29,24 @@ and within ``±limits.effort``. Rules, in priority order:
 
 Safe torque = joint damping ``τ = −d·q̇`` clipped to the limits (not zero, which
 would drop a loaded chain); 0 where q̇ is not finite. Commands are accepted only
-when finite and stamped with a current cycle (on the tick grid, not in the
-future, newer than the last one and not already stale); rejected ones are
-counted by reason.
+when finite and stamped on the tick grid, not in the future, newer than the last one and
+not older than the lifetime; rejected ones are counted by reason.
+
+Why hold and not extrapolate: the players' command is the output of a feedback law on a
+sampled state; extrapolating it (first order from the last two) amplifies its
+sample-to-sample noise and chattering (the sliding-mode part switches sign) and can leave
+the range the controller would ever command, while a zero-order hold applies a torque the
+controller did command a few periods ago -- what CiA 402 drives and ros2_control hardware
+interfaces do with a missing set point (the target stays until replaced).
+
+Where the default lifetime comes from (:data:`DEFAULT_COMMAND_LIFETIME_S`, 10 ms): the
+actuator's own command watchdog (the module firmware, ``module_emulator``'s
+``command_timeout_s`` = 20 ms) cuts the torque (uncontrolled: a loaded chain drops); the
+bridge has to decide first, with damping, and one period of frames in flight plus the
+module's one-period detection lag fit in the other half. Dynamics: a held torque that is
+wrong by Δτ for L seconds moves a joint of inertia J by at most Δτ·L²/(2·J); see
+docs/graph.md ("Command lifetime") for the figures of the shipped robots.
+
 """
 
 from __future__ import annotations
@@ -45,6 +63,9 @@ DISABLED, ENABLED, ESTOP, COMPLIANT_STOP = "disabled", "enabled", "estop", "comp
 """Supervisor states (:attr:`SafetySupervisor.state`)."""
 
 MODE_OFF, MODE_COMMAND, MODE_DAMPING = "off", "command", "damping"
+
+DEFAULT_COMMAND_LIFETIME_S = 0.01
+"""Default command lifetime [s]: half the module-side command timeout (20 ms); see the module docstring."""
 
 
 @dataclass(frozen=True)
@@ -91,14 +112,15 @@ class SafetyConfig:
 
     Attributes:
         period_ns: control period T [ns].
-        stale_periods: a command older than this many periods at the tick is stale.
+        command_lifetime_s: a command is held for at most this long past its own cycle [s]
+            (>= 0; 0 = no hold, a late command expires at once); older = stale.
         force_bound_n: b_f, the assumed bound on the human force [N] (inf = off).
         force_trip_cycles: consecutive ticks above b_f before the compliant stop.
         arm_after_commands: accepted commands of a joint (since enable) before its watchdog latches.
     """
 
     period_ns: int
-    stale_periods: int = 2
+    command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S
     force_bound_n: float = math.inf
     force_trip_cycles: int = 3
     arm_after_commands: int = 20
@@ -106,14 +128,24 @@ class SafetyConfig:
     def __post_init__(self) -> None:
         if self.period_ns <= 0:
             raise ConfigError("safety.period_ns", f"must be > 0, got {self.period_ns}")
-        if self.stale_periods < 1:
-            raise ConfigError("safety.stale_periods", f"must be >= 1, got {self.stale_periods}")
+        if not (math.isfinite(self.command_lifetime_s) and 0.0 <= self.command_lifetime_s <= 3600.0):
+            raise ConfigError("safety.command_lifetime_s", f"must be in [0, 3600] s, got {self.command_lifetime_s}")
         if not self.force_bound_n > 0:
             raise ConfigError("safety.force_bound_n", f"must be > 0, got {self.force_bound_n}")
         if self.force_trip_cycles < 1:
             raise ConfigError("safety.force_trip_cycles", f"must be >= 1, got {self.force_trip_cycles}")
         if self.arm_after_commands < 1:
             raise ConfigError("safety.arm_after_commands", f"must be >= 1, got {self.arm_after_commands}")
+
+    @property
+    def lifetime_ns(self) -> int:
+        """The command lifetime [ns]."""
+        return int(round(self.command_lifetime_s * 1e9))
+
+    @property
+    def lifetime_periods(self) -> int:
+        """Whole periods a command may be held (``floor(lifetime / T)``)."""
+        return self.lifetime_ns // self.period_ns
 
 
 @dataclass
@@ -139,6 +171,7 @@ class _Slot:
     stamp_ns: int | None = None
     stale_latched: bool = False
     accepted: int = 0  # commands accepted since the last enable
+    hold: int = 0  # consecutive cycles the current command has been held
 
 
 @dataclass
@@ -146,6 +179,10 @@ class SafetyCounters:
     """Event counters for diagnostics."""
 
     rejected: Counter = field(default_factory=Counter)
+    held: Counter = field(default_factory=Counter)
+    """Per joint (1-based): cycles its command was held (late for its cycle, within the lifetime)."""
+    longest_hold: Counter = field(default_factory=Counter)
+    """Per joint: the longest run of consecutive held cycles."""
     stale_events: int = 0
     clipped: int = 0
     force_trips: int = 0
@@ -217,8 +254,9 @@ class SafetySupervisor:
                       oldest_ns: int | None = None) -> str | None:
         """Offer player ``joint_index``'s command (1-based) received when the newest tick is ``now_ns``.
 
-        ``oldest_ns``: the oldest stamp still current (default ``now − (stale_periods − 1)·T``);
-        a bridge that skipped ticks passes the stamp ``stale_periods − 1`` *published* ticks back.
+        ``oldest_ns``: the oldest stamp still within the lifetime (default ``now − lifetime``); a
+        bridge that skipped ticks passes the stamp ``lifetime_periods`` *published* ticks back
+        (:meth:`oldest_within_lifetime`).
 
         Returns:
             None if accepted, else the reason it was dropped (also counted):
@@ -232,6 +270,19 @@ class SafetySupervisor:
         slot.effort, slot.stamp_ns = float(effort), int(stamp_ns)
         slot.accepted += 1
         return None
+
+    def oldest_within_lifetime(self, published_ns: list[int]) -> int | None:
+        """The oldest stamp still within the lifetime, counted in *published* ticks.
+
+        ``published_ns``: stamps of the ticks the bridge published, oldest first (at least the
+        last ``lifetime_periods + 1``). A tick the bridge itself skipped (nothing published, no
+        player could answer it) then never shortens a command's life. Fewer published ticks: the
+        first one (nothing expires yet); none: None (the default rule).
+        """
+        if not published_ns:
+            return None
+        m = self.config.lifetime_periods + 1
+        return int(published_ns[-m]) if len(published_ns) >= m else int(published_ns[0])
 
     def _check_command(self, joint_index: int, effort: float, stamp_ns: int, now_ns: int,
                        oldest_ns: int | None) -> str | None:
@@ -248,7 +299,7 @@ class SafetySupervisor:
         if stamp_ns > now_ns:
             return "future"
         if oldest_ns is None:
-            oldest_ns = now_ns - (self.config.stale_periods - 1) * T
+            oldest_ns = now_ns - self.config.lifetime_ns
         if stamp_ns < oldest_ns:
             return "stale"
         last = self._slots[joint_index - 1].stamp_ns
@@ -280,13 +331,13 @@ class SafetySupervisor:
         tau = np.where(np.isfinite(tau), tau, 0.0)
         return np.clip(tau, -self.limits.effort, self.limits.effort)
 
-    def output(self, now_ns: int, position: np.ndarray, velocity: np.ndarray,
+    def output(self, cycle_ns: int, position: np.ndarray, velocity: np.ndarray,
                oldest_ns: int | None = None) -> SafetyOutput:
-        """The torque to apply at tick ``now_ns``, given the measured q [rad], q̇ [rad/s].
+        """The torque for the period starting at cycle stamp ``cycle_ns``, given the measured q [rad], q̇ [rad/s].
 
-        A command is stale when older than ``stale_periods`` periods at ``now_ns``, or, if
-        ``oldest_ns`` is given, when stamped before it (a bridge that skipped ticks passes the
-        stamp ``stale_periods − 1`` published ticks back, so only ticks the players saw count).
+        The command for that period is the one stamped ``cycle_ns`` (answering that cycle's
+        sample); an older one is held (counted) while it is not older than the lifetime:
+        ``cycle_ns − lifetime``, or ``oldest_ns`` if given (:meth:`oldest_within_lifetime`).
         """
         n = self.limits.n
         lim = self.limits
@@ -299,13 +350,14 @@ class SafetySupervisor:
         damp = self.safe_torque(v)
         if self.state in (DISABLED, ESTOP):
             if self.state == ESTOP and self.torque_off_at_ns is None:
-                self.torque_off_at_ns = int(now_ns)
+                self.torque_off_at_ns = int(cycle_ns)
             self.last_modes = [MODE_OFF] * n
             return SafetyOutput(np.zeros(n), list(self.last_modes), [self.state] * n, self.state)
         out = np.zeros(n)
         modes, reasons = [MODE_COMMAND] * n, [""] * n
         if oldest_ns is None:
-            oldest_ns = now_ns - self.config.stale_periods * self.config.period_ns
+            oldest_ns = cycle_ns - self.config.lifetime_ns
+        held = self.counters.held
         for i, slot in enumerate(self._slots):
             if self.state == COMPLIANT_STOP:
                 out[i], modes[i], reasons[i] = damp[i], MODE_DAMPING, COMPLIANT_STOP
@@ -314,14 +366,24 @@ class SafetySupervisor:
             if stale and not slot.stale_latched and slot.accepted >= self.config.arm_after_commands:
                 slot.stale_latched = True
                 self.counters.stale_events += 1
-                self.stale_at_ns[i + 1] = int(now_ns)
+                self.stale_at_ns[i + 1] = int(cycle_ns)
             if stale and not slot.stale_latched:
                 out[i], modes[i], reasons[i] = damp[i], MODE_DAMPING, "stale_unarmed"
+                slot.hold = 0
                 continue
             if slot.stale_latched or slot.stamp_ns is None:
                 out[i], modes[i] = damp[i], MODE_DAMPING
                 reasons[i] = "stale" if slot.stale_latched else "no_command"
+                slot.hold = 0
                 continue
+            if slot.stamp_ns < cycle_ns:  # late for its cycle, within the lifetime: hold it (counted)
+                slot.hold += 1
+                held[i + 1] += 1
+                if slot.hold > self.counters.longest_hold[i + 1]:
+                    self.counters.longest_hold[i + 1] = slot.hold
+                reasons[i] = "held"
+            else:
+                slot.hold = 0
             if not math.isfinite(v[i]) or abs(v[i]) > lim.velocity[i]:
                 out[i], modes[i], reasons[i] = damp[i], MODE_DAMPING, "velocity_limit"
                 continue
@@ -346,6 +408,11 @@ class SafetySupervisor:
 
     # ---- diagnostics ---------------------------------------------------------
     @property
+    def held_cycles(self) -> int:
+        """Joint-cycles a command was held (all joints, since start)."""
+        return int(sum(self.counters.held.values()))
+
+    @property
     def stale_joints(self) -> list[int]:
         """Joints (1-based) latched in damping by the watchdog."""
         return [i + 1 for i, s in enumerate(self._slots) if s.stale_latched]
@@ -366,12 +433,17 @@ class SafetySupervisor:
             "modes": ",".join(self.last_modes),
             "stale_joints": ",".join(map(str, self.stale_joints)),
             "stale_events": str(self.counters.stale_events),
+            "command_lifetime_s": f"{self.config.command_lifetime_s:g}",
+            "held_cycles": str(self.held_cycles),
+            "longest_hold_cycles": str(max(self.counters.longest_hold.values(), default=0)),
             "clipped_commands": str(self.counters.clipped),
             "force_trips": str(self.counters.force_trips),
             "refused_enables": str(self.counters.refused_enables),
         }
         for reason, count in sorted(self.counters.rejected.items()):
             kv[f"rejected_{reason}"] = str(count)
+        for j in range(1, self.limits.n + 1):
+            kv[f"joint_{j}_held_cycles"] = str(self.counters.held[j])
         for j, t in sorted(self.stale_at_ns.items()):
             kv[f"joint_{j}_stale_at_ns"] = str(t)
         if self.estop_at_ns is not None:

@@ -8,7 +8,8 @@ from typing import Any
 from mrm_common.errors import MrmError, ParameterError
 import numpy as np
 
-from mrm_common.safety import JointLimits, SafetyConfig, SafetySupervisor, limits_from_robot
+from mrm_common.bridge_run import arm_after_commands
+from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, JointLimits, SafetyConfig, SafetySupervisor, limits_from_robot
 from mrm_common.scenario import Scenario, load_scenario
 from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
 from mrm_hw_bridge.emulator.core import ModuleEmulator
@@ -50,15 +51,16 @@ def period_ns(values: dict[str, Any], scenario: Scenario) -> int:
     return int(round(1e9 / rate))
 
 
-def supervisor_for(scenario: Scenario, robot: Any, period: int, stale_periods: int = 2) -> SafetySupervisor:
+def supervisor_for(scenario: Scenario, robot: Any, period: int,
+                   command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S, arm_after: int = 20) -> SafetySupervisor:
     """The one safety supervisor, configured as for sim_bridge from the scenario and robot."""
     limits = limits_from_robot(robot, effort_scale=scenario["control"]["effort_limit_scale"])
     if np.all(np.isinf(limits.position_low)):  # ModuleSpec names them lower/upper
         lo = np.array([getattr(m, "lower", -math.inf) for m in robot.modules], dtype=float)
         hi = np.array([getattr(m, "upper", math.inf) for m in robot.modules], dtype=float)
         limits = JointLimits(limits.effort, limits.velocity, lo, hi, limits.damping)
-    cfg = SafetyConfig(period_ns=period, stale_periods=stale_periods,
-                       force_bound_n=float(scenario["human"]["force_bound_n"]))
+    cfg = SafetyConfig(period_ns=period, command_lifetime_s=command_lifetime_s,
+                       force_bound_n=float(scenario["human"]["force_bound_n"]), arm_after_commands=arm_after)
     return SafetySupervisor(limits, cfg)
 
 
@@ -73,7 +75,9 @@ def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
     ids = module_ids(values, len(robot.modules))
     force = values["force_node_id"] or None
     cfg = BridgeConfig(ids, force, T, values["bitrate"], values["feedback_loss_cycles"])
-    return sc, robot, CanBridgeCore(cfg, supervisor_for(sc, robot, T, values["stale_periods"]), clock=clock)
+    sup = supervisor_for(sc, robot, T, values["command_lifetime_s"],
+                         arm_after_commands(values["watchdog_arm_s"], 1e9 / T))
+    return sc, robot, CanBridgeCore(cfg, sup, clock=clock)
 
 
 def make_emulator(values: dict[str, Any], scenario: Scenario | None = None) -> tuple[Scenario, ModuleEmulator]:

@@ -8,7 +8,7 @@ from mrm_tools.graph_procs import resolve_executable
 from probe_util import result
 
 CASES = {
-    "bridge_stale_periods": ("sim_bridge", ["-p", "stale_periods:=0"]),
+    "bridge_command_lifetime": ("sim_bridge", ["-p", "command_lifetime_s:=-0.5"]),
     "controller_joint_index": ("joint_controller", ["-r", "__node:=joint_5_controller", "-p", "joint_index:=5"]),
     "controller_gain": ("joint_controller", ["-p", "controller.bandwidth_rad_s:=5000.0"]),
     "estimator_type": ("intention_estimator", ["-p", "seed:=not_a_number"]),

@@ -112,6 +112,7 @@ class CanBridgeCore:
         self._bus_state_error = False
         self.sampled_cycle: int | None = None
         """Cycle whose sample went out: later feedback of that cycle is late (held, not fresh)."""
+        self._synced_cycle: int | None = None
         self.error_log: deque[tuple[int, int, str]] = deque(maxlen=20)
         self.last_output = None
 
@@ -138,7 +139,7 @@ class CanBridgeCore:
     # ------------------------------------------------------------------ cycle
     def begin_cycle(self) -> can.Message:
         """Close cycle k−1 and return the SYNC frame that starts cycle k."""
-        if self.cycle >= 0:
+        if self.cycle >= 0 and self._synced_cycle == self.cycle:
             for m in self.modules:
                 if m.fresh_cycle != self.cycle:
                     m.missing_cycles += 1
@@ -149,11 +150,23 @@ class CanBridgeCore:
             if self.config.force_id is not None and self.force_fresh_cycle != self.cycle:
                 self.counters["lost_force"] += 1
         self.cycle += 1
+        self._synced_cycle = self.cycle
         self._commanded.clear()
         now = self.clock()
         msg = self.codec.sync(self.cycle, now)
         self._account(msg, now)
         return msg
+
+    def skip_cycle(self) -> None:
+        """A cycle the bridge missed (its timer was late): no SYNC, no feedback expected, nothing sampled.
+
+        The cycle counter moves on, so the stamps keep wall time; the modules step their plant for
+        the period when the next SYNC arrives. Counted as ``skipped_cycles``.
+        """
+        self.cycle += 1
+        self.sampled_cycle = self.cycle
+        self._commanded.clear()
+        self.counters["skipped_cycles"] += 1
 
     def on_frame(self, msg: can.Message, now_s: float | None = None) -> Decoded | None:
         """Handle one received frame (any kind); returns the decoded frame or None if rejected."""
@@ -289,14 +302,22 @@ class CanBridgeCore:
         Raises:
             SafetyError: estop latched, or the bus is off.
         """
-        if enable and self.bus_off:
-            raise SafetyError("enable refused: the CAN bus is off")
+        if enable and self.enable_refusal():
+            raise SafetyError(f"enable refused: {self.enable_refusal()}")
         self.supervisor.set_enable(enable, self.stamp())
         if enable:
-            for m in self.modules:
-                m.latched, m.latch_reason, m.latched_at_cycle = False, "", None
-                m.missing_cycles = 0
-                m.fault_reset_pending = m.state == ModuleState.FAULT
+            self.clear_latches()
+
+    def enable_refusal(self) -> str | None:
+        """Why an enable must be refused now, or None."""
+        return "the CAN bus is off" if self.bus_off else None
+
+    def clear_latches(self) -> None:
+        """After an accepted enable: the module latches clear (FAULT modules get a FAULT_RESET first)."""
+        for m in self.modules:
+            m.latched, m.latch_reason, m.latched_at_cycle = False, "", None
+            m.missing_cycles = 0
+            m.fault_reset_pending = m.state == ModuleState.FAULT
 
     def note_bus_state(self, error: bool) -> None:
         """The controller's state (python-can ``BusState.ERROR`` = bus-off) as polled by the node."""

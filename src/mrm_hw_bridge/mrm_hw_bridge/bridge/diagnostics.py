@@ -22,7 +22,8 @@ def bridge_diagnostics(core: "CanBridgeCore", now_s: float) -> "BridgeDiagnostic
     kv = {"cycle": str(core.cycle), "bus_load": f"{core.bus_load(now_s):.4f}", "bus_off": str(core.bus_off).lower(),
           "bus_off_events": str(core.bus_off_events), "error_frames": str(c["error_frames"]),
           "lost_feedback": str(c["lost_feedback"]), "lost_force": str(c["lost_force"]),
-          "late_feedback": str(c["late_feedback"]), "late_force": str(c["late_force"])}
+          "late_feedback": str(c["late_feedback"]), "late_force": str(c["late_force"]),
+          "skipped_cycles": str(c["skipped_cycles"])}
     kv.update({k: str(v) for k, v in s.items()})
     for m in core.modules:
         state = m.state.name if m.state is not None else "UNKNOWN"

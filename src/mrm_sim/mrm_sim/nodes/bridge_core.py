@@ -2,25 +2,26 @@
 
 Tick k (contract "The cycle"): the bridge publishes the sample of t_k; the players'
 commands stamped t_k are then applied over [t_k, t_k+T). :meth:`SimBridgeCore.advance`
-does that step and samples t_{k+1}: the supervisor chooses the torque at tick t_{k+1}
-from the newest commands (the watchdog counts their age against t_{k+1}), the plant
-integrates it over the period, and the new sample is returned. In lockstep the node
+does that step and samples t_{k+1}: the supervisor chooses the torque for the period
+starting at t_k from the newest commands (an older one than t_k's is held within the
+command lifetime), the plant integrates it over the period, and the new sample is returned. In lockstep the node
 calls ``advance`` once every command for t_k arrived, in real time once per timer tick
 (several times after a missed tick, so plant time keeps up with wall time).
 
-The watchdog counts only published ticks: a command's age is judged at the tick after the
-newest *published* one, so a tick the bridge itself missed (nothing was published, no
-player could answer it) never makes a command stale; two published ticks without an
-answer do.
+The lifetime counts only published ticks: a tick the bridge itself missed (nothing was
+published, no player could answer it) never shortens a command's life; ``lifetime_periods + 1``
+published ticks without an answer make it stale.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
-from mrm_common.safety import JointLimits, SafetyConfig, SafetyOutput, SafetySupervisor, limits_from_robot
+from mrm_common.bridge_run import BridgeCycle
+from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, JointLimits, SafetyConfig, SafetyOutput, SafetySupervisor, limits_from_robot
 from mrm_common.scenario import Scenario
 from mrm_common.signals import JointStateSample, WrenchSample
 
@@ -37,28 +38,31 @@ class BridgeSample:
     force_true: np.ndarray
 
 
-def supervisor_for(scenario: Scenario, robot, period_ns: int, stale_periods: int = 2,
+def supervisor_for(scenario: Scenario, robot, period_ns: int, command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S,
                    damping: float | None = None, force_trip_cycles: int = 3,
                    arm_after_commands: int = 20) -> SafetySupervisor:
     """The safety supervisor of a scenario's robot (limits × ``control.effort_limit_scale``, b_f)."""
     limits: JointLimits = limits_from_robot(robot, damping=damping,
                                             effort_scale=scenario["control"]["effort_limit_scale"])
-    cfg = SafetyConfig(period_ns=period_ns, stale_periods=stale_periods,
+    cfg = SafetyConfig(period_ns=period_ns, command_lifetime_s=command_lifetime_s,
                        force_bound_n=float(scenario["human"]["force_bound_n"]), force_trip_cycles=force_trip_cycles,
                        arm_after_commands=arm_after_commands)
     return SafetySupervisor(limits, cfg)
 
 
-class SimBridgeCore:
-    """Plant, human and supervisor of one run.
+class SimBridgeCore(BridgeCycle):
+    """Plant, human and supervisor of one run (the sim bridge's :class:`~mrm_common.bridge_run.BridgeCycle`).
+
+    ``sink(sample)`` publishes a sample (the node sets it; default: nothing).
 
     Args:
         scenario: the validated scenario.
-        stale_periods, damping, force_trip_cycles, arm_after_commands: supervisor settings
+        command_lifetime_s, damping, force_trip_cycles, arm_after_commands: supervisor settings
             (damping None = module default).
     """
 
-    def __init__(self, scenario: Scenario, stale_periods: int = 2, damping: float | None = None,
+    def __init__(self, scenario: Scenario, command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S,
+                 damping: float | None = None,
                  force_trip_cycles: int = 3, arm_after_commands: int = 20) -> None:
         from mrm_sim.plant import make_plant
         from mrm_sim.robot_spec import load_robot
@@ -68,14 +72,33 @@ class SimBridgeCore:
         self.n = self.robot.n
         self.period_ns = int(round(1e9 / scenario.rate_hz))
         self.plant = make_plant(scenario)
-        self.supervisor = supervisor_for(scenario, self.robot, self.period_ns, stale_periods, damping,
+        self.supervisor = supervisor_for(scenario, self.robot, self.period_ns, command_lifetime_s, damping,
                                          force_trip_cycles, arm_after_commands)
         self.origin_ns = 0
         self.k = -1
-        self.published: list[int] = []
-        self.stale_periods = stale_periods
+        self.published: deque[int] = deque(maxlen=self.supervisor.config.lifetime_periods + 2)
         self.last: BridgeSample | None = None
         self.last_output: SafetyOutput | None = None
+        self.sink = lambda sample: None
+
+    # ---- BridgeCycle ---------------------------------------------------------
+    @property
+    def cycle(self) -> int:
+        return self.k
+
+    def begin(self, origin_ns: int, wait_s: float = 0.0) -> None:
+        self.sink(self.start(origin_ns))
+        self.mark_published(0)
+
+    def step(self, publish: bool, wait_s: float = 0.0) -> None:
+        s = self.advance()
+        if publish:
+            self.sink(s)
+            self.mark_published(s.k)
+
+    def offer_command(self, cmd) -> str | None:
+        ref = self.stamp(max(self.k, 0))
+        return self.supervisor.offer_command(cmd.joint_index, cmd.effort, cmd.stamp_ns, ref, self.oldest_current_ns())
 
     @property
     def n_cycles(self) -> int:
@@ -97,7 +120,7 @@ class SimBridgeCore:
         assert self.last is not None, "start() first"
         js = self.last.joint_state
         self.supervisor.observe_force(self.last.wrench.force)
-        out = self.supervisor.output(self.stamp(self.k + 1), js.position, js.velocity, self.oldest_current_ns())
+        out = self.supervisor.output(self.stamp(self.k), js.position, js.velocity, self.oldest_current_ns())
         self.last_output = out
         self.plant.step(out.effort)
         self.k += 1
@@ -105,13 +128,11 @@ class SimBridgeCore:
 
     def mark_published(self, k: int) -> None:
         """Tick k's sample went out (the players can answer it)."""
-        self.published.append(k)
-        del self.published[:-(self.stale_periods + 1)]
+        self.published.append(self.stamp(k))
 
     def oldest_current_ns(self) -> int | None:
-        """Commands stamped before this are stale: ``stale_periods − 1`` published ticks back."""
-        s = self.stale_periods
-        return self.stamp(self.published[-s]) if len(self.published) >= s else None
+        """Commands stamped before this are stale: ``lifetime_periods`` published ticks back."""
+        return self.supervisor.oldest_within_lifetime(list(self.published))
 
     def _sample(self) -> BridgeSample:
         t = self.stamp(self.k)

@@ -20,7 +20,7 @@ from mrm_tools.launcher_node import GraphSession
 def measure(scenario: str, seconds: float, record: bool, out: str, rt_priority: int = 0) -> dict:
     stats = Path(out) / "bridge_stats.json"
     plan = LaunchPlan(scenario=scenario, out_dir=out, lockstep=False, record=record, duration=seconds + 1.0,
-                      echo=False, bridge_params={"stats_file": str(stats), "stale_periods": 1000},
+                      echo=False, bridge_params={"stats_file": str(stats), "command_lifetime_s": 1.0},
                       rt_priority=rt_priority)
     with GraphSession(plan) as g:
         g.enable()

@@ -1,4 +1,4 @@
-"""Bridge-side sensor → command latency: publish of joint_states(k) → receipt of all commands for k."""
+"""Bridge timing, ROS-free: sensor → command latency (publish of joint_states(k) → receipt of all commands for k) and the bridge's own ticks."""
 
 from __future__ import annotations
 

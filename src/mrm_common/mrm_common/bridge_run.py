@@ -1,0 +1,372 @@
+"""The run lifecycle of every mrm bridge (sim_bridge, can_bridge), written once and ROS-free.
+
+A bridge is a :class:`BridgeCycle` (what one cycle does: the plant, or SYNC/feedback/command
+frames on a CAN bus) driven by a :class:`BridgeRun` (when cycles happen and what ends them).
+The nodes only turn messages into calls of :class:`BridgeRun` and samples into messages.
+
+Lifecycle:
+
+* **enable / estop.** The run starts at the first ``enable = true`` (cycle 0). A latched
+  estop may still be on its way (transient-local samples arrive in any order): an enable is
+  held until the estop state is known, or ``ENABLE_ESTOP_WAIT_S`` passed without an estop
+  publisher, at most ``ENABLE_HOLD_MAX_S``. ``estop = true`` latches torque off in the
+  supervisor and the cycle switches the actuators off at once (:meth:`BridgeCycle.torque_off`).
+* **lockstep.** Cycle k+1 starts once every joint's command for t_k arrived; waiting longer
+  than ``lockstep_timeout_s`` stops the run with an error (exit code 3, torque off).
+* **real time.** A timer calls :meth:`BridgeRun.on_timer` at the control rate; cycle 0 is the
+  first timer tick after the enable (the grid follows the timer's phase). The tick due is the
+  nearest grid point to the wall clock (robust to jitter); ticks the bridge itself missed are
+  stepped unpublished (the plant keeps wall time; counted as ``missed_cycles``).
+* **hold.** A command late for its cycle is held by the supervisor for up to
+  ``command_lifetime_s`` (counted: ``held_cycles``); only past the lifetime the joint is damped
+  and reported (:mod:`mrm_common.safety`).
+* **finish.** After the scenario's cycles the run is complete; with ``exit_when_done`` the
+  node stops (exit code 0).
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from mrm_common.errors import SafetyError
+from mrm_common.run_timing import LatencyStats, TickMonitor
+from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, SafetySupervisor
+from mrm_common.schema import Field
+from mrm_common.signals import EffortCommand
+
+ENABLE_ESTOP_WAIT_S = 0.2
+"""An enable waits this long for the estop state when no estop publisher is known [s]."""
+ENABLE_HOLD_MAX_S = 1.0
+"""An enable is held at most this long for the estop state [s]."""
+
+RUN_FIELDS: dict[str, Field] = {
+    "lockstep_timeout_s": Field("float", default=10.0, low=0.01, high=3600.0,
+                                doc="lockstep: longest wait for a cycle's commands before the run stops [s]"),
+    "command_lifetime_s": Field("float", default=DEFAULT_COMMAND_LIFETIME_S, low=0.0, high=1.0,
+                                doc="a command late for its cycle is held this long at most, then the joint is "
+                                    "damped and reported [s] (default: half the module-side command timeout; "
+                                    "0 = no hold)"),
+    "watchdog_arm_s": Field("float", default=0.5, low=0.0, high=60.0,
+                            doc="time a joint delivers commands after enable before a stale command latches "
+                                "it in damping [s] (start-up transient: damping, not latched)"),
+    "exit_when_done": Field("bool", default=True, doc="stop the node after the scenario's duration"),
+    "stats_file": Field("str", default="", doc="write timing statistics (JSON) here at exit ('' = none)"),
+}
+"""The bridge parameters of the run lifecycle (both bridges declare them)."""
+
+
+def arm_after_commands(watchdog_arm_s: float, rate_hz: float) -> int:
+    """Commands per joint after an enable before the watchdog latches (``watchdog_arm_s`` at the rate)."""
+    return max(1, int(round(watchdog_arm_s * rate_hz)))
+
+
+class BridgeCycle(ABC):
+    """One bridge's cycle (sim: plant + human; CAN: the bus). Publishing goes to the node's sink.
+
+    Attributes:
+        supervisor: the one safety supervisor of the bridge.
+        period_ns: control period T [ns].
+        n_cycles: cycles of the run.
+        origin_ns: stamp of cycle 0 [ns] (set by :meth:`begin`).
+    """
+
+    supervisor: SafetySupervisor
+    period_ns: int
+    n_cycles: int
+    origin_ns: int = 0
+
+    @property
+    @abstractmethod
+    def cycle(self) -> int:
+        """The current cycle k (its sample is the newest; −1 before the start)."""
+
+    @abstractmethod
+    def begin(self, origin_ns: int, wait_s: float) -> None:
+        """Cycle 0 at ``origin_ns``: sample (waiting at most ``wait_s`` for it) and publish it."""
+
+    @abstractmethod
+    def step(self, publish: bool, wait_s: float) -> None:
+        """Apply cycle k's supervised commands, then sample k+1 and publish it (unless the tick was missed)."""
+
+    @abstractmethod
+    def offer_command(self, cmd: EffortCommand) -> str | None:
+        """A player's command: None if accepted, else the reason it was refused."""
+
+    def enable_refusal(self) -> str | None:
+        """Why an enable must be refused now (CAN: the bus is off), or None."""
+        return None
+
+    def enabled(self, value: bool) -> None:
+        """The supervisor took ``enable = value`` (CAN: an enable clears the module latches)."""
+
+    def commands_ready(self) -> None:
+        """Every joint's command for the current cycle is in (real time: CAN sends its frames now)."""
+
+    def torque_off(self) -> None:
+        """Actuators off at once (estop, error stop)."""
+
+    def close(self) -> None:
+        """The run ended: last frames out (CAN: torque off)."""
+
+
+@dataclass
+class RunEnd:
+    """Why the run stopped: exit code (0 complete, 3 error) and message."""
+
+    code: int
+    message: str
+
+
+class BridgeRun:
+    """Drives a :class:`BridgeCycle` through a run (see module docstring).
+
+    Args:
+        cycle: the bridge's cycle.
+        lockstep: lockstep (else real time).
+        params: the :data:`RUN_FIELDS` values.
+        on_end: called once when the run ends (node: stop with that exit code).
+        log: ``log(level, text)`` with level ``info``/``warn``/``error``.
+        wait_s: ``wait_s(lockstep)`` how long a cycle may wait for its sample [s] (CAN feedback; sim 0).
+        clock_ns: the node's clock [ns] (real time: the grid origin).
+        monotonic: wall clock [s] for timeouts.
+    """
+
+    def __init__(self, cycle: BridgeCycle, lockstep: bool, params: dict, on_end: Callable[[RunEnd], None],
+                 log: Callable[[str, str], None], wait_s: Callable[[], float] = lambda: 0.0,
+                 clock_ns: Callable[[], int] = time.monotonic_ns,
+                 monotonic: Callable[[], float] = time.monotonic) -> None:
+        self.cycle = cycle
+        self.sup = cycle.supervisor
+        self.lockstep = bool(lockstep)
+        self.p = params
+        self.on_end, self.log, self.wait_s = on_end, log, wait_s
+        self.clock_ns, self.monotonic = clock_ns, monotonic
+        self.T = cycle.period_ns
+        self.started = self.done = False
+        self.start_pending = False
+        self.pending_enable: float | None = None
+        self.estop_heard = False
+        self.estop_wall: float | None = None
+        self.estop_reaction_wall_s: float | None = None
+        self.end: RunEnd | None = None
+        self.wait_since = monotonic()
+        self.t_start: float | None = None
+        self.latency = LatencyStats(self.sup.limits.n)
+        self.ticks = TickMonitor()
+        self.published = 0
+        self.published_stamps: deque[int] = deque(maxlen=self.sup.config.lifetime_periods + 8)
+        self.stale_published: dict[int, int] = {}
+        """Per joint whose command went stale: published cycles after its last command at detection."""
+
+    # ---------------------------------------------------------------- operator
+    def on_enable(self, value: bool, estop_publishers: int) -> None:
+        """``enable`` received; ``estop_publishers``: how many publish ``estop`` (0 = none known)."""
+        if value and not self.estop_heard:
+            self.pending_enable = self.monotonic()
+            self.poll_enable(estop_publishers)
+            return
+        self._apply_enable(bool(value))
+
+    def poll_enable(self, estop_publishers: int) -> None:
+        """Apply a held enable once the estop state is known, or no estop publisher shows up."""
+        if self.pending_enable is None:
+            return
+        waited = self.monotonic() - self.pending_enable
+        if self.estop_heard or (estop_publishers == 0 and waited > ENABLE_ESTOP_WAIT_S) or waited > ENABLE_HOLD_MAX_S:
+            self._apply_enable(True)
+
+    def _apply_enable(self, value: bool) -> None:
+        self.pending_enable = None
+        refusal = self.cycle.enable_refusal() if value else None
+        if refusal is not None:
+            self.log("error", f"enable refused: {refusal}")
+            return
+        try:
+            self.sup.set_enable(value, self.tick_ref_ns())
+        except SafetyError as exc:
+            self.log("error", str(exc))
+            return
+        if value:
+            self.stale_published.clear()
+        self.cycle.enabled(value)
+        self.log("info", f"enable = {value} → {self.sup.state}")
+        if value and not self.started:
+            if self.lockstep:
+                self._start()
+            else:
+                self.start_pending = True  # cycle 0 = the next timer tick
+
+    def on_estop(self, value: bool) -> None:
+        """``estop`` received: latched torque off (the actuators at once), or the latch cleared."""
+        self.estop_heard = True
+        was = self.sup.estop_latched
+        self.sup.set_estop(bool(value), self.tick_ref_ns())
+        if value:
+            self.cycle.torque_off()
+            if not was:
+                self.estop_wall, self.estop_reaction_wall_s = self.monotonic(), None
+            self.log("error", f"estop = true → {self.sup.state} (torque off)")
+        elif was:
+            self.log("warn", f"estop = false → {self.sup.state} (enable needed)")
+        self.poll_enable(1)
+
+    # ---------------------------------------------------------------- commands
+    def tick_ref_ns(self) -> int:
+        """Stamp of the newest published cycle (commands and operator events are judged against it)."""
+        return self.cycle_stamp(max(self.cycle.cycle, 0)) if self.started else 0
+
+    def cycle_stamp(self, k: int) -> int:
+        return self.cycle.origin_ns + k * self.T
+
+    def on_command(self, cmd: EffortCommand, received_ns: int | None = None) -> str | None:
+        """A player's decoded command: None if accepted (lockstep: may step), else why not."""
+        if not self.started:
+            return "not_started"
+        reason = self.cycle.offer_command(cmd)
+        if reason is not None:
+            return reason
+        k = (cmd.stamp_ns - self.cycle.origin_ns) // self.T
+        t = time.perf_counter_ns() if received_ns is None else received_ns
+        if self.latency.command(k, cmd.joint_index, t) and k == self.cycle.cycle:
+            if self.lockstep:
+                self._step_lockstep()
+            else:
+                self.cycle.commands_ready()
+        return None
+
+    # ---------------------------------------------------------------- cycles
+    def _start(self) -> None:
+        self.started = True
+        self.ticks.armed = True
+        origin = 0 if self.lockstep else self.clock_ns()
+        self.cycle.begin(origin, self.wait_s())
+        self._published()
+        self.t_start = self.monotonic()
+
+    def _stepped(self) -> None:
+        """After every step: note joints that just went stale (published cycles they left unanswered)."""
+        for j in self.sup.stale_at_ns:
+            if j not in self.stale_published:
+                last = self.sup.last_command_stamp(j) or 0
+                self.stale_published[j] = sum(1 for t in self.published_stamps if t > last)
+
+    def _published(self) -> None:
+        self.published += 1
+        self.published_stamps.append(self.cycle_stamp(self.cycle.cycle))
+        self.latency.published(self.cycle.cycle, time.perf_counter_ns())
+        self.wait_since = self.monotonic()
+        if self.estop_wall is not None and self.estop_reaction_wall_s is None and self.sup.torque_off_at_ns is not None:
+            self.estop_reaction_wall_s = self.monotonic() - self.estop_wall
+
+    def finished(self) -> bool:
+        """True once the last cycle was published (the run is complete; stops the node if asked)."""
+        if self.cycle.cycle + 1 >= self.cycle.n_cycles:
+            if not self.done:
+                self.done = True
+                self.cycle.close()
+                self.log("info", f"run complete: {self.cycle.n_cycles} cycles, {self.missed} missed, "
+                                 f"{self.sup.held_cycles} held")
+                if self.p["exit_when_done"]:
+                    self._end(RunEnd(0, ""))
+            return True
+        return False
+
+    def _step_lockstep(self) -> None:
+        if self.finished():
+            return
+        self.cycle.step(True, self.wait_s())
+        self._stepped()
+        self._published()
+
+    def on_timer(self) -> None:
+        """Real time: the control-rate timer fired."""
+        t_in = self.ticks.enter()
+        try:
+            self._on_timer()
+        finally:
+            if self.started:
+                self.ticks.exit(t_in, self.cycle.cycle)
+
+    def _on_timer(self) -> None:
+        if self.start_pending:
+            self.start_pending = False
+            self._start()
+            return
+        if not self.started or self.done or self.end is not None:
+            return
+        origin = self.cycle.origin_ns
+        due = (self.clock_ns() - origin + self.T // 2) // self.T  # nearest tick: robust to jitter
+        if due <= self.cycle.cycle:
+            return
+        while self.cycle.cycle < due - 1 and not self.finished():
+            self.cycle.step(False, 0.0)  # a tick the bridge missed: stepped, nothing published
+            self._stepped()
+            self.ticks.missed(self.cycle.cycle)
+        if not self.finished():
+            self.cycle.step(True, self.wait_s())
+            self._stepped()
+            self._published()
+
+    def check_timeout(self, missing: Callable[[], list[int]] | None = None) -> None:
+        """Lockstep: stop the run with an error when a cycle's commands are overdue."""
+        if not self.lockstep or not self.started or self.done or self.end is not None:
+            return
+        waited = self.monotonic() - self.wait_since
+        if waited > self.p["lockstep_timeout_s"]:
+            late = self.latency.missing(self.cycle.cycle)
+            self.stop_with_error(f"lockstep timeout: no command for cycle {self.cycle.cycle} from "
+                                 f"{', '.join(f'joint_{j}' for j in late)} after {waited:.2f} s")
+
+    def waited_s(self) -> float:
+        """Wall time since the newest sample went out [s]."""
+        return self.monotonic() - self.wait_since
+
+    def stop_with_error(self, why: str) -> None:
+        """Torque off and end the run with exit code 3."""
+        self.sup.set_estop(True, self.tick_ref_ns())
+        self.cycle.torque_off()
+        self._end(RunEnd(3, why + "; torque off, stopping the run"))
+
+    def _end(self, end: RunEnd) -> None:
+        if self.end is None:
+            self.end = end
+            self.on_end(end)
+
+    # ---------------------------------------------------------------- figures
+    @property
+    def missed(self) -> int:
+        return self.ticks.missed_count
+
+    def values(self) -> dict[str, str]:
+        """Key values for /diagnostics: mode, cycle, missed and held cycles, latency, supervisor status."""
+        kv = {"mode": "lockstep" if self.lockstep else "realtime", "cycle": str(self.cycle.cycle),
+              "cycles_total": str(self.cycle.n_cycles), "started": str(self.started).lower(),
+              "missed_cycles": str(self.missed), **self.sup.status(), **self.latency.values()}
+        for j, count in self.stale_published.items():
+            kv[f"joint_{j}_stale_after_published_cycles"] = str(count)
+        if self.sup.estop_at_ns is not None and self.sup.torque_off_at_ns is not None:
+            # estop_at = newest published tick at receipt, torque_off_at = the cycle the zero torque starts
+            kv["estop_to_torque_off_s"] = f"{(self.sup.torque_off_at_ns - self.sup.estop_at_ns) * 1e-9:.6f}"
+            if self.estop_reaction_wall_s is not None:
+                kv["estop_reaction_wall_s"] = f"{self.estop_reaction_wall_s:.6f}"
+        return kv
+
+    def stats(self) -> dict:
+        """Run statistics (the bridge's ``stats_file``; run_info/metrics take the held cycles from here)."""
+        c = self.sup.counters
+        out = {"rate_hz": 1e9 / self.T, "cycles": self.cycle.cycle + 1, "published_cycles": self.published,
+               "missed_cycles": self.missed, "held_cycles": self.sup.held_cycles,
+               "held_cycles_per_joint": {str(j): int(c.held[j]) for j in range(1, self.sup.limits.n + 1)},
+               "longest_hold_cycles": int(max(c.longest_hold.values(), default=0)),
+               "command_lifetime_s": self.sup.config.command_lifetime_s,
+               "stale_events": c.stale_events, "supervisor_state": self.sup.state,
+               **self.ticks.summary(), **self.latency.summary()}
+        if self.t_start is not None:
+            out["wall_s"] = self.monotonic() - self.t_start
+        if self.end is not None:
+            out["end"] = {"code": self.end.code, "message": self.end.message}
+        return out
