@@ -244,26 +244,26 @@ def test_output_never_exceeds_limits_for_arbitrary_inputs(ops):
 
 
 def test_lifetime_counts_published_ticks_only():
-    """A bridge that skipped ticks passes the stamp lifetime_periods published ticks back."""
+    """Once a bridge notes its published cycles, ticks it skipped never shorten a command's life."""
     s = make(command_lifetime_s=2 * T * 1e-9)
     s.set_enable(True, 0)
+    s.note_published(0)
     feed(s, 0, [1.0, 1.0])
-    published = [0]
     # ticks 1..5 skipped by the bridge (nothing published): command(0) is held, never stale
     for k in range(1, 6):
-        out = s.output(k * T, [0, 0], [0, 0], oldest_ns=s.oldest_within_lifetime(published))
+        out = s.output(k * T, [0, 0], [0, 0])
         assert out.modes == [MODE_COMMAND] * 2 and out.reasons == ["held"] * 2
-    published.append(6 * T)
-    assert s.offer_command(1, 2.0, 0, 6 * T, oldest_ns=s.oldest_within_lifetime(published)) == "old"  # same stamp
-    assert s.offer_command(1, 2.0, 6 * T, 6 * T, oldest_ns=s.oldest_within_lifetime(published)) is None
-    assert s.output(6 * T, [0, 0], [0, 0], oldest_ns=s.oldest_within_lifetime(published)).reasons == ["", "held"]
-    published += [7 * T, 8 * T]  # joint 2 answers none of ticks 6, 7, 8: past the lifetime at the third
-    for k in (7, 8):
+    s.note_published(6 * T)
+    assert s.offer_command(1, 2.0, 0, 6 * T) == "old"  # the same stamp again
+    assert s.offer_command(1, 2.0, 6 * T, 6 * T) is None
+    assert s.output(6 * T, [0, 0], [0, 0]).reasons == ["", "held"]
+    for k in (7, 8):  # joint 2 answers none of ticks 6, 7, 8: past the lifetime (2 periods) at the third
+        s.note_published(k * T)
         assert s.offer_command(1, 2.0, k * T, k * T) is None
-    out = s.output(7 * T, [0, 0], [0, 0], oldest_ns=s.oldest_within_lifetime(published[:-1]))
-    assert out.modes == [MODE_COMMAND] * 2  # two published ticks unanswered = the lifetime: still held
-    out = s.output(8 * T, [0, 0], [0, 0], oldest_ns=s.oldest_within_lifetime(published))
-    assert out.modes == [MODE_COMMAND, MODE_DAMPING] and s.stale_joints == [2]
+        out = s.output(k * T, [0, 0], [0, 0])
+        assert out.modes == ([MODE_COMMAND] * 2 if k == 7 else [MODE_COMMAND, MODE_DAMPING]), k
+    assert s.stale_joints == [2]
+    s.set_origin(100 * T)  # a new run forgets the published cycles: plain time again until noted
 
 
 def test_watchdog_latches_only_once_armed_by_enough_commands():

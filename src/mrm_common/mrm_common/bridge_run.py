@@ -90,7 +90,10 @@ class BridgeCycle(ABC):
 
     @abstractmethod
     def step(self, publish: bool, wait_s: float) -> None:
-        """Apply cycle k's supervised commands, then sample k+1 and publish it (unless the tick was missed)."""
+        """Apply cycle k's supervised commands, then sample k+1 and publish it (unless the tick was missed).
+
+        A published cycle is noted in the supervisor (``note_published``): the command lifetime
+        counts published cycles only."""
 
     @abstractmethod
     def offer_command(self, cmd: EffortCommand) -> str | None:

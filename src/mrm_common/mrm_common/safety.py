@@ -52,7 +52,7 @@ docs/graph.md ("Command lifetime") for the figures of the shipped robots.
 from __future__ import annotations
 
 import math
-from collections import Counter
+from collections import Counter, deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -211,6 +211,7 @@ class SafetySupervisor:
         self.torque_off_at_ns: int | None = None
         self.stale_at_ns: dict[int, int] = {}
         self.last_modes: list[str] = [MODE_OFF] * limits.n
+        self._published: deque[int] = deque(maxlen=config.lifetime_periods + 2)
 
     # ---- operator inputs -------------------------------------------------
     def set_estop(self, stop: bool, now_ns: int) -> None:
@@ -246,17 +247,17 @@ class SafetySupervisor:
         self.stale_at_ns.clear()
 
     def set_origin(self, origin_ns: int) -> None:
-        """Stamp of tick 0 (the bridge's first cycle)."""
+        """Stamp of tick 0 (the bridge's first cycle; forgets the published cycles of a previous run)."""
         self.origin_ns = int(origin_ns)
+        self._published.clear()
 
     # ---- commands and force ---------------------------------------------
     def offer_command(self, joint_index: int, effort: float, stamp_ns: int, now_ns: int,
                       oldest_ns: int | None = None) -> str | None:
         """Offer player ``joint_index``'s command (1-based) received when the newest tick is ``now_ns``.
 
-        ``oldest_ns``: the oldest stamp still within the lifetime (default ``now − lifetime``); a
-        bridge that skipped ticks passes the stamp ``lifetime_periods`` *published* ticks back
-        (:meth:`oldest_within_lifetime`).
+        ``oldest_ns``: the oldest stamp still within the lifetime (default
+        :meth:`oldest_within_lifetime`: ``now − lifetime``, in published cycles once noted).
 
         Returns:
             None if accepted, else the reason it was dropped (also counted):
@@ -271,18 +272,23 @@ class SafetySupervisor:
         slot.accepted += 1
         return None
 
-    def oldest_within_lifetime(self, published_ns: list[int]) -> int | None:
-        """The oldest stamp still within the lifetime, counted in *published* ticks.
+    def note_published(self, stamp_ns: int) -> None:
+        """The bridge published the sample of cycle ``stamp_ns`` (players can answer it).
 
-        ``published_ns``: stamps of the ticks the bridge published, oldest first (at least the
-        last ``lifetime_periods + 1``). A tick the bridge itself skipped (nothing published, no
-        player could answer it) then never shortens a command's life. Fewer published ticks: the
-        first one (nothing expires yet); none: None (the default rule).
+        Once a bridge notes its published cycles, the lifetime counts them only: a cycle the
+        bridge itself skipped (nothing published, no player could answer it) never shortens a
+        command's life; a command goes stale when ``lifetime_periods + 1`` published cycles
+        after its own went unanswered. Without notes the lifetime is plain time.
         """
-        if not published_ns:
-            return None
+        self._published.append(int(stamp_ns))
+
+    def oldest_within_lifetime(self, ref_ns: int) -> int:
+        """The oldest command stamp still within the lifetime at cycle ``ref_ns`` (see :meth:`note_published`)."""
+        pub = self._published
+        if not pub:
+            return ref_ns - self.config.lifetime_ns
         m = self.config.lifetime_periods + 1
-        return int(published_ns[-m]) if len(published_ns) >= m else int(published_ns[0])
+        return pub[-m] if len(pub) >= m else pub[0]
 
     def _check_command(self, joint_index: int, effort: float, stamp_ns: int, now_ns: int,
                        oldest_ns: int | None) -> str | None:
@@ -299,7 +305,7 @@ class SafetySupervisor:
         if stamp_ns > now_ns:
             return "future"
         if oldest_ns is None:
-            oldest_ns = now_ns - self.config.lifetime_ns
+            oldest_ns = self.oldest_within_lifetime(now_ns)
         if stamp_ns < oldest_ns:
             return "stale"
         last = self._slots[joint_index - 1].stamp_ns
@@ -336,8 +342,8 @@ class SafetySupervisor:
         """The torque for the period starting at cycle stamp ``cycle_ns``, given the measured q [rad], q̇ [rad/s].
 
         The command for that period is the one stamped ``cycle_ns`` (answering that cycle's
-        sample); an older one is held (counted) while it is not older than the lifetime:
-        ``cycle_ns − lifetime``, or ``oldest_ns`` if given (:meth:`oldest_within_lifetime`).
+        sample); an older one is held (counted) while it is not older than the lifetime
+        (``oldest_ns``, default :meth:`oldest_within_lifetime`).
         """
         n = self.limits.n
         lim = self.limits
@@ -356,7 +362,7 @@ class SafetySupervisor:
         out = np.zeros(n)
         modes, reasons = [MODE_COMMAND] * n, [""] * n
         if oldest_ns is None:
-            oldest_ns = cycle_ns - self.config.lifetime_ns
+            oldest_ns = self.oldest_within_lifetime(cycle_ns)
         held = self.counters.held
         for i, slot in enumerate(self._slots):
             if self.state == COMPLIANT_STOP:

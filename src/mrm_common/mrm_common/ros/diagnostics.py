@@ -82,6 +82,14 @@ class Diagnostics:
                 out[f"matched_publishers:{sub.topic_name}"] = str(sub.get_publisher_count())
         return out
 
+    def publish_final(self, wait_s: float = 0.5) -> None:
+        """Publish now and wait (at most ``wait_s``) until every reader acknowledged it: the last
+        status of a node that is about to stop must not die with its writer."""
+        from rclpy.duration import Duration
+
+        self.publish()
+        self.pub.wait_for_all_acked(Duration(nanoseconds=int(wait_s * 1e9)))
+
     def publish(self) -> None:
         t0 = time.perf_counter()
         self._publish()

@@ -50,6 +50,17 @@ class MrmNode(Node):
             if reason:
                 (self.get_logger().error if code else self.get_logger().info)(reason)
 
+    def log_at(self, level: str, text: str) -> None:
+        """Log ``text`` at ``info``, ``warn`` or ``error`` (for ROS-free cores that report through a callback;
+        rclpy ties a severity to its call site, so each level has its own line here)."""
+        logger = self.get_logger()
+        if level == "error":
+            logger.error(text)
+        elif level == "warn":
+            logger.warning(text)
+        else:
+            logger.info(text)
+
     def guard(self, fn: Callable) -> Callable:
         """Wrap a callback: an exception is logged and stops the node (exit code 1)."""
         @functools.wraps(fn)

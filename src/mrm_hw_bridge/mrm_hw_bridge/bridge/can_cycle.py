@@ -117,6 +117,7 @@ class CanCycle(BridgeCycle):
         self.drain(time.monotonic() + wait_s)
         self.last_sample = self.core.sample()
         self.sink(*self.last_sample)
+        self.supervisor.note_published(self.core.stamp())
 
     def send_commands(self) -> None:
         """Cycle k's command frames (the supervisor's decision), once per cycle."""

@@ -63,7 +63,7 @@ class CanBridgeNode(MrmNode):
         burst = self.lockstep and self.p["lockstep_feedback_wait_s"] > 0
         self.cycle = CanCycle(self.core, self.bus, n_cycles, self.publish, self.log, burst,
                               on_bus_error=self.get_logger().error)
-        self.run = BridgeRun(self.cycle, self.lockstep, self.p, self.on_end, self.run_log, self.feedback_wait_s,
+        self.run = BridgeRun(self.cycle, self.lockstep, self.p, self.on_end, self.log_at, self.feedback_wait_s,
                              clock_ns=lambda: self.get_clock().now().nanoseconds)
         self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.name, topic_qos(T.JOINT_STATES))
         self.pub_wr = self.create_publisher(WrenchStamped, T.WRENCH.name, topic_qos(T.WRENCH))
@@ -91,10 +91,9 @@ class CanBridgeNode(MrmNode):
                                "waiting for enable")
 
     # ------------------------------------------------------------------ run
-    def run_log(self, level: str, text: str) -> None:
-        {"info": self.get_logger().info, "warn": self.get_logger().warn, "error": self.get_logger().error}[level](text)
-
     def on_end(self, end: RunEnd) -> None:
+        if end.code:
+            self.diag.publish_final()
         self.request_stop(end.code, end.message)
 
     def feedback_wait_s(self) -> float:

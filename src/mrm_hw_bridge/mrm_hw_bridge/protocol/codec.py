@@ -88,6 +88,10 @@ class ModuleCodec:
         self.module_ids = [int(i) for i in module_ids]
         self.force_id = force_id
         self.templates = {KIND_BY_TEMPLATE[m.name]: m for m in self.db.messages}
+        self._ranges = {kind: [(sig.name, -math.inf if sig.minimum is None else sig.minimum,
+                                math.inf if sig.maximum is None else sig.maximum) for sig in m.signals]
+                        for kind, m in self.templates.items()}
+        """Per kind: (signal, minimum, maximum) as the DBC states them (checked before encoding)."""
         self._by_id: dict[int, tuple[str, int]] = {dbc.SYNC_ID: ("sync", 0)}
         for node in self.module_ids:
             for kind in ("feedback", "command", "heartbeat", "error"):
@@ -107,12 +111,14 @@ class ModuleCodec:
     def encode(self, kind: str, node: int, values: dict[str, float], timestamp: float = 0.0) -> can.Message:
         """Encode one frame; raises ProtocolError for a missing, non-finite or out-of-range value."""
         msg = self.templates[kind]
-        for sig in msg.signals:
-            v = values.get(sig.name)
+        for sig, lo, hi in self._ranges[kind]:
+            v = values.get(sig)
             if v is None or not math.isfinite(float(v)):
-                raise ProtocolError(f"{msg.name}.{sig.name} = {v!r}: missing or not finite")
-        try:
-            data = msg.encode(values, strict=True)
+                raise ProtocolError(f"{msg.name}.{sig} = {v!r}: missing or not finite")
+            if v < lo or v > hi:
+                raise ProtocolError(f"{msg.name} for node {node}: {sig} = {v!r} is outside [{lo}, {hi}]")
+        try:  # the checks above are cantools' strict ones (every signal present, finite, in range), done once
+            data = msg.encode(values, strict=False)
         except Exception as exc:  # cantools raises EncodeError / ValueError variants
             raise ProtocolError(f"{msg.name} for node {node}: {exc}") from exc
         self.stats.tx[kind] += 1

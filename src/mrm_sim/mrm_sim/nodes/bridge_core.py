@@ -15,7 +15,6 @@ published ticks without an answer make it stale.
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,7 +75,6 @@ class SimBridgeCore(BridgeCycle):
                                          force_trip_cycles, arm_after_commands)
         self.origin_ns = 0
         self.k = -1
-        self.published: deque[int] = deque(maxlen=self.supervisor.config.lifetime_periods + 2)
         self.last: BridgeSample | None = None
         self.last_output: SafetyOutput | None = None
         self.sink = lambda sample: None
@@ -98,7 +96,7 @@ class SimBridgeCore(BridgeCycle):
 
     def offer_command(self, cmd) -> str | None:
         ref = self.stamp(max(self.k, 0))
-        return self.supervisor.offer_command(cmd.joint_index, cmd.effort, cmd.stamp_ns, ref, self.oldest_current_ns())
+        return self.supervisor.offer_command(cmd.joint_index, cmd.effort, cmd.stamp_ns, ref)
 
     @property
     def n_cycles(self) -> int:
@@ -120,19 +118,15 @@ class SimBridgeCore(BridgeCycle):
         assert self.last is not None, "start() first"
         js = self.last.joint_state
         self.supervisor.observe_force(self.last.wrench.force)
-        out = self.supervisor.output(self.stamp(self.k), js.position, js.velocity, self.oldest_current_ns())
+        out = self.supervisor.output(self.stamp(self.k), js.position, js.velocity)
         self.last_output = out
         self.plant.step(out.effort)
         self.k += 1
         return self._sample()
 
     def mark_published(self, k: int) -> None:
-        """Tick k's sample went out (the players can answer it)."""
-        self.published.append(self.stamp(k))
-
-    def oldest_current_ns(self) -> int | None:
-        """Commands stamped before this are stale: ``lifetime_periods`` published ticks back."""
-        return self.supervisor.oldest_within_lifetime(list(self.published))
+        """Tick k's sample went out (the players can answer it; the lifetime counts published ticks)."""
+        self.supervisor.note_published(self.stamp(k))
 
     def _sample(self) -> BridgeSample:
         t = self.stamp(self.k)

@@ -57,7 +57,7 @@ class SimBridge(MrmNode):
         self.drops = DropCounter()
         self.rate = RateMeter()
         self.timeout_msg = ""
-        self.run = BridgeRun(self.core, self.lockstep, p, self.on_end, self.run_log,
+        self.run = BridgeRun(self.core, self.lockstep, p, self.on_end, self.log_at,
                              clock_ns=lambda: self.get_clock().now().nanoseconds)
         self.core.sink = self.publish
 
@@ -86,13 +86,10 @@ class SimBridge(MrmNode):
                                f"command lifetime {p['command_lifetime_s'] * 1e3:g} ms; waiting for enable")
 
     # ---------------------------------------------------------------- inputs and outputs
-    def run_log(self, level: str, text: str) -> None:
-        {"info": self.get_logger().info, "warn": self.get_logger().warn, "error": self.get_logger().error}[level](text)
-
     def on_end(self, end: RunEnd) -> None:
         if end.code:
             self.timeout_msg = end.message
-            self.diag.publish()
+            self.diag.publish_final()
         self.request_stop(end.code, end.message)
 
     def on_enable(self, msg: Bool) -> None:

@@ -29,6 +29,8 @@ from mrm_tools.bench.can import log_summary
 from mrm_tools.commands.common import ControllerOpt, DurationOpt, SeedOpt, console, print_metrics, write_metrics_json
 
 CAN_LOG = "can.log"
+BRIDGE_STATS = "can_bridge_stats.json"
+"""can_bridge's run statistics (cycles, missed and held cycles, latency, tick timing)."""
 BRIDGE = "can_bridge"
 EMULATOR = "module_emulator"
 MODULES = {BRIDGE: "mrm_hw_bridge.nodes.can_bridge", EMULATOR: "mrm_hw_bridge.nodes.module_emulator"}
@@ -57,6 +59,18 @@ def can_graph_class():
             self.params.write_text("# written by mrm can-bench\n" + yaml.safe_dump(data, sort_keys=False))
             rest = {k: v for k, v in self.specs.items() if k != "sim_bridge"}
             self.specs = {EMULATOR: can_argv(EMULATOR, self.params), BRIDGE: can_argv(BRIDGE, self.params), **rest}
+
+        def start(self, name: str):
+            """As ``Graph.start``; with SCHED_FIFO the emulator (it stands for the modules' firmware) runs
+            above can_bridge, which runs above the players and the estimator."""
+            if self.plan.rt_priority <= 0 or name not in (BRIDGE, EMULATOR):
+                return super().start(name)
+            env, prio = self.env, self.plan.rt_priority + (2 if name == EMULATOR else 1)
+            self.env = {**env, "MRM_RT_PRIORITY": str(min(99, prio))}
+            try:
+                return super().start(name)
+            finally:
+                self.env = env
 
         def stop_all(self) -> dict[str, int | None]:
             """can_bridge first (torque off), the emulator, players and estimator, the recorder last.
@@ -91,7 +105,7 @@ def can_params(out: Path, lockstep: bool, port: int, faults: dict) -> dict:
     emu = {**bus, "interface_args": "index=1, size=2", "command_timeout_s": 0.02}
     emu.update({f"fault_{k}": v for k, v in faults.items()})
     bridge = {**bus, "interface_args": "index=0, size=2", "can_log": str((out / CAN_LOG).resolve()),
-              "exit_when_done": True}
+              "exit_when_done": True, "stats_file": str((out / BRIDGE_STATS).resolve())}
     if faults and lockstep:
         bridge["lockstep_feedback_wait_s"] = 0.2  # lost frames are expected: count and hold them, go on
     return {BRIDGE: bridge,
@@ -144,6 +158,9 @@ def register(app: typer.Typer) -> None:
         duration: Optional[float] = DurationOpt,
         port: int = typer.Option(47500, "--port", min=1024, max=65000, help="mrm_loopback UDP port base on 127.0.0.1"),
         domain_id: Optional[int] = typer.Option(None, "--domain-id", min=0, max=232, help="ROS_DOMAIN_ID (default random)"),
+        rt_priority: int = typer.Option(20, "--rt-priority", min=0, max=97,
+                                        help="real time: SCHED_FIFO priority of the loop's nodes where permitted "
+                                             "(can_bridge +1, module_emulator +2; recorder normal); 0 = off"),
     ) -> None:
         """The graph through can_bridge ↔ CAN (loopback only) ↔ module_emulator: bag + CAN log + metrics."""
         from mrm_common.ros.scenario_select import node_scenario
@@ -166,7 +183,7 @@ def register(app: typer.Typer) -> None:
             return
         plan = LaunchPlan(scenario=str(sc.path or scenario), out_dir=str(out_dir.resolve()), lockstep=lockstep,
                           controller=controller or "", seed=-1 if seed is None else seed, duration=duration or 0.0,
-                          domain_id=domain_id)
+                          domain_id=domain_id, rt_priority=0 if lockstep else rt_priority)
         plan_file = out_dir / "can_plan.json"
         plan_file.write_text(json.dumps({**asdict(plan), "can_params": can_params(out_dir, lockstep, port, fault_map)},
                                         indent=1))

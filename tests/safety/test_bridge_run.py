@@ -1,0 +1,177 @@
+"""BridgeRun: the one run lifecycle of both bridges (enable, estop, lockstep, real time, hold, timeout, finish)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mrm_common.bridge_run import RUN_FIELDS, BridgeCycle, BridgeRun
+from mrm_common.safety import MODE_COMMAND, MODE_DAMPING, MODE_OFF, JointLimits, SafetyConfig, SafetySupervisor
+from mrm_common.schema import validate
+from mrm_common.signals import EffortCommand
+
+T = 1_000_000  # 1 kHz
+
+
+class FakeCycle(BridgeCycle):
+    """A plant-free cycle: records what the runtime asked for."""
+
+    def __init__(self, n_cycles: int = 100, lifetime_s: float = 0.005) -> None:
+        lim = JointLimits(np.full(2, 5.0), np.full(2, 3.0), np.full(2, -2.0), np.full(2, 2.0), np.full(2, 1.0))
+        self.supervisor = SafetySupervisor(lim, SafetyConfig(period_ns=T, command_lifetime_s=lifetime_s,
+                                                             arm_after_commands=1))
+        self.period_ns, self.n_cycles = T, n_cycles
+        self.k = -1
+        self.published: list[int] = []
+        self.outputs = []
+        self.off_calls = 0
+
+    @property
+    def cycle(self) -> int:
+        return self.k
+
+    def begin(self, origin_ns: int, wait_s: float) -> None:
+        self.origin_ns = origin_ns
+        self.supervisor.set_origin(origin_ns)
+        self.k = 0
+        self.published.append(0)
+        self.supervisor.note_published(origin_ns)
+
+    def step(self, publish: bool, wait_s: float) -> None:
+        self.outputs.append(self.supervisor.output(self.origin_ns + self.k * T, [0, 0], [0.5, 0.5]))
+        self.k += 1
+        if publish:
+            self.published.append(self.k)
+            self.supervisor.note_published(self.origin_ns + self.k * T)
+
+    def offer_command(self, cmd: EffortCommand) -> str | None:
+        return self.supervisor.offer_command(cmd.joint_index, cmd.effort, cmd.stamp_ns,
+                                             self.origin_ns + max(self.k, 0) * T)
+
+    def torque_off(self) -> None:
+        self.off_calls += 1
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.ns = 5 * T + 123  # the grid origin is wherever the first tick falls
+
+    def mono(self) -> float:
+        return self.ns * 1e-9
+
+
+def make(lockstep: bool, **over):
+    cyc = FakeCycle(**{k: over.pop(k) for k in ("n_cycles", "lifetime_s") if k in over})
+    params = validate(over, RUN_FIELDS)
+    ends, logs = [], []
+    clock = Clock()
+    run = BridgeRun(cyc, lockstep, params, ends.append, lambda lvl, text: logs.append((lvl, text)),
+                    clock_ns=lambda: clock.ns, monotonic=clock.mono)
+    return run, cyc, clock, ends, logs
+
+
+def answer(run: BridgeRun, cyc: FakeCycle, joints=(1, 2), effort: float = 1.0) -> None:
+    for j in joints:
+        assert run.on_command(EffortCommand(cyc.origin_ns + cyc.k * T, j, effort)) is None
+
+
+def test_enable_held_until_estop_known_then_lockstep_steps_on_complete_commands():
+    run, cyc, clock, ends, _ = make(True, n_cycles=5)
+    run.on_enable(True, estop_publishers=1)
+    assert not run.started and run.pending_enable is not None  # a latched estop may be on its way
+    run.on_estop(False)
+    assert run.started and cyc.published == [0]
+    assert run.on_command(EffortCommand(0, 1, 1.0)) is None
+    assert cyc.published == [0]  # joint 2 missing: lockstep waits
+    answer(run, cyc, (2,))
+    assert cyc.published == [0, 1]
+    for _ in range(3):
+        answer(run, cyc)
+    assert cyc.published == [0, 1, 2, 3, 4] and not ends
+    answer(run, cyc)  # the last cycle answered: the run is complete
+    assert run.done and ends and ends[0].code == 0
+    assert all(o.modes == [MODE_COMMAND] * 2 for o in cyc.outputs) and run.sup.held_cycles == 0
+
+
+def test_enable_without_estop_publisher_applies_after_the_wait():
+    run, _, clock, _, _ = make(True)
+    run.on_enable(True, estop_publishers=0)
+    assert not run.started
+    clock.ns += int(0.1e9)
+    run.poll_enable(0)
+    assert not run.started
+    clock.ns += int(0.2e9)
+    run.poll_enable(0)
+    assert run.started
+
+
+def test_estop_latches_torque_off_at_once_and_refuses_enable():
+    run, cyc, clock, _, logs = make(True)
+    run.on_estop(False)
+    run.on_enable(True, 1)
+    answer(run, cyc)
+    run.on_estop(True)
+    assert cyc.off_calls == 1 and run.sup.state == "estop"
+    answer(run, cyc)
+    assert cyc.outputs[-1].modes == [MODE_OFF] * 2 and np.all(cyc.outputs[-1].effort == 0)
+    kv = run.values()
+    assert float(kv["estop_to_torque_off_s"]) <= T * 1e-9
+    run.on_enable(True, 1)
+    assert any("estop" in text for lvl, text in logs if lvl == "error") and run.sup.state == "estop"
+
+
+def test_lockstep_timeout_stops_with_error_and_torque_off():
+    run, cyc, clock, ends, _ = make(True, lockstep_timeout_s=0.5)
+    run.on_estop(False)
+    run.on_enable(True, 1)
+    run.on_command(EffortCommand(0, 1, 1.0))
+    clock.ns += int(0.4e9)
+    run.check_timeout()
+    assert not ends
+    clock.ns += int(0.2e9)
+    run.check_timeout()
+    assert ends and ends[0].code == 3 and "joint_2" in ends[0].message and cyc.off_calls == 1
+
+
+def test_real_time_late_command_held_within_lifetime_missed_ticks_stepped_unpublished():
+    run, cyc, clock, ends, _ = make(False, lifetime_s=0.003, n_cycles=1000)
+    run.on_estop(False)
+    run.on_enable(True, 1)
+    assert not run.started  # cycle 0 = the next timer tick
+    run.on_timer()
+    assert run.started and cyc.origin_ns == clock.ns
+    for _ in range(3):
+        answer(run, cyc)
+        clock.ns += T
+        run.on_timer()
+    assert cyc.published == [0, 1, 2, 3] and run.sup.held_cycles == 0
+    # joint 2 late for two cycles: held (counted), not damped
+    for _ in range(2):
+        answer(run, cyc, (1,))
+        clock.ns += T
+        run.on_timer()
+    assert [o.reasons[1] for o in cyc.outputs[-2:]] == ["held", "held"]
+    assert run.sup.counters.held[2] == 2 and run.stats()["held_cycles"] == 2
+    answer(run, cyc)
+    # the bridge itself misses 4 ticks (late timer): stepped unpublished, counted as missed
+    clock.ns += 5 * T + T // 3
+    run.on_timer()
+    assert run.missed == 4 and cyc.published[-1] == cyc.k == 10 and 9 not in cyc.published
+    assert run.sup.stale_joints == []  # skipped ticks never shorten a command's life
+    # joint 2 dies: held for the lifetime (3 published cycles), then damped and reported
+    modes = []
+    for _ in range(5):
+        answer(run, cyc, (1,))
+        clock.ns += T
+        run.on_timer()
+        modes.append(cyc.outputs[-1].modes[1])
+    assert modes[:3] == [MODE_COMMAND] * 3 and modes[3] == MODE_DAMPING and run.sup.stale_joints == [2]
+    assert run.values()["joint_2_stale_after_published_cycles"] == "4"
+    assert not ends
+
+
+def test_run_fields_have_ranges_and_the_default_lifetime():
+    f = RUN_FIELDS["command_lifetime_s"]
+    assert f.default == pytest.approx(0.01) and f.low == 0.0 and f.high == 1.0
+    with pytest.raises(Exception, match="command_lifetime_s"):
+        validate({"command_lifetime_s": -1.0}, RUN_FIELDS)
