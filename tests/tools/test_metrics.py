@@ -45,3 +45,25 @@ def test_weight_drift():
     w = np.ones((8, 3))
     w[-1] = [1.0, 1.0, 1.1]
     assert weight_drift_percent(w) == pytest.approx(100 * 0.1 / np.sqrt(3))
+
+
+def test_run_with_missing_samples_gets_its_figures_over_the_valid_part():
+    """A run that stopped in a safe state (its last second lost: NaN) gets the figures of the valid part,
+    identical to those of the run cut there, and says how much was valid."""
+    full = _series()
+    K = len(full.t)
+    cut = K // 2 + 1  # t <= 1.0 s
+    s = _series()
+    for name in ("q", "q_hat", "effort", "tau_s", "force"):
+        getattr(s, name)[cut:] = np.nan
+    m = compute_metrics(s)
+    ref = compute_metrics(RunSeries("x", full.t[:cut], full.q[:cut], full.dq[:cut], full.q_hat[:cut],
+                                    full.effort[:cut], full.tau_s[:cut], full.force[:cut], full.gear_ratio))
+    for key in ("track_rms_mrad", "track_peak_mrad", "motor_torque_peak_nm", "tau_s_peak_nm", "chattering_nm_per_s"):
+        assert np.all(np.isfinite(m[key])), key
+        np.testing.assert_allclose(m[key], ref[key], rtol=1e-12, err_msg=key)
+    assert m["force_rms_n"] == pytest.approx(ref["force_rms_n"])
+    assert m["force_comfort_fraction"] == pytest.approx(ref["force_comfort_fraction"]) == pytest.approx(1.0, abs=2e-3)
+    assert m["valid_fraction"]["tracking"] == pytest.approx(cut / K)
+    assert compute_metrics(full)["valid_fraction"] == {k: 1.0 for k in m["valid_fraction"]}
+    assert not m["finite"]  # the series itself is still reported as not finite

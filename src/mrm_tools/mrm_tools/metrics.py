@@ -3,6 +3,11 @@
 All metrics are computed after the settle time. Tracking is reported in mrad,
 torques in N·m, forces in N, chattering in N·m/s (total variation of the
 joint-side torque command per second), weight drift in % over the last quarter.
+
+Each metric uses the samples where its inputs are finite (a run that ended in a safe state,
+or a bag with missing messages, still gets its figures over its valid part); ``valid_fraction``
+says how much of the window that was per input (1.0 everywhere for a complete run, where the
+figures are exactly those over all samples).
 """
 
 from __future__ import annotations
@@ -31,35 +36,64 @@ def weight_drift_percent(w: np.ndarray) -> float:
     return 100.0 * float(np.linalg.norm(w1 - w0)) / denom if denom > 0 else float("nan")
 
 
+def _valid(x: np.ndarray) -> np.ndarray:
+    """Rows of ``x`` (samples) whose values are all finite."""
+    return np.all(np.isfinite(x.reshape(len(x), -1)), axis=1)
+
+
+def _per_joint(x: np.ndarray, fn, n: int) -> list[float]:
+    """``fn`` over the finite rows of ``x`` per column; nan where none is finite."""
+    ok = _valid(x)
+    return fn(x[ok]).tolist() if ok.any() else [math.nan] * n
+
+
 def compute_metrics(s: RunSeries) -> dict:
     """All metrics of one run as a flat JSON-ready dict (per-joint values as lists)."""
     m = s.window()
     t = s.t[m]
-    dur = float(t[-1] - t[0]) if len(t) > 1 else float("nan")
     e = (s.q - s.q_hat)[m]
+    peak = lambda x: np.max(np.abs(x), axis=0)  # noqa: E731
     out: dict = {
         "label": s.label,
         "samples": int(m.sum()),
         "finite": bool(np.all(np.isfinite(s.q)) and np.all(np.isfinite(s.effort))),
-        "track_rms_mrad": (1e3 * _rms(e)).tolist(),
-        "track_peak_mrad": (1e3 * np.max(np.abs(e), axis=0)).tolist(),
+        "track_rms_mrad": _per_joint(1e3 * e, _rms, s.n),
+        "track_peak_mrad": _per_joint(1e3 * e, peak, s.n),
     }
+    valid = {"tracking": e, "motor_torque": s.motor_torque[m], "tau_s": s.tau_s[m], "force": s.force[m],
+             "effort": s.effort[m]}
     if s.q_true is not None:
         et = (s.q - s.q_true)[m]
-        out["true_rms_mrad"] = (1e3 * _rms(et)).tolist()
-        out["true_peak_mrad"] = (1e3 * np.max(np.abs(et), axis=0)).tolist()
-    out["motor_torque_peak_nm"] = np.max(np.abs(s.motor_torque[m]), axis=0).tolist()
-    out["tau_s_peak_nm"] = np.max(np.abs(s.tau_s[m]), axis=0).tolist()
-    fn = np.linalg.norm(s.force[m], axis=1)
-    out["force_peak_n"] = float(np.max(fn))
-    out["force_rms_n"] = float(_rms(fn))
-    out["force_comfort_fraction"] = float(np.mean(fn <= FORCE_COMFORT_N))
-    tv = np.sum(np.abs(np.diff(s.effort[m], axis=0)), axis=0)
-    out["chattering_nm_per_s"] = (tv / dur).tolist() if dur > 0 else [math.nan] * s.n
+        out["true_rms_mrad"] = _per_joint(1e3 * et, _rms, s.n)
+        out["true_peak_mrad"] = _per_joint(1e3 * et, peak, s.n)
+    out["motor_torque_peak_nm"] = _per_joint(s.motor_torque[m], peak, s.n)
+    out["tau_s_peak_nm"] = _per_joint(s.tau_s[m], peak, s.n)
+    f = s.force[m]
+    fn = np.linalg.norm(f[_valid(f)], axis=1)
+    out["force_peak_n"] = float(np.max(fn)) if fn.size else math.nan
+    out["force_rms_n"] = float(_rms(fn)) if fn.size else math.nan
+    out["force_comfort_fraction"] = float(np.mean(fn <= FORCE_COMFORT_N)) if fn.size else math.nan
+    out["chattering_nm_per_s"] = _chattering(t, s.effort[m], s.n)
+    out["valid_fraction"] = {k: float(np.mean(_valid(v))) if len(v) else math.nan for k, v in valid.items()}
     out["weight_drift_percent"] = [weight_drift_percent(w[m]) for w in s.weights]
     if s.fallback is not None:
         out["fallback_cycles"] = int(np.sum(s.fallback[m] > 0))
     return out
+
+
+def _chattering(t: np.ndarray, effort: np.ndarray, n: int) -> list[float]:
+    """Total variation of the command per second over consecutive finite samples [N·m/s]."""
+    if len(t) < 2:
+        return [math.nan] * n
+    ok = _valid(effort)
+    pair = ok[1:] & ok[:-1]
+    if pair.all():
+        dur = float(t[-1] - t[0])
+        tv = np.sum(np.abs(np.diff(effort, axis=0)), axis=0)
+    else:
+        dur = float(np.sum(np.diff(t)[pair]))
+        tv = np.sum(np.abs(np.diff(effort, axis=0)[pair]), axis=0)
+    return (tv / dur).tolist() if dur > 0 else [math.nan] * n
 
 
 def windowed_rms_mrad(s: RunSeries, window_s: float = 2.0) -> list[float]:

@@ -231,8 +231,34 @@ def _report(out_dir: Path, sc, lockstep: bool) -> None:
 
         metrics = compute_metrics(series_from_bag(bag))
         print_metrics([metrics])
-        write_metrics_json(out_dir / "metrics.json", metrics, {"mode": "can-bench-lockstep" if lockstep else "can-bench-realtime"})
+        extra = {"mode": "can-bench-lockstep" if lockstep else "can-bench-realtime", **run_figures(summary, out_dir)}
+        stop = extra.get("safe_stop")
+        if stop:
+            console.print(f"[yellow]the run ended in a safe state: {stop['state']}[/yellow] (metrics over the valid "
+                          f"part: tracking {100 * metrics['valid_fraction']['tracking']:.1f} %, commands "
+                          f"{100 * metrics['valid_fraction']['effort']:.1f} % of the window)")
+        write_metrics_json(out_dir / "metrics.json", metrics, extra)
         console.print(f"bag:     {bag}\nCAN log: {out_dir / CAN_LOG}\nmetrics: {out_dir / 'metrics.json'}")
+
+
+def run_figures(summary: dict, out_dir: Path) -> dict:
+    """The bridge's own figures for metrics.json: missed/held cycles, feedback losses, the safe stop (if any)."""
+    out: dict = {}
+    stats_path = out_dir / BRIDGE_STATS
+    if stats_path.is_file():
+        st = json.loads(stats_path.read_text())
+        out["bridge"] = {k: st.get(k) for k in ("cycles", "published_cycles", "missed_cycles", "held_cycles",
+                                                 "longest_hold_cycles", "command_lifetime_s", "stale_events",
+                                                 "latency_p50_us", "latency_p99_us", "worst_tick_gap_us")}
+        out["bridge"]["can"] = st.get("can", {})
+    d = summary.get("diagnostics", {}).get(BRIDGE)
+    if d is not None:
+        state = d["values"].get("supervisor_state", "")
+        stale = d["values"].get("stale_joints", "")
+        if state in ("compliant_stop", "estop") or stale:
+            out["safe_stop"] = {"state": state if not stale else f"{state}; stale joints {stale}",
+                                "level": d["level"], "message": d["message"]}
+    return out
 
 
 def _main() -> None:
