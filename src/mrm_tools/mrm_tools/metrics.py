@@ -44,6 +44,8 @@ def _valid(x: np.ndarray) -> np.ndarray:
 def _per_joint(x: np.ndarray, fn, n: int) -> list[float]:
     """``fn`` over the finite rows of ``x`` per column; nan where none is finite."""
     ok = _valid(x)
+    if ok.all():
+        return fn(x).tolist()  # the very same arithmetic as over all samples
     return fn(x[ok]).tolist() if ok.any() else [math.nan] * n
 
 
@@ -69,7 +71,8 @@ def compute_metrics(s: RunSeries) -> dict:
     out["motor_torque_peak_nm"] = _per_joint(s.motor_torque[m], peak, s.n)
     out["tau_s_peak_nm"] = _per_joint(s.tau_s[m], peak, s.n)
     f = s.force[m]
-    fn = np.linalg.norm(f[_valid(f)], axis=1)
+    ok = _valid(f)
+    fn = np.linalg.norm(f if ok.all() else f[ok], axis=1)
     out["force_peak_n"] = float(np.max(fn)) if fn.size else math.nan
     out["force_rms_n"] = float(_rms(fn)) if fn.size else math.nan
     out["force_comfort_fraction"] = float(np.mean(fn <= FORCE_COMFORT_N)) if fn.size else math.nan

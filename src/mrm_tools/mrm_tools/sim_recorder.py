@@ -7,13 +7,17 @@ and a graph bag are read, replayed and reported the same way.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
+
+import numpy as np
 
 from mrm_common import messages as msg
 from mrm_common import topics as T
 from mrm_common.bag import BagWriter, TopicSpec
+from mrm_common.bag.cdr_template import CdrTemplate
 from mrm_common.scenario import Scenario
-from mrm_common.signals import ControlOutput, IntentionSample, JointStateSample, WrenchSample
+from mrm_common.signals import ControlOutput, EffortCommand, IntentionSample, JointStateSample, PlayerState, WrenchSample
 from mrm_tools.run_info import make_run_info, run_info_yaml
 
 DIAGNOSTICS_PERIOD_S = 1.0
@@ -49,6 +53,8 @@ class SimRecorder:
             (T.PLAYER_STATE.for_joint(i).name, T.EFFORT_COMMAND.for_joint(i).name, T.CRITIC.for_joint(i).name)
             for i in range(1, self.n + 1)
         ]
+        self._templates: dict | None = None
+        self._critic_templates: dict = {}
         w = self.writer.write
         w(T.RUN_INFO.name, 0, msg.encode_string(self.run_info))
         w(T.ROBOT_DESCRIPTION.name, 0, msg.encode_string(robot.to_urdf()))
@@ -58,21 +64,64 @@ class SimRecorder:
     def on_cycle(self, k: int, js: JointStateSample, wr: WrenchSample, intent: IntentionSample,
                  outs: list[ControlOutput], truth) -> None:
         t = js.stamp_ns
-        w = self.writer.write
-        w(T.CLOCK.name, t, msg.encode_clock(t))
-        w(T.JOINT_STATES.name, t, msg.joint_state_to_cdr(js, self.names))
-        w(T.WRENCH.name, t, msg.wrench_to_cdr(wr))
-        w(T.HUMAN_INTENTION_TRUE.name, t, msg.encode_point_stamped(t, truth.z_hd))
-        w(T.HUMAN_FORCE_TRUE.name, t, msg.encode_wrench_stamped(t, truth.f))
-        w(T.INTENTION.name, t, msg.intention_to_cdr(intent, self.names))
-        w(T.INTENTION_CARTESIAN.name, t, msg.intention_cartesian_to_cdr(intent))
-        for (ps_topic, cmd_topic, critic_topic), o in zip(self._per_joint, outs):
-            w(ps_topic, t, msg.player_state_to_cdr(o.player_state))
-            w(cmd_topic, t, msg.effort_command_to_cdr(o.command))
+        tp = self._templates or self._make_templates(js, intent, outs)
+        batch = [
+            (T.CLOCK.name, tp["clock"].encode(t)),
+            (T.JOINT_STATES.name, tp["js"].encode(t, js.position.tolist() + js.velocity.tolist() + js.effort.tolist())),
+            (T.WRENCH.name, tp["wrench"].encode(wr.stamp_ns, list(wr.force))),
+            (T.HUMAN_INTENTION_TRUE.name, tp["point"].encode(t, list(truth.z_hd))),
+            (T.HUMAN_FORCE_TRUE.name, tp["wrench"].encode(t, list(truth.f))),
+            (T.INTENTION.name, tp["intention"].encode(
+                intent.stamp_ns, intent.position.tolist() + intent.velocity.tolist() + intent.acceleration.tolist())),
+            (T.INTENTION_CARTESIAN.name, tp["point"].encode(intent.stamp_ns, list(intent.cartesian))),
+        ]
+        for (ps_topic, cmd_topic, critic_topic), o, (t_ps, t_cmd) in zip(self._per_joint, outs, tp["joints"]):
+            ps = o.player_state
+            batch.append((ps_topic, t_ps.encode(ps.stamp_ns, (ps.position, ps.velocity, ps.acceleration, ps.u2))))
+            batch.append((cmd_topic, t_cmd.encode(o.command.stamp_ns, (o.command.effort,))))
             if o.critic is not None:
-                w(critic_topic, t, msg.critic_to_cdr(o.critic))
+                batch.append((critic_topic, self._critic_cdr(o.critic)))
         if k % self._diag_every == 0:
-            w(T.DIAGNOSTICS.name, t, msg.encode_diagnostic_array(t, self._diagnostics(outs)))
+            batch.append((T.DIAGNOSTICS.name, msg.encode_diagnostic_array(t, self._diagnostics(outs))))
+        self.writer.write_many(t, batch)
+
+    def _make_templates(self, js: JointStateSample, intent: IntentionSample, outs: list[ControlOutput]) -> dict:
+        """CDR templates of this run's message shapes (byte-identical to the encoders, much cheaper)."""
+        n, names = self.n, self.names
+        if not (len(js.position) == len(js.velocity) == len(js.effort) == n == len(intent.position)
+                == len(intent.velocity) == len(intent.acceleration)):
+            raise ValueError(f"sim recorder: sample shapes differ from the {n} joints of the run")
+        tp = {
+            "clock": CdrTemplate(lambda t, v: msg.encode_clock(t), 0),
+            "js": CdrTemplate(lambda t, v: msg.encode_joint_state(t, names, v[:n], v[n:2 * n], v[2 * n:]), 3 * n),
+            "wrench": CdrTemplate(lambda t, v: msg.encode_wrench_stamped(t, v), 3),
+            "point": CdrTemplate(lambda t, v: msg.encode_point_stamped(t, v), 3),
+            "intention": CdrTemplate(lambda t, v: msg.encode_joint_trajectory(t, names, v[:n], v[n:2 * n], v[2 * n:]),
+                                     3 * n),
+            "joints": [],
+        }
+        for o in outs:
+            i = o.command.joint_index
+            tp["joints"].append((
+                CdrTemplate(lambda t, v, i=i: msg.player_state_to_cdr(PlayerState(t, i, *v)), 4),
+                CdrTemplate(lambda t, v, i=i: msg.effort_command_to_cdr(EffortCommand(t, i, v[0])), 1)))
+        self._templates = tp
+        return tp
+
+    def _critic_cdr(self, critic) -> bytes:
+        """``critic`` by template per (joint, weight count, labels); same bytes as ``messages.critic_to_cdr``."""
+        weights = np.asarray(critic.weights, dtype=float).reshape(-1)
+        key = (critic.joint_index, weights.size, critic.labels)
+        tpl = self._critic_templates.get(key)
+        if tpl is None:
+            p = weights.size
+
+            def build(t, v, c=critic, p=p):
+                return msg.critic_to_cdr(dataclasses.replace(c, stamp_ns=t, weights=np.array(v[:p]), cost=v[p],
+                                                             residual=v[p + 1]))
+
+            tpl = self._critic_templates[key] = CdrTemplate(build, p + 2, stamped=False)
+        return tpl.encode(critic.stamp_ns, weights.tolist() + [float(critic.cost), float(critic.residual)])
 
     def _diagnostics(self, outs: list[ControlOutput]) -> list[msg.DiagnosticStatusEntry]:
         entries = []

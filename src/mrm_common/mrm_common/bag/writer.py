@@ -193,6 +193,37 @@ class BagWriter:
         if self.pending_signal is not None:
             self._on_pending_signal()
 
+    def write_many(self, log_time_ns: int, messages: list[tuple[str, bytes]]) -> None:
+        """Record several CDR messages ``(topic, cdr)`` at one log time [ns], in order (as :meth:`write`
+        each; the stamp is checked once and the lock taken once: the in-process recorder's cycle)."""
+        if self.error is not None:
+            raise self.error
+        if self._closed:
+            raise BagError(f"bag {self.path} is closed")
+        try:
+            t = operator.index(log_time_ns)
+        except TypeError:
+            raise BagError(f"bag time stamps must be integer ns, got {log_time_ns!r}") from None
+        if not 0 <= t < _U64_END:
+            raise BagError(f"bag time stamps must be in [0, 2^64) ns, got {t}")
+        items = []
+        for topic, cdr in messages:
+            channel = self._channels.get(topic)
+            if channel is None:
+                raise BagError(f"topic {topic!r} is not registered in bag {self.path}")
+            if not isinstance(cdr, (bytes, bytearray, memoryview)):
+                raise BagError(f"message for {topic} must be CDR bytes, got {type(cdr).__name__}")
+            items.append((channel, cdr))
+        if self._queue is not None:
+            for channel, cdr in items:
+                self._queue.put((channel, t, cdr, t))
+            return
+        with self._lock:
+            for channel, cdr in items:
+                self._write_one(channel, t, cdr, t)
+        if self.pending_signal is not None:
+            self._on_pending_signal()
+
     def _write_one(self, channel: _Channel, log_time_ns: int, cdr: bytes, publish: int) -> None:
         self._busy = True
         try:
