@@ -19,6 +19,8 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-can</exec_depend>
   <exec_depend>python3-cantools</exec_depend>
+  <!-- rosdep key canopen-pip (ros/rosdistro rosdep/python.yaml; no python3-canopen key exists) -->
+  <exec_depend>canopen-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
