@@ -29,8 +29,10 @@ from mrm_common import can_scaling as cs
 from mrm_common.errors import ParameterError
 from mrm_hw_bridge.emulator.faults import FaultConfig, FaultInjector
 from mrm_hw_bridge.emulator.module import EmulatedModule, ModuleEvent
+from mrm_hw_bridge.protocol.backend import EmulatedProtocol
 from mrm_hw_bridge.protocol.codec import ModuleCodec
-from mrm_hw_bridge.protocol.dbc import COUNTER_MODULO, CYCLE_ECHO_MODULO, SYNC_MODULO, ErrorCode, ModuleState
+from mrm_hw_bridge.protocol.dbc import COUNTER_MODULO, CYCLE_ECHO_MODULO, ErrorCode, ModuleState
+from mrm_hw_bridge.protocol.emulated_mrm import MrmEmulated
 
 MAX_CATCH_UP_CYCLES = 1000
 """A SYNC counter jump larger than this restarts the emulated time base instead of stepping."""
@@ -51,12 +53,14 @@ class ModuleEmulator:
         faults: fault injection (default none).
         wall_timeout_s: the wall-clock part of the watchdog if it should differ from
             ``command_timeout_s`` (lockstep: wall time between cycles is not the plant's time).
+        protocol: the modules' end of the module protocol (default ``mrm``; ``protocol.backend``).
+            The handle force sensor always speaks the mrm ``ForceSensor`` frame.
     """
 
     def __init__(self, plant: Any, module_ids: Sequence[int], force_id: int | None, period_s: float,
                  rated_torque: Sequence[float], command_timeout_s: float = 0.02, stale_cycles: int = 2,
                  heartbeat_period_s: float = 0.1, faults: FaultConfig | None = None,
-                 wall_timeout_s: float | None = None) -> None:
+                 wall_timeout_s: float | None = None, protocol: EmulatedProtocol | None = None) -> None:
         if not (math.isfinite(period_s) and period_s > 0):
             raise ParameterError("period_s", f"must be > 0, got {period_s}")
         if not (math.isfinite(command_timeout_s) and command_timeout_s > 0):
@@ -64,7 +68,9 @@ class ModuleEmulator:
         if len(rated_torque) != len(module_ids):
             raise ParameterError("rated_torque", f"needs {len(module_ids)} values, got {len(rated_torque)}")
         self.plant = plant
-        self.codec = ModuleCodec(list(module_ids), force_id, accept=("sync", "command"))
+        self.protocol = protocol or MrmEmulated(list(module_ids), force_id)
+        self.codec = self.protocol
+        self.force_codec = ModuleCodec([], force_id, accept=())
         timeout_cycles = max(stale_cycles + 1, math.ceil(command_timeout_s / period_s - 1e-9))
         wall = command_timeout_s if wall_timeout_s is None else float(wall_timeout_s)
         self.modules = [EmulatedModule(int(n), float(r), wall, stale_cycles, timeout_cycles)
@@ -85,14 +91,14 @@ class ModuleEmulator:
         self.bus_off_events: list[tuple[float, float]] = []
         self._pending: list[tuple[float, int, can.Message]] = []
         self._seq = 0
-        self._hb_counter: dict[int, int] = {}
-        self._err_counter: dict[int, int] = {}
         self._last_hb_s: float | None = None
         self._last_cyclic: dict[int, can.Message] = {}
         self._event_mark = [0] * len(self.modules)
-        self._cyclic_ids = {self.codec.frame_id("feedback", m.node) for m in self.modules}
+        self._cyclic_ids = set(self.protocol.cyclic_ids())
         if force_id is not None:
-            self._cyclic_ids.add(self.codec.frame_id("force", force_id))
+            self._cyclic_ids.add(self.force_codec.frame_id("force", force_id))
+        self._silent_heartbeat: set[int] = set()
+        """Nodes whose heartbeat the fault injection has stopped."""
 
     # ------------------------------------------------------------------ state
     @property
@@ -132,12 +138,12 @@ class ModuleEmulator:
             m.check_timeout(now_s)
         if self.faults.drop_incoming():
             return self._emit(self._event_frames(now_s), now_s)
-        dec = self.codec.decode(msg)
+        dec = self.protocol.decode(msg, now_s)
         if dec is None:
-            return self._emit(self._event_frames(now_s), now_s)
+            return self._emit(self.protocol.replies() + self._event_frames(now_s), now_s)
         if dec.kind == "command":
             mod = self._by_node[dec.node]
-            if self.cycle is None:
+            if self.cycle is None or not self.protocol.accepts_commands(dec.node):
                 mod.rejected_commands += 1
             else:
                 mod.on_command(dec.values, self.cycle, now_s)
@@ -152,7 +158,7 @@ class ModuleEmulator:
         if self.cycle is None:
             k, steps = raw, 0
         else:
-            gap = (raw - self.cycle) % SYNC_MODULO
+            gap = (raw - self.cycle) % self.protocol.sync_modulo
             if gap == 0:
                 self.stats["repeated_sync"] += 1
                 return []
@@ -173,7 +179,13 @@ class ModuleEmulator:
         for node, at in cfg.reset_at_cycle.items():
             if node in self._by_node and (prev is None or prev < at) and at <= k:
                 self._by_node[node].reboot(now_s, k)
-                self.codec.reset_stream("command", node)  # the rebooted firmware forgot the counter
+                self.protocol.reboot(node, now_s)
+        for node, at in cfg.fault_at_cycle.items():
+            if node in self._by_node and (prev is None or prev < at) and at <= k:
+                self._by_node[node].fault(now_s, ErrorCode(cfg.fault_code))
+        for node, at in cfg.heartbeat_loss_at_cycle.items():
+            if node in self._by_node and (prev is None or prev < at) and at <= k:
+                self._silent_heartbeat.add(node)
         at = cfg.bus_off_at_cycle
         if at is not None and (prev is None or prev < at) and at <= k:
             return self._enter_bus_off(now_s)
@@ -184,6 +196,7 @@ class ModuleEmulator:
         js, wr = self.plant.measure(self.stamp_ns)
         out = self._event_frames(now_s)
         counter = k % COUNTER_MODULO
+        applied = self.applied_torque
         for i, m in enumerate(self.modules):
             q = cs.quantise(float(js.position[i]), cs.POSITION)
             dq = cs.quantise(float(js.velocity[i]), cs.VELOCITY)
@@ -192,13 +205,11 @@ class ModuleEmulator:
                 if m.state != ModuleState.FAULT:
                     m.fault(now_s, ErrorCode.ENCODER if not math.isfinite(q) else ErrorCode.TORQUE_SENSOR)
                 q, dq, tau = (v if math.isfinite(v) else 0.0 for v in (q, dq, tau))
-            out.append(self.codec.encode("feedback", m.node, {
-                "Position": q, "Velocity": dq, "JointTorque": tau, "State": int(m.state), "Counter": counter},
-                now_s))
+            out += self.protocol.feedback(m.node, q, dq, tau, float(applied[i]), m.state, k, now_s)
         if self.force_id is not None:
             f = [cs.quantise(float(v), cs.FORCE) for v in np.asarray(wr.force, dtype=float)[:3]]
             f = [v if math.isfinite(v) else 0.0 for v in f]
-            out.append(self.codec.encode("force", self.force_id, {
+            out.append(self.force_codec.encode("force", self.force_id, {
                 "ForceX": f[0], "ForceY": f[1], "ForceZ": f[2], "State": int(self.force_state),
                 "Counter": counter}, now_s))
         out += self._event_frames(now_s)
@@ -232,9 +243,12 @@ class ModuleEmulator:
         out += self._event_frames(now_s)
         if self._last_hb_s is None or now_s - self._last_hb_s >= self.heartbeat_period_s:
             self._last_hb_s = now_s
-            out += [self._heartbeat(m.node, m.state, now_s) for m in self.modules]
+            out += [self._heartbeat(m.node, m.state, now_s) for m in self.modules if m.node not in self._silent_heartbeat]
             if self.force_id is not None:
-                out.append(self._heartbeat(self.force_id, self.force_state, now_s))
+                c = self.stats["force_heartbeats"]
+                self.stats["force_heartbeats"] += 1
+                out.append(self.force_codec.encode("heartbeat", self.force_id, {
+                    "State": int(self.force_state), "Counter": c % COUNTER_MODULO}, now_s))
         sent = self._emit(out, now_s)
         while self._pending and self._pending[0][0] <= now_s:
             sent.append(heapq.heappop(self._pending)[2])
@@ -245,9 +259,7 @@ class ModuleEmulator:
         return self._pending[0][0] if self._pending else None
 
     def _heartbeat(self, node: int, state: ModuleState, now_s: float) -> can.Message:
-        c = self._hb_counter.get(node, -1) + 1
-        self._hb_counter[node] = c
-        return self.codec.encode("heartbeat", node, {"State": int(state), "Counter": c % COUNTER_MODULO}, now_s)
+        return self.protocol.heartbeat(node, state, now_s)
 
     def _event_frames(self, now_s: float) -> list[can.Message]:
         """Heartbeat on each state change, an error report for each event with a code."""
@@ -255,12 +267,9 @@ class ModuleEmulator:
         for i, m in enumerate(self.modules):
             for ev in m.events[self._event_mark[i]:]:
                 if ev.code != ErrorCode.NONE or ev.what == "fault_reset":
-                    c = self._err_counter.get(m.node, -1) + 1
-                    self._err_counter[m.node] = c
-                    out.append(self.codec.encode("error", m.node, {
-                        "ErrorCode": int(ev.code), "State": int(ev.state), "Counter": c % COUNTER_MODULO,
-                        "ErrorData": 0}, now_s))
-                out.append(self._heartbeat(m.node, ev.state, now_s))
+                    out += self.protocol.error(m.node, ev.code, ev.state, now_s)
+                if m.node not in self._silent_heartbeat:
+                    out.append(self._heartbeat(m.node, ev.state, now_s))
             self._event_mark[i] = len(m.events)
         return out
 
@@ -278,7 +287,7 @@ class ModuleEmulator:
             if cyclic and msg.arbitration_id in self._cyclic_ids:
                 prev = self._last_cyclic.get(msg.arbitration_id)
                 self._last_cyclic[msg.arbitration_id] = msg
-                msg = self.faults.maybe_corrupt(msg, prev)
+                msg = self.faults.maybe_corrupt(msg, prev, self.protocol.corrupt_state)
             self.stats["tx"] += 1
             if delay > 0:
                 msg.timestamp = now_s + delay

@@ -14,6 +14,7 @@ import can
 import numpy as np
 
 from mrm_common.errors import ParameterError
+from mrm_hw_bridge.protocol.dbc import ErrorCode
 
 
 @dataclass
@@ -28,6 +29,9 @@ class FaultConfig:
         reset_at_cycle: ``{node_id: cycle}``: that module reboots when SYNC ``cycle`` arrives.
         bus_off_at_cycle: cycle at which the bus goes bus-off (None = never).
         bus_off_s: how long the bus stays off [s].
+        fault_at_cycle: ``{node_id: cycle}``: that module enters FAULT (error report / CANopen EMCY) at SYNC ``cycle``.
+        fault_code: the ``ErrorCode`` of that fault (default OVER_TEMPERATURE, 0x4002).
+        heartbeat_loss_at_cycle: ``{node_id: cycle}``: that module sends no heartbeat from SYNC ``cycle`` on.
         seed: seed of the fault generator.
     """
 
@@ -38,6 +42,9 @@ class FaultConfig:
     reset_at_cycle: dict[int, int] = field(default_factory=dict)
     bus_off_at_cycle: int | None = None
     bus_off_s: float = 0.05
+    fault_at_cycle: dict[int, int] = field(default_factory=dict)
+    fault_code: int = 0x4002
+    heartbeat_loss_at_cycle: dict[int, int] = field(default_factory=dict)
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -50,6 +57,10 @@ class FaultConfig:
             if not (math.isfinite(v) and 0.0 <= v <= 10.0):
                 raise ParameterError(f"faults.{name}", f"must be in [0, 10] s, got {v}")
         self.reset_at_cycle = {int(k): int(v) for k, v in dict(self.reset_at_cycle).items()}
+        self.fault_at_cycle = {int(k): int(v) for k, v in dict(self.fault_at_cycle).items()}
+        self.heartbeat_loss_at_cycle = {int(k): int(v) for k, v in dict(self.heartbeat_loss_at_cycle).items()}
+        if int(self.fault_code) not in ErrorCode._value2member_map_ or int(self.fault_code) == 0:
+            raise ParameterError("faults.fault_code", f"must be an ErrorCode other than NONE, got {self.fault_code!r}")
 
     @classmethod
     def from_dict(cls, data: dict[str, Any] | None) -> "FaultConfig":
@@ -87,8 +98,9 @@ class FaultInjector:
             return True
         return False
 
-    def maybe_corrupt(self, msg: can.Message, previous: can.Message | None) -> can.Message:
-        """Return a cyclic frame ``msg`` or a corrupted copy (short DLC, invalid state nibble or a repeat of ``previous``)."""
+    def maybe_corrupt(self, msg: can.Message, previous: can.Message | None, corrupt_state=None) -> can.Message:
+        """Return a cyclic frame ``msg`` or a corrupted copy (short DLC, invalid state field, or a repeat of
+        ``previous``); ``corrupt_state(data)`` writes the protocol's invalid state (default: mrm's last nibble)."""
         if not self.config.corrupt_rate or self.rng.random() >= self.config.corrupt_rate:
             return msg
         self.corrupted += 1
@@ -97,7 +109,10 @@ class FaultInjector:
         if how == 0 and len(data) > 1:
             data = data[:-1]
         elif how == 1 or previous is None:
-            data[-1] = (data[-1] & 0xF0) | 0x0F  # feedback/force: low nibble of the last byte = State → 15, undefined
+            if corrupt_state is not None:
+                data = corrupt_state(data)
+            else:
+                data[-1] = (data[-1] & 0xF0) | 0x0F  # feedback/force: low nibble of the last byte = State → 15, undefined
         else:
             return can.Message(arbitration_id=previous.arbitration_id, data=bytes(previous.data),
                                is_extended_id=False, timestamp=msg.timestamp)

@@ -25,6 +25,7 @@ from cantools.database.can import Database
 
 from mrm_common.errors import ProtocolError
 from mrm_hw_bridge.protocol import dbc
+from mrm_hw_bridge.protocol.backend import BridgeProtocol
 from mrm_hw_bridge.protocol.counters import RollingCounter
 
 KIND_BY_TEMPLATE = {
@@ -71,8 +72,8 @@ class CodecStats:
         return out
 
 
-class ModuleCodec:
-    """The protocol for one bus configuration.
+class ModuleCodec(BridgeProtocol):
+    """The ``mrm`` protocol for one bus configuration (both ends; the bridge backend of ``mrm``).
 
     Args:
         module_ids: CAN node ids of the joint modules, joint order (``joint_1`` first).
@@ -98,6 +99,8 @@ class ModuleCodec:
         self.accept = set(accept) if accept else set(KIND_BY_TEMPLATE.values())
         self._counters: dict[tuple[str, int], RollingCounter] = {}
         self.stats = CodecStats()
+
+    name = "mrm"
 
     # ------------------------------------------------------------------ encoding
     def frame_id(self, kind: str, node: int = 0) -> int:
@@ -143,7 +146,7 @@ class ModuleCodec:
         for kind in COUNTED_KINDS:
             self.reset_stream(kind, node)
 
-    def decode(self, msg: can.Message) -> Decoded | None:
+    def decode(self, msg: can.Message, now_s: float | None = None) -> Decoded | None:
         """Decode a received frame, or count why it was rejected and return None."""
         if msg.is_error_frame:
             self._reject("error_frame")
