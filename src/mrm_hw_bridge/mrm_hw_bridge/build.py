@@ -13,6 +13,7 @@ from mrm_common.scenario import Scenario, load_scenario
 from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
 from mrm_hw_bridge.emulator.core import ModuleEmulator
 from mrm_hw_bridge.emulator.faults import FaultConfig
+from mrm_hw_bridge.protocol.bus_description import master_protocol, module_protocol
 from mrm_hw_bridge.settings import fault_dict, module_ids
 
 
@@ -73,7 +74,9 @@ def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
     ids = module_ids(values, len(robot.modules))
     force = values["force_node_id"] or None
     cfg = BridgeConfig(ids, force, T, values["bitrate"], values["feedback_loss_cycles"])
-    return sc, robot, CanBridgeCore(cfg, supervisor_for(sc, robot, T, values["stale_periods"]), clock=clock)
+    codec = master_protocol(robot, ids, force, values.get("protocol", ""), values.get("eds", ""))
+    return sc, robot, CanBridgeCore(cfg, supervisor_for(sc, robot, T, values["stale_periods"]), codec=codec,
+                                    clock=clock)
 
 
 def make_emulator(values: dict[str, Any], scenario: Scenario | None = None) -> tuple[Scenario, ModuleEmulator]:
@@ -87,7 +90,10 @@ def make_emulator(values: dict[str, Any], scenario: Scenario | None = None) -> t
     ids = module_ids(values, len(robot.modules))
     rated = [float(m.effort_limit) for m in robot.modules]
     wall = max(values["command_timeout_s"], LOCKSTEP_WALL_TIMEOUT_S) if values.get("lockstep") else None
-    emu = ModuleEmulator(make_plant(sc), ids, values["force_node_id"] or None, T * 1e-9, rated,
+    force = values["force_node_id"] or None
+    emu = ModuleEmulator(make_plant(sc), ids, force, T * 1e-9, rated,
                          values["command_timeout_s"], values["stale_cycles"], values["heartbeat_period_s"],
-                         FaultConfig.from_dict(fault_dict(values)), wall_timeout_s=wall)
+                         FaultConfig.from_dict(fault_dict(values)), wall_timeout_s=wall,
+                         protocol=module_protocol(robot, ids, force, values.get("protocol", ""), values.get("eds", "")))
     return sc, emu
+

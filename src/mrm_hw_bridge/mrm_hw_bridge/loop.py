@@ -44,6 +44,7 @@ class CanLoop:
         core.clock = self._now
         self.feedback_timeout_s = feedback_timeout_s
         self.period_s = core.config.period_ns * 1e-9
+        self._opened = False
 
     def _now(self) -> float:
         return self.clock() if self.clock is not None else time.monotonic()
@@ -75,8 +76,15 @@ class CanLoop:
         if self.core.bus_off and state == can.BusState.ACTIVE and self.core.sample_complete():
             self.core.set_bus_off(False)
 
+    def open(self) -> None:
+        """The protocol's start-up over the bus (CANopen: NMT + SDO configuration); once, before cycle 0."""
+        if not self._opened:
+            self._opened = True
+            self.core.codec.start(self.bus)
+
     def start(self) -> tuple[JointStateSample, WrenchSample, bool]:
         """First half of a cycle: SYNC(k) → feedback → the cycle's samples (and whether all feedback came)."""
+        self.open()
         k = self.core.cycle + 1
         if self.clock is not None:
             self.clock.set(self.core.origin_ns * 1e-9 + k * self.period_s)

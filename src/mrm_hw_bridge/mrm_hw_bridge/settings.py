@@ -28,6 +28,9 @@ BUS_FIELDS: dict[str, Field] = {
                         "('' = 1..n)"),
     "force_node_id": Field("int", default=16, low=0, high=127, doc="CAN node id of the handle force sensor (0 = none)"),
     "rate_hz": Field("float", default=0.0, low=0.0, high=10_000.0, doc="control rate [Hz] (0 = the scenario's)"),
+    "protocol": Field("str", default="", choices=("", "mrm", "cia402"),
+                      doc="module protocol: mrm or cia402 ('' = the robot description's can.protocol, default mrm)"),
+    "eds": Field("str", default="", doc="CiA 402: the modules' EDS file ('' = the robot description's can.eds)"),
 }
 
 BRIDGE_FIELDS: dict[str, Field] = {

@@ -93,6 +93,8 @@ ROBOT_SCHEMA = {
         "force_noise_std": Field("float", default=0.02, low=0.0, high=100.0, doc="handle force-sensor noise std per axis [N]"),
     },
     "modules": Field("any", doc="list of modules from the base outwards"),
+    "can": Field("map", default={}, doc="the modules' CAN bus: protocol, EDS, drive scaling "
+                 "(validated by mrm_hw_bridge.protocol.bus_description)"),
 }
 
 

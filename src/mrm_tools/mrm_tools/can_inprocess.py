@@ -20,6 +20,7 @@ from mrm_hw_bridge.build import supervisor_for
 from mrm_hw_bridge.can_plant import CanPlant
 from mrm_hw_bridge.emulator.bus import EmulatorBus, ManualClock, emulator_from_scenario
 from mrm_hw_bridge.loop import CanLoop
+from mrm_hw_bridge.protocol.bus_description import master_protocol
 
 FORCE_ID = 16
 
@@ -43,8 +44,9 @@ class CanRig:
 
 
 def can_components(scenario: Scenario, can_log: str | None = None, transport: str = "mrm_emulator",
-                   channel: str = "127.0.0.1:47700") -> CanRig:
-    """The scenario's robot, players and estimator with the plant replaced by the CAN path (enabled)."""
+                   channel: str = "127.0.0.1:47700", protocol: str = "") -> CanRig:
+    """The scenario's robot, players and estimator with the plant replaced by the CAN path (enabled);
+    ``protocol``: ``mrm``, ``cia402`` or '' (the robot description's)."""
     from mrm_tools.lockstep import build
 
     robot, _plant, players, estimator = build(scenario)
@@ -52,12 +54,13 @@ def can_components(scenario: Scenario, can_log: str | None = None, transport: st
     T = int(round(1e9 / scenario.rate_hz))
     ids = list(range(1, n + 1))
     sup = supervisor_for(scenario, robot, T)
-    core = CanBridgeCore(BridgeConfig(ids, FORCE_ID, T), sup)
+    core = CanBridgeCore(BridgeConfig(ids, FORCE_ID, T), sup, codec=master_protocol(robot, ids, FORCE_ID, protocol))
     proc = None
     emu = None
     if transport == "mrm_emulator":
         clock = ManualClock()
-        emu = emulator_from_scenario(scenario, ids, FORCE_ID, command_timeout_s=max(0.02, 3 * T * 1e-9))
+        emu = emulator_from_scenario(scenario, ids, FORCE_ID, command_timeout_s=max(0.02, 3 * T * 1e-9),
+                                     protocol=protocol)
         bus = EmulatorBus(emulator=emu, clock=clock, log_path=can_log)
         loop = CanLoop(core, bus, clock)
         truth = emu
@@ -82,6 +85,7 @@ def can_components(scenario: Scenario, can_log: str | None = None, transport: st
         time.sleep(0.2)
         while loop.bus.recv(0.05) is not None:
             pass
+    loop.open()
     core.set_enable(True)
     plant = CanPlant(loop, truth)
     return CanRig((robot, plant, players, estimator), core, bus, loop, emu, proc)

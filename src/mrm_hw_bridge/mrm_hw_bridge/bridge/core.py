@@ -16,6 +16,12 @@ One cycle k (period T, stamp t_k = origin + k·T), driven by the node (or a test
 A module that resets (BOOT), reports FAULT, drops out of ENABLED by itself,
 loses its feedback for ``feedback_loss_cycles`` cycles or sat on a bus-off is
 *latched*: its frames say Enable = 0 / Mode OFF until an explicit enable.
+
+The frames are the business of a :class:`~mrm_hw_bridge.protocol.backend.BridgeProtocol`
+(``mrm`` by default, ``cia402``): the core sees protocol-neutral values only. A backend's
+watchdog (CANopen heartbeat consumer) or a frame that asks for it (CANopen EMCY) puts the
+bridge in the *safe state*: that module latched and the supervisor disabled (every joint
+torque off) until an explicit enable.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ from mrm_common.errors import ConfigError, SafetyError
 from mrm_common.safety import ENABLED, MODE_OFF, SafetySupervisor
 from mrm_common.signals import EffortCommand, JointStateSample, WrenchSample
 from mrm_hw_bridge.bridge.modules import ModuleView
+from mrm_hw_bridge.protocol.backend import BridgeProtocol
 from mrm_hw_bridge.protocol.busload import frame_bits
 from mrm_hw_bridge.protocol.codec import Decoded, ModuleCodec
 from mrm_hw_bridge.protocol.dbc import COUNTER_MODULO, ErrorCode, Mode, ModuleState
@@ -82,14 +89,14 @@ class BridgeDiagnostics:
 class CanBridgeCore:
     """Frames ↔ samples and commands for one bus (see module docstring)."""
 
-    def __init__(self, config: BridgeConfig, supervisor: SafetySupervisor, codec: ModuleCodec | None = None,
+    def __init__(self, config: BridgeConfig, supervisor: SafetySupervisor, codec: BridgeProtocol | None = None,
                  origin_ns: int = 0, clock: Callable[[], float] | None = None) -> None:
         self.config = config
         self.supervisor = supervisor
         if supervisor.limits.n != len(config.module_ids):
             raise ConfigError("module_ids", f"{len(config.module_ids)} node ids for {supervisor.limits.n} joints")
-        self.codec = codec or ModuleCodec(config.module_ids, config.force_id,
-                                          accept=("feedback", "force", "heartbeat", "error"))
+        self.codec: BridgeProtocol = codec or ModuleCodec(config.module_ids, config.force_id,
+                                                          accept=("feedback", "force", "heartbeat", "error"))
         self.modules = [ModuleView(node, i + 1) for i, node in enumerate(config.module_ids)]
         self._by_node = {m.node: m for m in self.modules}
         self.n = len(self.modules)
@@ -151,6 +158,8 @@ class CanBridgeCore:
         self.cycle += 1
         self._commanded.clear()
         now = self.clock()
+        for node, reason in self.codec.watch(now):
+            self.safe_stop(node, reason)
         msg = self.codec.sync(self.cycle, now)
         self._account(msg, now)
         return msg
@@ -164,7 +173,7 @@ class CanBridgeCore:
                 self.set_bus_off(True)
         else:
             self._account(msg, now_s)
-        dec = self.codec.decode(msg)
+        dec = self.codec.decode(msg, now_s)
         if dec is None:
             return None
         late_in_cycle = False
@@ -203,6 +212,8 @@ class CanBridgeCore:
                 ErrorCode._value2member_map_ else ErrorCode.NONE
             m.counters["errors"] += 1
             self.error_log.append((self.cycle, m.node, m.last_error.name))
+            if dec.values.get("SafeStop"):
+                self.safe_stop(m.node, "emcy")
         if m.fault_reset_pending and m.state in (ModuleState.READY, ModuleState.ENABLED):
             m.fault_reset_pending = False
         return dec
@@ -272,8 +283,7 @@ class CanBridgeCore:
         frames = []
         for m in self.modules:
             m.sent_enable = False
-            msg = self.codec.command(m.node, 0.0, False, Mode.OFF, self._next_counter(m.node), max(self.cycle, 0),
-                                     self.clock())
+            msg = self.codec.stop_command(m.node, self._next_counter(m.node), max(self.cycle, 0), self.clock())
             self._account(msg, msg.timestamp)
             frames.append(msg)
         return frames
@@ -293,10 +303,20 @@ class CanBridgeCore:
             raise SafetyError("enable refused: the CAN bus is off")
         self.supervisor.set_enable(enable, self.stamp())
         if enable:
+            self.codec.restart([m.node for m in self.modules if m.latch_reason in ("reset", "lost", "heartbeat")])
             for m in self.modules:
                 m.latched, m.latch_reason, m.latched_at_cycle = False, "", None
                 m.missing_cycles = 0
                 m.fault_reset_pending = m.state == ModuleState.FAULT
+
+    def safe_stop(self, node: int, reason: str) -> None:
+        """A module's life sign is gone or it reported an emergency: latch it, disable the supervisor."""
+        m = self._by_node.get(node)
+        if m is not None:
+            m.latch(reason, self.cycle)
+        self.counters[f"safe_stop_{reason}"] += 1
+        if self.supervisor.state == ENABLED:
+            self.supervisor.set_enable(False, self.stamp())
 
     def note_bus_state(self, error: bool) -> None:
         """The controller's state (python-can ``BusState.ERROR`` = bus-off) as polled by the node."""

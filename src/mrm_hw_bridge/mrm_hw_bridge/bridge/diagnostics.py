@@ -24,6 +24,9 @@ def bridge_diagnostics(core: "CanBridgeCore", now_s: float) -> "BridgeDiagnostic
           "lost_feedback": str(c["lost_feedback"]), "lost_force": str(c["lost_force"]),
           "late_feedback": str(c["late_feedback"]), "late_force": str(c["late_force"])}
     kv.update({k: str(v) for k, v in s.items()})
+    kv.update({k: str(v) for k, v in c.items() if k.startswith("safe_stop_")})
+    kv["protocol"] = core.codec.name
+    kv.update(core.codec.describe())
     for m in core.modules:
         state = m.state.name if m.state is not None else "UNKNOWN"
         kv[f"joint_{m.joint_index}_module"] = f"node {m.node} {state}" + (

@@ -22,6 +22,7 @@ from can.bus import BusState
 from mrm_common.errors import ParameterError
 from mrm_hw_bridge.emulator.core import ModuleEmulator
 from mrm_hw_bridge.emulator.faults import FaultConfig
+from mrm_hw_bridge.protocol.bus_description import module_protocol
 
 
 class ManualClock:
@@ -42,8 +43,9 @@ class ManualClock:
 
 def emulator_from_scenario(scenario: Any, module_ids: Sequence[int] | None = None, force_id: int | None = 16,
                            faults: FaultConfig | dict | None = None, command_timeout_s: float = 0.02,
-                           stale_cycles: int = 2) -> ModuleEmulator:
-    """A ModuleEmulator on ``mrm_sim.plant.make_plant(scenario)`` (scenario: path, name or Scenario)."""
+                           stale_cycles: int = 2, protocol: str = "") -> ModuleEmulator:
+    """A ModuleEmulator on ``mrm_sim.plant.make_plant(scenario)`` (scenario: path, name or Scenario);
+    ``protocol``: ``mrm``, ``cia402`` or '' (the robot description's)."""
     from mrm_common.scenario import Scenario, load_scenario
     from mrm_sim.plant import make_plant
     from mrm_sim.robot_spec import load_robot
@@ -57,7 +59,7 @@ def emulator_from_scenario(scenario: Any, module_ids: Sequence[int] | None = Non
     rated = [float(getattr(m, "effort_limit", getattr(m, "torque_limit", 32.0))) for m in robot.modules]
     fc = faults if isinstance(faults, FaultConfig) else FaultConfig.from_dict(faults)
     return ModuleEmulator(make_plant(sc), ids, force_id, sc.period_s, rated, command_timeout_s, stale_cycles,
-                          faults=fc)
+                          faults=fc, protocol=module_protocol(robot, ids, force_id, protocol))
 
 
 class EmulatorBus(can.BusABC):
@@ -75,7 +77,7 @@ class EmulatorBus(can.BusABC):
     def __init__(self, channel: Any = "mrm0", emulator: ModuleEmulator | None = None,
                  clock: Callable[[], float] | None = None, log_path: str | None = None,
                  receive_own_messages: bool = False, scenario: Any = None, **kwargs: Any) -> None:
-        emu_keys = ("module_ids", "force_id", "faults", "command_timeout_s", "stale_cycles")
+        emu_keys = ("module_ids", "force_id", "faults", "command_timeout_s", "stale_cycles", "protocol")
         emu_kwargs = {k: kwargs.pop(k) for k in emu_keys if k in kwargs}
         super().__init__(channel, **kwargs)
         if emulator is None:

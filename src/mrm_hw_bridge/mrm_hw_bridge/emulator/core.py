@@ -76,6 +76,7 @@ class ModuleEmulator:
         self.modules = [EmulatedModule(int(n), float(r), wall, stale_cycles, timeout_cycles)
                         for n, r in zip(module_ids, rated_torque)]
         self._by_node = {m.node: m for m in self.modules}
+        self.protocol.bind(self)
         self.force_id = force_id
         self.force_state = ModuleState.BOOT
         self.period_s = float(period_s)

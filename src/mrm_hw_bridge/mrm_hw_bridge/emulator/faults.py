@@ -110,7 +110,7 @@ class FaultInjector:
             data = data[:-1]
         elif how == 1 or previous is None:
             if corrupt_state is not None:
-                data = corrupt_state(data)
+                data = corrupt_state(msg.arbitration_id, data)
             else:
                 data[-1] = (data[-1] & 0xF0) | 0x0F  # feedback/force: low nibble of the last byte = State → 15, undefined
         else:

@@ -121,10 +121,13 @@ class EmulatedProtocol(ABC):
     def cyclic_ids(self) -> set[int]:
         """Ids of the frames answered to every SYNC (the ones fault injection corrupts)."""
 
-    def corrupt_state(self, data: bytearray) -> bytearray:
+    def corrupt_state(self, arbitration_id: int, data: bytearray) -> bytearray:
         """``data`` of a cyclic frame with an invalid state field (default: the mrm layout's last nibble)."""
         data[-1] = (data[-1] & 0xF0) | 0x0F
         return data
+
+    def bind(self, firmware: Any) -> None:
+        """The emulator whose modules speak this protocol (default: not needed)."""
 
     def reboot(self, node: int, timestamp: float) -> None:
         """The module power-cycled: forget its protocol state."""
