@@ -65,6 +65,13 @@ EMULATOR_FIELDS: dict[str, Field] = {
     "fault_bus_off_cycle": Field("int", default=-1, low=-1, high=2**31 - 1,
                                  doc="SYNC cycle at which the bus goes off (-1 = never)"),
     "fault_bus_off_s": Field("float", default=0.05, low=0.0, high=10.0, doc="bus-off duration [s]"),
+    "fault_fault_node": Field("int", default=0, low=0, high=127,
+                              doc="node id that enters FAULT (error report / CiA 402 EMCY) at fault_fault_cycle (0 = none)"),
+    "fault_fault_cycle": Field("int", default=0, low=0, high=2**31 - 1, doc="SYNC cycle of the injected module fault"),
+    "fault_heartbeat_loss_node": Field("int", default=0, low=0, high=127,
+                                       doc="node id whose heartbeat stops at fault_heartbeat_loss_cycle (0 = none)"),
+    "fault_heartbeat_loss_cycle": Field("int", default=0, low=0, high=2**31 - 1,
+                                        doc="SYNC cycle from which that node sends no heartbeat"),
     "fault_seed": Field("int", default=0, low=0, high=2**31 - 1, doc="seed of the fault generator"),
 }
 
@@ -143,6 +150,10 @@ def fault_dict(values: dict[str, Any]) -> dict[str, Any]:
            "bus_off_s": values["fault_bus_off_s"], "seed": values["fault_seed"]}
     if values["fault_reset_node"]:
         out["reset_at_cycle"] = {values["fault_reset_node"]: values["fault_reset_cycle"]}
+    if values.get("fault_fault_node"):
+        out["fault_at_cycle"] = {values["fault_fault_node"]: values["fault_fault_cycle"]}
+    if values.get("fault_heartbeat_loss_node"):
+        out["heartbeat_loss_at_cycle"] = {values["fault_heartbeat_loss_node"]: values["fault_heartbeat_loss_cycle"]}
     if values["fault_bus_off_cycle"] >= 0:
         out["bus_off_at_cycle"] = values["fault_bus_off_cycle"]
     return out

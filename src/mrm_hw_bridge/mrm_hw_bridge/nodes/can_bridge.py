@@ -44,6 +44,22 @@ LOCKSTEP_BURST_S = 0.02
 within this time [s]."""
 
 
+class _LoggedIO:
+    """The node's bus for a protocol start-up: every frame sent and received goes to the CAN log."""
+
+    def __init__(self, node: "CanBridgeNode") -> None:
+        self.node = node
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        self.node._send(msg)
+
+    def recv(self, timeout: float | None = None) -> can.Message | None:
+        msg = self.node.bus.recv(timeout)
+        if msg is not None and self.node.log is not None:
+            self.node.log(msg)
+        return msg
+
+
 class CanBridgeNode(MrmNode):
     """The can_bridge node (see module docstring)."""
 
@@ -57,6 +73,7 @@ class CanBridgeNode(MrmNode):
         self.lockstep = bool(self.p["lockstep"])
         self.bus = open_bus(self.p["interface"], self.p["channel"], self.p["bitrate"], **self.p["interface_args"])
         self.log = can.Logger(self.p["can_log"]) if self.p["can_log"] else None
+        self.core.codec.start(_LoggedIO(self))  # the protocol's start-up (CiA 402: NMT + SDO), logged
         self.started = False
         self.done = False
         self.sent_this_cycle = True

@@ -85,9 +85,10 @@ def can_graph_class():
     return CanGraph
 
 
-def can_params(out: Path, lockstep: bool, port: int, faults: dict) -> dict:
-    """can_bridge / module_emulator parameter sections of the run's parameter file."""
-    bus = {"interface": "mrm_loopback", "channel": f"127.0.0.1:{port}"}
+def can_params(out: Path, lockstep: bool, port: int, faults: dict, protocol: str = "") -> dict:
+    """can_bridge / module_emulator parameter sections of the run's parameter file
+    (``protocol``: mrm, cia402 or '' = the robot description's)."""
+    bus = {"interface": "mrm_loopback", "channel": f"127.0.0.1:{port}", "protocol": protocol}
     emu = {**bus, "interface_args": "index=1, size=2", "command_timeout_s": 0.02}
     emu.update({f"fault_{k}": v for k, v in faults.items()})
     bridge = {**bus, "interface_args": "index=0, size=2", "can_log": str((out / CAN_LOG).resolve()),
@@ -105,16 +106,17 @@ def _parse_faults(text: str) -> dict:
     bad = [k for k in faults if f"fault_{k}" not in EMULATOR_FIELDS]
     if bad:
         raise typer.BadParameter(f"unknown fault {bad[0]!r} (known: drop_rate, delay_s, corrupt_rate, unknown_rate, "
-                                 "reset_node, reset_cycle, bus_off_cycle, bus_off_s, seed)", param_hint="--faults")
+                                 "reset_node, reset_cycle, bus_off_cycle, bus_off_s, fault_node, fault_cycle, "
+                                 "heartbeat_loss_node, heartbeat_loss_cycle, seed)", param_hint="--faults")
     return faults
 
 
-def _in_process(sc, out_dir: Path) -> None:
+def _in_process(sc, out_dir: Path, protocol: str = "") -> None:
     from mrm_tools.can_inprocess import can_components
     from mrm_tools.lockstep import run_scenario
     from mrm_tools.sim_recorder import SimRecorder
 
-    rig = can_components(sc, can_log=str(out_dir / CAN_LOG))
+    rig = can_components(sc, can_log=str(out_dir / CAN_LOG), protocol=protocol)
     recorder = SimRecorder(out_dir / "bag", sc, rig.components, mode="can-bench-in-process")
     try:
         run = run_scenario(sc, observer=recorder, progress=True, components=rig.components)
@@ -142,6 +144,8 @@ def register(app: typer.Typer) -> None:
         controller: Optional[str] = ControllerOpt,
         seed: Optional[int] = SeedOpt,
         duration: Optional[float] = DurationOpt,
+        protocol: str = typer.Option("", "--protocol", help="module protocol: mrm or cia402 (default: the robot "
+                                     "description's can.protocol, else mrm)"),
         port: int = typer.Option(47500, "--port", min=1024, max=65000, help="mrm_loopback UDP port base on 127.0.0.1"),
         domain_id: Optional[int] = typer.Option(None, "--domain-id", min=0, max=232, help="ROS_DOMAIN_ID (default random)"),
     ) -> None:
@@ -150,6 +154,8 @@ def register(app: typer.Typer) -> None:
         from mrm_tools.launcher import BAG_DIR, LaunchPlan
 
         fault_map = _parse_faults(faults)
+        if protocol not in ("", "mrm", "cia402"):
+            raise typer.BadParameter(f"unknown protocol {protocol!r} (mrm, cia402)", param_hint="--protocol")
         sc = node_scenario(scenario, controller or "", -1 if seed is None else seed, duration or 0.0)
         lockstep = not realtime
         out_dir = out or Path("runs") / f"{sc.name}_{sc['controller']['name']}_can"
@@ -162,13 +168,14 @@ def register(app: typer.Typer) -> None:
         if in_process:
             if fault_map:
                 raise typer.BadParameter("--faults needs the graph mode", param_hint="--faults")
-            _in_process(sc, out_dir)
+            _in_process(sc, out_dir, protocol)
             return
         plan = LaunchPlan(scenario=str(sc.path or scenario), out_dir=str(out_dir.resolve()), lockstep=lockstep,
                           controller=controller or "", seed=-1 if seed is None else seed, duration=duration or 0.0,
                           domain_id=domain_id)
         plan_file = out_dir / "can_plan.json"
-        plan_file.write_text(json.dumps({**asdict(plan), "can_params": can_params(out_dir, lockstep, port, fault_map)},
+        plan_file.write_text(json.dumps({**asdict(plan), "can_params": can_params(out_dir, lockstep, port, fault_map,
+                                                                                   protocol)},
                                         indent=1))
         code = _launch_inner(plan_file)
         _report(out_dir, sc, lockstep)
