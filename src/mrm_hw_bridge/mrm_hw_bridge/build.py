@@ -74,7 +74,8 @@ def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
     ids = module_ids(values, len(robot.modules))
     force = values["force_node_id"] or None
     cfg = BridgeConfig(ids, force, T, values["bitrate"], values["feedback_loss_cycles"])
-    codec = master_protocol(robot, ids, force, values.get("protocol", ""), values.get("eds", ""))
+    codec = master_protocol(robot, ids, force, values.get("protocol", ""), values.get("eds", ""),
+                            LOCKSTEP_WALL_TIMEOUT_S if values.get("lockstep") else 0.0)
     return sc, robot, CanBridgeCore(cfg, supervisor_for(sc, robot, T, values["stale_periods"]), codec=codec,
                                     clock=clock)
 

@@ -39,6 +39,10 @@ def bridge_diagnostics(core: "CanBridgeCore", now_s: float) -> "BridgeDiagnostic
     faulted = [m for m in core.modules if m.state == ModuleState.FAULT]
     if core.bus_off:
         level, msg = ERROR, "bus-off"
+    elif any(m.latch_reason in ("heartbeat", "emcy") for m in latched):
+        level = ERROR
+        msg = "safe state until enable: " + ", ".join(
+            f"joint_{m.joint_index} ({m.latch_reason})" for m in latched if m.latch_reason in ("heartbeat", "emcy"))
     elif faulted or (latched and core.supervisor.state == ENABLED):
         level = ERROR
         msg = "modules disabled until enable: " + ", ".join(

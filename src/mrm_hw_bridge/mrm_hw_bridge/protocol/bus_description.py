@@ -18,7 +18,7 @@ The bridge and emulator parameters ``protocol`` and ``eds`` override the descrip
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -94,7 +94,11 @@ def module_protocol(robot: Any, ids: list[int], force: int | None, protocol: str
     return emulated_protocol(bus.protocol, ids, force, **({"bus": bus} if bus.protocol == "cia402" else {}))
 
 
-def master_protocol(robot: Any, ids: list[int], force: int | None, protocol: str = "", eds: str = "") -> BridgeProtocol:
-    """The bridge's end of the robot's bus protocol."""
+def master_protocol(robot: Any, ids: list[int], force: int | None, protocol: str = "", eds: str = "",
+                    min_heartbeat_timeout_s: float = 0.0) -> BridgeProtocol:
+    """The bridge's end of the robot's bus protocol; the heartbeat consumer time is at least
+    ``min_heartbeat_timeout_s`` (lockstep: wall time between cycles is not the plant's time)."""
     bus = bus_description(robot, protocol, eds)
+    if bus.heartbeat_timeout_s < min_heartbeat_timeout_s:
+        bus = replace(bus, heartbeat_timeout_s=float(min_heartbeat_timeout_s))
     return bridge_protocol(bus.protocol, ids, force, **({"bus": bus} if bus.protocol == "cia402" else {}))

@@ -50,14 +50,17 @@ class DriveScaling:
     def for_module(cls, module, rated_torque_nm: float | None = None, sensor_unit_nm: float = 1e-4) -> "DriveScaling":
         """From a robot-description module: encoder from ``sensors.encoder_resolution``, γ, effort limit.
 
-        ``rated_torque_nm`` default: the effort limit over 3γ (peak = 3 × rated, the usual servo-motor
-        overload, so 0x6072 = 3000 ‰ is the joint's effort limit).
+        ``rated_torque_nm`` default: the effort limit over 3γ in whole mN·m (peak = 3 × rated, the usual
+        servo-motor overload, so 0x6072 ≈ 3000 ‰ is the joint's effort limit).
         """
         res = float(module.sensors.encoder_resolution)
         if res <= 0:
             raise ConfigError("sensors.encoder_resolution", "a CiA 402 drive needs an encoder resolution > 0")
         gear = float(module.gear_ratio)
-        rated = float(rated_torque_nm) if rated_torque_nm is not None else module.effort_limit / (3.0 * gear)
+        if rated_torque_nm is None:  # a whole mN·m, as 0x6076 holds it
+            rated = max(1.0, round(1000.0 * module.effort_limit / (3.0 * gear))) / 1000.0
+        else:
+            rated = float(rated_torque_nm)
         max_pm = math.ceil(1000.0 * module.effort_limit / (gear * rated) - 1e-9)
         return cls(int(round(2 * math.pi / res)), gear, rated, max_pm, sensor_unit_nm)
 
