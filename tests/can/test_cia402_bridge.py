@@ -76,7 +76,7 @@ def test_closed_loop_tracks_and_commands_decode_with_the_eds() -> None:
     rpdo.data = bytearray(_rpdos(r.commands, 1)[0].data)
     effort = rpdo["Target torque"].raw * rig.master.scaling[1].nm_per_permille
     assert rpdo["Controlword"].raw == 0x000F
-    assert abs(effort - rig.core.last_output.effort[0]) <= rig.master.scaling[1].nm_per_permille / 2
+    assert abs(effort - rig.core.last_output.effort[0]) < rig.master.scaling[1].nm_per_permille  # toward zero
 
 
 def test_missed_heartbeat_puts_every_joint_in_the_safe_state_in_time() -> None:

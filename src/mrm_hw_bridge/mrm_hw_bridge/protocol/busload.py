@@ -109,6 +109,17 @@ def cycle_bits(n_modules: int, with_force: bool = True, worst: bool = False) -> 
     return bits
 
 
+def cycle_bits_cia402(n_modules: int, with_force: bool = True, worst: bool = False) -> int:
+    """Bits per control cycle of the CiA 402 profile: SYNC (1-byte counter), per module RPDO1 (4 bytes)
+    + TPDO1 (8) + TPDO2 (8), and the mrm force frame."""
+    idx = 1 if worst else 0
+    per_module = frame_bits_bounds(4)[idx] + 2 * frame_bits_bounds(8)[idx]
+    bits = frame_bits_bounds(1)[idx] + n_modules * per_module
+    if with_force:
+        bits += frame_bits_bounds(7)[idx]
+    return bits
+
+
 def bus_load(total_bits: int, duration_s: float, bitrate: int) -> float:
     """Fraction of the bus time used."""
     return total_bits / (duration_s * bitrate) if duration_s > 0 else float("nan")

@@ -40,27 +40,35 @@ def _pd(n: int):
     return control
 
 
-def _rig(n: int, rate: float, log_path: str | None, clock):
+def _rig(n: int, rate: float, log_path: str | None, clock, protocol: str = "mrm"):
     from mrm_common.safety import SafetyConfig, SafetySupervisor, limits_from_robot
     from mrm_common.scenario import load_scenario
     from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
     from mrm_hw_bridge.emulator.bus import EmulatorBus, emulator_from_scenario
     from mrm_hw_bridge.loop import CanLoop
+    from mrm_hw_bridge.protocol.bus_description import master_protocol
     from mrm_sim.robot_spec import load_robot
 
     sc = load_scenario("nominal", {"robot": ROBOTS[n], "control.rate_hz": rate, "initial_q": None})
     robot = load_robot(sc.robot_path)
-    emu = emulator_from_scenario(sc, force_id=16)
+    emu = emulator_from_scenario(sc, force_id=16, protocol=protocol)
     bus = EmulatorBus(emulator=emu, clock=clock, log_path=log_path)
     T = int(round(1e9 / rate))
     sup = SafetySupervisor(limits_from_robot(robot), SafetyConfig(period_ns=T))
-    core = CanBridgeCore(BridgeConfig(list(range(1, n + 1)), 16, T, BITRATE), sup)
-    return bus, core, CanLoop(core, bus, clock)
+    ids = list(range(1, n + 1))
+    core = CanBridgeCore(BridgeConfig(ids, 16, T, BITRATE), sup, codec=master_protocol(robot, ids, 16, protocol))
+    loop = CanLoop(core, bus, clock)
+    loop.open()
+    return bus, core, loop
 
 
-def bus_load_rows(quick: bool) -> list[dict]:
+def bus_load_rows(quick: bool, protocol: str = "mrm") -> list[dict]:
+    """Bus load per module count and rate for one module protocol (``mrm`` or ``cia402``)."""
     from mrm_hw_bridge.emulator.bus import ManualClock
-    from mrm_hw_bridge.protocol.busload import cycle_bits, frame_bits
+    from mrm_hw_bridge.protocol.busload import cycle_bits, cycle_bits_cia402, frame_bits
+
+    cia = protocol == "cia402"
+    theory = cycle_bits_cia402 if cia else cycle_bits
 
     rows = []
     duration = 0.2 if quick else 1.0
@@ -70,30 +78,31 @@ def bus_load_rows(quick: bool) -> list[dict]:
             for rate in (500.0, 1000.0):
                 log = str(Path(tmp) / f"bus_{n}_{int(rate)}.blf")
                 clock = ManualClock()
-                bus, core, loop = _rig(n, rate, log, clock)
+                bus, core, loop = _rig(n, rate, log, clock, protocol)
                 core.set_enable(True)
                 cycles = int(duration * rate)
                 ctl = _pd(n)
                 for _ in range(cycles):
                     loop.cycle(ctl)
                 bus.shutdown()
-                frames = list(can.LogReader(log))
+                frames = [f for f in can.LogReader(log) if not 0x580 < f.arbitration_id < 0x680]  # no start-up SDO
                 bits = sum(frame_bits(f) for f in frames if not f.is_error_frame)
-                cyc_ids = {0x010} | {0x180 + i for i in range(1, n + 1)} | {0x200 + i for i in range(1, n + 1)} | {0x290}
+                cyc_ids = {0x080 if cia else 0x010} | {0x180 + i for i in range(1, n + 1)} | \
+                    {0x200 + i for i in range(1, n + 1)} | {0x290} | ({0x280 + i for i in range(1, n + 1)} if cia else set())
                 cyc_bits = sum(frame_bits(f) for f in frames if f.arbitration_id in cyc_ids) / cycles
                 span = cycles / rate
                 rows.append({
-                    "section": "can", "case": f"load {n} mod @ {rate:.0f} Hz",
+                    "section": "can", "case": f"{protocol} load {n} mod @ {rate:.0f} Hz",
                     "load_%": 100 * bits / (span * BITRATE),
-                    "theory_%": 100 * cycle_bits(n) * rate / BITRATE,
-                    "worst_%": 100 * cycle_bits(n, worst=True) * rate / BITRATE,
+                    "theory_%": 100 * theory(n) * rate / BITRATE,
+                    "worst_%": 100 * theory(n, worst=True) * rate / BITRATE,
                     "bits/cycle": cyc_bits,
                     "note": f"{len(frames)} frames in .blf, all incl. heartbeats",
                 })
                 if n == 7:
                     per_cycle_7 = max(per_cycle_7 or 0.0, cyc_bits)
-    worst7 = cycle_bits(7, worst=True)
-    rows.append({"section": "can", "case": "7 mod: max rate < 70 % load", "bits/cycle": per_cycle_7,
+    worst7 = theory(7, worst=True)
+    rows.append({"section": "can", "case": f"{protocol} 7 mod: max rate < 70 % load", "bits/cycle": per_cycle_7,
                  "rate_hz": 0.7 * BITRATE / per_cycle_7,
                  "note": f"measured stuffing; worst-case stuffing: {0.7 * BITRATE / worst7:.0f} Hz"})
     return rows
@@ -154,7 +163,8 @@ def log_summary(path: Path, rate_hz: float, bitrate: int = BITRATE) -> dict:
         return {"frames": len(frames)}
     span = frames[-1].timestamp - frames[0].timestamp
     bits = sum(frame_bits(f) for f in frames)
-    syncs = sum(1 for f in frames if f.arbitration_id == 0x010)
+    syncs = sum(1 for f in frames if f.arbitration_id == 0x010) or \
+        sum(1 for f in frames if f.arbitration_id == 0x080 and f.dlc <= 1)  # mrm SYNC, else the CANopen SYNC
     return {"frames": len(frames), "sync_frames": syncs, "span_s": span, "bits": bits,
             "bits_per_cycle": bits / max(syncs, 1),
             "load_at_control_rate": bits / max(syncs, 1) * rate_hz / bitrate,
@@ -163,4 +173,4 @@ def log_summary(path: Path, rate_hz: float, bitrate: int = BITRATE) -> dict:
 
 def run(quick: bool = False) -> list[dict]:
     """Benchmark rows (see module docstring)."""
-    return bus_load_rows(quick) + transport_rows(quick)
+    return bus_load_rows(quick) + bus_load_rows(quick, "cia402") + transport_rows(quick)

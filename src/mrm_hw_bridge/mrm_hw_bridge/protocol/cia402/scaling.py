@@ -104,6 +104,9 @@ class DriveScaling:
         return self._count(nm, self.sensor_unit_nm, INT32, "joint torque")
 
     def permille(self, nm: float) -> int:
-        """Target torque [‰] for a joint-output torque [N·m], clipped to ±0x6072; NaN/inf raise ProtocolError."""
+        """Target torque [‰] for a joint-output torque [N·m], rounded toward zero (so the quantised torque
+        never exceeds the supervisor's limit; error < 1 ‰) and clipped to ±0x6072; NaN/inf raise ProtocolError."""
+        if not math.isfinite(nm):
+            raise ProtocolError(f"target torque = {nm!r}: not finite")
         lim = self.max_torque_permille
-        return self._count(nm, self.nm_per_permille, (-lim, lim), "target torque")
+        return int(min(max(math.trunc(nm / self.nm_per_permille * (1 + 1e-12)), -lim), lim))
