@@ -63,9 +63,12 @@ def test_closed_loop_tracks_and_commands_decode_with_the_eds() -> None:
     rig = make_rig()
     rig.core.set_enable(True)
     target = np.array([0.2, 0.25])
+    unit = rig.master.scaling[1].nm_per_permille
     for _ in range(1500):
         r = rig.loop.cycle(pd(target))
         assert r.complete
+        # the torque the drives apply is the supervisor's within one ‰ (rounded toward zero)
+        assert np.all(np.abs(rig.emu.applied_torque - rig.core.last_output.effort) < unit)
     assert np.abs(rig.plant.q - target).max() < 2e-3
     assert [rig.master.drive_state[n] for n in (1, 2)] == [DriveState.OPERATION_ENABLED] * 2
     # the command frames decode with canopen's object dictionary of the EDS (the RPDO1 default mapping)
@@ -186,3 +189,16 @@ def test_lossy_bus_is_counted_and_bounded(faults) -> None:
         assert all(abs(_cw_torque(f)[1]) * rig.master.scaling[1].nm_per_permille <= LIMIT + 1e-9 for f in r.commands)
     assert rig.core.counters["lost_feedback"] > 0 or rig.master.stats.rejected
     assert np.abs(rig.plant.q - target).max() < 0.05
+
+
+def test_one_diagnostics_status_per_module_with_its_hardware_id() -> None:
+    from mrm_hw_bridge.bridge.diagnostics import module_diagnostics
+
+    rig = make_rig({"fault_at_cycle": {2: 5}})
+    rig.core.set_enable(True)
+    for _ in range(8):
+        rig.loop.cycle(pd(np.zeros(2)))
+    parts = module_diagnostics(rig.core)
+    assert [(p[0], p[3]) for p in parts] == [("joint_1", "cia402 node 1"), ("joint_2", "cia402 node 2")]
+    assert parts[1][1] == 2 and "FAULT" in parts[1][2] and parts[1][4]["last_error"] == "OVER_TEMPERATURE"
+    assert parts[0][1] == 1 and parts[0][4]["drive"].startswith("READY_TO_SWITCH_ON")  # safe state: shut down, WARN

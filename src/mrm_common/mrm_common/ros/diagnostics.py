@@ -60,11 +60,15 @@ class Diagnostics:
         node: the rclpy node (its name is the status name).
         collect: returns ``(level, message, key values)``.
         period_s: publish period [s].
+        parts: optionally returns more statuses in the same array, each ``(name, level, message, hardware_id,
+            key values)`` (e.g. one per joint module with its CAN node as hardware id).
     """
 
-    def __init__(self, node, collect: Callable[[], tuple[int, str, dict[str, str]]], period_s: float = 1.0) -> None:
+    def __init__(self, node, collect: Callable[[], tuple[int, str, dict[str, str]]], period_s: float = 1.0,
+                 parts: Callable[[], list[tuple[str, int, str, str, dict[str, str]]]] | None = None) -> None:
         self.node = node
         self.collect = collect
+        self.parts = parts
         self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS.name, topic_qos(DIAGNOSTICS))
         self.timer = node.create_timer(period_s, node.guard(self.publish))
         self.worst_publish_ms = 0.0  # longest publish [ms] (collect() included): must stay far below T
@@ -96,4 +100,9 @@ class Diagnostics:
         arr = DiagnosticArray()
         arr.header.stamp = self.node.get_clock().now().to_msg()
         arr.status = [status]
+        for name, lvl, msg, hw, kv in (self.parts() if self.parts is not None else []):
+            part = DiagnosticStatus(level=bytes([lvl]), name=f"{self.node.get_name()}/{name}", message=msg,
+                                    hardware_id=hw)
+            part.values = [KeyValue(key=str(k), value=str(v)) for k, v in kv.items()]
+            arr.status.append(part)
         self.pub.publish(arr)

@@ -50,3 +50,20 @@ def bridge_diagnostics(core: "CanBridgeCore", now_s: float) -> "BridgeDiagnostic
     elif core.supervisor.state == ESTOP:
         level, msg = ERROR, "estop"
     return BridgeDiagnostics(level, msg, kv)
+
+
+def module_diagnostics(core: "CanBridgeCore") -> list[tuple[str, int, str, str, dict[str, str]]]:
+    """One status per joint module: ``(joint_<i>, level, message, hardware id, key values)``; the hardware id
+    names the protocol and CAN node (``cia402 node 3``). ERROR: latched or FAULT; WARN: not ENABLED."""
+    extra = core.codec.describe()
+    out = []
+    for m in core.modules:
+        state = m.state.name if m.state is not None else "UNKNOWN"
+        level = ERROR if m.latched or m.state == ModuleState.FAULT else (OK if m.state == ModuleState.ENABLED else WARN)
+        msg = state + (f", latched: {m.latch_reason} at cycle {m.latched_at_cycle}" if m.latched else "")
+        kv = {"node_id": str(m.node), "state": state, "last_error": m.last_error.name, "sent_enable": str(m.sent_enable).lower(),
+              **{k: str(v) for k, v in m.counters.items()}}
+        if f"drive_{m.node}" in extra:
+            kv["drive"] = extra[f"drive_{m.node}"]
+        out.append((f"joint_{m.joint_index}", level, msg, f"{core.codec.name} node {m.node}", kv))
+    return out

@@ -34,6 +34,7 @@ from mrm_common.ros.diagnostics import Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
+from mrm_hw_bridge.bridge.diagnostics import module_diagnostics
 from mrm_hw_bridge.build import make_bridge
 from mrm_hw_bridge.settings import BRIDGE_FIELDS, finish
 from mrm_hw_bridge.transport import open_bus
@@ -93,7 +94,8 @@ class CanBridgeNode(MrmNode):
                 JointState, t.name, self.guard(lambda m, i=i: self.on_command(i, m)), topic_qos(t)))
         self.create_subscription(Bool, T.ENABLE.name, self.guard(self.on_enable), topic_qos(T.ENABLE))
         self.create_subscription(Bool, T.ESTOP.name, self.guard(self.on_estop), topic_qos(T.ESTOP))
-        self.diag = Diagnostics(self, self.collect, self.p["diagnostics_period_s"])
+        self.diag = Diagnostics(self, self.collect, self.p["diagnostics_period_s"],
+                                parts=lambda: module_diagnostics(self.core))
         if self.lockstep:
             self.create_timer(0.05, self.guard(self.check_timeout))
         else:

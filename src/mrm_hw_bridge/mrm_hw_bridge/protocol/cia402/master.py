@@ -32,6 +32,8 @@ from mrm_hw_bridge.protocol.codec import CodecStats, Decoded, ModuleCodec
 from mrm_hw_bridge.protocol.dbc import COUNTER_MODULO, ErrorCode, Mode, ModuleState
 
 SDO_RETRIES = 3
+BOOT_TIMEOUT_S = 30.0
+"""Longest wait for a drive's first heartbeat at the start [s] (a process or a drive still booting)."""
 
 
 class Cia402Master(BridgeProtocol):
@@ -115,6 +117,10 @@ class Cia402Master(BridgeProtocol):
         """
         self.network._send = io.send
         self.network._recv = io.recv
+        for n in self.module_ids:  # a drive is there once it sends its heartbeat (boot-up or state)
+            if not self.network.pump(ob.HEARTBEAT_BASE + n, BOOT_TIMEOUT_S):
+                raise ConfigError("module_ids", f"node {n}: no heartbeat within {BOOT_TIMEOUT_S:g} s (powered? "
+                                  "right node id and bitrate?)")
         for n in self.module_ids:
             self.configure(n)
         for n in self.module_ids:

@@ -68,9 +68,10 @@ class LockstepNetwork(canopen.Network):
         if self._recv is not None and SDO_RX_BASE < can_id <= SDO_RX_BASE + 0x7F:
             self.pump(SDO_TX_BASE + (can_id - SDO_RX_BASE))
 
-    def pump(self, until_id: int) -> bool:
-        """Read the bus until a frame with ``until_id`` arrived (True) or ``sdo_timeout_s`` passed."""
-        deadline = time.monotonic() + self.sdo_timeout_s
+    def pump(self, until_id: int, timeout_s: float | None = None) -> bool:
+        """Read the bus until a frame with ``until_id`` arrived (True) or ``timeout_s`` (default
+        ``sdo_timeout_s``) passed."""
+        deadline = time.monotonic() + (self.sdo_timeout_s if timeout_s is None else timeout_s)
         while True:
             left = deadline - time.monotonic()
             msg = self._recv(max(0.0, min(0.05, left)))
