@@ -202,3 +202,27 @@ def test_one_diagnostics_status_per_module_with_its_hardware_id() -> None:
     assert [(p[0], p[3]) for p in parts] == [("joint_1", "cia402 node 1"), ("joint_2", "cia402 node 2")]
     assert parts[1][1] == 2 and "FAULT" in parts[1][2] and parts[1][4]["last_error"] == "OVER_TEMPERATURE"
     assert parts[0][1] == 1 and parts[0][4]["drive"].startswith("READY_TO_SWITCH_ON")  # safe state: shut down, WARN
+
+
+def test_candump_log_decodes_with_the_canopen_object_dictionary(tmp_path) -> None:
+    from mrm_hw_bridge.protocol.cia402.log_decode import decode_log
+
+    log = tmp_path / "can.log"
+    rig = make_rig(log_path=str(log))
+    rig.core.set_enable(True)
+    qs = []
+    for _ in range(50):
+        q = rig.plant.q.copy()
+        rig.loop.cycle(pd(np.array([0.2, 0.25])))
+        qs.append(q)
+    rig.bus.shutdown()
+    frames = decode_log(log, [1, 2], rig.master.bus.eds)
+    kinds = {f.kind for f in frames}
+    assert {"sync", "nmt", "sdo_request", "sdo_response", "rpdo1", "tpdo1", "tpdo2", "heartbeat"} <= kinds
+    tpdo1 = [f for f in frames if f.kind == "tpdo1" and f.node == 1]
+    assert len(tpdo1) == 50
+    res = 2 * np.pi / 2**19
+    got = np.array([f.values["Position actual value"] * res for f in tpdo1])
+    assert np.abs(got - np.array(qs)[:, 0]).max() <= res
+    assert all(state_from_statusword(f.values["Statusword"]) is not None for f in tpdo1)
+    assert all(f.values["Controlword"] in (0x0F, 0x06, 0x07) for f in frames if f.kind == "rpdo1")

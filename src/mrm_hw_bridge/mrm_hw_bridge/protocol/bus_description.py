@@ -54,7 +54,8 @@ class BusDescription:
     heartbeat_timeout_s: float
 
 
-def _eds_path(text: str) -> Path:
+def eds_path(text: str) -> Path:
+    """An EDS file: a path, or relative to config/ (ConfigError if missing)."""
     from mrm_common.scenario import config_dir
 
     p = Path(text).expanduser()
@@ -84,7 +85,7 @@ def bus_description(robot: Any, protocol: str = "", eds: str = "") -> BusDescrip
     obj = c["torque_sensor_object"]
     if not isinstance(obj, (str, int)):
         raise ConfigError("can.torque_sensor_object", f"must be an EDS name or an index, got {obj!r}")
-    path = _eds_path(eds or c["eds"]) if name == "cia402" else Path(eds or c["eds"])
+    path = eds_path(eds or c["eds"]) if name == "cia402" else Path(eds or c["eds"])
     return BusDescription(name, path, scalings, obj, c["heartbeat_timeout_s"])
 
 

@@ -12,19 +12,21 @@ mapping), sends the boot-up heartbeat and waits pre-operational for the bridge.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import can
 import canopen
 
 from mrm_hw_bridge.protocol.backend import EmulatedProtocol
-from mrm_hw_bridge.protocol.bus_description import BusDescription
 from mrm_hw_bridge.protocol.cia402 import objects as ob
 from mrm_hw_bridge.protocol.cia402.network import LockstepNetwork
 from mrm_hw_bridge.protocol.cia402.statemachine import (
     MODE_CST, DriveState, next_state, statusword)
 from mrm_hw_bridge.protocol.codec import CodecStats, Decoded
 from mrm_hw_bridge.protocol.dbc import CYCLE_ECHO_MODULO, ErrorCode, Mode, ModuleState
+
+if TYPE_CHECKING:
+    from mrm_hw_bridge.protocol.bus_description import BusDescription
 
 _NMT_BYTE = {"INITIALISING": ob.NMT_BOOTUP, "STOPPED": ob.NMT_STOPPED, "OPERATIONAL": ob.NMT_OPERATIONAL,
              "PRE-OPERATIONAL": ob.NMT_PRE_OPERATIONAL}
@@ -42,7 +44,7 @@ class Cia402Emulated(EmulatedProtocol):
     name = "cia402"
     sync_modulo = ob.SYNC_OVERFLOW
 
-    def __init__(self, module_ids: list[int], force_id: int | None, bus: BusDescription) -> None:
+    def __init__(self, module_ids: list[int], force_id: int | None, bus: "BusDescription") -> None:
         self.bus = bus
         self.module_ids = [int(n) for n in module_ids]
         self.scaling = dict(zip(self.module_ids, bus.scalings))

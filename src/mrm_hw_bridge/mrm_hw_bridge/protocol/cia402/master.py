@@ -15,14 +15,13 @@ feedback of a module is complete when both TPDOs of that cycle are in.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import can
 import canopen
 
 from mrm_common.errors import ConfigError, ProtocolError
 from mrm_hw_bridge.protocol.backend import BridgeProtocol, FrameIO
-from mrm_hw_bridge.protocol.bus_description import BusDescription
 from mrm_hw_bridge.protocol.cia402 import objects as ob
 from mrm_hw_bridge.protocol.cia402.network import LockstepNetwork
 from mrm_hw_bridge.protocol.cia402.statemachine import (
@@ -30,6 +29,9 @@ from mrm_hw_bridge.protocol.cia402.statemachine import (
     state_from_statusword)
 from mrm_hw_bridge.protocol.codec import CodecStats, Decoded, ModuleCodec
 from mrm_hw_bridge.protocol.dbc import COUNTER_MODULO, ErrorCode, Mode, ModuleState
+
+if TYPE_CHECKING:
+    from mrm_hw_bridge.protocol.bus_description import BusDescription
 
 SDO_RETRIES = 3
 BOOT_TIMEOUT_S = 30.0
@@ -47,7 +49,7 @@ class Cia402Master(BridgeProtocol):
 
     name = "cia402"
 
-    def __init__(self, module_ids: list[int], force_id: int | None, bus: BusDescription) -> None:
+    def __init__(self, module_ids: list[int], force_id: int | None, bus: "BusDescription") -> None:
         if len(bus.scalings) != len(module_ids):
             raise ConfigError("module_ids", f"{len(module_ids)} node ids for {len(bus.scalings)} drives")
         self.bus = bus
