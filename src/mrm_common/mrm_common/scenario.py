@@ -57,6 +57,9 @@ SCENARIO_SCHEMA = {
         "name": Field("str", default="fuzzy_nzsg", choices=CONTROLLERS),
         "params": Field("map", default={}, doc="controller parameters; validated by the controller"),
         "weights_file": Field("str", default=None, nullable=True, doc="critic weights to start from (.npz)"),
+        "model": Field("str", default="nominal", choices=("nominal", "true"),
+                       doc="controllers' model: the robot file (nominal) or the true plant incl. plant.mismatch "
+                           "(an evaluation oracle: the reference a mismatch is measured against)"),
     },
     "estimator": {
         "params": Field("map", default={}, doc="intention-estimator parameters; validated by the estimator"),
@@ -68,6 +71,29 @@ SCENARIO_SCHEMA = {
                                          doc="controllers' friction estimates = the robot's nominal estimate × (1 + this); f̂_τ unchanged"),
         "dbc_quantisation": Field("bool", default=False, doc="quantise all signals as the CAN DBC does"),
         "sensor_noise": Field("bool", default=True, doc="sensor noise and delay on"),
+        # the TRUE plant differs from the controllers' model (robot file); lists: 1 value (all joints) or n
+        "mismatch": {
+            "payload_kg": Field("float", default=0.0, low=0.0, high=100.0,
+                                doc="point mass at the handle tool0 (true plant only) [kg]"),
+            "link_mass_scale": Field("floats", default=None, nullable=True, low=0.01, high=100.0,
+                                     doc="true link mass and inertia = robot file × this (per joint)"),
+            "rotor_inertia_scale": Field("floats", default=None, nullable=True, low=0.01, high=100.0,
+                                         doc="true rotor inertia I_m = robot file × this (per joint)"),
+            "friction_viscous_scale": Field("floats", default=None, nullable=True, low=0.0, high=10.0,
+                                            doc="true f_b × this (per joint, on top of friction_scale)"),
+            "friction_coulomb_scale": Field("floats", default=None, nullable=True, low=0.0, high=10.0,
+                                            doc="true f_c (and ripple) × this (per joint, on top of friction_scale)"),
+            "friction_static_scale": Field("floats", default=None, nullable=True, low=0.0, high=10.0,
+                                           doc="true f_s × this (per joint, on top of friction_scale)"),
+            "friction_stribeck_scale": Field("floats", default=None, nullable=True, low=0.01, high=100.0,
+                                             doc="true Stribeck exponent f_τ × this (per joint)"),
+            "torque_sensor_gain": Field("floats", default=None, nullable=True, low=0.1, high=10.0,
+                                        doc="τ_s reading = gain × τ_s + offset (per joint; default 1)"),
+            "torque_sensor_offset_nm": Field("floats", default=None, nullable=True, low=-100.0, high=100.0,
+                                             doc="τ_s reading offset [N·m] (per joint; default 0)"),
+            "torque_sensor_delay_cycles": Field("floats", default=None, nullable=True, low=0.0, high=100.0,
+                                                doc="τ_s reading age [control periods] (integers, per joint; default: robot file)"),
+        },
     },
 }
 

@@ -42,6 +42,8 @@ class JointEstimate:
         coupling_d: ``{j: D̂^i_j}`` for j < i.
         coupling_theta: ``{(k, j): Θ̂^i_kj}`` for k < j < i.
         chain_g: g_m = 1/(I_m γ)_m of every joint m = 1..n (neighbour costs).
+        torque_sensor_gain, torque_sensor_offset: the τ_s sensor's believed calibration, reading =
+            gain·τ_s + offset [N·m] (1, 0 unless the oracle ``controller.model: true`` knows better).
     """
 
     joint_index: int
@@ -56,9 +58,11 @@ class JointEstimate:
     coupling_d: Mapping[int, float] = field(default_factory=dict)
     coupling_theta: Mapping[tuple[int, int], float] = field(default_factory=dict)
     chain_g: tuple[float, ...] = ()
+    torque_sensor_gain: float = 1.0
+    torque_sensor_offset: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("gear_ratio", "rotor_inertia", "motor_torque_limit"):
+        for name in ("gear_ratio", "rotor_inertia", "motor_torque_limit", "torque_sensor_gain"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise ParameterError(name, f"joint {self.joint_index}: must be positive and finite, got {v!r}")
@@ -119,6 +123,8 @@ class Compensator:
         self._vel_f: float | None = None
         self._vacc_f = 0.0
         self._inv_g = 1.0 / est.g
+        self.last_velocity = 0.0   # friction velocity v_f of the last call [rad/s]
+        self.last_sensor = 0.0     # τ_s feed-forward of the last call [N·m, motor side]
 
     def reset(self) -> None:
         self._tau_f = None
@@ -158,7 +164,10 @@ class Compensator:
         return self._vel_f + self._tau_v * self._vacc_f
 
     def filtered_tau_s(self, tau_s: float) -> float:
-        """Low-passed sensor torque τ̄_s [N·m] (link side)."""
+        """Low-passed sensor torque τ̄_s [N·m] (link side), the believed calibration removed."""
+        est = self.est
+        if est.torque_sensor_offset != 0.0 or est.torque_sensor_gain != 1.0:
+            tau_s = (tau_s - est.torque_sensor_offset) / est.torque_sensor_gain
         if self._tau_f is None:
             self._tau_f = tau_s
         else:
@@ -173,7 +182,8 @@ class Compensator:
             tau_s: measured link-side joint torque [N·m].
             neighbours: the neighbours' player states (k−1).
         """
-        fr = friction_estimate(self.est, self.friction_velocity(qd_dot, qd_ddot), self.sign_velocity)
+        self.last_velocity = v = self.friction_velocity(qd_dot, qd_ddot)
+        fr = friction_estimate(self.est, v, self.sign_velocity)
         # the inertia and coupling feed-forwards act on estimated accelerations (noisy): one low-pass
         acc_ff = self._inv_g * qd_ddot + self.coupling_estimate(neighbours)
         if self._acc_f is None:
@@ -181,4 +191,10 @@ class Compensator:
         else:
             self._acc_f += self._beta * (acc_ff - self._acc_f)
         sensor = self.tau_s_gain * self.filtered_tau_s(tau_s) / self.est.gear_ratio if self.tau_s_gain > 0.0 else 0.0
+        self.last_sensor = sensor
         return fr + self._acc_f + sensor
+
+    @property
+    def last_acceleration_feedforward(self) -> float:
+        """The inertia + coupling feed-forward of the last call [N·m, motor side] (0 before any)."""
+        return self._acc_f or 0.0

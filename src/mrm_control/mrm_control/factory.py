@@ -11,6 +11,11 @@ Per joint the factory derives what the player may know (:class:`JointEstimate`):
   for parallel axes, an alignment error D̃, Θ̃ otherwise, as the paper's eq. 4 allows);
 * g_m of every joint (neighbour control costs).
 
+``controller.model: true`` (an evaluation oracle) builds the estimates from the TRUE plant instead:
+the friction the plant has (``plant.friction_scale`` and ``plant.mismatch`` applied, the estimate
+error ignored), the true rotor inertia and the torque sensors' gain and offset
+(:mod:`mrm_sim.mismatch`). It is the reference a mismatch's cost is measured against.
+
 Controller name and parameters come from ``scenario["controller"]``; the control period
 from the scenario; ``controller.weights_file`` (if set) is loaded into every learning player
 (one ``.npz`` holding all joints, as ``save_weights`` writes it).
@@ -29,6 +34,7 @@ from mrm_control.base import JointPlayer
 from mrm_control.compensator import JointEstimate
 from mrm_control.pd import PdCompPlayer, PdPlayer
 from mrm_control.player import FuzzyNzsgPlayer
+from mrm_sim.mismatch import torque_sensor_calibration, true_friction, true_spec
 
 #: controller name → player class (each has ``PARAMS``: dict of mrm_common.schema.Field).
 CONTROLLER_CLASSES: dict[str, type] = {
@@ -79,17 +85,26 @@ def coupling_estimates(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def joint_estimates(scenario: Scenario, robot) -> list[JointEstimate]:
     """The :class:`JointEstimate` of every joint of ``robot`` under ``scenario``."""
     n = robot.n
-    err = scenario["plant"]["friction_estimate_error"]
+    plant = scenario["plant"]
+    oracle = scenario["controller"].get("model", "nominal") == "true"
+    err = 0.0 if oracle else plant["friction_estimate_error"]
     scale = scenario["control"]["effort_limit_scale"]
     q0 = scenario["initial_q"]
     q0 = np.asarray(robot.home_q if q0 is None else q0, dtype=float)
     if q0.shape != (n,):
         raise ScenarioError("initial_q", f"must have {n} elements (one per module), got {q0.size}")
+    if oracle:
+        frictions = true_friction(robot, plant)
+        robot = true_spec(robot, plant)
+        tau_gain, tau_offset = torque_sensor_calibration(n, plant)
+    else:
+        frictions = [m.friction_estimate for m in robot.modules]
+        tau_gain, tau_offset = np.ones(n), np.zeros(n)
     D, Theta = coupling_estimates(robot, q0)
     chain_g = tuple(1.0 / (m.rotor_inertia * m.gear_ratio) for m in robot.modules)
     out = []
     for i, m in enumerate(robot.modules):
-        fe = m.friction_estimate
+        fe = frictions[i]
         k = 1.0 + err
         out.append(JointEstimate(
             joint_index=i + 1, n_joints=n, gear_ratio=m.gear_ratio, rotor_inertia=m.rotor_inertia,
@@ -98,7 +113,7 @@ def joint_estimates(scenario: Scenario, robot) -> list[JointEstimate]:
             coupling_d={j + 1: float(D[i, j]) for j in range(i) if D[i, j] != 0.0},
             coupling_theta={(kk + 1, j + 1): float(Theta[i, kk, j]) for j in range(i) for kk in range(j)
                             if Theta[i, kk, j] != 0.0},
-            chain_g=chain_g,
+            chain_g=chain_g, torque_sensor_gain=float(tau_gain[i]), torque_sensor_offset=float(tau_offset[i]),
         ))
     return out
 

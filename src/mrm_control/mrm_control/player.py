@@ -10,7 +10,13 @@ u_i = sat(u_i1 + û_i2):
 * the critic learns online by eq. (33) on the Hamiltonian residual eq. (31), whose
   utility contains the neighbours' control costs Σ_m ρ r (g_m û_m2)² read from their
   player states (the nonzero-sum game), and features of the neighbours' error states;
-* a divergence guard (:mod:`mrm_control.guard`) latches a fallback to PD + compensator.
+* a divergence guard (:mod:`mrm_control.guard`) latches a fallback to PD + compensator;
+* measured data (issue 10): a window identifier (:mod:`mrm_control.identifier`) fits, from the
+  measured error positions, the error acceleration the plant adds to the model as θᵀΦ over the
+  mismatch features (:mod:`mrm_control.mismatch_features`: friction-regime rules, feed-forward
+  terms); the policy cancels it (a₂ = a_fb − θᵀΦ, the stationarity ∂H/∂u = 0 of the Hamiltonian on
+  the measured dynamics) and the critic's residual uses the realised error acceleration
+  a_fb + (window discrepancy) instead of the nominal one (docs/algorithm.md, D9).
 
 Inputs per cycle (contract): own JointMeasurement at t_k, the IntentionSample from k−1
 and the neighbours' PlayerState from k−1. Effort command = γ_i u_i [N·m, output side].
@@ -27,6 +33,8 @@ from mrm_common.signals import ControlOutput, IntentionSample, JointMeasurement,
 from mrm_control.compensator import Compensator, JointEstimate
 from mrm_control.critic import CostDesign, Critic
 from mrm_control.fuzzy import N_RULES, FuzzyQuadraticBasis, quadratic_weights
+from mrm_control.identifier import WindowIdentifier
+from mrm_control.mismatch_features import N_MISMATCH, MismatchFeatures
 from mrm_control.player_common import (COMPENSATOR_PARAMS, DESIGN_PARAMS, JointInput, LearningPlayer, build_output,
                                        check_params, critic_state, safe_output, saturate)
 from mrm_control.weights import load_joint_weights, save_joint_weights
@@ -50,6 +58,13 @@ LEARNING_PARAMS: dict[str, Field] = {
     "guard_weight_radius": Field("float", default=20.0, low=0.01, high=1e6,
                                  doc="trip if ‖Ŵ−Ŵ₀‖ > this × ‖Ŵ₀‖ (Ŵ₀ = nominal optimum)"),
     "guard_max_residual": Field("float", default=1e7, low=1.0, high=1e15, doc="trip if |e_ic| exceeds [1/s]"),
+    "mismatch_bound": Field("float", default=1.0, low=0.0, high=10.0,
+                            doc="|θ_j| <= this: bound on each model term's relative error (Remark 1; 0 = no mismatch learning)"),
+    "critic_error_model": Field("str", default="identified", choices=("identified", "measured"),
+                                doc="ë in the critic's residual: the identified model a + θᵀΦ, or that plus the measured "
+                                    "window discrepancy"),
+    "identifier_window_s": Field("float", default=0.0, low=0.0, high=1.0,
+                                 doc="window of the measured-data identifier [s] (0 = the error loop's settling time 4/(ζω_n))"),
 }
 
 PARAMS: dict[str, Field] = {**DESIGN_PARAMS, **COMPENSATOR_PARAMS, **LEARNING_PARAMS}
@@ -90,6 +105,7 @@ class FuzzyNzsgPlayer(LearningPlayer):
         self._rho_r = d.neighbour_weight * d.r / d.j0
         self._rate = p["learning_rate"] * period_s
         self._blended = p["policy_gradient"] == "blended"
+        self._measured_residual = p["critic_error_model"] == "measured"
         self.optimum = quadratic_weights(*d.own_weights(), N_RULES) + list(d.neighbour_weights()) * len(self.neighbours)
         if weights is None:
             weights = [p["initial_weight_scale"] * w for w in self.optimum]
@@ -104,13 +120,30 @@ class FuzzyNzsgPlayer(LearningPlayer):
         self.guard = self._make_guard(p, self.optimum)
         self.guard.check_weights(self.critic.w, N_RULES)
         self.inputs = JointInput(est.joint_index, p["velocity_observer_hz"], period_s)
+        self.features = MismatchFeatures(est, p["friction_sign_velocity_rad_s"])
+        self.identifier = self._make_identifier(p, d, period_s, self.features.reference_acceleration)
+        self._labels = self.critic.labels + (("mismatch", N_MISMATCH),)
         self._cycles = 0
         self._prev_intention: IntentionSample | None = None
+
+    @staticmethod
+    def _make_identifier(p: Mapping, d: CostDesign, period_s: float, reference_acc: float) -> WindowIdentifier:
+        """The measured-data identifier: window 4/(ζω_n) (the error loop's 2 % settling time) unless
+        given, rate α T, bound ±``mismatch_bound``, regularisation Ψ_ref = T_w × the modelled
+        breakaway acceleration g(f̂_c + f̂_s) (or the design's k_p E if the model has no friction)."""
+        tw = p["identifier_window_s"] or 4.0 / (d.damping * d.bandwidth)
+        n = max(2, int(round(tw / period_s)))
+        tw = n * period_s
+        a_ref = reference_acc if reference_acc > 0.0 else d.gains[0] * d.e_range
+        b = p["mismatch_bound"]
+        return WindowIdentifier(n, period_s, p["learning_rate"] * period_s if b > 0.0 else 0.0, tw * a_ref,
+                                [-b] * N_MISMATCH, [b] * N_MISMATCH)
 
     # -- JointPlayer -------------------------------------------------------------------------
     def reset(self) -> None:
         self.inputs.reset()
         self.compensator.reset()
+        self.identifier.reset()
         self._cycles = 0
         self._prev_intention = None
         # a latched trip is re-evaluated on the kept weights: bad weights trip again at once
@@ -118,11 +151,18 @@ class FuzzyNzsgPlayer(LearningPlayer):
         self.guard.check_weights(self.critic.w, N_RULES)
         self.guard.check_learning(self.critic.w, 0.0, 0.0)
 
+    @property
+    def weights(self) -> list[float]:
+        """Everything learned: the critic's Ŵ, then the mismatch weights θ."""
+        return self.critic.w + self.identifier.theta
+
     def save_weights(self, path: Path) -> None:
-        save_joint_weights(path, self.joint_index, self.critic.w, self.critic.labels, self.meta)
+        save_joint_weights(path, self.joint_index, self.weights, self._labels, self.meta)
 
     def load_weights(self, path: Path) -> None:
-        self.critic.w = load_joint_weights(path, self.joint_index, len(self.critic.w), self.meta)
+        n = len(self.critic.w)
+        w = load_joint_weights(path, self.joint_index, n + N_MISMATCH, self.meta)
+        self.critic.w, self.identifier.theta = w[:n], w[n:]
         self.guard.clear()
         self.guard.check_weights(self.critic.w, N_RULES)
 
@@ -142,13 +182,23 @@ class FuzzyNzsgPlayer(LearningPlayer):
         E, V, g = self._E, self._V, self._g
         if learning:
             s1, s2 = e / E, de / V
-            a2 = -self._policy_scale * critic.policy_gradient(s1, s2, self._blended)
+            comp = self.compensator
+            phi = self.features(comp.last_velocity, comp.last_acceleration_feedforward, comp.last_sensor)
+            ident = self.identifier
+            discrepancy = ident.observe(e)          # measured: what the plant did over the last window
+            bias = 0.0
+            for t, f in zip(ident.theta, phi):
+                bias += t * f                       # identified error acceleration θᵀΦ [rad/s²]
+            a2 = -self._policy_scale * critic.policy_gradient(s1, s2, self._blended) - bias
         else:
             a2 = -(self._kp * e + self._kd * de)
+            bias = discrepancy = 0.0
         u, clipped = saturate(u1 + a2 / g, self._limit)
         u2 = u - u1
         a2 = g * u2
         if learning:
+            ident.push([a2] + phi)
+            v = a2 + bias                           # realised feedback acceleration (model + identified part)
             nb = []
             cost_nb = 0.0
             for j, st in neighbour_states.items():
@@ -162,8 +212,9 @@ class FuzzyNzsgPlayer(LearningPlayer):
                     continue
                 cost_nb += aj * aj
                 nb.append((slot, ej / E, dej / V, dej / E, aj / V))
-            utility = self._qe * e * e + self._qv * de * de + (self._r / self._j0) * a2 * a2 + self._rho_r * cost_nb
-            res = critic.learn(de / E, a2 / V, utility, nb, self._rate)
+            utility = self._qe * e * e + self._qv * de * de + (self._r / self._j0) * v * v + self._rho_r * cost_nb
+            res = critic.learn(de / E, (v + discrepancy if self._measured_residual else v) / V, utility, nb,
+                               self._rate)
             self._cycles += 1
             if guard.check_learning(critic.w, critic.value, res) or (
                     self._cycles % _ADMISSIBILITY_EVERY == 0 and guard.check_weights(critic.w, N_RULES)):
@@ -171,10 +222,11 @@ class FuzzyNzsgPlayer(LearningPlayer):
             else:
                 status = "saturated" if clipped else "ok"
         else:
+            v = a2
             status = "fallback"
         self._prev_intention = intention
-        self.inputs.predict(ad + a2)
-        cstate = critic_state(m.stamp_ns, self.joint_index, critic.w, critic.value * self._j0, critic.residual,
-                              critic.labels)
-        return build_output(m.stamp_ns, self.joint_index, self._gamma, u, q, dq, ad + a2, u2, status, cstate,
-                            {"e": e, "de": de, "u1": u1, "u2": u2})
+        self.inputs.predict(ad + v)
+        cstate = critic_state(m.stamp_ns, self.joint_index, self.weights, critic.value * self._j0, critic.residual,
+                              self._labels)
+        return build_output(m.stamp_ns, self.joint_index, self._gamma, u, q, dq, ad + v, v / g, status, cstate,
+                            {"e": e, "de": de, "u1": u1, "u2": u2, "bias": bias, "discrepancy": discrepancy})

@@ -6,6 +6,7 @@ import numpy as np
 
 from mrm_common.errors import ScenarioError
 from mrm_sim.human import HandshakeIntention, HumanLimb
+from mrm_sim.mismatch import torque_sensor_calibration, true_spec
 from mrm_sim.model import RobotModel
 from mrm_sim.plant import Plant
 from mrm_sim.robot_spec import load_robot
@@ -18,17 +19,19 @@ def plant_from_scenario(scenario, seed: int | None = None, integrator: str | Non
     The human's per-cycle variation and the sensor noise are seeded from ``seed``
     (default: the scenario's ``seed``) through independent streams. ``integrator``
     overrides the plant's default integrator (``"rk4"`` or ``"imex"``; benchmarks, studies).
+    ``plant.mismatch`` makes the plant differ from the robot file (:mod:`mrm_sim.mismatch`).
 
     Raises:
         ScenarioError: ``initial_q`` or ``plant.friction_scale`` of the wrong length.
     """
-    spec = load_robot(scenario.robot_path)
+    pl = scenario["plant"]
+    spec = true_spec(load_robot(scenario.robot_path), pl)   # plant.mismatch: the true plant ≠ the robot file
+    tau_gain, tau_offset = torque_sensor_calibration(spec.n, pl)
     seed = int(scenario["seed"] if seed is None else seed)
     n = spec.n
     q0 = scenario["initial_q"]
     if q0 is not None and len(q0) != n:
         raise ScenarioError("initial_q", f"must have {n} elements for robot {spec.name!r}, got {len(q0)}")
-    pl = scenario["plant"]
     fs = pl["friction_scale"]
     if fs is not None:
         if len(fs) == 1:
@@ -48,4 +51,5 @@ def plant_from_scenario(scenario, seed: int | None = None, integrator: str | Non
                  friction_scale=fs, friction_estimate_error=pl["friction_estimate_error"],
                  sensor_noise=pl["sensor_noise"], dbc_quantisation=pl["dbc_quantisation"],
                  effort_limit_scale=ctl["effort_limit_scale"], seed=int(sensor_ss.generate_state(1)[0]),
-                 initial_q=q_init, integrator=integrator or ctl["integrator"])
+                 initial_q=q_init, integrator=integrator or ctl["integrator"], torque_sensor_gain=tau_gain,
+                 torque_sensor_offset=tau_offset)

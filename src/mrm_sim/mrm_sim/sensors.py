@@ -5,8 +5,9 @@ Per joint, once per control period T:
 * encoder: q_m = δ_q · round(q / δ_q) (δ_q = resolution [rad]; 0 = exact);
 * velocity: backward difference of the *quantised* positions, then a first-order
   low-pass y ← y + α (x − y), α = 1 − exp(−2π f_c T) (f_c = cutoff [Hz]);
-* joint torque sensor: τ_s + N(0, σ_τ²), read ``delay`` periods late (ring
-  buffer; the reading at t_k is the sample taken at t_{k−delay});
+* joint torque sensor: k_τ τ_s + b_τ + N(0, σ_τ²) (gain k_τ, offset b_τ: 1, 0 unless a scenario's
+  ``plant.mismatch`` says otherwise), read ``delay`` periods late (ring buffer; the reading at
+  t_k is the sample taken at t_{k−delay});
 * handle force sensor: f + N(0, σ_f²) per axis.
 
 Optional DBC quantisation rounds and clips every signal to the CAN resolutions
@@ -43,10 +44,12 @@ class JointSensors:
         rng: noise source.
         noise: False = no noise and no delay (quantisation and filter stay).
         dbc_quantisation: also quantise q, q̇, τ_s to the CAN DBC resolutions.
+        torque_gain: k_τ per joint (reading = k_τ τ_s + b_τ); torque_offset: b_τ per joint [N·m].
     """
 
     def __init__(self, encoder_resolution, velocity_cutoff_hz, torque_noise_std, torque_delay_cycles,
-                 period_s: float, rng: np.random.Generator, noise: bool = True, dbc_quantisation: bool = False) -> None:
+                 period_s: float, rng: np.random.Generator, noise: bool = True, dbc_quantisation: bool = False,
+                 torque_gain=1.0, torque_offset=0.0) -> None:
         self.resolution = np.asarray(encoder_resolution, dtype=float)
         self.n = n = self.resolution.size
         self.cutoff_hz = np.broadcast_to(np.asarray(velocity_cutoff_hz, dtype=float), (n,)).copy()
@@ -73,6 +76,9 @@ class JointSensors:
         self._quant_l, self._alpha_l = self._quantise.tolist(), self.alpha.tolist()
         self._std_l, self._delay_l = self.torque_std.tolist(), self.delay.tolist()
         self._uniform_delay = self._delay_l[0] if len(set(self._delay_l)) == 1 else None
+        self._gain_l = np.broadcast_to(np.asarray(torque_gain, dtype=float), (n,)).tolist()
+        self._offset_l = np.broadcast_to(np.asarray(torque_offset, dtype=float), (n,)).tolist()
+        self._calibrated = all(g == 1.0 for g in self._gain_l) and not any(self._offset_l)
         self._noise: list = []
         self._noise_i = 0
 
@@ -87,6 +93,8 @@ class JointSensors:
         self._q_prev = self._quantise_list(np.asarray(q, dtype=float).tolist())
         self._v = [0.0] * self.n
         row = np.broadcast_to(np.asarray(tau_s, dtype=float), (self.n,)).tolist()
+        if not self._calibrated:
+            row = [g * t + b for g, t, b in zip(self._gain_l, row, self._offset_l)]
         self._hist_l = [list(row) for _ in range(self._L)]
         self._head = 0
 
@@ -119,6 +127,8 @@ class JointSensors:
             row = [t + sd * x for t, sd, x in zip(tau_s.tolist(), self._std_l, e)]
         else:
             row = tau_s.tolist()
+        if not self._calibrated:
+            row = [g * t + b for g, t, b in zip(self._gain_l, row, self._offset_l)]
         hist = self._hist_l
         hist[head] = row                          # rows are replaced, never changed in place
         if self._uniform_delay is not None:
