@@ -44,6 +44,7 @@ class JointEstimate:
         chain_g: g_m = 1/(I_m γ)_m of every joint m = 1..n (neighbour costs).
         torque_sensor_gain, torque_sensor_offset: the τ_s sensor's believed calibration, reading =
             gain·τ_s + offset [N·m] (1, 0 unless the oracle ``controller.model: true`` knows better).
+        velocity_limit: the module's output-side velocity limit [rad/s] (the factory sets it).
     """
 
     joint_index: int
@@ -60,9 +61,10 @@ class JointEstimate:
     chain_g: tuple[float, ...] = ()
     torque_sensor_gain: float = 1.0
     torque_sensor_offset: float = 0.0
+    velocity_limit: float = 3.0
 
     def __post_init__(self) -> None:
-        for name in ("gear_ratio", "rotor_inertia", "motor_torque_limit", "torque_sensor_gain"):
+        for name in ("gear_ratio", "rotor_inertia", "motor_torque_limit", "torque_sensor_gain", "velocity_limit"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise ParameterError(name, f"joint {self.joint_index}: must be positive and finite, got {v!r}")

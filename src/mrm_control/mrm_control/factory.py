@@ -114,6 +114,7 @@ def joint_estimates(scenario: Scenario, robot) -> list[JointEstimate]:
             coupling_theta={(kk + 1, j + 1): float(Theta[i, kk, j]) for j in range(i) for kk in range(j)
                             if Theta[i, kk, j] != 0.0},
             chain_g=chain_g, torque_sensor_gain=float(tau_gain[i]), torque_sensor_offset=float(tau_offset[i]),
+            velocity_limit=m.velocity_limit,
         ))
     return out
 
