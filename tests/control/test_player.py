@@ -133,7 +133,7 @@ def test_weights_from_another_scaling_or_controller_are_refused(tmp_path):
     FuzzyNzsgPlayer(est(), {}, 1e-3).save_weights(f)
     with pytest.raises(WeightsFileError, match="learned as"):
         FuzzyNzsgPlayer(est(), {"mf_position_range_rad": 0.004}, 1e-3).load_weights(f)
-    with pytest.raises(WeightsFileError, match="needs 6"):
+    with pytest.raises(WeightsFileError, match="needs 20"):  # 3 critic + 3 actor + 14 identifier
         ActorCriticPlayer(est(), {}, 1e-3).load_weights(f)
     with pytest.raises(WeightsFileError, match="no weights for joint_2"):
         FuzzyNzsgPlayer(est(2), {}, 1e-3).load_weights(f)
@@ -148,7 +148,18 @@ def test_actor_critic_weights_round_trip(tmp_path):
     a.save_weights(f)
     b = ActorCriticPlayer(est(), {}, 1e-3)
     b.load_weights(f)
-    assert b.critic.w == a.critic.w and b.actor == a.actor
+    assert b.critic.w == a.critic.w and b.actor == a.actor and b.identifier.theta == a.identifier.theta
+    assert any(a.identifier.theta)  # the identifier learned something in 0.5 s
+
+
+def test_fuzzy_nzsg_mismatch_weights_round_trip(tmp_path):
+    f = tmp_path / "fz.npz"
+    a = FuzzyNzsgPlayer(est(), {}, 1e-3)
+    run_toy(a, seconds=0.5)
+    a.save_weights(f)
+    b = FuzzyNzsgPlayer(est(), {}, 1e-3)
+    b.load_weights(f)
+    assert b.critic.w == a.critic.w and b.identifier.theta == a.identifier.theta and any(a.identifier.theta)
 
 
 @pytest.mark.parametrize("key,value,match", [

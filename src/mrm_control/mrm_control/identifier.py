@@ -117,13 +117,15 @@ class WindowIdentifier:
     def push(self, row: Sequence[float]) -> None:
         """Record this cycle's applied (a_k, Φ_k) [rad/s²] (held over [t_k, t_{k+1})); advances the cycle.
 
-        Call once per :meth:`observe`. The slot of cycle k holds row_{k−N−2}, which leaves the sum
-        (after the push the sum covers k−N … k, the rows the next window needs).
+        Call once per :meth:`observe`. row_{k−N−1} (the next slot) leaves the sum, so after the push
+        it covers k−N … k, the N+1 rows the next window needs; the slot of cycle k (row_{k−N−2},
+        already out of the sum) takes row_k.
         """
+        L = self.n + 2
         h = self._head
         r = [float(x) for x in row]
         s = self._sum
-        for i, (x, o) in enumerate(zip(r, self._rows[h])):
+        for i, (x, o) in enumerate(zip(r, self._rows[(h + 1) % L])):
             s[i] += x - o
         self._rows[h] = r
-        self._head = (h + 1) % (self.n + 2)
+        self._head = (h + 1) % L
