@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from mrm_tools.results_report import SCENARIOS, acceptance, render_markdown
+from mrm_tools.results_report import SCENARIOS, acceptance, mismatch_table, render_markdown
 
 
 def metrics(rms, peak=(1.0, 1.0), chat=(100.0, 100.0), force_rms=0.05, frac=0.9, drift=(0.0, 0.0), finite=True):
@@ -60,3 +60,21 @@ def test_markdown_has_every_scenario_table_and_no_broken_columns():
     assert len(body) == len(rows)
     assert all(ln.count(" | ") == header.count(" | ") for ln in body)  # no stray pipes in the cells
     assert "| NaN" not in md and "NaN /" not in md
+
+
+def test_mismatch_verdicts_follow_the_issue_10_rule():
+    def r(c, trk, force):
+        out = row("mismatch_friction_over", c, metrics((0.5, 0.4)))
+        out.update(last10_rms_mrad=trk, last10_force_rms_n=force)
+        return out
+
+    # tracking: the mismatch costs 100 % (0.9 vs 0.45); fuzzy wins back 89 %, α = 0 nothing → PASS
+    # force: costs 10 % only; fuzzy 4 % worse than pd_comp is allowed (≤ 5 %) → PASS
+    rows = [r("pd_comp@true", 0.45, 0.100), r("pd_comp", 0.9, 0.110), r("fuzzy_nzsg", 0.5, 0.114),
+            r("fuzzy_nzsg@alpha0", 0.9, 0.110), r("actor_critic", 1.0, 0.2)]
+    lines = mismatch_table(rows)
+    assert [ln.rstrip(" |").split(" | ")[-1] for ln in lines[2:]] == ["PASS", "PASS"]
+    assert "+100 %" in lines[2] and "89 % (0 %)" in lines[2]
+    rows[2]["last10_rms_mrad"] = 0.7           # wins back only 44 %
+    rows[2]["last10_force_rms_n"] = 0.116      # 5.5 % worse than pd_comp
+    assert [ln.rstrip(" |").split(" | ")[-1] for ln in mismatch_table(rows)[2:]] == ["**FAIL**", "**FAIL**"]

@@ -13,6 +13,17 @@ SCENARIOS: dict[str, tuple[str, ...]] = {
     "cold_start": ("fuzzy_nzsg", "actor_critic"), "cold_start_no_learning": ("fuzzy_nzsg", "actor_critic"),
 }
 
+#: controller variants: name → (controller, scenario overrides)
+VARIANTS: dict[str, tuple[str, dict]] = {
+    "pd_comp@true": ("pd_comp", {"controller.model": "true"}),
+    "fuzzy_nzsg@alpha0": ("fuzzy_nzsg", {"controller.params.learning_rate": 0.0}),
+}
+#: the model-mismatch study (issue 10): 30 s runs, metrics over the last 10 s
+MISMATCH_VARIANTS = ("pd_comp@true", "pd_comp", "fuzzy_nzsg", "fuzzy_nzsg@alpha0", "actor_critic")
+MISMATCH_SCENARIOS = ("mismatch_nominal", "mismatch_friction_over", "mismatch_friction_under", "mismatch_payload",
+                      "mismatch_rotor_inertia", "mismatch_torque_gain", "mismatch_chain3")
+SCENARIOS.update({m: MISMATCH_VARIANTS for m in MISMATCH_SCENARIOS})
+
 
 def _j(v, fmt: str = "{:.2f}") -> str:
     if not v:
@@ -121,6 +132,62 @@ def learning_vs_pd_comp(rows: list[dict]) -> list[str]:
     return out
 
 
+def _loss(a: float, ref: float) -> float:
+    return a / ref - 1.0
+
+
+def mismatch_table(rows: list[dict]) -> list[str]:
+    """Issue-10 acceptance per mismatch scenario (last 10 s): where the mismatch costs pd_comp ≥ 20 %
+    against pd_comp on the true model, fuzzy_nzsg wins back ≥ half of it; nowhere is fuzzy_nzsg > 5 %
+    worse than pd_comp; learning off (α = 0) loses the gain."""
+    out = ["| scenario | metric | pd_comp true model | pd_comp | fuzzy_nzsg | α = 0 | actor_critic | mismatch cost | "
+           "won back (α = 0) | result |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for sname in MISMATCH_SCENARIOS:
+        got = {v: _get(rows, sname, v) for v in MISMATCH_VARIANTS}
+        if not (got["pd_comp@true"] and got["pd_comp"] and got["fuzzy_nzsg"]):
+            continue
+        for key, label, fmt in (("last10_rms_mrad", "tracking RMS [mrad]", "{:.3f}"),
+                                ("last10_force_rms_n", "force RMS [N]", "{:.4f}")):
+            val = {v: (float(r.get(key, math.nan)) if r else math.nan) for v, r in got.items()}
+            ref, pc, fz, off = val["pd_comp@true"], val["pd_comp"], val["fuzzy_nzsg"], val["fuzzy_nzsg@alpha0"]
+            if not all(math.isfinite(x) and x > 0.0 for x in (ref, pc, fz)):
+                continue
+            cost = _loss(pc, ref)
+            won = (pc - fz) / (pc - ref) if pc != ref else math.nan
+            won_off = (pc - off) / (pc - ref) if pc != ref and math.isfinite(off) else math.nan
+            ok = fz <= 1.05 * pc and (cost < 0.2 or won >= 0.5)
+            if cost >= 0.2 and math.isfinite(off):
+                ok = ok and won_off < 0.5
+            cells = [fmt.format(val[v]) if math.isfinite(val[v]) else "–" for v in MISMATCH_VARIANTS]
+            out.append(f"| {sname} | {label} | " + " | ".join(cells) + f" | {100 * cost:+.0f} % | "
+                       + (f"{100 * won:.0f} % ({100 * won_off:.0f} %)" if cost >= 0.2 else "–") + f" | {_check(ok)} |")
+    return out
+
+
+def learning_curves(rows: list[dict]) -> list[str]:
+    """Tracking RMS per 2 s window of the learning controllers on the mismatch scenarios."""
+    out = ["| run | RMS per 2 s window [mrad] (joints pooled) |", "|---|---|"]
+    for sname in MISMATCH_SCENARIOS:
+        for v in ("fuzzy_nzsg", "fuzzy_nzsg@alpha0", "actor_critic"):
+            r = _get(rows, sname, v)
+            if r and r.get("windows_mrad"):
+                out.append(f"| {sname}/`{v}` | {' → '.join(f'{x:.2f}' for x in r['windows_mrad'])} |")
+    return out
+
+
+def render_mismatch(rows: list[dict]) -> list[str]:
+    """The model-mismatch section (issue 10) of docs/results.md."""
+    if not any(r["scenario"] in MISMATCH_SCENARIOS for r in rows):
+        return []
+    return ["## Model mismatch (issue 10): the true plant differs from the controllers' model", "",
+            "30 s runs, metrics over the last 10 s, from the default (nominal-model) start. `pd_comp true model` =",
+            "`controller.model: true` (the controllers know the true plant: friction, I_m, τ_s calibration); the",
+            "mismatch cost is pd_comp against it; *won back* = (pd_comp − fuzzy_nzsg)/(pd_comp − true model), in",
+            "brackets the same for learning off (α = 0). PASS: fuzzy_nzsg ≤ 1.05 × pd_comp, and where the cost is",
+            "≥ 20 % it wins back ≥ 50 % while α = 0 does not.", "",
+            *mismatch_table(rows), "", "### Learning curves", "", *learning_curves(rows), ""]
+
+
 def render_markdown(rows: list[dict], meta: dict) -> str:
     lines = [
         "# Results: the handshake scenarios, every controller",
@@ -158,6 +225,7 @@ def render_markdown(rows: list[dict], meta: dict) -> str:
             lines.append(f"| {r['scenario']}/`{r['controller']}` | {' → '.join(f'{x:.2f}' for x in r['windows_mrad'])}"
                          f" | {r['last5_rms_mrad']:.3f} |")
         lines.append("")
+    lines += render_mismatch(rows)
     lines += ["## Per scenario", ""]
     for s in SCENARIOS:
         sel = [r for r in rows if r["scenario"] == s]

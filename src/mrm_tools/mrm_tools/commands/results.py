@@ -4,7 +4,9 @@ The table per scenario and controller: tracking RMS/peak vs q̂ and vs the true 
 peak motor torque, peak τ_s, interaction-force peak/RMS/fraction ≤ 0.1 N, chattering
 (total variation of the joint-side torque command per second), critic-weight drift over
 the last quarter, guard fallbacks and the lockstep speed; then the issue-3 acceptance
-checks and the learning study (cold start, 2 s windows). Also writes ``results.json``.
+checks, the learning study (cold start, 2 s windows) and the model-mismatch study (issue 10:
+pd_comp on the nominal and on the true model, fuzzy_nzsg with and without learning, actor_critic;
+last 10 s of 30 s runs). Also writes ``results.json``.
 """
 
 from __future__ import annotations
@@ -19,16 +21,21 @@ from typing import Optional
 import numpy as np
 import typer
 
-from mrm_tools.results_report import CONTROLLERS, SCENARIOS, render_markdown
+from mrm_tools.results_report import CONTROLLERS, SCENARIOS, VARIANTS, render_markdown
 
 
 def run_one(scenario: str, controller: str, duration: float | None) -> dict:
-    """One lockstep run → metrics + per-2 s window RMS + last-5 s RMS (JSON-ready)."""
+    """One lockstep run → metrics + per-2 s window RMS + last-5 s RMS + last-10 s tracking and force RMS.
+
+    ``controller`` may name a variant (:data:`mrm_tools.results_report.VARIANTS`), e.g.
+    ``pd_comp@true`` (the controllers' model is the true plant) or ``fuzzy_nzsg@alpha0`` (learning off).
+    """
     from mrm_common.scenario import load_scenario
     from mrm_tools.lockstep import run_scenario
     from mrm_tools.metrics import windowed_rms_mrad
 
-    over = {"controller.name": controller}
+    name, extra = VARIANTS.get(controller, (controller, {}))
+    over = {"controller.name": name, **extra}
     if duration is not None:
         over["duration_s"] = duration
         over["settle_s"] = min(2.0, 0.25 * duration)
@@ -36,12 +43,20 @@ def run_one(scenario: str, controller: str, duration: float | None) -> dict:
     run = run_scenario(sc)
     s = run.series
     t = s.t
-    last = t >= t[-1] - 5.0
-    e_last = (s.q - s.q_hat)[last]
+
+    def last(seconds: float) -> tuple[float, float]:
+        sel = t >= t[-1] - seconds
+        e = (s.q - s.q_hat)[sel]
+        if not e.size:
+            return float("nan"), float("nan")
+        return (float(1e3 * np.sqrt(np.mean(np.square(e)))),
+                float(np.sqrt(np.mean(np.sum(np.square(s.force[sel]), axis=1)))))
+
+    last10_rms, last10_force = last(10.0)
     return {
         "scenario": sc.name, "controller": controller, "metrics": run.metrics,
         "windows_mrad": windowed_rms_mrad(s, 2.0),
-        "last5_rms_mrad": float(1e3 * np.sqrt(np.mean(np.square(e_last)))) if e_last.size else float("nan"),
+        "last5_rms_mrad": last(5.0)[0], "last10_rms_mrad": last10_rms, "last10_force_rms_n": last10_force,
         "realtime_factor": run.realtime_factor, "duration_s": sc["duration_s"], "rate_hz": sc.rate_hz,
         "description": sc["description"].strip(),
     }
