@@ -14,7 +14,7 @@ Per joint the factory derives what the player may know (:class:`JointEstimate`):
 ``controller.model: true`` (an evaluation oracle) builds the estimates from the TRUE plant instead:
 the friction the plant has (``plant.friction_scale`` and ``plant.mismatch`` applied, the estimate
 error ignored), the true rotor inertia and the torque sensors' gain and offset
-(:mod:`mrm_sim.mismatch`). It is the reference a mismatch's cost is measured against.
+(:mod:`mrm_description.mismatch`). It is the reference a mismatch's cost is measured against.
 
 Controller name and parameters come from ``scenario["controller"]``; the control period
 from the scenario; ``controller.weights_file`` (if set) is loaded into every learning player
@@ -34,7 +34,7 @@ from mrm_control.base import JointPlayer
 from mrm_control.compensator import JointEstimate
 from mrm_control.pd import PdCompPlayer, PdPlayer
 from mrm_control.player import FuzzyNzsgPlayer
-from mrm_sim.mismatch import torque_sensor_calibration, true_friction, true_spec
+from mrm_description.mismatch import torque_sensor_calibration, true_friction, true_spec
 
 #: controller name → player class (each has ``PARAMS``: dict of mrm_common.schema.Field).
 CONTROLLER_CLASSES: dict[str, type] = {
@@ -76,7 +76,7 @@ def coupling_estimates(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if parallel:  # same axis everywhere: D = ±1 below the diagonal, Θ = 0 (no Pinocchio needed)
         D = np.tril(np.array([[float(rotor_axes[i] @ axes[j]) for j in range(n)] for i in range(n)]), k=-1)
         return D, np.zeros((n, n, n))
-    from mrm_sim.model import RobotModel
+    from mrm_description.model import RobotModel
 
     model = RobotModel(robot)
     return model.coupling_D(q), model.coupling_Theta(q)

@@ -6,10 +6,10 @@ import numpy as np
 
 from mrm_common.errors import ScenarioError
 from mrm_sim.human import HandshakeIntention, HumanLimb
-from mrm_sim.mismatch import torque_sensor_calibration, true_spec
-from mrm_sim.model import RobotModel
+from mrm_description.mismatch import torque_sensor_calibration, true_spec
+from mrm_description.model import RobotModel
 from mrm_sim.plant import Plant
-from mrm_sim.robot_spec import load_robot
+from mrm_description.robot_spec import load_robot
 
 
 def plant_from_scenario(scenario, seed: int | None = None, integrator: str | None = None) -> Plant:
@@ -19,7 +19,7 @@ def plant_from_scenario(scenario, seed: int | None = None, integrator: str | Non
     The human's per-cycle variation and the sensor noise are seeded from ``seed``
     (default: the scenario's ``seed``) through independent streams. ``integrator``
     overrides the plant's default integrator (``"rk4"`` or ``"imex"``; benchmarks, studies).
-    ``plant.mismatch`` makes the plant differ from the robot file (:mod:`mrm_sim.mismatch`).
+    ``plant.mismatch`` makes the plant differ from the robot file (:mod:`mrm_description.mismatch`).
 
     Raises:
         ScenarioError: ``initial_q`` or ``plant.friction_scale`` of the wrong length.

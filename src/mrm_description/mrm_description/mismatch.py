@@ -24,8 +24,8 @@ import dataclasses
 import numpy as np
 
 from mrm_common.errors import ScenarioError
-from mrm_sim.friction import FrictionParams
-from mrm_sim.robot_spec import ModuleSpec, RobotSpec
+from mrm_description.friction import FrictionParams
+from mrm_description.robot_spec import ModuleSpec, RobotSpec
 
 __all__ = ["per_joint", "true_spec", "torque_sensor_calibration", "true_friction"]
 

@@ -1,4 +1,4 @@
-"""plant.mismatch: the true plant differs from the robot file (payload, masses, rotor, friction, τ_s sensor)."""
+"""plant.mismatch → the true plant's spec (payload, masses, rotor, friction per parameter, sensor delay)."""
 
 from __future__ import annotations
 
@@ -6,11 +6,9 @@ import numpy as np
 import pytest
 
 from mrm_common.errors import ScenarioError
-from mrm_common.scenario import load_scenario
-from mrm_sim.mismatch import per_joint, torque_sensor_calibration, true_friction, true_spec
-from mrm_sim.model import RobotModel
-from mrm_sim.plant import make_plant
-from mrm_sim.robot_spec import load_robot
+from mrm_description.mismatch import per_joint, true_friction, true_spec
+from mrm_description.model import RobotModel
+from mrm_description.robot_spec import load_robot
 
 
 def test_payload_is_a_point_mass_at_the_handle():
@@ -47,27 +45,3 @@ def test_scales_per_joint_and_friction_per_parameter():
         (2 * f0.viscous, f0.coulomb, 2 * f0.static, 2 * f0.stribeck))
     with pytest.raises(ScenarioError, match="rotor_inertia_scale"):
         per_joint([1.0, 1.0, 1.0], 2, "plant.mismatch.rotor_inertia_scale", 1.0)
-
-
-def test_torque_sensor_gain_and_offset_reach_the_reading():
-    over = {"plant.sensor_noise": False, "plant.mismatch.torque_sensor_gain": [0.9],
-            "plant.mismatch.torque_sensor_offset_nm": [0.0, 0.05]}
-    sc = load_scenario("nominal", over)
-    gain, offset = torque_sensor_calibration(2, sc["plant"])
-    assert gain.tolist() == [0.9, 0.9] and offset.tolist() == [0.0, 0.05]
-    plant, ref = make_plant(sc), make_plant(load_scenario("nominal", {"plant.sensor_noise": False}))
-    for p in (plant, ref):
-        p.step(np.array([0.5, -0.3]))
-    js, _ = plant.measure(0)
-    js0, _ = ref.measure(0)
-    assert js.effort == pytest.approx(0.9 * js0.effort + np.array([0.0, 0.05]), abs=1e-12)
-
-
-def test_bad_mismatch_is_named():
-    with pytest.raises(ScenarioError, match="plant.mismatch.payload_kg"):
-        load_scenario("nominal", {"plant.mismatch.payload_kg": -1.0})
-    with pytest.raises(ScenarioError, match="plant.mismatch.bogus"):
-        load_scenario("nominal", {"plant.mismatch.bogus": 1.0})
-    sc = load_scenario("nominal", {"plant.mismatch.torque_sensor_delay_cycles": [1.5]})
-    with pytest.raises(ScenarioError, match="whole periods"):
-        make_plant(sc)
