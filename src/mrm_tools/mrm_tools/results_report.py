@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+from mrm_control.mismatch_features import MISMATCH_LABELS
+
 CONTROLLERS = ("fuzzy_nzsg", "actor_critic", "pd_comp", "pd")
 _ALL = CONTROLLERS
 #: scenario → controllers run on it (the cold starts only matter for learning controllers)
@@ -175,6 +177,22 @@ def learning_curves(rows: list[dict]) -> list[str]:
     return out
 
 
+def mismatch_weights(rows: list[dict]) -> list[str]:
+    """Fig. 7 in numbers: fuzzy_nzsg's mismatch weights θ per joint at 2 s, ¼, ½ and the end of the run."""
+    out = ["| run | joint | t [s] | θ (" + ", ".join(MISMATCH_LABELS) + ") |", "|---|---|---|---|"]
+    for sname in MISMATCH_SCENARIOS:
+        r = _get(rows, sname, "fuzzy_nzsg")
+        if not (r and r.get("identifier_windows")):
+            continue
+        for j, win in enumerate(r["identifier_windows"]):
+            if not win:
+                continue
+            picks = sorted({0, len(win) // 4, len(win) // 2, len(win) - 1})
+            for i in picks:
+                out.append(f"| {sname} | {j + 1} | {2.0 * (i + 1):g} | " + ", ".join(f"{x:+.2f}" for x in win[i]) + " |")
+    return out
+
+
 def render_mismatch(rows: list[dict]) -> list[str]:
     """The model-mismatch section (issue 10) of docs/results.md."""
     if not any(r["scenario"] in MISMATCH_SCENARIOS for r in rows):
@@ -185,7 +203,11 @@ def render_mismatch(rows: list[dict]) -> list[str]:
             "mismatch cost is pd_comp against it; *won back* = (pd_comp − fuzzy_nzsg)/(pd_comp − true model), in",
             "brackets the same for learning off (α = 0). PASS: fuzzy_nzsg ≤ 1.05 × pd_comp, and where the cost is",
             "≥ 20 % it wins back ≥ 50 % while α = 0 does not.", "",
-            *mismatch_table(rows), "", "### Learning curves", "", *learning_curves(rows), ""]
+            *mismatch_table(rows), "", "### Learning curves", "", *learning_curves(rows), "",
+            "### The learned mismatch weights θ (Fig. 7 in numbers: they move, then settle)", "",
+            "θ_j = the relative error of model term j the identifier found (0 = the model is right; +0.5 = the",
+            "plant has 50 % more of it). The critic's Table-1 weights stay at the design optimum (D9).", "",
+            *mismatch_weights(rows), ""]
 
 
 def render_markdown(rows: list[dict], meta: dict) -> str:

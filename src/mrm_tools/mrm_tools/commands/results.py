@@ -53,10 +53,19 @@ def run_one(scenario: str, controller: str, duration: float | None) -> dict:
                 float(np.sqrt(np.mean(np.sum(np.square(s.force[sel]), axis=1)))))
 
     last10_rms, last10_force = last(10.0)
+    # the identifier's weights (the learned mismatch, docs/algorithm.md D9) at the end of each 2 s window
+    ident = []
+    ends = [int(np.searchsorted(t, x)) for x in np.arange(2.0, t[-1] + 1e-9, 2.0)]
+    for p, w in zip(run.players, s.weights):
+        k = len(getattr(getattr(p, "identifier", None), "theta", ()))
+        w = np.asarray(w)
+        if k and w.ndim == 2 and len(w):
+            ident.append([[round(float(x), 4) for x in w[min(i, len(w) - 1), -k:]] for i in ends])
     return {
         "scenario": sc.name, "controller": controller, "metrics": run.metrics,
         "windows_mrad": windowed_rms_mrad(s, 2.0),
         "last5_rms_mrad": last(5.0)[0], "last10_rms_mrad": last10_rms, "last10_force_rms_n": last10_force,
+        "identifier_windows": ident,
         "realtime_factor": run.realtime_factor, "duration_s": sc["duration_s"], "rate_hz": sc.rate_hz,
         "description": sc["description"].strip(),
     }
