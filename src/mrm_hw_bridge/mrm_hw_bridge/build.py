@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Callable
 
 from mrm_common.errors import MrmError, ParameterError
 import numpy as np
@@ -14,6 +14,7 @@ from mrm_common.scenario import Scenario, load_scenario
 from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
 from mrm_hw_bridge.emulator.core import ModuleEmulator
 from mrm_hw_bridge.emulator.faults import FaultConfig
+from mrm_hw_bridge.protocol.bus_description import master_protocol, module_protocol
 from mrm_hw_bridge.settings import fault_dict, module_ids
 
 
@@ -67,7 +68,7 @@ def supervisor_for(scenario: Scenario, robot: Any, period: int,
 def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
                 clock=None) -> tuple[Scenario, Any, CanBridgeCore]:
     """(scenario, robot spec, CanBridgeCore) for the can_bridge parameters (scenario default: ``values``')."""
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.robot_spec import load_robot
 
     sc = with_rate(values, scenario or scenario_of(values))
     robot = load_robot(sc.robot_path)
@@ -75,15 +76,21 @@ def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
     ids = module_ids(values, len(robot.modules))
     force = values["force_node_id"] or None
     cfg = BridgeConfig(ids, force, T, values["bitrate"], values["feedback_loss_cycles"])
+    codec = master_protocol(robot, ids, force, values.get("protocol", ""), values.get("eds", ""),
+                            LOCKSTEP_WALL_TIMEOUT_S if values.get("lockstep") else 0.0)
     sup = supervisor_for(sc, robot, T, values["command_lifetime_s"],
                          arm_after_commands(values["watchdog_arm_s"], 1e9 / T))
-    return sc, robot, CanBridgeCore(cfg, sup, clock=clock)
+    return sc, robot, CanBridgeCore(cfg, sup, codec=codec, clock=clock)
 
 
-def make_emulator(values: dict[str, Any], scenario: Scenario | None = None) -> tuple[Scenario, ModuleEmulator]:
-    """(scenario, ModuleEmulator on mrm_sim.plant.make_plant(scenario)) for the module_emulator parameters."""
-    from mrm_sim.plant import make_plant
-    from mrm_sim.robot_spec import load_robot
+def make_emulator(values: dict[str, Any], make_plant: Callable[[Scenario], Any],
+                  scenario: Scenario | None = None) -> tuple[Scenario, ModuleEmulator]:
+    """(scenario, ModuleEmulator on ``make_plant(scenario)``) for the module_emulator parameters.
+
+    ``make_plant`` is injected (the module_emulator node passes ``mrm_sim.plant.make_plant``), so this
+    module, which can_bridge imports too, does not depend on the simulator.
+    """
+    from mrm_description.robot_spec import load_robot
 
     sc = with_rate(values, scenario or scenario_of(values))
     robot = load_robot(sc.robot_path)
@@ -91,7 +98,10 @@ def make_emulator(values: dict[str, Any], scenario: Scenario | None = None) -> t
     ids = module_ids(values, len(robot.modules))
     rated = [float(m.effort_limit) for m in robot.modules]
     wall = max(values["command_timeout_s"], LOCKSTEP_WALL_TIMEOUT_S) if values.get("lockstep") else None
-    emu = ModuleEmulator(make_plant(sc), ids, values["force_node_id"] or None, T * 1e-9, rated,
+    force = values["force_node_id"] or None
+    emu = ModuleEmulator(make_plant(sc), ids, force, T * 1e-9, rated,
                          values["command_timeout_s"], values["stale_cycles"], values["heartbeat_period_s"],
-                         FaultConfig.from_dict(fault_dict(values)), wall_timeout_s=wall)
+                         FaultConfig.from_dict(fault_dict(values)), wall_timeout_s=wall,
+                         protocol=module_protocol(robot, ids, force, values.get("protocol", ""), values.get("eds", "")))
     return sc, emu
+

@@ -25,6 +25,9 @@ def bridge_diagnostics(core: "CanBridgeCore", now_s: float) -> "BridgeDiagnostic
           "late_feedback": str(c["late_feedback"]), "late_force": str(c["late_force"]),
           "skipped_cycles": str(c["skipped_cycles"])}
     kv.update({k: str(v) for k, v in s.items()})
+    kv.update({k: str(v) for k, v in c.items() if k.startswith("safe_stop_")})
+    kv["protocol"] = core.codec.name
+    kv.update(core.codec.describe())
     for m in core.modules:
         state = m.state.name if m.state is not None else "UNKNOWN"
         kv[f"joint_{m.joint_index}_module"] = f"node {m.node} {state}" + (
@@ -37,6 +40,10 @@ def bridge_diagnostics(core: "CanBridgeCore", now_s: float) -> "BridgeDiagnostic
     faulted = [m for m in core.modules if m.state == ModuleState.FAULT]
     if core.bus_off:
         level, msg = ERROR, "bus-off"
+    elif any(m.latch_reason in ("heartbeat", "emcy") for m in latched):
+        level = ERROR
+        msg = "safe state until enable: " + ", ".join(
+            f"joint_{m.joint_index} ({m.latch_reason})" for m in latched if m.latch_reason in ("heartbeat", "emcy"))
     elif faulted or (latched and core.supervisor.state == ENABLED):
         level = ERROR
         msg = "modules disabled until enable: " + ", ".join(
@@ -44,3 +51,20 @@ def bridge_diagnostics(core: "CanBridgeCore", now_s: float) -> "BridgeDiagnostic
     elif core.supervisor.state == ESTOP:
         level, msg = ERROR, "estop"
     return BridgeDiagnostics(level, msg, kv)
+
+
+def module_diagnostics(core: "CanBridgeCore") -> list[tuple[str, int, str, str, dict[str, str]]]:
+    """One status per joint module: ``(joint_<i>, level, message, hardware id, key values)``; the hardware id
+    names the protocol and CAN node (``cia402 node 3``). ERROR: latched or FAULT; WARN: not ENABLED."""
+    extra = core.codec.describe()
+    out = []
+    for m in core.modules:
+        state = m.state.name if m.state is not None else "UNKNOWN"
+        level = ERROR if m.latched or m.state == ModuleState.FAULT else (OK if m.state == ModuleState.ENABLED else WARN)
+        msg = state + (f", latched: {m.latch_reason} at cycle {m.latched_at_cycle}" if m.latched else "")
+        kv = {"node_id": str(m.node), "state": state, "last_error": m.last_error.name, "sent_enable": str(m.sent_enable).lower(),
+              **{k: str(v) for k, v in m.counters.items()}}
+        if f"drive_{m.node}" in extra:
+            kv["drive"] = extra[f"drive_{m.node}"]
+        out.append((f"joint_{m.joint_index}", level, msg, f"{core.codec.name} node {m.node}", kv))
+    return out

@@ -35,6 +35,7 @@ from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_hw_bridge.bridge.can_cycle import CanCycle
+from mrm_hw_bridge.bridge.diagnostics import module_diagnostics
 from mrm_hw_bridge.build import make_bridge
 from mrm_hw_bridge.settings import BRIDGE_FIELDS, finish
 from mrm_hw_bridge.transport import open_bus
@@ -42,6 +43,22 @@ from mrm_hw_bridge.transport import open_bus
 RESEND_AFTER_S = 1.0
 """Lockstep: a cycle's joint_states go out again after this long without every command [s]
 (a player that missed it through a late DDS match gets it again)."""
+
+
+class _LoggedIO:
+    """The node's bus for a protocol start-up: every frame sent and received goes to the CAN log."""
+
+    def __init__(self, node: "CanBridgeNode") -> None:
+        self.node = node
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        self.node.cycle.send(msg)
+
+    def recv(self, timeout: float | None = None) -> can.Message | None:
+        msg = self.node.bus.recv(timeout)
+        if msg is not None and self.node.log is not None:
+            self.node.log(msg)
+        return msg
 
 
 class CanBridgeNode(MrmNode):
@@ -63,6 +80,7 @@ class CanBridgeNode(MrmNode):
         burst = self.lockstep and self.p["lockstep_feedback_wait_s"] > 0
         self.cycle = CanCycle(self.core, self.bus, n_cycles, self.publish, self.log, burst,
                               on_bus_error=self.get_logger().error)
+        self.core.codec.start(_LoggedIO(self))  # the protocol's start-up (CiA 402: NMT + SDO), logged
         self.run = BridgeRun(self.cycle, self.lockstep, self.p, self.on_end, self.log_at, self.feedback_wait_s,
                              clock_ns=lambda: self.get_clock().now().nanoseconds)
         self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.name, topic_qos(T.JOINT_STATES))
@@ -77,7 +95,8 @@ class CanBridgeNode(MrmNode):
                 JointState, t.name, self.guard(lambda m, i=i: self.on_command(i, m)), topic_qos(t)))
         self.create_subscription(Bool, T.ENABLE.name, self.guard(self.on_enable), topic_qos(T.ENABLE))
         self.create_subscription(Bool, T.ESTOP.name, self.guard(self.on_estop), topic_qos(T.ESTOP))
-        self.diag = Diagnostics(self, self.collect, self.p["diagnostics_period_s"])
+        self.diag = Diagnostics(self, self.collect, self.p["diagnostics_period_s"],
+                                parts=lambda: module_diagnostics(self.core))
         self.create_timer(0.02, self.guard(lambda: self.run.poll_enable(self.count_publishers(T.ESTOP.name))))
         if self.lockstep:
             self.create_timer(0.05, self.guard(self.check_timeout))

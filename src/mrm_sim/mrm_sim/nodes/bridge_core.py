@@ -64,7 +64,7 @@ class SimBridgeCore(BridgeCycle):
                  damping: float | None = None,
                  force_trip_cycles: int = 3, arm_after_commands: int = 20) -> None:
         from mrm_sim.plant import make_plant
-        from mrm_sim.robot_spec import load_robot
+        from mrm_description.robot_spec import load_robot
 
         self.scenario = scenario
         self.robot = load_robot(scenario.robot_path)

@@ -23,7 +23,7 @@ import numpy as np
 from mrm_common.errors import RobotDescriptionError
 from mrm_common.schema import Field, validate
 
-from mrm_sim.friction import FrictionParams
+from mrm_description.friction import FrictionParams
 
 _XYZ = dict(kind="floats", length=3, low=-10.0, high=10.0)
 
@@ -93,6 +93,8 @@ ROBOT_SCHEMA = {
         "force_noise_std": Field("float", default=0.02, low=0.0, high=100.0, doc="handle force-sensor noise std per axis [N]"),
     },
     "modules": Field("any", doc="list of modules from the base outwards"),
+    "can": Field("map", default={}, doc="the modules' CAN bus: protocol, EDS, drive scaling "
+                 "(validated by mrm_hw_bridge.protocol.bus_description)"),
 }
 
 
@@ -196,7 +198,7 @@ class RobotSpec:
 
     def to_urdf(self) -> str:
         """The URDF (self-contained: rotor inertia, gear ratio and gravity in mrm tags)."""
-        from mrm_sim.urdf import spec_to_urdf
+        from mrm_description.urdf import spec_to_urdf
 
         return spec_to_urdf(self)
 
