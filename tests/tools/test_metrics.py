@@ -67,3 +67,14 @@ def test_run_with_missing_samples_gets_its_figures_over_the_valid_part():
     assert m["valid_fraction"]["tracking"] == pytest.approx(cut / K)
     assert compute_metrics(full)["valid_fraction"] == {k: 1.0 for k in m["valid_fraction"]}
     assert not m["finite"]  # the series itself is still reported as not finite
+
+
+def test_a_run_without_valid_samples_gives_nan_not_an_error():
+    s = _series(K=11)
+    for name in ("q", "effort", "force"):
+        getattr(s, name)[:] = np.nan
+    m = compute_metrics(s)
+    assert np.all(np.isnan(m["track_rms_mrad"])) and np.isnan(m["force_rms_n"])
+    assert m["valid_fraction"]["force"] == 0.0
+    empty = compute_metrics(_series(K=11, settle=5.0))  # the window is empty (settle beyond the run)
+    assert np.isnan(empty["force_peak_n"]) and np.all(np.isnan(empty["chattering_nm_per_s"]))

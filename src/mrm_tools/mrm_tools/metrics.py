@@ -38,13 +38,15 @@ def weight_drift_percent(w: np.ndarray) -> float:
 
 def _valid(x: np.ndarray) -> np.ndarray:
     """Rows of ``x`` (samples) whose values are all finite."""
+    if x.size == 0:
+        return np.zeros(len(x), dtype=bool)
     return np.all(np.isfinite(x.reshape(len(x), -1)), axis=1)
 
 
 def _per_joint(x: np.ndarray, fn, n: int) -> list[float]:
     """``fn`` over the finite rows of ``x`` per column; nan where none is finite."""
     ok = _valid(x)
-    if ok.all():
+    if len(x) and ok.all():
         return fn(x).tolist()  # the very same arithmetic as over all samples
     return fn(x[ok]).tolist() if ok.any() else [math.nan] * n
 
@@ -72,7 +74,7 @@ def compute_metrics(s: RunSeries) -> dict:
     out["tau_s_peak_nm"] = _per_joint(s.tau_s[m], peak, s.n)
     f = s.force[m]
     ok = _valid(f)
-    fn = np.linalg.norm(f if ok.all() else f[ok], axis=1)
+    fn = np.linalg.norm(f if len(f) and ok.all() else f[ok], axis=1)
     out["force_peak_n"] = float(np.max(fn)) if fn.size else math.nan
     out["force_rms_n"] = float(_rms(fn)) if fn.size else math.nan
     out["force_comfort_fraction"] = float(np.mean(fn <= FORCE_COMFORT_N)) if fn.size else math.nan

@@ -16,9 +16,17 @@ CASES = (
 )
 
 
-def lockstep_case(robot: str, scenario: str, controller: str, duration_s: float) -> dict:
-    """Time one lockstep run without recording; returns a bench row."""
+RECORDED = (("planar2", "nominal", "fuzzy_nzsg"),)
+"""Cases also timed as ``mrm sim`` runs them: recording the contract bag."""
+
+
+def lockstep_case(robot: str, scenario: str, controller: str, duration_s: float, record: bool = False) -> dict:
+    """Time one lockstep run (with ``record``: writing the bag like ``mrm sim``); returns a bench row."""
+    import tempfile
+    from pathlib import Path
+
     from mrm_tools.lockstep import build, run_scenario
+    from mrm_tools.sim_recorder import SimRecorder
 
     over = {"controller.name": controller, "duration_s": duration_s, "settle_s": 0.0}
     if robot != "planar2":
@@ -27,13 +35,21 @@ def lockstep_case(robot: str, scenario: str, controller: str, duration_s: float)
     t0 = time.perf_counter()
     comps = build(sc)
     build_s = time.perf_counter() - t0
-    run = run_scenario(sc, components=comps, true_intention_ik=lambda z, q: q)
-    per_cycle_us = 1e6 * run.wall_s / sc.n_cycles
-    return {"section": "lockstep", "case": f"{robot} {controller} @ {sc.rate_hz:g} Hz",
-            "x_real_time": run.realtime_factor, "cycle_us": per_cycle_us, "build_s": build_s,
-            "note": "no recording" + ("" if run.metrics["finite"] else "; NON-FINITE")}
+    with tempfile.TemporaryDirectory() as tmp:
+        rec = SimRecorder(Path(tmp) / "bag", sc, comps) if record else None
+        run = run_scenario(sc, observer=rec, components=comps, true_intention_ik=lambda z, q: q)
+        t0 = time.perf_counter()
+        if rec is not None:
+            rec.close()
+        wall = run.wall_s + time.perf_counter() - t0  # the cycle loop, and the bag finalised
+    per_cycle_us = 1e6 * wall / sc.n_cycles
+    return {"section": "lockstep", "case": f"{robot} {controller} @ {sc.rate_hz:g} Hz" + (" recorded" if record else ""),
+            "x_real_time": sc["duration_s"] / wall, "cycle_us": per_cycle_us, "build_s": build_s,
+            "note": ("bag recorded (mrm sim)" if record else "no recording")
+            + ("" if run.metrics["finite"] else "; NON-FINITE")}
 
 
 def run(quick: bool = False) -> list[dict]:
     duration = 1.0 if quick else 4.0
-    return [lockstep_case(r, s, c, duration) for r, s, c in CASES]
+    rows = [lockstep_case(r, s, c, duration) for r, s, c in CASES]
+    return rows + [lockstep_case(r, s, c, duration, record=True) for r, s, c in RECORDED]
