@@ -16,7 +16,8 @@ def test_run_info_round_trips_and_has_initial_weights():
     assert info["seed"] == sc["seed"] and info["controller"] == "fuzzy_nzsg"
     assert scenario_from_dict(info["scenario"]).data == sc.data
     assert set(info["initial_weights"]) == {"joint_1", "joint_2"}
-    assert info["initial_weights"]["joint_1"] == [float(x) for x in players[0].critic.w]
+    # everything the player learns: the critic's weights, then the mismatch weights θ (0 at the start)
+    assert info["initial_weights"]["joint_1"] == [float(x) for x in players[0].critic.w] + [0.0] * 8
     assert "numpy" in info["versions"] and "python" in info["versions"]
 
 

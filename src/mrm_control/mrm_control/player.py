@@ -80,7 +80,8 @@ class FuzzyNzsgPlayer(LearningPlayer):
         params: controller parameters (see :data:`PARAMS`), validated here.
         period_s: control period T [s].
         neighbours: joints whose player states this player reads (default: all others).
-        weights: initial critic weights (default: ``initial_weight_scale`` × nominal optimum).
+        weights: initial critic weights (default: ``initial_weight_scale`` × nominal optimum), optionally
+            followed by the 8 mismatch weights θ (the layout of :attr:`weights`; default θ = 0).
 
     Raises:
         ParameterError: a parameter is unknown or out of range (the key is named).
@@ -109,6 +110,9 @@ class FuzzyNzsgPlayer(LearningPlayer):
         self.optimum = quadratic_weights(*d.own_weights(), N_RULES) + list(d.neighbour_weights()) * len(self.neighbours)
         if weights is None:
             weights = [p["initial_weight_scale"] * w for w in self.optimum]
+        theta = None
+        if len(weights) == len(self.optimum) + N_MISMATCH:  # critic + mismatch weights (see :attr:`weights`)
+            weights, theta = list(weights[:len(self.optimum)]), [float(x) for x in weights[len(self.optimum):]]
         self.critic = Critic(FuzzyQuadraticBasis, len(self.neighbours), weights)
         if p["admissible_floor"] > 0.0:
             for k in range(N_RULES):
@@ -122,6 +126,8 @@ class FuzzyNzsgPlayer(LearningPlayer):
         self.inputs = JointInput(est.joint_index, p["velocity_observer_hz"], period_s)
         self.features = MismatchFeatures(est, p["friction_sign_velocity_rad_s"])
         self.identifier = self._make_identifier(p, d, period_s, self.features.reference_acceleration)
+        if theta is not None:
+            self.identifier.theta = theta
         self._labels = self.critic.labels + (("mismatch", N_MISMATCH),)
         self._cycles = 0
         self._prev_intention: IntentionSample | None = None

@@ -49,7 +49,9 @@ def initial_weights(players: list) -> dict[str, list[float]]:
         critic = getattr(p, "critic", None)
         if critic is None:
             continue
-        w = list(critic.w) + list(getattr(p, "actor", []) or [])
+        w = getattr(p, "weights", None)  # everything the player learns (critic, actor, identifier)
+        if w is None:
+            w = list(critic.w) + list(getattr(p, "actor", []) or [])
         out[f"joint_{p.joint_index}"] = [float(x) for x in np.asarray(w, dtype=float).ravel()]
     return out
 
