@@ -162,7 +162,8 @@ def mismatch_table(rows: list[dict]) -> list[str]:
                 ok = ok and won_off < 0.5
             cells = [fmt.format(val[v]) if math.isfinite(val[v]) else "–" for v in MISMATCH_VARIANTS]
             out.append(f"| {sname} | {label} | " + " | ".join(cells) + f" | {100 * cost:+.0f} % | "
-                       + (f"{100 * won:.0f} % ({100 * won_off:.0f} %)" if cost >= 0.2 else "–") + f" | {_check(ok)} |")
+                       + (f"{100 * won:.0f} % (" + (f"{100 * won_off:.0f} %" if math.isfinite(won_off) else "–") + ")"
+                          if cost >= 0.2 else "–") + f" | {_check(ok)} |")
     return out
 
 
@@ -203,7 +204,10 @@ def render_mismatch(rows: list[dict]) -> list[str]:
             "mismatch cost is pd_comp against it; *won back* = (pd_comp − fuzzy_nzsg)/(pd_comp − true model), in",
             "brackets the same for learning off (α = 0). PASS: fuzzy_nzsg ≤ 1.05 × pd_comp, and where the cost is",
             "≥ 20 % it wins back ≥ 50 % while α = 0 does not.", "",
-            *mismatch_table(rows), "", "### Learning curves", "", *learning_curves(rows), "",
+            *mismatch_table(rows), "", "### Learning curves", "",
+            "After the first window the curves follow the human's ±20 % amplitude variation (the same pattern with",
+            "and without learning); the mismatch is learned within the first 2 s (α = 10 /s).", "",
+            *learning_curves(rows), "",
             "### The learned mismatch weights θ (Fig. 7 in numbers: they move, then settle)", "",
             "θ_j = the relative error of model term j the identifier found (0 = the model is right; +0.5 = the",
             "plant has 50 % more of it). The critic's Table-1 weights stay at the design optimum (D9).", "",
