@@ -16,6 +16,8 @@ can_bridge:
     module_ids: ""             # "" = node ids 1..n in joint order, else e.g. "1, 2, 3"
     force_node_id: 16          # 0 = no force sensor
     rate_hz: 0.0               # 0 = the scenario's control rate
+    protocol: ""               # mrm | cia402 | "" = the robot description's can.protocol (default mrm)
+    eds: ""                    # cia402: the drives' EDS ("" = the description's can.eds)
     feedback_deadline: 0.5
     feedback_loss_cycles: 10
     stale_periods: 2
