@@ -14,6 +14,7 @@ from typing import Any
 import yaml
 
 from mrm_common.errors import ParameterError
+from mrm_common.bridge_run import RUN_FIELDS as RUN_FIELDS_OF_BRIDGE
 from mrm_common.schema import Field
 from mrm_common.schema import validate as _validate
 
@@ -28,12 +29,14 @@ BUS_FIELDS: dict[str, Field] = {
                         "('' = 1..n)"),
     "force_node_id": Field("int", default=16, low=0, high=127, doc="CAN node id of the handle force sensor (0 = none)"),
     "rate_hz": Field("float", default=0.0, low=0.0, high=10_000.0, doc="control rate [Hz] (0 = the scenario's)"),
+    "protocol": Field("str", default="", choices=("", "mrm", "cia402"),
+                      doc="module protocol: mrm or cia402 ('' = the robot description's can.protocol, default mrm)"),
+    "eds": Field("str", default="", doc="CiA 402: the modules' EDS file ('' = the robot description's can.eds)"),
 }
 
 BRIDGE_FIELDS: dict[str, Field] = {
     **BUS_FIELDS,
-    "lockstep_timeout_s": Field("float", default=10.0, low=0.01, high=3600.0,
-                                doc="lockstep: longest wait for a cycle's commands before the run stops [s]"),
+    **RUN_FIELDS_OF_BRIDGE,
     "lockstep_feedback_wait_s": Field("float", default=0.0, low=0.0, high=3600.0,
                                       doc="lockstep: wait this long for a cycle's feedback before it counts as lost, "
                                       "then 20 ms for the rest of the burst [s]; 0 = lockstep_timeout_s (deterministic)"),
@@ -41,9 +44,7 @@ BRIDGE_FIELDS: dict[str, Field] = {
                                doc="real time: wait for a cycle's feedback at most this fraction of T"),
     "feedback_loss_cycles": Field("int", default=10, low=1, high=10_000,
                                   doc="cycles without a module's feedback before it counts as lost"),
-    "stale_periods": Field("int", default=2, low=1, high=100, doc="a command older than this many periods is stale"),
     "can_log": Field("str", default="", doc="write the bus as a python-can log (.asc, .blf, .log); '' = off"),
-    "exit_when_done": Field("bool", default=True, doc="stop the node after the scenario's duration"),
 }
 
 EMULATOR_FIELDS: dict[str, Field] = {
@@ -62,6 +63,13 @@ EMULATOR_FIELDS: dict[str, Field] = {
     "fault_bus_off_cycle": Field("int", default=-1, low=-1, high=2**31 - 1,
                                  doc="SYNC cycle at which the bus goes off (-1 = never)"),
     "fault_bus_off_s": Field("float", default=0.05, low=0.0, high=10.0, doc="bus-off duration [s]"),
+    "fault_fault_node": Field("int", default=0, low=0, high=127,
+                              doc="node id that enters FAULT (error report / CiA 402 EMCY) at fault_fault_cycle (0 = none)"),
+    "fault_fault_cycle": Field("int", default=0, low=0, high=2**31 - 1, doc="SYNC cycle of the injected module fault"),
+    "fault_heartbeat_loss_node": Field("int", default=0, low=0, high=127,
+                                       doc="node id whose heartbeat stops at fault_heartbeat_loss_cycle (0 = none)"),
+    "fault_heartbeat_loss_cycle": Field("int", default=0, low=0, high=2**31 - 1,
+                                        doc="SYNC cycle from which that node sends no heartbeat"),
     "fault_seed": Field("int", default=0, low=0, high=2**31 - 1, doc="seed of the fault generator"),
 }
 
@@ -140,6 +148,10 @@ def fault_dict(values: dict[str, Any]) -> dict[str, Any]:
            "bus_off_s": values["fault_bus_off_s"], "seed": values["fault_seed"]}
     if values["fault_reset_node"]:
         out["reset_at_cycle"] = {values["fault_reset_node"]: values["fault_reset_cycle"]}
+    if values.get("fault_fault_node"):
+        out["fault_at_cycle"] = {values["fault_fault_node"]: values["fault_fault_cycle"]}
+    if values.get("fault_heartbeat_loss_node"):
+        out["heartbeat_loss_at_cycle"] = {values["fault_heartbeat_loss_node"]: values["fault_heartbeat_loss_cycle"]}
     if values["fault_bus_off_cycle"] >= 0:
         out["bus_off_at_cycle"] = values["fault_bus_off_cycle"]
     return out

@@ -60,11 +60,15 @@ class Diagnostics:
         node: the rclpy node (its name is the status name).
         collect: returns ``(level, message, key values)``.
         period_s: publish period [s].
+        parts: optionally returns more statuses in the same array, each ``(name, level, message, hardware_id,
+            key values)`` (e.g. one per joint module with its CAN node as hardware id).
     """
 
-    def __init__(self, node, collect: Callable[[], tuple[int, str, dict[str, str]]], period_s: float = 1.0) -> None:
+    def __init__(self, node, collect: Callable[[], tuple[int, str, dict[str, str]]], period_s: float = 1.0,
+                 parts: Callable[[], list[tuple[str, int, str, str, dict[str, str]]]] | None = None) -> None:
         self.node = node
         self.collect = collect
+        self.parts = parts
         self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS.name, topic_qos(DIAGNOSTICS))
         self.timer = node.create_timer(period_s, node.guard(self.publish))
         self.worst_publish_ms = 0.0  # longest publish [ms] (collect() included): must stay far below T
@@ -82,6 +86,14 @@ class Diagnostics:
                 out[f"matched_publishers:{sub.topic_name}"] = str(sub.get_publisher_count())
         return out
 
+    def publish_final(self, wait_s: float = 0.5) -> None:
+        """Publish now and wait (at most ``wait_s``) until every reader acknowledged it: the last
+        status of a node that is about to stop must not die with its writer."""
+        from rclpy.duration import Duration
+
+        self.publish()
+        self.pub.wait_for_all_acked(Duration(nanoseconds=int(wait_s * 1e9)))
+
     def publish(self) -> None:
         t0 = time.perf_counter()
         self._publish()
@@ -96,4 +108,9 @@ class Diagnostics:
         arr = DiagnosticArray()
         arr.header.stamp = self.node.get_clock().now().to_msg()
         arr.status = [status]
+        for name, lvl, msg, hw, kv in (self.parts() if self.parts is not None else []):
+            part = DiagnosticStatus(level=bytes([lvl]), name=f"{self.node.get_name()}/{name}", message=msg,
+                                    hardware_id=hw)
+            part.values = [KeyValue(key=str(k), value=str(v)) for k, v in kv.items()]
+            arr.status.append(part)
         self.pub.publish(arr)

@@ -16,6 +16,12 @@ One cycle k (period T, stamp t_k = origin + k·T), driven by the node (or a test
 A module that resets (BOOT), reports FAULT, drops out of ENABLED by itself,
 loses its feedback for ``feedback_loss_cycles`` cycles or sat on a bus-off is
 *latched*: its frames say Enable = 0 / Mode OFF until an explicit enable.
+
+The frames are the business of a :class:`~mrm_hw_bridge.protocol.backend.BridgeProtocol`
+(``mrm`` by default, ``cia402``): the core sees protocol-neutral values only. A backend's
+watchdog (CANopen heartbeat consumer) or a frame that asks for it (CANopen EMCY) puts the
+bridge in the *safe state*: that module latched and the supervisor disabled (every joint
+torque off) until an explicit enable.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ from mrm_common.errors import ConfigError, SafetyError
 from mrm_common.safety import ENABLED, MODE_OFF, SafetySupervisor
 from mrm_common.signals import EffortCommand, JointStateSample, WrenchSample
 from mrm_hw_bridge.bridge.modules import ModuleView
+from mrm_hw_bridge.protocol.backend import BridgeProtocol
 from mrm_hw_bridge.protocol.busload import frame_bits
 from mrm_hw_bridge.protocol.codec import Decoded, ModuleCodec
 from mrm_hw_bridge.protocol.dbc import COUNTER_MODULO, ErrorCode, Mode, ModuleState
@@ -82,14 +89,14 @@ class BridgeDiagnostics:
 class CanBridgeCore:
     """Frames ↔ samples and commands for one bus (see module docstring)."""
 
-    def __init__(self, config: BridgeConfig, supervisor: SafetySupervisor, codec: ModuleCodec | None = None,
+    def __init__(self, config: BridgeConfig, supervisor: SafetySupervisor, codec: BridgeProtocol | None = None,
                  origin_ns: int = 0, clock: Callable[[], float] | None = None) -> None:
         self.config = config
         self.supervisor = supervisor
         if supervisor.limits.n != len(config.module_ids):
             raise ConfigError("module_ids", f"{len(config.module_ids)} node ids for {supervisor.limits.n} joints")
-        self.codec = codec or ModuleCodec(config.module_ids, config.force_id,
-                                          accept=("feedback", "force", "heartbeat", "error"))
+        self.codec: BridgeProtocol = codec or ModuleCodec(config.module_ids, config.force_id,
+                                                          accept=("feedback", "force", "heartbeat", "error"))
         self.modules = [ModuleView(node, i + 1) for i, node in enumerate(config.module_ids)]
         self._by_node = {m.node: m for m in self.modules}
         self.n = len(self.modules)
@@ -112,6 +119,7 @@ class CanBridgeCore:
         self._bus_state_error = False
         self.sampled_cycle: int | None = None
         """Cycle whose sample went out: later feedback of that cycle is late (held, not fresh)."""
+        self._synced_cycle: int | None = None
         self.error_log: deque[tuple[int, int, str]] = deque(maxlen=20)
         self.last_output = None
 
@@ -138,7 +146,7 @@ class CanBridgeCore:
     # ------------------------------------------------------------------ cycle
     def begin_cycle(self) -> can.Message:
         """Close cycle k−1 and return the SYNC frame that starts cycle k."""
-        if self.cycle >= 0:
+        if self.cycle >= 0 and self._synced_cycle == self.cycle:
             for m in self.modules:
                 if m.fresh_cycle != self.cycle:
                     m.missing_cycles += 1
@@ -149,11 +157,25 @@ class CanBridgeCore:
             if self.config.force_id is not None and self.force_fresh_cycle != self.cycle:
                 self.counters["lost_force"] += 1
         self.cycle += 1
+        self._synced_cycle = self.cycle
         self._commanded.clear()
         now = self.clock()
+        for node, reason in self.codec.watch(now):
+            self.safe_stop(node, reason)
         msg = self.codec.sync(self.cycle, now)
         self._account(msg, now)
         return msg
+
+    def skip_cycle(self) -> None:
+        """A cycle the bridge missed (its timer was late): no SYNC, no feedback expected, nothing sampled.
+
+        The cycle counter moves on, so the stamps keep wall time; the modules step their plant for
+        the period when the next SYNC arrives. Counted as ``skipped_cycles``.
+        """
+        self.cycle += 1
+        self.sampled_cycle = self.cycle
+        self._commanded.clear()
+        self.counters["skipped_cycles"] += 1
 
     def on_frame(self, msg: can.Message, now_s: float | None = None) -> Decoded | None:
         """Handle one received frame (any kind); returns the decoded frame or None if rejected."""
@@ -164,7 +186,7 @@ class CanBridgeCore:
                 self.set_bus_off(True)
         else:
             self._account(msg, now_s)
-        dec = self.codec.decode(msg)
+        dec = self.codec.decode(msg, now_s)
         if dec is None:
             return None
         late_in_cycle = False
@@ -203,6 +225,8 @@ class CanBridgeCore:
                 ErrorCode._value2member_map_ else ErrorCode.NONE
             m.counters["errors"] += 1
             self.error_log.append((self.cycle, m.node, m.last_error.name))
+            if dec.values.get("SafeStop"):
+                self.safe_stop(m.node, "emcy")
         if m.fault_reset_pending and m.state in (ModuleState.READY, ModuleState.ENABLED):
             m.fault_reset_pending = False
         return dec
@@ -272,8 +296,7 @@ class CanBridgeCore:
         frames = []
         for m in self.modules:
             m.sent_enable = False
-            msg = self.codec.command(m.node, 0.0, False, Mode.OFF, self._next_counter(m.node), max(self.cycle, 0),
-                                     self.clock())
+            msg = self.codec.stop_command(m.node, self._next_counter(m.node), max(self.cycle, 0), self.clock())
             self._account(msg, msg.timestamp)
             frames.append(msg)
         return frames
@@ -289,14 +312,33 @@ class CanBridgeCore:
         Raises:
             SafetyError: estop latched, or the bus is off.
         """
-        if enable and self.bus_off:
-            raise SafetyError("enable refused: the CAN bus is off")
+        if enable and self.enable_refusal():
+            raise SafetyError(f"enable refused: {self.enable_refusal()}")
         self.supervisor.set_enable(enable, self.stamp())
         if enable:
-            for m in self.modules:
-                m.latched, m.latch_reason, m.latched_at_cycle = False, "", None
-                m.missing_cycles = 0
-                m.fault_reset_pending = m.state == ModuleState.FAULT
+            self.clear_latches()
+
+    def enable_refusal(self) -> str | None:
+        """Why an enable must be refused now, or None."""
+        return "the CAN bus is off" if self.bus_off else None
+
+    def clear_latches(self) -> None:
+        """After an accepted enable: the module latches clear (FAULT modules get a FAULT_RESET first;
+        modules that were reset, lost or silent restart their protocol session)."""
+        self.codec.restart([m.node for m in self.modules if m.latch_reason in ("reset", "lost", "heartbeat")])
+        for m in self.modules:
+            m.latched, m.latch_reason, m.latched_at_cycle = False, "", None
+            m.missing_cycles = 0
+            m.fault_reset_pending = m.state == ModuleState.FAULT
+
+    def safe_stop(self, node: int, reason: str) -> None:
+        """A module's life sign is gone or it reported an emergency: latch it, disable the supervisor."""
+        m = self._by_node.get(node)
+        if m is not None:
+            m.latch(reason, self.cycle)
+        self.counters[f"safe_stop_{reason}"] += 1
+        if self.supervisor.state == ENABLED:
+            self.supervisor.set_enable(False, self.stamp())
 
     def note_bus_state(self, error: bool) -> None:
         """The controller's state (python-can ``BusState.ERROR`` = bus-off) as polled by the node."""
