@@ -12,6 +12,7 @@ Writing (``mrm_common.bag.writer``)::
               max_chunk_age_s: float = 1.0, min_free_bytes: int = 16 MiB)
         .add_topic(spec)                      register another topic
         .write(topic, log_time_ns, cdr, publish_time_ns=None)   record CDR bytes (cheap)
+        .write_many(log_time_ns, [(topic, cdr), ...])           several at one log time (one check, one lock)
         .flush()                              close the current chunk now
         .close()                              finalise (idempotent); also via `with BagWriter(...) as w:`
         .topics, .message_count, .path, .mcap_path, .error
