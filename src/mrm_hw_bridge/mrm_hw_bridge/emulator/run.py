@@ -64,6 +64,7 @@ def main() -> None:
     ap.add_argument("--rate", type=float, default=1000.0)
     ap.add_argument("--timeout", type=float, default=0.5, help="module command timeout [s]")
     ap.add_argument("--seconds", type=float, default=None)
+    ap.add_argument("--protocol", default="", help="mrm or cia402 ('' = the robot description's; --plant scenario)")
     a = ap.parse_args()
     kw = {"index": a.index, "size": a.size} if a.interface == "mrm_loopback" else {}
     bus = open_bus(a.interface, a.channel, **kw)
@@ -75,7 +76,7 @@ def main() -> None:
         from mrm_hw_bridge.emulator.bus import emulator_from_scenario
 
         sc = load_scenario(a.scenario, {"control.rate_hz": a.rate})
-        emu = emulator_from_scenario(sc, command_timeout_s=a.timeout)
+        emu = emulator_from_scenario(sc, command_timeout_s=a.timeout, protocol=a.protocol)
     try:
         serve(emu, bus, a.seconds)
     finally:

@@ -20,6 +20,7 @@ import canopen
 from mrm_hw_bridge.protocol.backend import EmulatedProtocol
 from mrm_hw_bridge.protocol.cia402 import objects as ob
 from mrm_hw_bridge.protocol.cia402.network import LockstepNetwork
+from mrm_hw_bridge.protocol.cia402.pdo_codec import PdoCodec
 from mrm_hw_bridge.protocol.cia402.statemachine import (
     MODE_CST, DriveState, next_state, statusword)
 from mrm_hw_bridge.protocol.codec import CodecStats, Decoded
@@ -90,6 +91,8 @@ class Cia402Emulated(EmulatedProtocol):
         """SDO download: a controlword by SDO runs the state machine like one in the RPDO."""
         if index == ob.CONTROLWORD and self.firmware is not None:
             self._apply_controlword(n, int.from_bytes(data[:2], "little"))
+        elif index == ob.MAX_TORQUE:
+            self._live[n][ob.MAX_TORQUE] = int.from_bytes(data[:2], "little")
         elif index == ob.MODES_OF_OPERATION:
             self._live[n][ob.MODES_DISPLAY] = int.from_bytes(data[:1], "little", signed=True)
 
@@ -170,8 +173,9 @@ class Cia402Emulated(EmulatedProtocol):
         self._rpdo = {k: v for k, v in self._rpdo.items() if v[0] != n}
         for pdo in node.rpdo.map.values():
             if pdo.enabled and pdo.map:
-                self._rpdo[pdo.cob_id] = (n, pdo)
-        self._tpdos[n] = [p for p in node.tpdo.map.values() if p.enabled and p.map and 1 <= (p.trans_type or 0) <= 240]
+                self._rpdo[pdo.cob_id] = (n, PdoCodec(pdo))
+        self._tpdos[n] = [(PdoCodec(p), p.trans_type) for p in node.tpdo.map.values()
+                          if p.enabled and p.map and 1 <= (p.trans_type or 0) <= 240]
         mode = int(node.sdo[ob.MODES_OF_OPERATION].raw)
         self._live[n][ob.MODES_DISPLAY] = mode
 
@@ -179,11 +183,10 @@ class Cia402Emulated(EmulatedProtocol):
         if not self.accepts_commands(n):
             self.stats.rejected["not_operational"] += 1
             return None
-        if len(data) != pdo.length // 8:
+        if len(data) != pdo.length:
             self.stats.rejected["dlc"] += 1
             return None
-        pdo.data = bytearray(data)
-        values = {v.index: int(v.raw) for v in pdo.map}
+        values = pdo.unpack(data)
         cw = values.get(ob.CONTROLWORD, self._last_cw[n])
         pm = values.get(ob.TARGET_TORQUE, 0)
         st, new = self._apply_controlword(n, cw)
@@ -195,7 +198,9 @@ class Cia402Emulated(EmulatedProtocol):
         else:
             enable, mode = 0, Mode.OFF
         s = self.scaling[n]
-        lim = int(self.nodes[n].sdo[ob.MAX_TORQUE].raw)
+        lim = self._live[n].get(ob.MAX_TORQUE)
+        if lim is None:
+            lim = self._live[n][ob.MAX_TORQUE] = int(self.nodes[n].sdo[ob.MAX_TORQUE].raw)
         torque = s.torque(max(-lim, min(lim, pm)))
         cycle = self.firmware.cycle if self.firmware is not None and self.firmware.cycle is not None else 0
         return Decoded("command", n, {"TorqueSetpoint": torque, "Enable": enable, "Mode": int(mode),
@@ -223,12 +228,13 @@ class Cia402Emulated(EmulatedProtocol):
                      ob.VELOCITY_ACTUAL: s.velocity_counts(velocity), self.sensor_index: s.sensor_counts(torque),
                      ob.TORQUE_ACTUAL: max(-32768, min(32767, round(applied / s.nm_per_permille)))})
         out = []
-        for pdo in self._tpdos[node]:
-            if cycle % pdo.trans_type:
+        for pdo, every in self._tpdos[node]:
+            if cycle % every:
                 continue
-            for var in pdo.map:
-                var.raw = live[var.index] if var.index in live else int(self.nodes[node].sdo[var.index].raw)
-            out.append(can.Message(arbitration_id=pdo.cob_id, data=bytes(pdo.data), is_extended_id=False,
+            for index in pdo.indices:
+                if index not in live:  # a mapped object that is no process value: the dictionary's
+                    live[index] = int(self.nodes[node].sdo[index].raw)
+            out.append(can.Message(arbitration_id=pdo.cob_id, data=pdo.pack(live), is_extended_id=False,
                                    timestamp=timestamp))
         self.stats.tx["feedback"] += len(out)
         return out
@@ -269,13 +275,13 @@ class Cia402Emulated(EmulatedProtocol):
 
     def reboot(self, node: int, timestamp: float) -> None:
         """Power cycle: a fresh object dictionary (EDS defaults), boot-up then pre-operational, no PDOs."""
+        self._live[node] = {}
         self.nodes[node] = self._new_node(node)
         self.drive[node] = DriveState.NOT_READY_TO_SWITCH_ON
         self._last_cw[node] = 0
         self._bootup_sent.discard(node)
         self._rpdo = {k: v for k, v in self._rpdo.items() if v[0] != node}
         self._tpdos[node] = []
-        self._live[node] = {}
 
     def replies(self) -> list[can.Message]:
         out, self._outbox[:] = list(self._outbox), []

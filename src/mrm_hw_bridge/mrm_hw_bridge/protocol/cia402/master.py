@@ -24,6 +24,7 @@ from mrm_common.errors import ConfigError, ProtocolError
 from mrm_hw_bridge.protocol.backend import BridgeProtocol, FrameIO
 from mrm_hw_bridge.protocol.cia402 import objects as ob
 from mrm_hw_bridge.protocol.cia402.network import LockstepNetwork
+from mrm_hw_bridge.protocol.cia402.pdo_codec import PdoCodec
 from mrm_hw_bridge.protocol.cia402.statemachine import (
     CW_ENABLE_OPERATION, CW_QUICK_STOP, MODE_CST, MODULE_STATE, DriveState, controlword_toward,
     state_from_statusword)
@@ -72,6 +73,7 @@ class Cia402Master(BridgeProtocol):
             self.nodes[n] = node
         self.sensor_index = ob.sensor_index(self.nodes[self.module_ids[0]].object_dictionary, bus.torque_sensor_object)
         self.maps: dict[int, dict[str, canopen.pdo.PdoMap]] = {n: self._build_maps(n) for n in self.module_ids}
+        self.codecs = {n: {w: PdoCodec(p) for w, p in maps.items()} for n, maps in self.maps.items()}
         self._tpdo: dict[int, tuple[int, str]] = {}
         for n, maps in self.maps.items():
             for which in ("tpdo1", "tpdo2"):
@@ -164,6 +166,7 @@ class Cia402Master(BridgeProtocol):
             for pdo in self.maps[n].values():
                 pdo.save()
             self.verify_mapping(n)
+            self.codecs[n] = {w: PdoCodec(p) for w, p in self.maps[n].items()}
         except (canopen.SdoAbortedError, canopen.SdoCommunicationError) as exc:
             raise ConfigError("can", f"node {n}: SDO configuration failed: {exc}") from exc
 
@@ -217,12 +220,10 @@ class Cia402Master(BridgeProtocol):
         if not math.isfinite(float(torque)):
             raise ProtocolError(f"target torque for node {node} = {torque!r}: not finite")
         pm = self.scaling[node].permille(torque) if cw == CW_ENABLE_OPERATION else 0  # switched on / enabled
-        rpdo = self.maps[node]["rpdo1"]
-        rpdo[ob.CONTROLWORD].raw = cw
-        rpdo[ob.TARGET_TORQUE].raw = pm
+        rpdo = self.codecs[node]["rpdo1"]
         self.stats.tx["command"] += 1
-        return can.Message(arbitration_id=rpdo.cob_id, data=bytes(rpdo.data), is_extended_id=False,
-                           timestamp=timestamp)
+        return can.Message(arbitration_id=rpdo.cob_id, data=rpdo.pack({ob.CONTROLWORD: cw, ob.TARGET_TORQUE: pm}),
+                           is_extended_id=False, timestamp=timestamp)
 
     def stop_command(self, node: int, counter: int, cycle: int, timestamp: float = 0.0) -> can.Message:
         """Quick stop (controlword 0x0002, target torque 0): the drive's torque off at once."""
@@ -260,12 +261,11 @@ class Cia402Master(BridgeProtocol):
         return None
 
     def _on_tpdo(self, node: int, which: str, data: bytes, now: float) -> Decoded | None:
-        pdo = self.maps[node][which]
-        if len(data) != pdo.length // 8:
+        pdo = self.codecs[node][which]
+        if len(data) != pdo.length:
             self._reject("dlc")
             return None
-        pdo.data = bytearray(data)
-        values = {v.index: int(v.raw) for v in pdo.map}
+        values = pdo.unpack(data)
         self.stats.rx[which] += 1
         if ob.STATUSWORD in values:
             st = state_from_statusword(values[ob.STATUSWORD])
