@@ -62,3 +62,7 @@ class LockstepTimeout(MrmError):
 
 class SafetyError(MrmError):
     """The safety supervisor refused a request (e.g. enable while estop is latched)."""
+
+
+class CalibrationError(MrmError):
+    """A start-up calibration (e.g. the torque-sensor offsets) failed one of its checks."""

@@ -41,7 +41,17 @@ SCENARIO_SCHEMA = {
         "stiffness": Field("floats", default=[300.0, 300.0, 300.0], low=0.0, high=1e5, length=3, doc="G_H diagonal [N/m]"),
         "force_bound_n": Field("float", default=2.6, low=0.01, high=1000.0, doc="b_f, assumed bound on the human force [N]"),
         "force_source": Field("str", default="measured", choices=("measured", "estimated"),
-                              doc="handle force sensor, or f̂ = J⁻ᵀ(τ_s − model)"),
+                              doc="handle force sensor, or f̂ from the joint torque sensors (published on wrench)"),
+        "force_estimator": Field("str", default="momentum_observer", choices=("momentum_observer", "inverse_dynamics"),
+                                 doc="with force_source estimated: link-side momentum observer or filtered inverse dynamics"),
+        "force_observer": {
+            "gain_times_period": Field("float", default=0.5, low=1e-3, high=5.0,
+                                       doc="K·T of the momentum observer (K [1/s] = this × rate)"),
+            "dead_band_n": Field("float", default=0.0, low=0.0, high=100.0,
+                                 doc="soft dead band on |f̂| [N] (docs/algorithm.md E9: basis and cost)"),
+            "calibration_samples": Field("int", default=0, low=0, high=100000,
+                                         doc="start-up τ_s offset calibration [periods] (0 = off; robot at rest, no human)"),
+        },
         "handshake": {
             "centre": Field("floats", default=None, nullable=True, length=3, low=-5.0, high=5.0,
                             doc="centre of the hand's motion in base_link [m]; default: handle at initial_q"),
@@ -68,6 +78,12 @@ SCENARIO_SCHEMA = {
                                          doc="controllers' friction estimates = the robot's nominal estimate × (1 + this); f̂_τ unchanged"),
         "dbc_quantisation": Field("bool", default=False, doc="quantise all signals as the CAN DBC does"),
         "sensor_noise": Field("bool", default=True, doc="sensor noise and delay on"),
+        "torque_delay_cycles": Field("int", default=None, nullable=True, low=0, high=100,
+                                     doc="τ_s reading age [periods] for every module (default: the robot's)"),
+        "torque_noise_std": Field("float", default=None, nullable=True, low=0.0, high=100.0,
+                                  doc="τ_s noise [N·m] for every module (default: the robot's)"),
+        "torque_offset_nm": Field("floats", default=None, nullable=True, low=-100.0, high=100.0,
+                                  doc="constant τ_s sensor offsets per joint [N·m] (default none)"),
     },
 }
 

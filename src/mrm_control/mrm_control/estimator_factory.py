@@ -65,10 +65,5 @@ def make_estimator(scenario, robot_spec, model: Any | None = None) -> IntentionE
     if q0 is None:
         q0 = list(robot_spec.home_q)
     limits = (list(robot_spec.lower_limits), list(robot_spec.upper_limits))
-    est = IntentionEstimator(kin, params, scenario.period_s, initial_position=q0, joint_limits=limits,
-                             param_prefix=PREFIX)
-    if scenario["human"]["force_source"] == "estimated":
-        from mrm_control.estimated_wrench import EstimatedForceIntention
-
-        return EstimatedForceIntention(est, model, scenario.period_s)
-    return est
+    return IntentionEstimator(kin, params, scenario.period_s, initial_position=q0, joint_limits=limits,
+                              param_prefix=PREFIX)

@@ -73,13 +73,14 @@ class Plant:
         initial_q: default reset posture [rad] (None = the robot's home).
         friction_sign_width: override the sign regularisation width w [rad/s] (all joints).
         integrator: ``"rk4"`` or ``"imex"`` (see the module docstring).
+        torque_offset: constant τ_s sensor offsets [N·m], (n,) or None (added to every reading).
     """
 
     def __init__(self, spec: RobotSpec, rate_hz: float = 1000.0, substeps: int = 1, human: HumanLimb | None = None,
                  friction: bool = True, friction_scale=None, friction_estimate_error: float = 0.0,
                  sensor_noise: bool = True, dbc_quantisation: bool = False, effort_limit_scale: float = 1.0,
                  seed: int = 0, initial_q=None, friction_sign_width: float | None = None,
-                 integrator: str = "imex") -> None:
+                 integrator: str = "imex", torque_offset=None) -> None:
         if not (rate_hz > 0.0 and math.isfinite(rate_hz)) or int(substeps) < 1:
             raise ModelError(f"rate_hz must be > 0 and substeps >= 1, got {rate_hz}, {substeps}")
         if integrator not in integrators.INTEGRATORS:
@@ -110,6 +111,7 @@ class Plant:
         self.initial_q = spec.home_q.copy() if initial_q is None else self._check_q(initial_q, "initial_q")
         self._seed = int(seed)
         self._sensor_noise, self._dbc = bool(sensor_noise), bool(dbc_quantisation)
+        self.torque_offset = None if torque_offset is None else self._check_q(torque_offset, "torque_offset")
         self.saturated_cycles = 0
         self.reset()
 
@@ -149,7 +151,7 @@ class Plant:
         self.joint_sensors = JointSensors(
             [m.sensors.encoder_resolution for m in s], [m.sensors.velocity_cutoff_hz for m in s],
             [m.sensors.torque_noise_std for m in s], [m.sensors.torque_delay_cycles for m in s],
-            self.period_s, np.random.default_rng(ss[0]), self._sensor_noise, self._dbc)
+            self.period_s, np.random.default_rng(ss[0]), self._sensor_noise, self._dbc, self.torque_offset)
         self.force_sensor = ForceSensor(self.spec.force_noise_std, np.random.default_rng(ss[1]), self._sensor_noise, self._dbc)
         self._truth = self._evaluate_truth()
         # before the first tick the arm was held still: the τ_s history is the static torque

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from mrm_common.errors import ScenarioError
@@ -22,7 +24,7 @@ def plant_from_scenario(scenario, seed: int | None = None, integrator: str | Non
     Raises:
         ScenarioError: ``initial_q`` or ``plant.friction_scale`` of the wrong length.
     """
-    spec = load_robot(scenario.robot_path)
+    spec = with_torque_sensor_overrides(load_robot(scenario.robot_path), scenario)
     seed = int(scenario["seed"] if seed is None else seed)
     n = spec.n
     q0 = scenario["initial_q"]
@@ -48,4 +50,31 @@ def plant_from_scenario(scenario, seed: int | None = None, integrator: str | Non
                  friction_scale=fs, friction_estimate_error=pl["friction_estimate_error"],
                  sensor_noise=pl["sensor_noise"], dbc_quantisation=pl["dbc_quantisation"],
                  effort_limit_scale=ctl["effort_limit_scale"], seed=int(sensor_ss.generate_state(1)[0]),
-                 initial_q=q_init, integrator=integrator or ctl["integrator"])
+                 initial_q=q_init, integrator=integrator or ctl["integrator"],
+                 torque_offset=torque_offset(scenario, n))
+
+
+def with_torque_sensor_overrides(spec, scenario):
+    """The robot with ``plant.torque_delay_cycles`` / ``plant.torque_noise_std`` (if set) on every module."""
+    pl = scenario["plant"]
+    change = {k: pl[k] for k in ("torque_delay_cycles", "torque_noise_std") if pl[k] is not None}
+    if not change:
+        return spec
+    modules = [dataclasses.replace(m, sensors=dataclasses.replace(m.sensors, **change)) for m in spec.modules]
+    return dataclasses.replace(spec, modules=modules)
+
+
+def torque_offset(scenario, n: int):
+    """``plant.torque_offset_nm`` as (n,) [N·m] (one value = every joint), or None.
+
+    Raises:
+        ScenarioError: neither 1 nor n values.
+    """
+    off = scenario["plant"]["torque_offset_nm"]
+    if off is None:
+        return None
+    if len(off) == 1:
+        off = list(off) * n
+    if len(off) != n:
+        raise ScenarioError("plant.torque_offset_nm", f"must have 1 or {n} elements, got {len(off)}")
+    return np.asarray(off, dtype=float)

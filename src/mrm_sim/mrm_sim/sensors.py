@@ -5,7 +5,7 @@ Per joint, once per control period T:
 * encoder: q_m = δ_q · round(q / δ_q) (δ_q = resolution [rad]; 0 = exact);
 * velocity: backward difference of the *quantised* positions, then a first-order
   low-pass y ← y + α (x − y), α = 1 − exp(−2π f_c T) (f_c = cutoff [Hz]);
-* joint torque sensor: τ_s + N(0, σ_τ²), read ``delay`` periods late (ring
+* joint torque sensor: τ_s + b + N(0, σ_τ²) (b a constant offset, default 0), read ``delay`` periods late (ring
   buffer; the reading at t_k is the sample taken at t_{k−delay});
 * handle force sensor: f + N(0, σ_f²) per axis.
 
@@ -43,10 +43,12 @@ class JointSensors:
         rng: noise source.
         noise: False = no noise and no delay (quantisation and filter stay).
         dbc_quantisation: also quantise q, q̇, τ_s to the CAN DBC resolutions.
+        torque_offset: constant τ_s offset b per joint [N·m] (None = 0; present with or without noise).
     """
 
     def __init__(self, encoder_resolution, velocity_cutoff_hz, torque_noise_std, torque_delay_cycles,
-                 period_s: float, rng: np.random.Generator, noise: bool = True, dbc_quantisation: bool = False) -> None:
+                 period_s: float, rng: np.random.Generator, noise: bool = True, dbc_quantisation: bool = False,
+                 torque_offset=None) -> None:
         self.resolution = np.asarray(encoder_resolution, dtype=float)
         self.n = n = self.resolution.size
         self.cutoff_hz = np.broadcast_to(np.asarray(velocity_cutoff_hz, dtype=float), (n,)).copy()
@@ -75,6 +77,8 @@ class JointSensors:
         self._uniform_delay = self._delay_l[0] if len(set(self._delay_l)) == 1 else None
         self._noise: list = []
         self._noise_i = 0
+        self._offset_l = None if torque_offset is None else np.broadcast_to(
+            np.asarray(torque_offset, dtype=float), (n,)).tolist()
 
     def quantise_position(self, q: np.ndarray) -> np.ndarray:
         """Encoder reading [rad]."""
@@ -83,10 +87,12 @@ class JointSensors:
         return np.where(self._quantise, np.round(q * self._inv_res) * self._res_safe, q)
 
     def reset(self, q: np.ndarray, tau_s: np.ndarray) -> None:
-        """Start at rest at q [rad]; the τ_s history holds ``tau_s`` [N·m] (noise-free)."""
+        """Start at rest at q [rad]; the τ_s history holds ``tau_s`` [N·m] (noise-free, plus the offset)."""
         self._q_prev = self._quantise_list(np.asarray(q, dtype=float).tolist())
         self._v = [0.0] * self.n
         row = np.broadcast_to(np.asarray(tau_s, dtype=float), (self.n,)).tolist()
+        if self._offset_l is not None:
+            row = [t + b for t, b in zip(row, self._offset_l)]
         self._hist_l = [list(row) for _ in range(self._L)]
         self._head = 0
 
@@ -119,6 +125,8 @@ class JointSensors:
             row = [t + sd * x for t, sd, x in zip(tau_s.tolist(), self._std_l, e)]
         else:
             row = tau_s.tolist()
+        if self._offset_l is not None:
+            row = [t + b for t, b in zip(row, self._offset_l)]
         hist = self._hist_l
         hist[head] = row                          # rows are replaced, never changed in place
         if self._uniform_delay is not None:

@@ -54,18 +54,37 @@ def _progress(k: int, n: int, t0: float, every: int) -> None:
         print(("\r" + line) if tty else line, end="" if tty else "\n", file=sys.stderr, flush=True)
 
 
+class SourcedPlant:
+    """The plant as the sim bridge shows it: ``measure`` returns the wrench source's ``wrench``
+    (the sensor's reading, or f̂ with ``human.force_source: estimated``), everything else is the plant's."""
+
+    def __init__(self, plant, source) -> None:
+        self.plant, self.wrench_source = plant, source
+
+    def measure(self, stamp_ns: int):
+        js, wr = self.plant.measure(stamp_ns)
+        return js, self.wrench_source.update(js, wr)
+
+    def __getattr__(self, name: str):
+        if name in ("plant", "wrench_source"):
+            raise AttributeError(name)
+        return getattr(self.plant, name)
+
+
 def build(scenario: Scenario):
-    """Robot spec, plant, players and estimator of a scenario (imports kept local: heavy)."""
+    """Robot spec, plant (behind its wrench source), players and estimator of a scenario."""
     from mrm_control.estimator_factory import make_estimator
     from mrm_control.factory import make_players
+    from mrm_control.wrench_source import make_wrench_source
     from mrm_sim.plant import make_plant
     from mrm_sim.robot_spec import load_robot
 
     robot = load_robot(scenario.robot_path)
     plant = make_plant(scenario)
     players = make_players(scenario, robot)
-    estimator = make_estimator(scenario, robot)
-    return robot, plant, players, estimator
+    estimator = make_estimator(scenario, robot, plant.model)
+    source = make_wrench_source(scenario, robot, plant.model)
+    return robot, SourcedPlant(plant, source), players, estimator
 
 
 def run_scenario(scenario: Scenario, *, observer: CycleObserver | None = None, progress: bool = False,
