@@ -73,7 +73,13 @@ def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
     ids = module_ids(values, len(robot.modules))
     force = values["force_node_id"] or None
     cfg = BridgeConfig(ids, force, T, values["bitrate"], values["feedback_loss_cycles"])
-    return sc, robot, CanBridgeCore(cfg, supervisor_for(sc, robot, T, values["stale_periods"]), clock=clock)
+    core = CanBridgeCore(cfg, supervisor_for(sc, robot, T, values["stale_periods"]), clock=clock)
+    if sc["human"]["force_source"] == "estimated":
+        from mrm_control.wrench_source import make_wrench_source
+        from mrm_sim.model import RobotModel
+
+        core.wrench_source = make_wrench_source(sc, robot, RobotModel(robot))
+    return sc, robot, core
 
 
 def make_emulator(values: dict[str, Any], scenario: Scenario | None = None) -> tuple[Scenario, ModuleEmulator]:

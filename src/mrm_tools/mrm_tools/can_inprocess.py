@@ -47,12 +47,14 @@ def can_components(scenario: Scenario, can_log: str | None = None, transport: st
     """The scenario's robot, players and estimator with the plant replaced by the CAN path (enabled)."""
     from mrm_tools.lockstep import build
 
-    robot, _plant, players, estimator = build(scenario)
+    robot, sourced, players, estimator = build(scenario)
     n = len(robot.modules)
     T = int(round(1e9 / scenario.rate_hz))
     ids = list(range(1, n + 1))
     sup = supervisor_for(scenario, robot, T)
     core = CanBridgeCore(BridgeConfig(ids, FORCE_ID, T), sup)
+    if scenario["human"]["force_source"] == "estimated":
+        core.wrench_source = sourced.wrench_source     # f̂ from the CAN samples, as can_bridge does
     proc = None
     emu = None
     if transport == "mrm_emulator":

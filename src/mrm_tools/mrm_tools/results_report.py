@@ -5,13 +5,23 @@ from __future__ import annotations
 import math
 
 CONTROLLERS = ("fuzzy_nzsg", "actor_critic", "pd_comp", "pd")
-_ALL = CONTROLLERS
+#: a run label ``<controller>@estimated``: that controller with ``human.force_source: estimated`` (no
+#: handle sensor; f̂ from the joint torque sensors on ``wrench``, scored on the true force)
+ESTIMATED = "fuzzy_nzsg@estimated"
+_ALL = CONTROLLERS + (ESTIMATED,)
 #: scenario → controllers run on it (the cold starts only matter for learning controllers)
 SCENARIOS: dict[str, tuple[str, ...]] = {
     "nominal": _ALL, "stiff_fast": _ALL, "friction_off": _ALL, "friction_under": _ALL, "rate500": _ALL,
-    "chain3": _ALL, "warm_start": ("fuzzy_nzsg", "actor_critic", "pd_comp"),
-    "cold_start": ("fuzzy_nzsg", "actor_critic"), "cold_start_no_learning": ("fuzzy_nzsg", "actor_critic"),
+    "chain3": _ALL, "warm_start": ("fuzzy_nzsg", "actor_critic", "pd_comp", ESTIMATED),
+    "cold_start": ("fuzzy_nzsg", "actor_critic", ESTIMATED),
+    "cold_start_no_learning": ("fuzzy_nzsg", "actor_critic", ESTIMATED),
 }
+
+
+def split_label(label: str) -> tuple[str, str]:
+    """``"fuzzy_nzsg@estimated"`` → (controller, force source); a bare controller is ``measured``."""
+    controller, _, source = label.partition("@")
+    return controller, source or "measured"
 
 
 def _j(v, fmt: str = "{:.2f}") -> str:
@@ -30,7 +40,7 @@ def _get(rows: list[dict], scenario: str, controller: str) -> dict | None:
 def _table(rows: list[dict], scenario: str) -> list[str]:
     head = ("controller", "RMS vs q̂ [mrad]", "peak vs q̂ [mrad]", "RMS vs true [mrad]", "peak vs true [mrad]",
             "peak u [N·m]", "peak τ_s [N·m]", "‖f‖ peak [N]", "‖f‖ RMS [N]", "‖f‖ ≤ 0.1 N", "chatter [N·m/s]",
-            "W drift [%]", "fallback", "× real time")
+            "W drift [%]", "fallback", "f̂ err RMS [N]", "× real time")
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         if r["scenario"] != scenario:
@@ -42,7 +52,9 @@ def _table(rows: list[dict], scenario: str) -> list[str]:
             _j(m["motor_torque_peak_nm"], "{:.3f}"), _j(m["tau_s_peak_nm"]), f"{m['force_peak_n']:.3f}",
             f"{m['force_rms_n']:.3f}", f"{100 * m['force_comfort_fraction']:.0f} %",
             _j(m["chattering_nm_per_s"], "{:.0f}"), _j(m["weight_drift_percent"]),
-            str(m.get("fallback_cycles", "–")), f"{r['realtime_factor']:.1f}",
+            str(m.get("fallback_cycles", "–")),
+            f"{m['force_estimate_error_rms_n']:.3f}" if "force_estimate_error_rms_n" in m else "–",
+            f"{r['realtime_factor']:.1f}",
         ]) + " |")
     return out
 
@@ -81,6 +93,16 @@ def acceptance(rows: list[dict]) -> list[str]:
         add("stiff/fast: RMS ≤ 2 mrad, peak ≤ 8 mrad",
             f"RMS {_j(m['track_rms_mrad'])}, peak {_j(m['track_peak_mrad'])} mrad",
             max(m["track_rms_mrad"]) <= 2.0 and max(m["track_peak_mrad"]) <= 8.0)
+    for scen in ("nominal", "chain3", "stiff_fast"):       # issue 13: no handle sensor
+        est = _get(rows, scen, ESTIMATED)
+        if est:
+            m = est["metrics"]
+            err = m.get("force_estimate_error_rms_n", math.nan)
+            add(f"{scen}, f̂ (no handle sensor): force RMS ≤ 0.15 N, ≥ 80 % ≤ 0.1 N, RMS vs q̂ ≤ 1 mrad, "
+                "f̂ error ≤ 0.05 N RMS",
+                f"{m['force_rms_n']:.3f} N, {100 * m['force_comfort_fraction']:.0f} %, {_j(m['track_rms_mrad'])} mrad, "
+                f"{err:.3f} N", m["force_rms_n"] <= 0.15 and m["force_comfort_fraction"] >= 0.8
+                and max(m["track_rms_mrad"]) <= 1.0 and err <= 0.05)
     bad = [f"{r['scenario']}/{r['controller']}" for r in rows if not r["metrics"]["finite"]]
     add("every run reaches the end without NaN", f"{len(rows) - len(bad)}/{len(rows)} finite" +
         (f" (not: {', '.join(bad)})" if bad else ""), not bad)

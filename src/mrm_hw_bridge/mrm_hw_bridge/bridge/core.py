@@ -114,6 +114,8 @@ class CanBridgeCore:
         """Cycle whose sample went out: later feedback of that cycle is late (held, not fresh)."""
         self.error_log: deque[tuple[int, int, str]] = deque(maxlen=20)
         self.last_output = None
+        self.wrench_source = None
+        """Optional ``mrm_control.wrench_source.WrenchSource``: with one, ``sample`` publishes its wrench (f̂)."""
 
     # ------------------------------------------------------------------ time
     def stamp(self, k: int | None = None) -> int:
@@ -220,7 +222,10 @@ class CanBridgeCore:
                               np.array([m.velocity for m in self.modules]),
                               np.array([m.effort for m in self.modules]))
         wr = WrenchSample(t, self.force.copy(), False)
-        if self.config.force_id is not None:
+        if self.wrench_source is not None:
+            wr = self.wrench_source.update(js, wr)
+            self.supervisor.observe_force(wr.force)
+        elif self.config.force_id is not None:
             self.supervisor.observe_force(self.force)
         return js, wr
 

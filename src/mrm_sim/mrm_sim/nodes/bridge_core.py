@@ -68,6 +68,10 @@ class SimBridgeCore:
         self.n = self.robot.n
         self.period_ns = int(round(1e9 / scenario.rate_hz))
         self.plant = make_plant(scenario)
+        from mrm_control.wrench_source import make_wrench_source
+
+        self.wrench_source = make_wrench_source(scenario, self.robot, self.plant.model)
+        """What goes out on ``wrench``: the sensor's reading, or f̂ (``human.force_source: estimated``)."""
         self.supervisor = supervisor_for(scenario, self.robot, self.period_ns, stale_periods, damping,
                                          force_trip_cycles, arm_after_commands)
         self.origin_ns = 0
@@ -116,6 +120,7 @@ class SimBridgeCore:
     def _sample(self) -> BridgeSample:
         t = self.stamp(self.k)
         js, wr = self.plant.measure(t)
+        wr = self.wrench_source.update(js, wr)
         truth = self.plant.truth
         self.last = BridgeSample(self.k, t, js, wr, np.asarray(truth.z_hd, dtype=float),
                                  np.asarray(truth.f, dtype=float))

@@ -91,10 +91,36 @@ def force_case(robot: str, steps: int) -> dict:
             "cpu_p99_us": cpu_p99, "note": "f = J^-T(tau_link - tau_s)"}
 
 
+def observer_case(robot: str, steps: int) -> dict:
+    """Time ``MomentumObserver.update`` (link-side momentum observer, f̂ from τ_s) on one robot."""
+    from mrm_control.momentum_observer import MomentumObserver
+    from mrm_sim.model import RobotModel
+    from mrm_sim.robot_spec import load_robot
+
+    spec = load_robot(config_dir() / "robots" / f"{robot}.yaml")
+    model = RobotModel(spec)
+    obs = MomentumObserver(model, 1e-3, delay_cycles=1)
+    inputs = _inputs(model, np.asarray(spec.home_q, float), steps, 1e-3)
+    tau = np.full(spec.n, 0.1)
+    times, cpu = [], []
+    clock, cpu_clock = time.perf_counter_ns, time.thread_time_ns
+    for js, _ in inputs:
+        c0 = cpu_clock()
+        t0 = clock()
+        obs.update(js.position, js.velocity, tau)
+        times.append(clock() - t0)
+        cpu.append(cpu_clock() - c0)
+    p50, p99 = _percentiles(times[steps // 10:])
+    cpu_p99 = _percentiles(cpu[steps // 10:])[1]
+    return {"section": "control", "case": f"momentum observer step ({robot})", "p50_us": p50, "p99_us": p99,
+            "cpu_p99_us": cpu_p99, "note": "r = K(p_L - int(tau_s + C^T qd - g + r)), f = J^-T r"}
+
+
 def run(quick: bool = False) -> list[dict]:
     steps = 1000 if quick else 10000
     rows = [estimator_case(robot, steps) for robot, _ in CASES]
     rows += [force_case(robot, steps // 2) for robot in ("planar2", "chain7")]
+    rows += [observer_case(robot, steps // 2) for robot in ("planar2", "chain3", "chain7")]
     return rows
 
 

@@ -19,27 +19,50 @@ from typing import Optional
 import numpy as np
 import typer
 
-from mrm_tools.results_report import CONTROLLERS, SCENARIOS, render_markdown
+from mrm_tools.results_report import CONTROLLERS, SCENARIOS, render_markdown, split_label
+
+
+class _WrenchLog:
+    """Cycle observer keeping the published wrench and the true force (f̂ error of estimated-force runs)."""
+
+    def __init__(self) -> None:
+        self.published: list = []
+        self.true: list = []
+
+    def on_cycle(self, k, js, wr, intent, outs, truth) -> None:
+        self.published.append(wr.force)
+        self.true.append(truth.f)
 
 
 def run_one(scenario: str, controller: str, duration: float | None) -> dict:
-    """One lockstep run → metrics + per-2 s window RMS + last-5 s RMS (JSON-ready)."""
+    """One lockstep run → metrics + per-2 s window RMS + last-5 s RMS (JSON-ready).
+
+    ``controller`` may be ``<name>@estimated`` (``human.force_source: estimated``); such a run also
+    reports ``force_estimate_error_rms_n``, the RMS of |f̂ − f| after the settle time.
+    """
     from mrm_common.scenario import load_scenario
     from mrm_tools.lockstep import run_scenario
     from mrm_tools.metrics import windowed_rms_mrad
 
-    over = {"controller.name": controller}
+    label = controller
+    controller, source = split_label(label)
+    over = {"controller.name": controller, "human.force_source": source}
     if duration is not None:
         over["duration_s"] = duration
         over["settle_s"] = min(2.0, 0.25 * duration)
     sc = load_scenario(scenario, over)
-    run = run_scenario(sc)
+    log = _WrenchLog() if source == "estimated" else None
+    run = run_scenario(sc, observer=log)
     s = run.series
+    if log is not None:
+        k0 = int(round(sc["settle_s"] * sc.rate_hz))
+        err = np.asarray(log.published[k0:]) - np.asarray(log.true[k0:])
+        run.metrics["force_estimate_error_rms_n"] = float(np.sqrt(np.mean(np.sum(err * err, axis=1))))
     t = s.t
     last = t >= t[-1] - 5.0
     e_last = (s.q - s.q_hat)[last]
     return {
-        "scenario": sc.name, "controller": controller, "metrics": run.metrics,
+        "scenario": sc.name, "controller": label, "metrics": run.metrics,
         "windows_mrad": windowed_rms_mrad(s, 2.0),
         "last5_rms_mrad": float(1e3 * np.sqrt(np.mean(np.square(e_last)))) if e_last.size else float("nan"),
         "realtime_factor": run.realtime_factor, "duration_s": sc["duration_s"], "rate_hz": sc.rate_hz,
