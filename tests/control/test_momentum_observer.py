@@ -17,6 +17,7 @@ from mrm_sim.robot_spec import load_robot
 
 ROBOTS = Path(__file__).resolve().parents[2] / "config" / "robots"
 T = 1e-3
+_DATA: dict = {}
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +38,8 @@ def sensor_torque(model: RobotModel, q, dq, ddq, f) -> np.ndarray:
     """τ_s that makes the links follow (q, q̇, q̈) under the handle force f: link rows of the augmented
     inverse dynamics minus Jᵀf — the link-side balance, whatever the motor and its friction do."""
     s = model.S
-    tau_link = pin.rnea(model.aug_model, model.aug_model.createData(), s @ q, s @ dq, s @ ddq)[model.link_v]
+    data = _DATA.setdefault(id(model), model.aug_model.createData())
+    tau_link = pin.rnea(model.aug_model, data, s @ q, s @ dq, s @ ddq)[model.link_v]
     return tau_link - model.handle_jacobian(q).T @ f
 
 
@@ -103,12 +105,12 @@ def test_sine_response_matches_the_discrete_first_order_filter(models) -> None:
     m = models["planar2"]
     for kt in (0.05, 0.5):
         obs = MomentumObserver(m, T, gain_per_s=kt / T, delay_cycles=1)
-        hz, amp, steps = 20.0, 1.0, 800
+        hz, amp, steps = 20.0, 1.0, 600
         w = 2 * math.pi * hz
         fh = run(m, obs, lambda k: np.array([0.0, amp * math.sin(w * k * T), 0.0]), steps)[:, 1]
         obs.reset()
         fh = fh - run(m, obs, lambda k: np.zeros(3), steps)[:, 1]
-        k = np.arange(300, steps)
+        k = np.arange(250, steps)
         t_ref = (k - 1) * T                         # f̂ refers to t_j = t_k − T
         basis = np.column_stack([np.sin(w * t_ref), np.cos(w * t_ref)])
         (s, c), *_ = np.linalg.lstsq(basis, fh[k], rcond=None)

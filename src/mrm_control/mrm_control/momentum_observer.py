@@ -114,20 +114,26 @@ class MomentumObserver:
         """Forget the residual, the delay line and the previous sample (the next input restarts)."""
         self._q: deque = deque(maxlen=max(self.delay_cycles, 1) + 2)
         self._tau: deque = deque(maxlen=2)
+        self._p_half: tuple | None = None
         self.residual = np.zeros(self.n)
         self.last = np.zeros(3)
 
     # ------------------------------------------------------------------ model terms
-    def momentum_terms(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(p_L, Cᵀq̇ − g): link-side momentum [N·m·s] and the momentum rate without τ_s, Jᵀf [N·m]."""
-        qa, va = self._S @ q, self._S @ dq
-        m_aug = pin.crba(self._am, self._ad, qa)
+    def link_momentum(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """p_L = [M_aug(Sq) S q̇]_links: link-side momentum [N·m·s], (n,)."""
+        m_aug = pin.crba(self._am, self._ad, self._S @ q)
         m_aug = np.triu(m_aug) + np.triu(m_aug, 1).T
-        p_link = (m_aug @ va)[self._link_v]
-        c_aug = pin.computeCoriolisMatrix(self._am, self._ad, qa, va)
-        ctq = self._ST @ (c_aug.T @ va)
-        g = pin.computeGeneralizedGravity(self._lm, self._ld, q)
-        return p_link, ctq - g
+        return (m_aug @ (self._S @ dq))[self._link_v]
+
+    def momentum_rate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Cᵀq̇ − g: the link-side momentum rate without τ_s and Jᵀf [N·m], (n,)."""
+        va = self._S @ dq
+        c_aug = pin.computeCoriolisMatrix(self._am, self._ad, self._S @ q, va)
+        return self._ST @ (c_aug.T @ va) - pin.computeGeneralizedGravity(self._lm, self._ld, q)
+
+    def momentum_terms(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(p_L, Cᵀq̇ − g) at one state."""
+        return self.link_momentum(q, dq), self.momentum_rate(q, dq)
 
     def solve(self, q: np.ndarray, residual: np.ndarray) -> np.ndarray:
         """f̂ = (J Jᵀ + λ² I)⁻¹ J r [N], (3,)."""
@@ -158,9 +164,14 @@ class MomentumObserver:
         qm1, qj, qp1 = self._q[-lag - 2], self._q[-lag - 1], self._q[-lag]
         tau_j = self._tau[-(lag - self.delay_cycles) - 1]
         v_minus, v_plus = (qj - qm1) / T, (qp1 - qj) / T
-        p_minus = self.momentum_terms(0.5 * (qm1 + qj), v_minus)[0]
-        p_plus = self.momentum_terms(0.5 * (qj + qp1), v_plus)[0]
-        rate = self.momentum_terms(qj, 0.5 * (v_minus + v_plus))[1]
+        cached = self._p_half
+        if cached is not None and cached[0] is qm1 and cached[1] is qj:
+            p_minus = cached[2]                     # this period's p_{j−½} is the last one's p_{j+½}
+        else:
+            p_minus = self.link_momentum(0.5 * (qm1 + qj), v_minus)
+        p_plus = self.link_momentum(0.5 * (qj + qp1), v_plus)
+        self._p_half = (qj, qp1, p_plus)
+        rate = self.momentum_rate(qj, 0.5 * (v_minus + v_plus))
         w = (p_plus - p_minus) / T - (tau_j + rate)
         r = self.a * self.residual + (1.0 - self.a) * w
         f = self.solve(qj, r)
