@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from mrm_common import messages as msg
 from mrm_common import topics as T
@@ -38,3 +39,19 @@ def test_topics_align_on_header_stamps_and_critic_on_its_command(tmp_path):
     np.testing.assert_allclose(s.effort[:, 0], 0.5 * np.arange(40), atol=1e-12)
     # the critic of cycle k carries weight k: paired with the k-th command despite jittered log times
     np.testing.assert_allclose(s.weights[0][:, 0], np.arange(40), atol=1e-12)
+
+
+@pytest.mark.slow
+def test_estimated_force_run_keeps_the_published_estimate_beside_the_true_force(tmp_path):
+    """force_source: estimated — the bag's wrench is f̂; the series scores the true force and keeps f̂,
+    and Fig. 6 draws both."""
+    from mrm_tools.figures import fig_force
+    from mrm_tools.sim_recorder import record_lockstep_bag
+
+    bag = record_lockstep_bag(tmp_path / "est", duration_s=0.6, overrides={"human.force_source": "estimated"})
+    s = series_from_bag(bag)
+    assert s.meta["force_source"] == "true"
+    assert s.force_estimate is not None and s.force_estimate.shape == s.force.shape
+    assert np.isfinite(s.force_estimate).all()
+    assert np.all(s.force_estimate[:, 2] == 0.0) and not np.allclose(s.force_estimate, s.force)
+    assert fig_force([s], tmp_path / "force.png").exists()

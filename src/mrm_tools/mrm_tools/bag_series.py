@@ -79,6 +79,8 @@ def series_from_bag(path: Path | str, label: str | None = None, true_intention: 
     true_force = ser.get(T.HUMAN_FORCE_TRUE.name)
     force_source = "true" if true_force is not None and len(true_force) else "measured"
     force = _align(base, true_force if force_source == "true" else ser.get(T.WRENCH.name), "force", 3)
+    estimated = sc is not None and sc["human"]["force_source"] == "estimated" and force_source == "true"
+    force_estimate = _align(base, ser.get(T.WRENCH.name), "force", 3) if estimated else None
     z_true = _align(base, ser.get(T.HUMAN_INTENTION_TRUE.name), "point", 3)
     z_hat = _align(base, ser.get(T.INTENTION_CARTESIAN.name), "point", 3)
     effort = np.column_stack([
@@ -121,6 +123,7 @@ def series_from_bag(path: Path | str, label: str | None = None, true_intention: 
         t=t[sl], q=q[sl], dq=dq[sl], q_hat=q_hat[sl], effort=effort[sl], tau_s=tau_s[sl], force=force[sl],
         gear_ratio=gear, q_true=None if q_true is None else q_true[sl], z_hat=z_hat[sl], z_true=z_true[sl],
         weights=[w[sl] for w in weights], settle_s=sc["settle_s"] if sc else 0.0,
+        force_estimate=None if force_estimate is None else force_estimate[sl],
         meta={"mode": info.get("mode"), "bag": str(path), "force_source": force_source, "controller": sc["controller"]["name"] if sc else None,
               "scenario": sc.name if sc else None},
     )

@@ -96,7 +96,8 @@ def fig_torque(runs: list[RunSeries], path: Path) -> Path:
 
 
 def fig_force(runs: list[RunSeries], path: Path) -> Path:
-    """Fig. 6: interaction force |f| and its components [N]; one row per run, shared axes."""
+    """Fig. 6: interaction force |f| and its components [N]; one row per run, shared axes; with an
+    estimated force also |f̂| (what was published on ``wrench``) and the RMS of f̂ − f."""
     fig, axes = plt.subplots(len(runs), 1, figsize=(9, 2.4 * len(runs) + 0.8), sharex=True, sharey=True,
                              squeeze=False)
     fig.suptitle("Interaction force on the handle")
@@ -105,6 +106,10 @@ def fig_force(runs: list[RunSeries], path: Path) -> Path:
             if np.any(r.force[:, k] != 0):
                 ax.plot(r.t, r.force[:, k], lw=0.5, alpha=0.6, color=f"C{k + 1}", label=f"f_{name}")
         ax.plot(r.t, np.linalg.norm(r.force, axis=1), lw=0.8, color="C0", label="|f|")
+        if r.force_estimate is not None:      # no handle sensor: f̂ (published on wrench) against the true f
+            err = r.force_estimate - r.force
+            ax.plot(r.t, np.linalg.norm(r.force_estimate, axis=1), lw=0.6, ls="--", color="C4",
+                    label=f"|f̂| (estimated; |f̂ − f| RMS {np.sqrt(np.mean(np.sum(err * err, axis=1))):.3f} N)")
         ax.axhline(0.1, color="k", lw=0.6, ls="--", label="0.1 N (paper)")
         ax.set_ylabel("force [N]")
         ax.set_title(r.label, fontsize=9)

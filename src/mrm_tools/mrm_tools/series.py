@@ -33,6 +33,8 @@ class RunSeries:
         fallback: per cycle, number of players in fallback, (K,) or None.
         settle_s: time excluded from metrics [s].
         meta: free-form facts (scenario name, controller, seed, rate).
+        force_estimate: the published f̂ on ``wrench`` [N], (K, 3), when the run estimated the force
+            (``human.force_source: estimated``; ``force`` is then the true force), else None.
     """
 
     label: str
@@ -53,6 +55,7 @@ class RunSeries:
     fallback: np.ndarray | None = None
     settle_s: float = 0.0
     meta: dict = field(default_factory=dict)
+    force_estimate: np.ndarray | None = None
 
     @property
     def n(self) -> int:

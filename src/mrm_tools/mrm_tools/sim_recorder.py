@@ -90,12 +90,12 @@ class SimRecorder:
 
 
 def record_lockstep_bag(path: Path, scenario: str = "nominal", duration_s: float = 1.0, controller: str | None = None,
-                        prepare=None) -> Path:
+                        prepare=None, overrides: dict | None = None) -> Path:
     """Run ``scenario`` in lockstep for ``duration_s`` [s] (settle = duration/4) and record its bag at ``path``.
 
     ``controller`` overrides the scenario's controller; ``prepare(components)`` may change the
-    players before the run (e.g. their initial weights). The true intention is kept in joint
-    space (no IK). Returns ``path``.
+    players before the run (e.g. their initial weights); ``overrides`` are further scenario overrides
+    (dotted keys). The true intention is kept in joint space (no IK). Returns ``path``.
     """
     from mrm_common.scenario import load_scenario
     from mrm_tools.lockstep import build, run_scenario
@@ -103,6 +103,7 @@ def record_lockstep_bag(path: Path, scenario: str = "nominal", duration_s: float
     over: dict = {"duration_s": duration_s, "settle_s": duration_s / 4}
     if controller:
         over["controller.name"] = controller
+    over.update(overrides or {})
     sc = load_scenario(scenario, overrides=over)
     comps = build(sc)
     if prepare is not None:
