@@ -77,7 +77,7 @@ class MomentumObserver:
     """
 
     def __init__(self, model, period_s: float = 1e-3, gain_per_s: float | None = None, delay_cycles: int = 1,
-                 damping_m: float = 1e-3, torque_offset=None) -> None:
+                 damping_m: float = 1e-3, torque_offset=None, order: int = 1) -> None:
         if not (period_s > 0.0 and math.isfinite(period_s)):
             raise ParameterError("period_s", f"must be > 0, got {period_s!r}")
         k = observer_gain(period_s) if gain_per_s is None else float(gain_per_s)
@@ -94,6 +94,9 @@ class MomentumObserver:
         self.a = math.exp(-k * period_s)
         self.delay_cycles = delay_cycles
         self.lam2 = damping_m * damping_m
+        if order not in (1, 2):
+            raise ParameterError("order", f"must be 1 or 2, got {order!r}")
+        self.order = order
         self.set_offset(torque_offset)
         self._am, self._ad = model.aug_model, model.aug_model.createData()
         self._lm, self._ld = model.link_model, model.link_model.createData()
@@ -115,6 +118,7 @@ class MomentumObserver:
         self._q: deque = deque(maxlen=max(self.delay_cycles, 1) + 2)
         self._tau: deque = deque(maxlen=2)
         self._p_half: tuple | None = None
+        self._r1 = self._r2 = np.zeros(self.n)
         self.residual = np.zeros(self.n)
         self.last = np.zeros(3)
 
@@ -174,6 +178,16 @@ class MomentumObserver:
         rate = self.momentum_rate(qj, 0.5 * (v_minus + v_plus))
         w = (p_plus - p_minus) / T - (tau_j + rate)
         r = self.a * self.residual + (1.0 - self.a) * w
+        if self.order == 2:                  # a second identical pole: critically damped, lag 2/K
+            self._r1, r = r, self.a * self._r2 + (1.0 - self.a) * r
+            self._r2 = r
+            self.residual = self._r1
+            f = self.solve(qj, r)
+            if not (np.isfinite(r).all() and np.isfinite(f).all()):
+                self.rejected_inputs += 1
+                return self.last.copy()
+            self.last = f
+            return f.copy()
         f = self.solve(qj, r)
         if not (np.isfinite(r).all() and np.isfinite(f).all()):
             self.rejected_inputs += 1
