@@ -31,6 +31,8 @@ def bridge_diagnostics(core: "CanBridgeCore", now_s: float) -> "BridgeDiagnostic
     if core.config.force_id is not None:
         kv["force_sensor"] = core.force_state.name if core.force_state is not None else "UNKNOWN"
     kv.update(core.supervisor.status())
+    if core.wrench_source is not None:       # f̂ from the joint torque sensors: the observer's state
+        kv.update({f"wrench.{k}": v for k, v in core.wrench_source.state().items()})
     level, msg = core.supervisor.level(), core.supervisor.state
     latched = [m for m in core.modules if m.latched]
     faulted = [m for m in core.modules if m.state == ModuleState.FAULT]

@@ -271,6 +271,7 @@ class SimBridge(MrmNode):
               **self.latency.values()}
         for j, count in self.stale_published.items():
             kv[f"joint_{j}_stale_after_published_cycles"] = str(count)
+        kv.update({f"wrench.{k}": v for k, v in self.core.wrench_source.state().items()})   # the observer's state
         if self.core.last_output is not None:
             kv["applied_effort"] = ",".join(f"{x:.6g}" for x in self.core.last_output.effort)
         if self.sup.estop_at_ns is not None and self.sup.torque_off_at_ns is not None:
