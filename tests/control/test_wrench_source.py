@@ -44,7 +44,7 @@ def test_calibration_recovers_the_offset_at_rest_and_refuses_a_human(human: bool
     """chain3 (gravity) held at rest by the plant with a τ_s offset: b̂ = b within the noise; a human
     pushing during the window is detected (the halves disagree or the arm moves)."""
     off = [0.05, -0.12, 0.03]
-    over = {"plant.torque_offset_nm": off, "human.force_source": "estimated", "duration_s": 1.0, "settle_s": 0.2,
+    over = {"plant.mismatch.torque_sensor_offset_nm": off, "human.force_source": "estimated", "duration_s": 1.0, "settle_s": 0.2,
             "human.handshake.amplitude": [0.0, 0.03 if human else 0.0, 0.0], "human.handshake.ramp_s": 0.0,
             "human.handshake.frequency_hz": 2.0}
     sc = load_scenario("chain3", overrides=over)
@@ -65,12 +65,11 @@ def test_calibration_recovers_the_offset_at_rest_and_refuses_a_human(human: bool
 
 
 def test_factory_reads_the_delay_and_the_dead_band() -> None:
-    sc = load_scenario("nominal", overrides={**OVER, "plant.torque_delay_cycles": 2,
-                                             "human.force_observer.dead_band_n": 0.05,
+    sc = load_scenario("nominal", overrides={**OVER, "human.force_observer.dead_band_n": 0.05,
                                              "human.force_observer.calibration_samples": 100})
     robot, plant, _p, _e = build(sc)
     src = make_wrench_source(sc, robot, plant.model)
-    assert src.estimator.delay_cycles == 2
+    assert src.estimator.delay_cycles == robot.modules[0].sensors.torque_delay_cycles == 1
     assert src.dead_band_n == 0.05 and src.calibration is not None
     sigma = rest_noise_std(src.estimator, robot.home_q, 0.01)   # the documented basis of a dead band
     assert 0.005 < sigma < 0.1

@@ -1,6 +1,6 @@
 """External-force observer on the link side of the JTF joints: the generalized-momentum observer.
 
-The balance it uses (``mrm_sim.model``; eq. (1) of the paper split at the torque sensor).
+The balance it uses (``mrm_description.model``; eq. (1) of the paper split at the torque sensor).
 Rotor i is a cyclic coordinate of the links-plus-rotors Lagrangian (massless, axisymmetric),
 so its Lagrange equation is dσ_i/dt = u_i − f_ri − τ_s,i/γ_i with σ_i its spin momentum:
 motor torque and motor friction act only on the rotor side of the sensor. Subtracting

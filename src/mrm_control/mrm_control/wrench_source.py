@@ -157,7 +157,8 @@ class EstimatedWrench(WrenchSource):
 
 def make_wrench_source(scenario, robot_spec, model: Any) -> WrenchSource:
     """The scenario's wrench source for a chain (``human.force_source``, ``human.force_estimator``,
-    ``human.force_observer``; τ_s delay and noise from ``plant.torque_*`` or the robot's sensors).
+    ``human.force_observer``; τ_s delay and noise from the robot file's sensors — a ``plant.mismatch``
+    of the τ_s delay, gain or offset is a true-plant property the observer does not know).
 
     Args:
         scenario: a validated scenario.
@@ -167,16 +168,10 @@ def make_wrench_source(scenario, robot_spec, model: Any) -> WrenchSource:
     h = scenario["human"]
     if h["force_source"] != "estimated":
         return SensorWrench()
-    pl = scenario["plant"]
     T = scenario.period_s
-    mods = robot_spec.modules
-    delay = pl["torque_delay_cycles"]
-    if delay is None:
-        delay = max(int(m.sensors.torque_delay_cycles) for m in mods)
-    noise = pl["torque_noise_std"]
-    noise = [m.sensors.torque_noise_std for m in mods] if noise is None else [noise] * len(mods)
-    if not pl["sensor_noise"]:
-        delay = 0
+    mods = robot_spec.modules           # the robot file: what the observer may know (not plant.mismatch)
+    delay = max(int(m.sensors.torque_delay_cycles) for m in mods) if scenario["plant"]["sensor_noise"] else 0
+    noise = [m.sensors.torque_noise_std for m in mods]
     fo = h["force_observer"]
     obs = MomentumObserver(model, T, gain_per_s=fo["gain_times_period"] / T, delay_cycles=int(delay))
     if h["force_estimator"] == "momentum_observer":

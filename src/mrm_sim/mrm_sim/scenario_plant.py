@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from mrm_common.errors import ScenarioError
 from mrm_sim.human import HandshakeIntention, HumanLimb
-from mrm_sim.model import RobotModel
+from mrm_description.mismatch import torque_sensor_calibration, true_spec
+from mrm_description.model import RobotModel
 from mrm_sim.plant import Plant
-from mrm_sim.robot_spec import load_robot
+from mrm_description.robot_spec import load_robot
 
 
 def plant_from_scenario(scenario, seed: int | None = None, integrator: str | None = None) -> Plant:
@@ -20,17 +19,19 @@ def plant_from_scenario(scenario, seed: int | None = None, integrator: str | Non
     The human's per-cycle variation and the sensor noise are seeded from ``seed``
     (default: the scenario's ``seed``) through independent streams. ``integrator``
     overrides the plant's default integrator (``"rk4"`` or ``"imex"``; benchmarks, studies).
+    ``plant.mismatch`` makes the plant differ from the robot file (:mod:`mrm_description.mismatch`).
 
     Raises:
         ScenarioError: ``initial_q`` or ``plant.friction_scale`` of the wrong length.
     """
-    spec = with_torque_sensor_overrides(load_robot(scenario.robot_path), scenario)
+    pl = scenario["plant"]
+    spec = true_spec(load_robot(scenario.robot_path), pl)   # plant.mismatch: the true plant ≠ the robot file
+    tau_gain, tau_offset = torque_sensor_calibration(spec.n, pl)
     seed = int(scenario["seed"] if seed is None else seed)
     n = spec.n
     q0 = scenario["initial_q"]
     if q0 is not None and len(q0) != n:
         raise ScenarioError("initial_q", f"must have {n} elements for robot {spec.name!r}, got {len(q0)}")
-    pl = scenario["plant"]
     fs = pl["friction_scale"]
     if fs is not None:
         if len(fs) == 1:
@@ -50,31 +51,5 @@ def plant_from_scenario(scenario, seed: int | None = None, integrator: str | Non
                  friction_scale=fs, friction_estimate_error=pl["friction_estimate_error"],
                  sensor_noise=pl["sensor_noise"], dbc_quantisation=pl["dbc_quantisation"],
                  effort_limit_scale=ctl["effort_limit_scale"], seed=int(sensor_ss.generate_state(1)[0]),
-                 initial_q=q_init, integrator=integrator or ctl["integrator"],
-                 torque_offset=torque_offset(scenario, n))
-
-
-def with_torque_sensor_overrides(spec, scenario):
-    """The robot with ``plant.torque_delay_cycles`` / ``plant.torque_noise_std`` (if set) on every module."""
-    pl = scenario["plant"]
-    change = {k: pl[k] for k in ("torque_delay_cycles", "torque_noise_std") if pl[k] is not None}
-    if not change:
-        return spec
-    modules = [dataclasses.replace(m, sensors=dataclasses.replace(m.sensors, **change)) for m in spec.modules]
-    return dataclasses.replace(spec, modules=modules)
-
-
-def torque_offset(scenario, n: int):
-    """``plant.torque_offset_nm`` as (n,) [N·m] (one value = every joint), or None.
-
-    Raises:
-        ScenarioError: neither 1 nor n values.
-    """
-    off = scenario["plant"]["torque_offset_nm"]
-    if off is None:
-        return None
-    if len(off) == 1:
-        off = list(off) * n
-    if len(off) != n:
-        raise ScenarioError("plant.torque_offset_nm", f"must have 1 or {n} elements, got {len(off)}")
-    return np.asarray(off, dtype=float)
+                 initial_q=q_init, integrator=integrator or ctl["integrator"], torque_sensor_gain=tau_gain,
+                 torque_sensor_offset=tau_offset)

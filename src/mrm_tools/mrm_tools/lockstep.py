@@ -23,6 +23,7 @@ import numpy as np
 
 from mrm_common.scenario import Scenario
 from mrm_common.signals import ControlOutput, IntentionSample, JointMeasurement, JointStateSample, WrenchSample
+from mrm_sim.plant import make_plant
 from mrm_tools.series import RunSeries
 
 
@@ -76,14 +77,15 @@ def build(scenario: Scenario):
     from mrm_control.estimator_factory import make_estimator
     from mrm_control.factory import make_players
     from mrm_control.wrench_source import make_wrench_source
-    from mrm_sim.plant import make_plant
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.model import RobotModel
+    from mrm_description.robot_spec import load_robot
 
     robot = load_robot(scenario.robot_path)
     plant = make_plant(scenario)
     players = make_players(scenario, robot)
-    estimator = make_estimator(scenario, robot, plant.model)
-    source = make_wrench_source(scenario, robot, plant.model)
+    model = RobotModel(robot)          # the controllers' model (the robot file), not the true plant's
+    estimator = make_estimator(scenario, robot, model)
+    source = make_wrench_source(scenario, robot, model)
     return robot, SourcedPlant(plant, source), players, estimator
 
 
