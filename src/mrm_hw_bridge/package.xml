@@ -9,6 +9,7 @@
 
   <exec_depend>mrm_common</exec_depend>
   <exec_depend>mrm_description</exec_depend>
+  <exec_depend>mrm_control</exec_depend>
   <!-- module_emulator only: the emulated modules run the mrm_sim plant (can_bridge does not import it) -->
   <exec_depend>mrm_sim</exec_depend>
   <exec_depend>rclpy</exec_depend>
