@@ -114,6 +114,7 @@ class SimBridge(MrmNode):
     def collect(self) -> tuple[int, str, dict[str, str]]:
         lvl = self.sup.level()
         kv = {**self.run.values(), "rate_hz": f"{self.rate.rate_hz():.1f}", **self.drops.values()}
+        kv.update({f"wrench.{k}": v for k, v in self.core.wrench_source.state().items()})   # the observer's state
         if self.core.last_output is not None:
             kv["applied_effort"] = ",".join(f"{x:.6g}" for x in self.core.last_output.effort)
         if self.timeout_msg:
