@@ -27,7 +27,7 @@ def test_urdf_structure(spec):
     assert set(joints) == {f"joint_{i}" for i in range(1, spec.n + 1)} | {"tool0_joint"}
     assert joints["tool0_joint"].get("type") == "fixed"
     assert all(joints[f"joint_{i}"].get("type") == "revolute" for i in range(1, spec.n + 1))
-    assert len(root.findall("transmission")) == spec.n
+    assert len(root.findall("ros2_control/transmission")) == spec.n and not root.findall("transmission")
 
 
 def test_round_trip_into_pinocchio(spec):
@@ -73,3 +73,20 @@ def test_model_from_urdf_text_alone_is_the_same(spec):
         assert np.array_equal(a.mass_matrix(q), b.mass_matrix(q))
         assert np.array_equal(a.bias(q, dq), b.bias(q, dq))
     assert np.array_equal(a.gear_ratios, b.gear_ratios)
+
+
+def test_ros1_style_transmissions_are_still_read(spec):
+    """URDFs written before the ros2_control tag (old bags) keep their γ and rotor inertia."""
+    root = ET.fromstring(spec.to_urdf())
+    rc = root.find("ros2_control")
+    for t in rc.findall("transmission"):
+        old = ET.SubElement(root, "transmission", {"name": t.get("name")})
+        j = t.find("joint")
+        ET.SubElement(old, "joint", {"name": j.get("name")})
+        act = ET.SubElement(old, "actuator", {"name": t.find("actuator").get("name")})
+        ET.SubElement(act, "mechanicalReduction").text = j.find("mechanical_reduction").text
+        act.append(t.find("actuator")[0])
+    root.remove(rc)
+    rotors, _ = read_rotors(ET.tostring(root, encoding="unicode"))
+    assert [rotors[f"joint_{i}"].gear_ratio for i in range(1, spec.n + 1)] == list(spec.gear_ratios)
+    assert [rotors[f"joint_{i}"].inertia for i in range(1, spec.n + 1)] == list(spec.rotor_inertias)
