@@ -7,7 +7,7 @@
     scenario: nominal
     lockstep: false
 
-can_bridge:
+/**/can_bridge:
   ros__parameters:
     interface: mrm_loopback    # real bus: socketcan (channel can0), pcan, kvaser, slcan, ...
     channel: "127.0.0.1:47500"
@@ -24,7 +24,7 @@ can_bridge:
     can_log: ""
     exit_when_done: true
 
-module_emulator:
+/**/module_emulator:
   ros__parameters:
     interface: mrm_loopback
     channel: "127.0.0.1:47500"

@@ -13,7 +13,7 @@
     lockstep: false            # true: the bridge steps only when every command of the cycle arrived
     diagnostics_period_s: 1.0  # /diagnostics period [s]
 
-sim_bridge:
+/**/sim_bridge:
   ros__parameters:
     lockstep_timeout_s: 10.0   # lockstep: longest wait for a cycle's commands [s]; then the run stops
     stale_periods: 2           # a command older than this many periods is stale -> safe torque
@@ -23,30 +23,30 @@ sim_bridge:
     exit_when_done: true       # stop after the scenario's duration
     stats_file: ""             # timing statistics (JSON) at exit, '' = none
 
-recorder:
+/**/recorder:
   ros__parameters:
     out: runs/graph/bag        # bag directory (must not exist yet)
     threaded: true             # write on a background thread
     queue_depth: 2000          # reader history per topic (the contract's 10 could overflow while busy)
 
-joint_1_controller:
+/**/joint_1_controller:
   ros__parameters:
     joint_index: 1
-joint_2_controller:
+/**/joint_2_controller:
   ros__parameters:
     joint_index: 2
-joint_3_controller:
+/**/joint_3_controller:
   ros__parameters:
     joint_index: 3
-joint_4_controller:
+/**/joint_4_controller:
   ros__parameters:
     joint_index: 4
-joint_5_controller:
+/**/joint_5_controller:
   ros__parameters:
     joint_index: 5
-joint_6_controller:
+/**/joint_6_controller:
   ros__parameters:
     joint_index: 6
-joint_7_controller:
+/**/joint_7_controller:
   ros__parameters:
     joint_index: 7

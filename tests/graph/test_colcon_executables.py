@@ -36,15 +36,21 @@ def test_colcon_install_has_every_contract_executable(workspace):
         path = workspace / "install" / pkg / "lib" / pkg / exe
         assert path.is_file(), path
     assert (workspace / "install" / "mrm_tools" / "share" / "mrm_tools" / "launch" / "mrm.launch.py").is_file()
+    config = workspace / "install" / "mrm_common" / "share" / "mrm_common" / "config"
+    for rel in ("robots/planar2.yaml", "scenarios/nominal.yaml", "params/mrm.yaml", "can/mrm_modules.dbc",
+                "fastdds_localhost.xml"):
+        assert (config / rel).is_file(), rel
 
 
 def test_graph_runs_from_the_colcon_executables(workspace, tmp_path):
     install = workspace / "install"
     out = tmp_path / "run"
-    # as after `source install/setup.bash` (the PyPI ament_package leaves AMENT_PREFIX_PATH unset: set it);
-    # the installed packages do not carry config/: MRM_CONFIG_DIR points at the repository's
+    # as after `source install/setup.bash` (the PyPI ament_package leaves AMENT_PREFIX_PATH unset: set it),
+    # from another working directory and without MRM_CONFIG_DIR: config/ comes from share/mrm_common/config
+    where = tmp_path / "config_dir.txt"
     script = (f'source "{install}/setup.bash" && export AMENT_PREFIX_PATH="$COLCON_PREFIX_PATH_ALL" && '
-              f'export MRM_CONFIG_DIR="{REPO / "config"}" && '
+              f'unset MRM_CONFIG_DIR && cd "{tmp_path}" && '
+              f'"{sys.executable}" -c "from mrm_common.scenario import config_dir; print(config_dir())" > "{where}" && '
               f'exec "{sys.executable}" "{PROBES / "launch_plan.py"}" nominal "{out}" 0.2 lockstep "{install}"')
     prefixes = ":".join(str(p) for p in sorted(install.iterdir()) if p.is_dir())
     cp = run_in_private_netns(["bash", "-c", script.replace("$COLCON_PREFIX_PATH_ALL", prefixes)], timeout=180)
@@ -55,3 +61,9 @@ def test_graph_runs_from_the_colcon_executables(workspace, tmp_path):
         assert "/lib/" in argv[0] and argv[1:3] == ["--ros-args", "-r"]
     assert all(code == 0 for code in info["exit_codes"].values()), info["exit_codes"]
     assert (out / "bag" / "metadata.yaml").is_file()
+    assert Path(where.read_text().strip()) == install / "mrm_common" / "share" / "mrm_common" / "config"
+    from mrm_common import topics
+    from mrm_common.bag.series import read_series
+
+    (urdf,) = read_series(out / "bag", [topics.ROBOT_DESCRIPTION.name])[topics.ROBOT_DESCRIPTION.name].values
+    assert "<ros2_control" in urdf and urdf.count("<visual") >= urdf.count("<link ")

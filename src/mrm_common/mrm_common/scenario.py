@@ -109,21 +109,47 @@ class Scenario:
         return yaml.safe_dump(self.data, sort_keys=False)
 
 
+CONFIG_PACKAGE = "mrm_common"
+"""The package whose share folder holds the installed ``config/`` tree (``share/mrm_common/config``)."""
+
+
+def installed_config_dir() -> Path | None:
+    """``share/mrm_common/config`` of a colcon install, found through the ament index (or None)."""
+    try:
+        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+    except ImportError:
+        return None
+    try:
+        d = Path(get_package_share_directory(CONFIG_PACKAGE)) / "config"
+    except (PackageNotFoundError, ValueError, LookupError):
+        return None
+    return d if (d / "robots").is_dir() else None
+
+
 def config_dir() -> Path:
-    """The repository's ``config/`` folder (or ``$MRM_CONFIG_DIR``)."""
+    """The mrm ``config/`` folder (robots, scenarios, params, CAN DBC, the DDS profile).
+
+    Order: ``$MRM_CONFIG_DIR``; the source checkout this module lives in (the repository
+    layout, editable installs, no build needed); the installed ``share/mrm_common/config``
+    found through the ament index (a colcon install, any working directory); the working
+    directory and its parents.
+    """
     import os
 
     env = os.environ.get("MRM_CONFIG_DIR")
     if env:
         return Path(env)
-    # The source checkout (editable installs), then the working directory and its parents
-    # (a colcon install copies the packages, not config/: run from the repo or ros2_ws/).
-    for start in (Path(__file__).resolve(), Path.cwd().resolve() / "_"):
-        for parent in start.parents:
-            if (parent / "config" / "robots").is_dir():
-                return parent / "config"
-    raise ScenarioError("", "cannot find the mrm config/ folder (robots, scenarios); run from the repository "
-                            "or set MRM_CONFIG_DIR=/path/to/mrm/config")
+    checkout = Path(__file__).resolve().parents[3] / "config"  # <repo>/src/mrm_common/mrm_common/scenario.py
+    if (checkout / "robots").is_dir():
+        return checkout
+    installed = installed_config_dir()
+    if installed is not None:
+        return installed
+    for parent in (Path.cwd().resolve() / "_").parents:
+        if (parent / "config" / "robots").is_dir():
+            return parent / "config"
+    raise ScenarioError("", "cannot find the mrm config/ folder (robots, scenarios): run from the repository, "
+                            "source a colcon install (share/mrm_common/config) or set MRM_CONFIG_DIR=/path/to/config")
 
 
 def resolve_config_path(name: str, relative_to: Path | None, sub: str) -> Path:

@@ -63,6 +63,8 @@ def series_from_bag(path: Path | str, label: str | None = None, true_intention: 
         BagError: the bag has no ``joint_states``.
     """
     ser = read_series(path)
+    ns = T.namespace_of(ser)  # a bag of a graph in another namespace: its topics under the default names
+    ser = {T.default_name(k, ns): v for k, v in ser.items()}
     js = ser.get(T.JOINT_STATES.name)
     if js is None or len(js) == 0:
         raise BagError(f"{path}: no {T.JOINT_STATES.name} messages; not an mrm run bag")

@@ -41,7 +41,7 @@ def run_can_plan(plan, params: dict) -> int:
     os.environ.update({k: graph.env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
                                                   "FASTRTPS_DEFAULT_PROFILES_FILE") if k in graph.env})
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    op = OperatorNode("mrm_can_bench")
+    op = OperatorNode("mrm_can_bench", namespace=plan.namespace)
     stop = {"sig": False}
     signal.signal(signal.SIGINT, lambda *_: stop.__setitem__("sig", True))
     signal.signal(signal.SIGTERM, lambda *_: stop.__setitem__("sig", True))

@@ -21,7 +21,9 @@ from pathlib import Path
 
 import yaml
 
+from mrm_common.ros.run_params import any_namespace, plain_sections
 from mrm_common.scenario import Scenario, config_dir
+from mrm_common.topics import NAMESPACE, normalize_namespace
 from mrm_tools.graph_procs import LaunchError  # noqa: F401  (re-exported for callers)
 from mrm_tools.graph_procs import (ManagedProcess, cpu_seconds, graph_env, in_netns, netns_permitted,
                                    resolve_executable, wait_forwarding_sigint)
@@ -42,6 +44,7 @@ class LaunchPlan:
         ready_timeout_s, stop_timeout_s: start-up gate and per-process stop timeouts.
         bridge_params: extra sim_bridge parameters (e.g. stats_file).
         node_params: extra parameters per params-file section (``"/**"`` = every node).
+        namespace: the graph's ROS namespace (topics are relative names in it; default ``/mrm``).
         rt_priority: > 0 runs the cycle's nodes with SCHED_FIFO at this priority (the bridge one
             above) where permitted (root or CAP_SYS_NICE; the kernel's RT throttling still leaves
             5 % to others); the recorder keeps normal scheduling. 0 = normal for all.
@@ -63,6 +66,7 @@ class LaunchPlan:
     node_params: dict = field(default_factory=dict)
     rt_priority: int = 0
     echo: bool = True
+    namespace: str = NAMESPACE
 
     @property
     def out(self) -> Path:
@@ -78,7 +82,7 @@ def plan_scenario(plan: LaunchPlan) -> Scenario:
 
 def write_params(plan: LaunchPlan, n: int) -> Path:
     """``out_dir/params.yaml``: config/params/mrm.yaml with this run's values (one file for every node)."""
-    base = yaml.safe_load((config_dir() / "params" / "mrm.yaml").read_text())
+    base = plain_sections(yaml.safe_load((config_dir() / "params" / "mrm.yaml").read_text()))
     common = base["/**"]["ros__parameters"]
     common.update(scenario=str(plan.scenario), controller=plan.controller, seed=int(plan.seed),
                   duration=float(plan.duration), lockstep=bool(plan.lockstep))
@@ -89,13 +93,14 @@ def write_params(plan: LaunchPlan, n: int) -> Path:
     for section, values in plan.node_params.items():
         base.setdefault(section, {"ros__parameters": {}})["ros__parameters"].update(values)
     path = plan.out / "params.yaml"
-    path.write_text("# written by mrm launch from config/params/mrm.yaml\n" + yaml.safe_dump(base, sort_keys=False))
+    path.write_text("# written by mrm launch from config/params/mrm.yaml\n" + yaml.safe_dump(any_namespace(base), sort_keys=False))
     return path
 
 
-def node_argv(exe: str, node: str, params: Path, install_dirs: list[Path]) -> list[str]:
-    """How ``ros2 run <pkg> <exe> --ros-args -r __node:=<node> --params-file <params>`` runs here."""
-    return [*resolve_executable(exe, install_dirs), "--ros-args", "-r", f"__node:={node}", "--params-file", str(params)]
+def node_argv(exe: str, node: str, params: Path, install_dirs: list[Path], namespace: str = NAMESPACE) -> list[str]:
+    """How ``ros2 run <pkg> <exe> --ros-args -r __node:=<node> -r __ns:=<namespace> --params-file <params>`` runs here."""
+    return [*resolve_executable(exe, install_dirs), "--ros-args", "-r", f"__node:={node}", "-r", f"__ns:={namespace}",
+            "--params-file", str(params)]
 
 
 class Graph:
@@ -109,12 +114,13 @@ class Graph:
         self.env = env or graph_env(plan.domain_id, plan.network)
         self.env["MRM_RT_PRIORITY"] = str(int(plan.rt_priority))
         dirs = [Path(d) for d in plan.install_dirs]
-        self.specs: dict[str, list[str]] = {"sim_bridge": node_argv("sim_bridge", "sim_bridge", self.params, dirs)}
+        ns = normalize_namespace(plan.namespace)
+        self.specs: dict[str, list[str]] = {"sim_bridge": node_argv("sim_bridge", "sim_bridge", self.params, dirs, ns)}
         for i in range(1, n + 1):
-            self.specs[f"joint_{i}_controller"] = node_argv("joint_controller", f"joint_{i}_controller", self.params, dirs)
-        self.specs["intention_estimator"] = node_argv("intention_estimator", "intention_estimator", self.params, dirs)
+            self.specs[f"joint_{i}_controller"] = node_argv("joint_controller", f"joint_{i}_controller", self.params, dirs, ns)
+        self.specs["intention_estimator"] = node_argv("intention_estimator", "intention_estimator", self.params, dirs, ns)
         if plan.record:
-            self.specs["recorder"] = node_argv("recorder", "recorder", self.params, dirs)
+            self.specs["recorder"] = node_argv("recorder", "recorder", self.params, dirs, ns)
         self.procs: dict[str, ManagedProcess] = {}
         self.cpu: dict[str, float] = {}
 
@@ -156,20 +162,25 @@ class Graph:
         """Node names and minimum endpoint counts for the readiness gate."""
         from mrm_common import topics as T
 
+        ns = normalize_namespace(self.plan.namespace)
+
+        def q(t: T.TopicInfo) -> str:
+            return t.in_namespace(ns).name
+
         rec = 1 if self.plan.record else 0
-        subs = {T.JOINT_STATES.name: self.n + 1 + rec, T.WRENCH.name: 1 + rec, T.INTENTION.name: self.n + rec,
-                T.ENABLE.name: 1, T.ESTOP.name: 1}
+        subs = {q(T.JOINT_STATES): self.n + 1 + rec, q(T.WRENCH): 1 + rec, q(T.INTENTION): self.n + rec,
+                q(T.ENABLE): 1, q(T.ESTOP): 1}
         for i in range(1, self.n + 1):
-            subs[T.EFFORT_COMMAND.for_joint(i).name] = 1 + rec
+            subs[q(T.EFFORT_COMMAND.for_joint(i))] = 1 + rec
             readers = sum(1 for j, nb in neighbours.items() if i in nb)
-            subs[T.PLAYER_STATE.for_joint(i).name] = readers + rec
-        pubs = {T.EFFORT_COMMAND.for_joint(i).name: 1 for i in range(1, self.n + 1)}
+            subs[q(T.PLAYER_STATE.for_joint(i))] = readers + rec
+        pubs = {q(T.EFFORT_COMMAND.for_joint(i)): 1 for i in range(1, self.n + 1)}
         # the bridge's (or module emulator's) outputs, incl. the evaluation-only ground truth the
         # recorder must not miss at the start of a short run
         for t in (T.JOINT_STATES, T.WRENCH, T.HUMAN_INTENTION_TRUE, T.HUMAN_FORCE_TRUE):
-            pubs[t.name] = 1
+            pubs[q(t)] = 1
             if rec:
-                subs.setdefault(t.name, rec)
+                subs.setdefault(q(t), rec)
         return list(self.specs), subs, pubs
 
 

@@ -61,7 +61,7 @@ class GraphSession:
             signal.signal(signal.SIGTERM, self._on_signal)
         else:
             rclpy.init()
-        self.op = OperatorNode()
+        self.op = OperatorNode(namespace=self.plan.namespace)
         self.t0 = time.monotonic()
         try:
             self.graph.start_all()

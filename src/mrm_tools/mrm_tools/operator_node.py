@@ -21,14 +21,14 @@ from mrm_common.ros.qos import topic_qos
 class OperatorNode(Node):
     """Publishes run_info / enable / estop (transient-local) and watches /diagnostics."""
 
-    def __init__(self, name: str = "mrm_launcher") -> None:
-        super().__init__(name)
-        self.pub_run_info = self.create_publisher(String, T.RUN_INFO.name, topic_qos(T.RUN_INFO))
-        self.pub_enable = self.create_publisher(Bool, T.ENABLE.name, topic_qos(T.ENABLE))
-        self.pub_estop = self.create_publisher(Bool, T.ESTOP.name, topic_qos(T.ESTOP))
+    def __init__(self, name: str = "mrm_launcher", namespace: str = T.NAMESPACE) -> None:
+        super().__init__(name, namespace=T.normalize_namespace(namespace))
+        self.pub_run_info = self.create_publisher(String, T.RUN_INFO.relative, topic_qos(T.RUN_INFO))
+        self.pub_enable = self.create_publisher(Bool, T.ENABLE.relative, topic_qos(T.ENABLE))
+        self.pub_estop = self.create_publisher(Bool, T.ESTOP.relative, topic_qos(T.ESTOP))
         self.diagnostics: dict[str, tuple[float, int, str, dict[str, str]]] = {}
         self.diag_log: list[tuple[float, str, int, str, dict[str, str]]] = []
-        self.create_subscription(DiagnosticArray, T.DIAGNOSTICS.name, self._on_diag, topic_qos(T.DIAGNOSTICS))
+        self.create_subscription(DiagnosticArray, T.DIAGNOSTICS.relative, self._on_diag, topic_qos(T.DIAGNOSTICS))
 
     def _on_diag(self, msg: DiagnosticArray) -> None:
         now = time.monotonic()
@@ -71,10 +71,10 @@ class OperatorNode(Node):
                     topic = key[len("matched:"):]
                     reported[topic] = reported.get(topic, 0) + int(value)
                 elif key.startswith("matched_publishers:") and int(value) < 1 and not key.endswith(
-                        (T.ESTOP.name, T.ENABLE.name, T.CLOCK.name)):
+                        ("/" + T.ESTOP.relative, "/" + T.ENABLE.relative, T.CLOCK.name)):
                     missing.append(f"{name}: no publisher matched on {key.split(':', 1)[1]}")
         for topic, k in min_subscribers.items():
-            if topic in (T.ENABLE.name, T.ESTOP.name):
+            if topic in (T.ENABLE.in_namespace(self.get_namespace()).name, T.ESTOP.in_namespace(self.get_namespace()).name):
                 have = min(self.pub_enable.get_subscription_count(), self.pub_estop.get_subscription_count())
             elif topic in reported:
                 have = reported[topic]

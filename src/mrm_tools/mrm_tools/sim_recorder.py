@@ -34,22 +34,27 @@ class SimRecorder:
         scenario: the run's scenario (goes into ``run_info``).
         components: ``(robot, plant, players, estimator)`` of the run.
         mode: run_info mode string.
+        namespace: the topics' namespace (as a graph under ``--namespace`` would record them).
     """
 
-    def __init__(self, path: Path, scenario: Scenario, components, mode: str = "sim") -> None:
+    def __init__(self, path: Path, scenario: Scenario, components, mode: str = "sim",
+                 namespace: str = T.NAMESPACE) -> None:
         robot, _plant, players, _est = components
         self.n = len(players)
         self.names = msg.joint_names(self.n)
         info = make_run_info(scenario, players, mode)
         self.run_info = run_info_yaml(info)
-        self.writer = BagWriter(path, [topic_spec(t) for t in T.contract_topics(self.n, lockstep=True)],
+        ns = T.normalize_namespace(namespace)
+        self.writer = BagWriter(path, [topic_spec(t) for t in T.contract_topics(self.n, lockstep=True, namespace=ns)],
                                 run_info=self.run_info)
         self._diag_every = max(1, int(round(DIAGNOSTICS_PERIOD_S * scenario.rate_hz)))
         self._per_joint = [
             (T.PLAYER_STATE.for_joint(i).name, T.EFFORT_COMMAND.for_joint(i).name, T.CRITIC.for_joint(i).name)
             for i in range(1, self.n + 1)
         ]
-        w = self.writer.write
+        write = self.writer.write
+        w = write if ns == T.NAMESPACE else (lambda name, *a: write(T.qualified_name(name, ns), *a))
+        self._write = w
         w(T.RUN_INFO.name, 0, msg.encode_string(self.run_info))
         w(T.ROBOT_DESCRIPTION.name, 0, msg.encode_string(robot.to_urdf()))
         w(T.ESTOP.name, 0, msg.encode_bool(False))
@@ -58,7 +63,7 @@ class SimRecorder:
     def on_cycle(self, k: int, js: JointStateSample, wr: WrenchSample, intent: IntentionSample,
                  outs: list[ControlOutput], truth) -> None:
         t = js.stamp_ns
-        w = self.writer.write
+        w = self._write
         w(T.CLOCK.name, t, msg.encode_clock(t))
         w(T.JOINT_STATES.name, t, msg.joint_state_to_cdr(js, self.names))
         w(T.WRENCH.name, t, msg.wrench_to_cdr(wr))

@@ -40,10 +40,20 @@ class BagMessage(NamedTuple):
     message: Any
 
 
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+"""The first 8 bytes of every MCAP file (MCAP specification)."""
+
+
 def mcap_files(path: Path | str) -> list[Path]:
     """The MCAP file(s) of a bag directory (from metadata.yaml, else ``*.mcap``), or ``[path]`` for a file."""
     path = Path(path)
     if path.is_file():
+        with path.open("rb") as fh:
+            head = fh.read(len(MCAP_MAGIC))
+        if head != MCAP_MAGIC:
+            hint = f"; the bag is the directory {path.parent}" if path.name == "metadata.yaml" else ""
+            raise BagError(f"{path} is not an MCAP file (it does not start with the MCAP magic){hint}: "
+                           "give a bag directory or its .mcap file")
         return [path]
     if not path.is_dir():
         raise BagError(f"bag {path} does not exist")

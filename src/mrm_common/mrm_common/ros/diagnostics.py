@@ -65,7 +65,7 @@ class Diagnostics:
     def __init__(self, node, collect: Callable[[], tuple[int, str, dict[str, str]]], period_s: float = 1.0) -> None:
         self.node = node
         self.collect = collect
-        self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS.name, topic_qos(DIAGNOSTICS))
+        self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS.relative, topic_qos(DIAGNOSTICS))
         self.timer = node.create_timer(period_s, node.guard(self.publish))
         self.worst_publish_ms = 0.0  # longest publish [ms] (collect() included): must stay far below T
 

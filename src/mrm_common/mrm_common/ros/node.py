@@ -21,6 +21,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from mrm_common.errors import MrmError
+from mrm_common.topics import NAMESPACE
 
 
 def make_executor(kind: str | None = None):
@@ -40,6 +41,8 @@ class MrmNode(Node):
     """A node that can stop its own run and never lets a callback exception hang the executor."""
 
     def __init__(self, name: str, **kwargs) -> None:
+        # contract topics are relative names: a node without ``-r __ns:=…`` lives in /mrm
+        kwargs.setdefault("namespace", NAMESPACE)
         super().__init__(name, **kwargs)
         self.exit_code: int | None = None
 

@@ -8,6 +8,9 @@ from __future__ import annotations
 
 from typing import Any
 
+ANY_NAMESPACE = "/**/"
+"""Params-file key prefix matching a node name in every namespace (a plain key matches only ``/``)."""
+
 from mrm_common.ros.params import declare_fields
 from mrm_common.ros.scenario_select import node_scenario
 from mrm_common.scenario import CONTROLLERS, Scenario
@@ -41,3 +44,17 @@ def load_node_scenario(values: dict[str, Any], more: dict[str, Any] | None = Non
     """
     return node_scenario(values["scenario"], values.get("controller", ""), values.get("seed", -1),
                          values.get("duration", 0.0), values.get("robot", ""), more)
+
+
+def plain_sections(data: dict[str, Any]) -> dict[str, Any]:
+    """A params-file mapping with ``/**/<node>`` keys as plain ``<node>`` keys (for editing by node name)."""
+    return {(k[len(ANY_NAMESPACE):] if k.startswith(ANY_NAMESPACE) else k): v for k, v in (data or {}).items()}
+
+
+def any_namespace(data: dict[str, Any]) -> dict[str, Any]:
+    """A params-file mapping whose per-node sections match the node in any namespace (``/**/<node>``).
+
+    ROS 2 matches a plain ``<node>:`` key against ``/<node>`` only; mrm nodes live in ``/mrm`` (or the
+    namespace given), so every file mrm writes or ships keys node sections this way.
+    """
+    return {(k if k.startswith("/") else ANY_NAMESPACE + k): v for k, v in (data or {}).items()}

@@ -53,10 +53,10 @@ class IntentionEstimatorNode(MrmNode):
         self.last_done: int | None = None
         self.last_js: int | None = None
         self.last_wr: int | None = None
-        self.pub_int = self.create_publisher(JointTrajectory, T.INTENTION.name, topic_qos(T.INTENTION))
-        self.pub_cart = self.create_publisher(PointStamped, T.INTENTION_CARTESIAN.name, topic_qos(T.INTENTION_CARTESIAN))
-        self.create_subscription(JointState, T.JOINT_STATES.name, self.guard(self.on_js), topic_qos(T.JOINT_STATES), raw=True)
-        self.create_subscription(WrenchStamped, T.WRENCH.name, self.guard(self.on_wrench), topic_qos(T.WRENCH), raw=True)
+        self.pub_int = self.create_publisher(JointTrajectory, T.INTENTION.relative, topic_qos(T.INTENTION))
+        self.pub_cart = self.create_publisher(PointStamped, T.INTENTION_CARTESIAN.relative, topic_qos(T.INTENTION_CARTESIAN))
+        self.create_subscription(JointState, T.JOINT_STATES.relative, self.guard(self.on_js), topic_qos(T.JOINT_STATES), raw=True)
+        self.create_subscription(WrenchStamped, T.WRENCH.relative, self.guard(self.on_wrench), topic_qos(T.WRENCH), raw=True)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
         self.get_logger().info(f"{type(self.estimator).__name__}: {self.n} joints, {sc.rate_hz:g} Hz")
 

@@ -72,15 +72,15 @@ class JointController(MrmNode):
         self.last_intent_stamp: int | None = None
         self.last_state_stamp: dict[int, int] = {}
 
-        self.pub_cmd = self.create_publisher(JointState, T.EFFORT_COMMAND.for_joint(i).name, topic_qos(T.EFFORT_COMMAND))
-        self.pub_state = self.create_publisher(JointTrajectory, T.PLAYER_STATE.for_joint(i).name, topic_qos(T.PLAYER_STATE))
-        self.pub_critic = self.create_publisher(Float64MultiArray, T.CRITIC.for_joint(i).name, topic_qos(T.CRITIC))
-        self.create_subscription(JointState, T.JOINT_STATES.name, self.guard(self.on_joint_states), topic_qos(T.JOINT_STATES),
+        self.pub_cmd = self.create_publisher(JointState, T.EFFORT_COMMAND.for_joint(i).relative, topic_qos(T.EFFORT_COMMAND))
+        self.pub_state = self.create_publisher(JointTrajectory, T.PLAYER_STATE.for_joint(i).relative, topic_qos(T.PLAYER_STATE))
+        self.pub_critic = self.create_publisher(Float64MultiArray, T.CRITIC.for_joint(i).relative, topic_qos(T.CRITIC))
+        self.create_subscription(JointState, T.JOINT_STATES.relative, self.guard(self.on_joint_states), topic_qos(T.JOINT_STATES),
                                  raw=True)
-        self.create_subscription(JointTrajectory, T.INTENTION.name, self.guard(self.on_intention), topic_qos(T.INTENTION), raw=True)
+        self.create_subscription(JointTrajectory, T.INTENTION.relative, self.guard(self.on_intention), topic_qos(T.INTENTION), raw=True)
         for j in self.player.neighbours:
             topic = T.PLAYER_STATE.for_joint(j)
-            self.create_subscription(JointTrajectory, topic.name, self.guard(lambda m, j=j: self.on_state(j, m)),
+            self.create_subscription(JointTrajectory, topic.relative, self.guard(lambda m, j=j: self.on_state(j, m)),
                                      topic_qos(topic), raw=True)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
         self.get_logger().info(f"player {i}/{self.n}: {name}, neighbours {list(self.player.neighbours)}, "

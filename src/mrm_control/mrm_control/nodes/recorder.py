@@ -77,7 +77,7 @@ class Recorder(MrmNode):
         from mrm_description.robot_spec import load_robot
 
         n = load_robot(sc.robot_path).n
-        self.topics = T.contract_topics(n, lockstep=bool(p["lockstep"]))
+        self.topics = T.contract_topics(n, lockstep=bool(p["lockstep"]), namespace=self.get_namespace())
         self.writer = BagWriter(Path(p["out"]), [topic_spec(t) for t in self.topics], threaded=p["threaded"])
         self.counts = {t.name: 0 for t in self.topics}
         self._closed = False

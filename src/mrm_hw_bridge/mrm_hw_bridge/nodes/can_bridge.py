@@ -64,18 +64,18 @@ class CanBridgeNode(MrmNode):
         self.resent = 0
         self.drops = DropCounter()
         self.rate = RateMeter()
-        self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.name, topic_qos(T.JOINT_STATES))
-        self.pub_wr = self.create_publisher(WrenchStamped, T.WRENCH.name, topic_qos(T.WRENCH))
-        self.pub_rd = self.create_publisher(String, T.ROBOT_DESCRIPTION.name, topic_qos(T.ROBOT_DESCRIPTION))
-        self.pub_clock = self.create_publisher(Clock, T.CLOCK.name, topic_qos(T.CLOCK)) if self.lockstep else None
+        self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.relative, topic_qos(T.JOINT_STATES))
+        self.pub_wr = self.create_publisher(WrenchStamped, T.WRENCH.relative, topic_qos(T.WRENCH))
+        self.pub_rd = self.create_publisher(String, T.ROBOT_DESCRIPTION.relative, topic_qos(T.ROBOT_DESCRIPTION))
+        self.pub_clock = self.create_publisher(Clock, T.CLOCK.relative, topic_qos(T.CLOCK)) if self.lockstep else None
         self.pub_rd.publish(String(data=self.robot.to_urdf()))
         self.cmd_subs = []
         for i in range(1, self.n + 1):
             t = T.EFFORT_COMMAND.for_joint(i)
             self.cmd_subs.append(self.create_subscription(
-                JointState, t.name, self.guard(lambda m, i=i: self.on_command(i, m)), topic_qos(t)))
-        self.create_subscription(Bool, T.ENABLE.name, self.guard(self.on_enable), topic_qos(T.ENABLE))
-        self.create_subscription(Bool, T.ESTOP.name, self.guard(self.on_estop), topic_qos(T.ESTOP))
+                JointState, t.relative, self.guard(lambda m, i=i: self.on_command(i, m)), topic_qos(t)))
+        self.create_subscription(Bool, T.ENABLE.relative, self.guard(self.on_enable), topic_qos(T.ENABLE))
+        self.create_subscription(Bool, T.ESTOP.relative, self.guard(self.on_estop), topic_qos(T.ESTOP))
         self.diag = Diagnostics(self, self.collect, self.p["diagnostics_period_s"])
         if self.lockstep:
             self.create_timer(0.05, self.guard(self.check_timeout))

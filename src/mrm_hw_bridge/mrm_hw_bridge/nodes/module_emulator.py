@@ -40,9 +40,9 @@ class ModuleEmulatorNode(MrmNode):
         self.p = finish(declare_common(self, EMULATOR_FIELDS))
         self.scenario, self.emu = make_emulator(self.p, make_plant, load_node_scenario(self.p))
         self.bus = open_bus(self.p["interface"], self.p["channel"], self.p["bitrate"], **self.p["interface_args"])
-        self.pub_truth = self.create_publisher(PointStamped, topics.HUMAN_INTENTION_TRUE.name,
+        self.pub_truth = self.create_publisher(PointStamped, topics.HUMAN_INTENTION_TRUE.relative,
                                                topic_qos(topics.HUMAN_INTENTION_TRUE))
-        self.pub_force_true = self.create_publisher(WrenchStamped, topics.HUMAN_FORCE_TRUE.name,
+        self.pub_force_true = self.create_publisher(WrenchStamped, topics.HUMAN_FORCE_TRUE.relative,
                                                     topic_qos(topics.HUMAN_FORCE_TRUE))
         self.diag = Diagnostics(self, self._collect, self.p["diagnostics_period_s"])
         self.lock = threading.Lock()

@@ -86,20 +86,20 @@ class SimBridge(MrmNode):
         self.estop_reaction_wall_s: float | None = None
         self.pending_enable: float | None = None
 
-        self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.name, topic_qos(T.JOINT_STATES))
-        self.pub_wr = self.create_publisher(WrenchStamped, T.WRENCH.name, topic_qos(T.WRENCH))
-        self.pub_true = self.create_publisher(PointStamped, T.HUMAN_INTENTION_TRUE.name, topic_qos(T.HUMAN_INTENTION_TRUE))
-        self.pub_force_true = self.create_publisher(WrenchStamped, T.HUMAN_FORCE_TRUE.name,
+        self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.relative, topic_qos(T.JOINT_STATES))
+        self.pub_wr = self.create_publisher(WrenchStamped, T.WRENCH.relative, topic_qos(T.WRENCH))
+        self.pub_true = self.create_publisher(PointStamped, T.HUMAN_INTENTION_TRUE.relative, topic_qos(T.HUMAN_INTENTION_TRUE))
+        self.pub_force_true = self.create_publisher(WrenchStamped, T.HUMAN_FORCE_TRUE.relative,
                                                     topic_qos(T.HUMAN_FORCE_TRUE))
-        self.pub_desc = self.create_publisher(String, T.ROBOT_DESCRIPTION.name, topic_qos(T.ROBOT_DESCRIPTION))
-        self.pub_clock = (self.create_publisher(Clock, T.CLOCK.name, topic_qos(T.CLOCK)) if self.lockstep else None)
+        self.pub_desc = self.create_publisher(String, T.ROBOT_DESCRIPTION.relative, topic_qos(T.ROBOT_DESCRIPTION))
+        self.pub_clock = (self.create_publisher(Clock, T.CLOCK.relative, topic_qos(T.CLOCK)) if self.lockstep else None)
         self.pub_desc.publish(String(data=self.core.robot.to_urdf()))
         for i in range(1, self.n + 1):
             topic = T.EFFORT_COMMAND.for_joint(i)
-            self.create_subscription(JointState, topic.name, self.guard(lambda m, i=i: self.on_command(i, m)),
+            self.create_subscription(JointState, topic.relative, self.guard(lambda m, i=i: self.on_command(i, m)),
                                      topic_qos(topic), raw=True)
-        self.create_subscription(Bool, T.ENABLE.name, self.guard(self.on_enable), topic_qos(T.ENABLE))
-        self.create_subscription(Bool, T.ESTOP.name, self.guard(self.on_estop), topic_qos(T.ESTOP))
+        self.create_subscription(Bool, T.ENABLE.relative, self.guard(self.on_enable), topic_qos(T.ENABLE))
+        self.create_subscription(Bool, T.ESTOP.relative, self.guard(self.on_estop), topic_qos(T.ESTOP))
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
         self.create_timer(0.02, self.guard(self.check_pending_enable))
         if self.lockstep:
@@ -147,7 +147,7 @@ class SimBridge(MrmNode):
         if self.pending_enable is None:
             return
         waited = time.monotonic() - self.pending_enable
-        if self.estop_heard or (self.count_publishers(T.ESTOP.name) == 0 and waited > 0.2) or waited > 1.0:
+        if self.estop_heard or (self.count_publishers(T.ESTOP.relative) == 0 and waited > 0.2) or waited > 1.0:
             self.apply_enable(True)
 
     def on_estop(self, msg: Bool) -> None:

@@ -25,8 +25,9 @@ from typing import Optional
 import typer
 import yaml
 
+from mrm_common.ros.run_params import any_namespace, plain_sections
 from mrm_tools.bench.can import log_summary
-from mrm_tools.commands.common import ControllerOpt, DurationOpt, SeedOpt, console, print_metrics, write_metrics_json
+from mrm_tools.commands.common import ControllerOpt, DurationOpt, NamespaceOpt, SeedOpt, console, print_metrics, write_metrics_json
 
 CAN_LOG = "can.log"
 BRIDGE = "can_bridge"
@@ -34,12 +35,13 @@ EMULATOR = "module_emulator"
 MODULES = {BRIDGE: "mrm_hw_bridge.nodes.can_bridge", EMULATOR: "mrm_hw_bridge.nodes.module_emulator"}
 
 
-def can_argv(name: str, params: Path) -> list[str]:
+def can_argv(name: str, params: Path, namespace: str = "/mrm") -> list[str]:
     """How ``ros2 run mrm_hw_bridge <name> --ros-args --params-file <params>`` runs here.
 
     Always ``python -m``: in a virtualenv ``bin/can_bridge`` is python-can's own CLI of that name.
     """
-    return [sys.executable, "-m", MODULES[name], "--ros-args", "-r", f"__node:={name}", "--params-file", str(params)]
+    return [sys.executable, "-m", MODULES[name], "--ros-args", "-r", f"__node:={name}", "-r", f"__ns:={namespace}",
+            "--params-file", str(params)]
 
 
 def can_graph_class():
@@ -51,12 +53,13 @@ def can_graph_class():
 
         def __init__(self, plan: LaunchPlan, n: int, can_params: dict, env: dict[str, str] | None = None) -> None:
             super().__init__(plan, n, env)
-            data = yaml.safe_load(self.params.read_text())
+            data = plain_sections(yaml.safe_load(self.params.read_text()))
             for name in (BRIDGE, EMULATOR):
                 data[name] = {"ros__parameters": dict(can_params.get(name, {}))}
-            self.params.write_text("# written by mrm can-bench\n" + yaml.safe_dump(data, sort_keys=False))
+            self.params.write_text("# written by mrm can-bench\n" + yaml.safe_dump(any_namespace(data), sort_keys=False))
             rest = {k: v for k, v in self.specs.items() if k != "sim_bridge"}
-            self.specs = {EMULATOR: can_argv(EMULATOR, self.params), BRIDGE: can_argv(BRIDGE, self.params), **rest}
+            ns = plan.namespace
+            self.specs = {EMULATOR: can_argv(EMULATOR, self.params, ns), BRIDGE: can_argv(BRIDGE, self.params, ns), **rest}
 
         def stop_all(self) -> dict[str, int | None]:
             """can_bridge first (torque off), the emulator, players and estimator, the recorder last.
@@ -142,6 +145,7 @@ def register(app: typer.Typer) -> None:
         controller: Optional[str] = ControllerOpt,
         seed: Optional[int] = SeedOpt,
         duration: Optional[float] = DurationOpt,
+        namespace: str = NamespaceOpt,
         port: int = typer.Option(47500, "--port", min=1024, max=65000, help="mrm_loopback UDP port base on 127.0.0.1"),
         domain_id: Optional[int] = typer.Option(None, "--domain-id", min=0, max=232, help="ROS_DOMAIN_ID (default random)"),
     ) -> None:
@@ -166,7 +170,7 @@ def register(app: typer.Typer) -> None:
             return
         plan = LaunchPlan(scenario=str(sc.path or scenario), out_dir=str(out_dir.resolve()), lockstep=lockstep,
                           controller=controller or "", seed=-1 if seed is None else seed, duration=duration or 0.0,
-                          domain_id=domain_id)
+                          domain_id=domain_id, namespace=namespace)
         plan_file = out_dir / "can_plan.json"
         plan_file.write_text(json.dumps({**asdict(plan), "can_params": can_params(out_dir, lockstep, port, fault_map)},
                                         indent=1))

@@ -17,7 +17,29 @@ console = Console(width=None if Console().is_terminal else 140)
 
 ControllerOpt = typer.Option(None, "--controller", help="override the scenario's controller (fuzzy_nzsg, actor_critic, pd, pd_comp)")
 SeedOpt = typer.Option(None, "--seed", help="override the scenario's seed")
-DurationOpt = typer.Option(None, "--duration", help="override the scenario's duration [s]")
+def _duration(value: float | None) -> float | None:
+    import math
+
+    if value is not None and not (math.isfinite(value) and value > 0.0):
+        raise typer.BadParameter(f"must be a run length > 0 s, got {value}")
+    return value
+
+
+DurationOpt = typer.Option(None, "--duration", callback=_duration, help="override the scenario's duration [s] (> 0)")
+
+
+def _namespace(value: str) -> str:
+    from mrm_common.errors import ParameterError
+    from mrm_common.topics import normalize_namespace
+
+    try:
+        return normalize_namespace(value)
+    except ParameterError as exc:
+        raise typer.BadParameter(str(exc)) from None
+
+
+NamespaceOpt = typer.Option("/mrm", "--namespace", callback=_namespace,
+                            help="ROS namespace of the graph's topics (two robots in one domain: one each)")
 
 
 def scenario_with_overrides(path: str, controller: Optional[str], seed: Optional[int], duration: Optional[float]) -> Scenario:

@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from mrm_tools.commands.common import ControllerOpt, DurationOpt, SeedOpt, console, print_metrics, write_metrics_json
+from mrm_tools.commands.common import ControllerOpt, DurationOpt, NamespaceOpt, SeedOpt, console, print_metrics, write_metrics_json
 
 
 def register(app: typer.Typer) -> None:
@@ -19,6 +19,7 @@ def register(app: typer.Typer) -> None:
         controller: Optional[str] = ControllerOpt,
         seed: Optional[int] = SeedOpt,
         duration: Optional[float] = DurationOpt,
+        namespace: str = NamespaceOpt,
         network: bool = typer.Option(False, "--network", help="opt out of the private network namespace and "
                                      "localhost-only DDS (the graph becomes visible on the network)"),
         domain_id: Optional[int] = typer.Option(None, "--domain-id", min=0, max=232, help="ROS_DOMAIN_ID (default random)"),
@@ -45,7 +46,7 @@ def register(app: typer.Typer) -> None:
                           duration=duration or 0.0, domain_id=domain_id, network=network,
                           # lockstep is paced by the data, not the clock: real-time priority only starves
                           # the recorder there
-                          rt_priority=0 if lockstep else rt_priority)
+                          rt_priority=0 if lockstep else rt_priority, namespace=namespace)
         code = launch(plan)
         bag = out_dir / BAG_DIR
         if record and (bag / "metadata.yaml").is_file():

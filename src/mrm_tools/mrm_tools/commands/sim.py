@@ -10,6 +10,7 @@ import typer
 from mrm_tools.commands.common import (
     ControllerOpt,
     DurationOpt,
+    NamespaceOpt,
     SeedOpt,
     console,
     default_out_dir,
@@ -29,6 +30,7 @@ def register(app: typer.Typer) -> None:
         duration: Optional[float] = DurationOpt,
         figures: bool = typer.Option(True, help="write PNG figures"),
         bag: bool = typer.Option(True, help="record the contract bag"),
+        namespace: str = NamespaceOpt,
     ) -> None:
         """Run a scenario in lockstep in one process: bag + metrics.json + figures."""
         from mrm_tools.figures import write_figures
@@ -44,7 +46,7 @@ def register(app: typer.Typer) -> None:
         if bag:
             from mrm_tools.sim_recorder import SimRecorder
 
-            recorder = SimRecorder(out_dir / "bag", sc, components)
+            recorder = SimRecorder(out_dir / "bag", sc, components, namespace=namespace)
         try:
             run = run_scenario(sc, observer=recorder, progress=True, components=components)
         finally:

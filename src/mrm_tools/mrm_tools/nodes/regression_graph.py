@@ -26,6 +26,7 @@ from mrm_common import messages as msg
 from mrm_common import topics as T
 from mrm_common.bag import iter_raw
 from mrm_common.errors import LockstepTimeout
+from mrm_common.ros.run_params import any_namespace
 from mrm_common.scenario import scenario_from_dict
 from mrm_tools.regression import (DEFAULT_TOLERANCE, RegressionReport, compare_commands, make_cores, mode_notes,
                                   read_recorded_run)
@@ -54,7 +55,7 @@ def write_node_config(run_info: dict, folder: Path) -> Path:
     for i in range(1, n + 1):
         params[f"joint_{i}_controller"] = {"ros__parameters": {"joint_index": i}}
     path = folder / "params.yaml"
-    path.write_text(yaml.safe_dump(params, sort_keys=False))
+    path.write_text(yaml.safe_dump(any_namespace(params), sort_keys=False))
     return path
 
 
@@ -81,18 +82,18 @@ class Driver:
 
         self.node, self.n = node, n
         self.readers = readers  # joint → how many players read its player_state
-        self.pub_js = node.create_publisher(JointState, T.JOINT_STATES.name, topic_qos(T.JOINT_STATES))
-        self.pub_wr = node.create_publisher(WrenchStamped, T.WRENCH.name, topic_qos(T.WRENCH))
-        self.pub_clock = node.create_publisher(Clock, T.CLOCK.name, topic_qos(T.CLOCK))
+        self.pub_js = node.create_publisher(JointState, T.JOINT_STATES.relative, topic_qos(T.JOINT_STATES))
+        self.pub_wr = node.create_publisher(WrenchStamped, T.WRENCH.relative, topic_qos(T.WRENCH))
+        self.pub_clock = node.create_publisher(Clock, T.CLOCK.relative, topic_qos(T.CLOCK))
         from trajectory_msgs.msg import JointTrajectory
 
         self.commands: dict[int, dict[int, float]] = {i: {} for i in range(1, n + 1)}
         self.intention: dict[int, list[float]] = {}
-        node.create_subscription(JointTrajectory, T.INTENTION.name, self._on_intention, topic_qos(T.INTENTION),
+        node.create_subscription(JointTrajectory, T.INTENTION.relative, self._on_intention, topic_qos(T.INTENTION),
                                  raw=True)
         for i in range(1, n + 1):
             topic = T.EFFORT_COMMAND.for_joint(i)
-            node.create_subscription(JointState, topic.name, lambda data, i=i: self._on_cmd(i, data),
+            node.create_subscription(JointState, topic.relative, lambda data, i=i: self._on_cmd(i, data),
                                      topic_qos(topic), raw=True)
 
     def _on_cmd(self, i: int, data: bytes) -> None:
@@ -113,7 +114,7 @@ class Driver:
         missing = [f"{t}: {node.count_subscribers(t)}/{k} subscribers" for t, k in want.items()
                    if node.count_subscribers(t) < k]
         missing += [f"{T.EFFORT_COMMAND.for_joint(i).name}: no publisher" for i in range(1, n + 1)
-                    if node.count_publishers(T.EFFORT_COMMAND.for_joint(i).name) < 1]
+                    if node.count_publishers(T.EFFORT_COMMAND.for_joint(i).relative) < 1]
         return missing
 
     def spin_until(self, done: Callable[[], bool], timeout_s: float) -> bool:
@@ -164,7 +165,7 @@ def regress_bag_graph(path: Path | str, *, tolerance: float = DEFAULT_TOLERANCE,
         own = not rclpy.ok()
         if own:
             rclpy.init()
-        node = rclpy.create_node("mrm_regression_driver")
+        node = rclpy.create_node("mrm_regression_driver", namespace=T.NAMESPACE)
         t0 = time.monotonic()
         try:
             for p in procs:

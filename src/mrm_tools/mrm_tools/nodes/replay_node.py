@@ -16,6 +16,7 @@ from pathlib import Path
 
 from mrm_common import topics as T
 from mrm_common.errors import BagError
+from mrm_common.scenario import config_dir
 from mrm_common.topics import QosSpec
 from mrm_tools.replay import (
     DEFAULT_CLOCK_HZ,
@@ -26,16 +27,14 @@ from mrm_tools.replay import (
     play,
 )
 
-REPO_PROFILE = Path(__file__).resolve().parents[4] / "config" / "fastdds_localhost.xml"
-
-
 def localhost_environment(env: dict[str, str] | None = None) -> dict[str, str]:
     """Default the DDS environment to localhost only (contract "Network"), keeping what the user set."""
     env = os.environ if env is None else env
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    if REPO_PROFILE.is_file():
-        env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(REPO_PROFILE))
-        env.setdefault("FASTDDS_DEFAULT_PROFILES_FILE", str(REPO_PROFILE))
+    profile = config_dir() / "fastdds_localhost.xml"
+    if profile.is_file():
+        env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(profile))
+        env.setdefault("FASTDDS_DEFAULT_PROFILES_FILE", str(profile))
     return env
 
 
