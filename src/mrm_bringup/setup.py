@@ -1,3 +1,5 @@
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = "mrm_bringup"
@@ -9,6 +11,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/mrm_bringup']),
         ('share/mrm_bringup', ['package.xml']),
+        ('share/mrm_bringup/launch', glob('launch/*.launch.py')),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -11,7 +11,6 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/mrm_tools']),
         ('share/mrm_tools', ['package.xml']),
-        ('share/mrm_tools/launch', glob('launch/*.py')),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -25,17 +25,19 @@ def workspace(tmp_path_factory):
     ws = tmp_path_factory.mktemp("ros2_ws")
     (ws / "src").symlink_to(REPO / "src", target_is_directory=True)  # ros2_ws/src -> ../src, made absolute
     cp = subprocess.run([str(COLCON), "build", "--base-paths", "src"], cwd=ws, capture_output=True, text=True,
-                        timeout=300)
+                        timeout=840)
     assert cp.returncode == 0, cp.stdout[-3000:] + cp.stderr[-3000:]
     return ws
 
 
+@pytest.mark.timeout(900)  # the colcon build of 7 packages on a loaded 2-core machine
 def test_colcon_install_has_every_contract_executable(workspace):
     for pkg, exe in (("mrm_sim", "sim_bridge"), ("mrm_control", "joint_controller"),
                      ("mrm_control", "intention_estimator"), ("mrm_control", "recorder"), ("mrm_tools", "mrm")):
         path = workspace / "install" / pkg / "lib" / pkg / exe
         assert path.is_file(), path
-    assert (workspace / "install" / "mrm_tools" / "share" / "mrm_tools" / "launch" / "mrm.launch.py").is_file()
+    for launch_file in ("mrm.launch.py", "can_hardware.launch.py", "can_bench.launch.py"):
+        assert (workspace / "install" / "mrm_bringup" / "share" / "mrm_bringup" / "launch" / launch_file).is_file()
     config = workspace / "install" / "mrm_common" / "share" / "mrm_common" / "config"
     for rel in ("robots/planar2.yaml", "scenarios/nominal.yaml", "params/mrm.yaml", "can/mrm_modules.dbc",
                 "fastdds_localhost.xml"):

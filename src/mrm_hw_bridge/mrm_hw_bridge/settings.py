@@ -44,6 +44,8 @@ BRIDGE_FIELDS: dict[str, Field] = {
     "stale_periods": Field("int", default=2, low=1, high=100, doc="a command older than this many periods is stale"),
     "can_log": Field("str", default="", doc="write the bus as a python-can log (.asc, .blf, .log); '' = off"),
     "exit_when_done": Field("bool", default=True, doc="stop the node after the scenario's duration"),
+    "run_until_stopped": Field("bool", default=False, doc="real modules: run until stopped (Ctrl-C / SIGTERM), "
+                               "not for the scenario's duration"),
 }
 
 EMULATOR_FIELDS: dict[str, Field] = {

@@ -52,7 +52,8 @@ class CanBridgeNode(MrmNode):
         self.p = finish(declare_common(self, BRIDGE_FIELDS))
         self.scenario, self.robot, self.core = make_bridge(self.p, load_node_scenario(self.p), clock=time.monotonic)
         self.n, self.T_ns = self.core.n, self.core.config.period_ns
-        self.n_cycles = int(round(self.scenario["duration_s"] * 1e9 / self.T_ns))
+        self.n_cycles = (sys.maxsize if self.p["run_until_stopped"]
+                         else int(round(self.scenario["duration_s"] * 1e9 / self.T_ns)))
         self.names = joint_names(self.n)
         self.lockstep = bool(self.p["lockstep"])
         self.bus = open_bus(self.p["interface"], self.p["channel"], self.p["bitrate"], **self.p["interface_args"])
