@@ -10,8 +10,8 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
-  <exec_depend>python3-mcap</exec_depend>
-  <exec_depend>rosbags</exec_depend>
+  <!-- mcap (MCAP reader/writer, PyPI 'mcap'): no rosdep key exists (ros/rosdistro 2026-08): pip install mcap -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

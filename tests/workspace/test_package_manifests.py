@@ -12,8 +12,9 @@ SRC = Path(__file__).resolve().parents[2] / "src"
 PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / "package.xml").is_file())
 ROS_IMPORT = re.compile(r"^\s*(?:from|import)\s+(rclpy|[a-z_]+_msgs|mrm_[a-z_]+)\b", re.M)
 # Python modules whose rosdep key differs from the import name.
-ROSDEP_KEY = {"pinocchio": "pinocchio", "can": "python3-can", "cantools": "python3-cantools",
-              "mcap": "python3-mcap", "yaml": "python3-yaml", "numpy": "python3-numpy"}
+# (mcap has none: docs/rosdep_keys.yaml)
+ROSDEP_KEY = {"pinocchio": "pinocchio", "can": "python3-can", "cantools": "python3-cantools-pip",
+              "yaml": "python3-yaml", "numpy": "python3-numpy"}
 
 
 def _depends(pkg: str) -> set[str]:
