@@ -4,6 +4,7 @@
 # A dependency with no key is listed under no_key with how to install it (README "On a Jazzy machine").
 snapshot: 8468e88ccd523427f9131e39d2af0938f1c298b2
 keys:
+  canopen-pip: rosdep/python.yaml               # pip key: PyPI canopen
   python3-can: rosdep/python.yaml
   python3-cantools-pip: rosdep/python.yaml      # pip key: PyPI cantools
   python3-matplotlib: rosdep/python.yaml

@@ -72,16 +72,28 @@ def test_emulated_graph(fake_launch, scenario, n):
     assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
     assert env["FASTRTPS_DEFAULT_PROFILES_FILE"].endswith("fastdds_localhost.xml")
     names = [k["name"] for k in nodes]
-    assert names == (["sim_bridge", "intention_estimator"] + [f"joint_{i}_controller" for i in range(1, n + 1)]
-                     + ["recorder", "robot_state_publisher"])
+    # the graph description's order (recorder first: it misses nothing), then robot_state_publisher
+    assert names == (["recorder", "sim_bridge"] + [f"joint_{i}_controller" for i in range(1, n + 1)]
+                     + ["intention_estimator", "robot_state_publisher"])
     assert {k["namespace"] for k in nodes} == {"/arm_b"}
+    assert nodes[0]["parameters"][1]["out"] == declared["out"]
     for k in nodes[:-1]:
         params_file, overrides = k["parameters"]
         assert params_file.endswith("params/mrm.yaml") and Path(params_file).is_file()
         assert overrides["scenario"] == scenario and overrides["controller"] == "pd"
     ctrl = [k for k in nodes if k["executable"] == "joint_controller"]
     assert [k["parameters"][1]["joint_index"] for k in ctrl] == list(range(1, n + 1))
-    assert nodes[0]["package"] == "mrm_sim"
+    assert nodes[1]["package"] == "mrm_sim"
+
+
+def test_composed_launch_is_one_control_process(fake_launch):
+    declared, _, nodes = run("emulated", scenario="chain3", composed="true")
+    assert declared["composed"] == "false"
+    assert [k["name"] for k in nodes] == ["recorder", "control_graph", "robot_state_publisher"]
+    cg = nodes[1]
+    assert (cg["package"], cg["executable"]) == ("mrm_bringup", "control_graph")
+    assert cg["arguments"] == ["--bridge", "sim", "--nodes",
+                               "sim_bridge,joint_1_controller,joint_2_controller,joint_3_controller,intention_estimator"]
 
 
 @pytest.mark.parametrize("graph", sorted(FILES))
@@ -96,7 +108,7 @@ def test_robot_state_publisher_gets_the_description_and_sim_time(fake_launch, gr
     assert [j.get("name") for j in root.findall("joint") if j.get("type") == "revolute"] == ["joint_1", "joint_2", "joint_3"]
     assert p["use_sim_time"] is (lockstep == "true")  # /clock drives a lockstep run
     # it reads joint_states (relative) in the same namespace as the bridge publishes it
-    bridge = nodes[0] if graph != "can_bench" else nodes[1]
+    (bridge,) = [k for k in nodes if k["name"] in ("sim_bridge", "can_bridge")]
     assert bridge["namespace"] == rsp["namespace"]
     assert "remappings" not in rsp
 
@@ -106,8 +118,9 @@ def test_can_hardware_graph_takes_the_bus_from_launch_arguments(fake_launch):
                              module_ids="3, 4", force_node_id="0")
     assert {"interface", "channel", "bitrate", "module_ids", "force_node_id"} <= set(declared)
     assert declared["interface"] == "socketcan" and declared["channel"] == "can0"
-    assert [k["name"] for k in nodes][0] == "can_bridge" and "module_emulator" not in [k["name"] for k in nodes]
-    params_file, can_file, over = nodes[0]["parameters"]
+    names = [k["name"] for k in nodes]
+    assert "can_bridge" in names and "module_emulator" not in names and "sim_bridge" not in names
+    params_file, can_file, over = nodes[names.index("can_bridge")]["parameters"]
     assert Path(can_file).is_file() and can_file.endswith("can/params.yaml")
     assert over["interface"] == "socketcan" and over["channel"] == "can1" and over["bitrate"] == 500000
     assert over["module_ids"] == "3, 4" and over["force_node_id"] == 0
@@ -117,8 +130,9 @@ def test_can_hardware_graph_takes_the_bus_from_launch_arguments(fake_launch):
 def test_can_bench_adds_the_emulator_on_the_loopback_bus(fake_launch):
     declared, _, nodes = run("can_bench")
     assert declared["interface"] == "mrm_loopback"
-    assert [k["name"] for k in nodes][:2] == ["module_emulator", "can_bridge"]
-    emu, bridge = nodes[0]["parameters"][2], nodes[1]["parameters"][2]
+    names = [k["name"] for k in nodes]
+    assert names[:3] == ["recorder", "module_emulator", "can_bridge"]
+    emu, bridge = nodes[1]["parameters"][2], nodes[2]["parameters"][2]
     assert emu["channel"] == bridge["channel"] == "127.0.0.1:47500"
     assert (emu["interface_args"], bridge["interface_args"]) == ("index=1, size=2", "index=0, size=2")
     assert "run_until_stopped" not in bridge

@@ -29,7 +29,8 @@ def _graph(context, *args, **kwargs):
     actions = [SetEnvironmentVariable(k, v) for k, v in environment(cfg).items()]
     for spec in graph_nodes(GRAPH, cfg):
         actions.append(Node(package=spec.package, executable=spec.executable, name=spec.name,
-                            namespace=spec.namespace, output="screen", parameters=spec.parameters))
+                            namespace=spec.namespace, output="screen", parameters=spec.parameters,
+                            arguments=spec.arguments))
     return actions
 
 

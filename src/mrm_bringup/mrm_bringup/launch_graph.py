@@ -8,12 +8,12 @@ Three graphs (``launch/*.launch.py`` turn the :class:`NodeSpec` list into ``laun
   (``interface``, ``channel``, ``bitrate``, ``module_ids``, ``force_node_id`` are launch arguments);
 - ``can_bench``: ``can_hardware`` plus the ``module_emulator`` on the loopback bus.
 
-One process per node, all in the launch argument ``namespace`` (default ``/mrm``), all with the
-same parameter files as ``mrm launch`` / ``mrm can-bench``. ``use_sim_time`` is set where ``/clock``
-drives the run (lockstep) for robot_state_publisher, the one node that stamps with ROS time (the
-mrm nodes stamp from the data they move). Until the one graph description of the composed
-control process lands (``mrm_bringup.graph_description``), the node list mirrors
-``mrm_tools.launcher.Graph``.
+The nodes, their order and the composed process come from the ONE graph description
+(:func:`mrm_bringup.graph_description.describe_graph`, as for ``mrm launch`` / ``mrm can-bench``):
+one process per node, or ``composed:=true`` for the cycle's nodes in ``control_graph``. All run in
+the launch argument ``namespace`` (default ``/mrm``) with the same parameter files as ``mrm launch``.
+``use_sim_time`` is set where ``/clock`` drives the run (lockstep) for robot_state_publisher, the one
+node that stamps with ROS time (the mrm nodes stamp from the data they move).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from mrm_bringup.graph_description import COMPOSED_PROCESS, ROLE_EMULATOR, ROLE_RECORDER, describe_graph
 from mrm_common.ros.scenario_select import node_scenario
 from mrm_common.scenario import config_dir
 from mrm_common.topics import normalize_namespace
@@ -36,6 +37,7 @@ COMMON_ARGUMENTS: tuple[tuple[str, str, str], ...] = (
     ("lockstep", "false", "lockstep: the bridge steps when every command arrived; /clock drives the run"),
     ("params_file", "", "node parameter YAML ('' = config/params/mrm.yaml)"),
     ("record", "true", "start the recorder"),
+    ("composed", "false", "true: bridge, controllers and estimator in one process (control_graph)"),
     ("out", "runs/ros2_launch/bag", "bag directory of the recorder"),
     ("network", "false", "true: do not restrict DDS discovery to this host"),
     ("frame_prefix", "", "tf frame prefix of robot_state_publisher (e.g. 'arm_a/' for a second arm)"),
@@ -62,14 +64,15 @@ def arguments(graph: str) -> tuple[tuple[str, str, str], ...]:
 
 
 @dataclass(frozen=True)
-class NodeSpec:
-    """One process of the graph (what a ``launch_ros.actions.Node`` needs)."""
+class LaunchNode:
+    """One process of the launched graph (what a ``launch_ros.actions.Node`` needs)."""
 
     package: str
     executable: str
     name: str
     namespace: str
     parameters: list[Any] = field(default_factory=list)
+    arguments: list[str] = field(default_factory=list)
 
 
 def _true(cfg: dict[str, str], key: str, default: str = "false") -> bool:
@@ -85,7 +88,7 @@ def environment(cfg: dict[str, str]) -> dict[str, str]:
             "FASTDDS_DEFAULT_PROFILES_FILE": profile}
 
 
-def graph_nodes(graph: str, cfg: dict[str, str]) -> list[NodeSpec]:
+def graph_nodes(graph: str, cfg: dict[str, str]) -> list[LaunchNode]:
     """The processes of ``graph`` for the launch configuration ``cfg`` (argument name → string)."""
     defaults = {n: d for n, d, _ in arguments(graph)}
     cfg = {**defaults, **{k: v for k, v in cfg.items() if v is not None}}
@@ -95,29 +98,35 @@ def graph_nodes(graph: str, cfg: dict[str, str]) -> list[NodeSpec]:
     sc = node_scenario(cfg["scenario"], cfg["controller"], robot=cfg["robot"])
     robot = load_robot(sc.robot_path)
     common = {"scenario": cfg["scenario"], "robot": cfg["robot"], "controller": cfg["controller"], "lockstep": lockstep}
-    nodes: list[NodeSpec] = []
-    if graph == "emulated":
-        nodes.append(NodeSpec("mrm_sim", "sim_bridge", "sim_bridge", ns, [params_file, common]))
-    else:
-        can_file = cfg["can_params_file"] or str(config_dir() / "can" / "params.yaml")
+    desc = describe_graph(robot.n, bridge="sim" if graph == "emulated" else "can", lockstep=lockstep,
+                          record=_true(cfg, "record", "true"), composed=_true(cfg, "composed"))
+    files = [params_file]
+    extra: dict[str, dict[str, Any]] = {}
+    if graph != "emulated":
+        files.append(cfg["can_params_file"] or str(config_dir() / "can" / "params.yaml"))
         bus = {"interface": cfg["interface"], "channel": cfg["channel"], "bitrate": int(cfg["bitrate"]),
                "module_ids": cfg["module_ids"], "force_node_id": int(cfg["force_node_id"]),
                "interface_args": cfg["interface_args"]}
-        if graph == "can_bench":
-            emu_bus = {**bus, "interface_args": cfg["interface_args"] or "index=1, size=2"}
-            nodes.append(NodeSpec("mrm_hw_bridge", "module_emulator", "module_emulator", ns,
-                                  [params_file, can_file, {**common, **emu_bus}]))
-            bus["interface_args"] = cfg["interface_args"] or "index=0, size=2"
-        if graph == "can_hardware":
-            bus["run_until_stopped"] = True  # real modules: until Ctrl-C, not for the scenario's duration
-        nodes.append(NodeSpec("mrm_hw_bridge", "can_bridge", "can_bridge", ns, [params_file, can_file, {**common, **bus}]))
-    nodes.append(NodeSpec("mrm_control", "intention_estimator", "intention_estimator", ns, [params_file, common]))
-    for i in range(1, robot.n + 1):
-        nodes.append(NodeSpec("mrm_control", "joint_controller", f"joint_{i}_controller", ns,
-                              [params_file, {**common, "joint_index": i}]))
-    if _true(cfg, "record", "true"):
-        nodes.append(NodeSpec("mrm_control", "recorder", "recorder", ns, [params_file, {**common, "out": cfg["out"]}]))
-    nodes.append(NodeSpec("robot_state_publisher", "robot_state_publisher", "robot_state_publisher", ns,
-                          [{"robot_description": robot.to_urdf(), "use_sim_time": lockstep,
-                            "frame_prefix": cfg["frame_prefix"]}]))
+        if graph == "can_hardware":  # real modules: no emulator, the bridge runs until stopped
+            desc = desc.only(tuple({nd.role for nd in desc.nodes} - {ROLE_EMULATOR}))
+            extra["can_bridge"] = {**bus, "run_until_stopped": True}
+        else:
+            extra["module_emulator"] = {**bus, "interface_args": cfg["interface_args"] or "index=1, size=2"}
+            extra["can_bridge"] = {**bus, "interface_args": cfg["interface_args"] or "index=0, size=2"}
+    nodes: list[LaunchNode] = []
+    for process, members in desc.processes().items():
+        if process == COMPOSED_PROCESS:
+            params = {**common}
+            for nd in members:
+                params.update(extra.get(nd.name, {}))
+            nodes.append(LaunchNode("mrm_bringup", COMPOSED_PROCESS, COMPOSED_PROCESS, ns, [*files, params],
+                                    ["--bridge", desc.bridge, "--nodes", ",".join(nd.name for nd in members)]))
+            continue
+        nd = members[0]
+        own = {"out": cfg["out"]} if nd.role == ROLE_RECORDER else {}
+        nodes.append(LaunchNode(nd.package, nd.executable, nd.name, ns,
+                                [*files, {**common, **nd.params, **extra.get(nd.name, {}), **own}]))
+    nodes.append(LaunchNode("robot_state_publisher", "robot_state_publisher", "robot_state_publisher", ns,
+                            [{"robot_description": robot.to_urdf(), "use_sim_time": lockstep,
+                              "frame_prefix": cfg["frame_prefix"]}]))
     return nodes

@@ -34,6 +34,7 @@ from mrm_common.ros.diagnostics import Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
+from mrm_hw_bridge.bridge.diagnostics import module_diagnostics
 from mrm_hw_bridge.build import make_bridge
 from mrm_hw_bridge.settings import BRIDGE_FIELDS, finish
 from mrm_hw_bridge.transport import open_bus
@@ -42,6 +43,22 @@ from mrm_hw_bridge.transport import open_bus
 LOCKSTEP_BURST_S = 0.02
 """Lockstep with ``lockstep_feedback_wait_s``: after the cycle's first feedback frame the rest must follow
 within this time [s]."""
+
+
+class _LoggedIO:
+    """The node's bus for a protocol start-up: every frame sent and received goes to the CAN log."""
+
+    def __init__(self, node: "CanBridgeNode") -> None:
+        self.node = node
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        self.node._send(msg)
+
+    def recv(self, timeout: float | None = None) -> can.Message | None:
+        msg = self.node.bus.recv(timeout)
+        if msg is not None and self.node.log is not None:
+            self.node.log(msg)
+        return msg
 
 
 class CanBridgeNode(MrmNode):
@@ -58,6 +75,7 @@ class CanBridgeNode(MrmNode):
         self.lockstep = bool(self.p["lockstep"])
         self.bus = open_bus(self.p["interface"], self.p["channel"], self.p["bitrate"], **self.p["interface_args"])
         self.log = can.Logger(self.p["can_log"]) if self.p["can_log"] else None
+        self.core.codec.start(_LoggedIO(self))  # the protocol's start-up (CiA 402: NMT + SDO), logged
         self.started = False
         self.done = False
         self.sent_this_cycle = True
@@ -77,7 +95,8 @@ class CanBridgeNode(MrmNode):
                 JointState, t.relative, self.guard(lambda m, i=i: self.on_command(i, m)), topic_qos(t)))
         self.create_subscription(Bool, T.ENABLE.relative, self.guard(self.on_enable), topic_qos(T.ENABLE))
         self.create_subscription(Bool, T.ESTOP.relative, self.guard(self.on_estop), topic_qos(T.ESTOP))
-        self.diag = Diagnostics(self, self.collect, self.p["diagnostics_period_s"])
+        self.diag = Diagnostics(self, self.collect, self.p["diagnostics_period_s"],
+                                parts=lambda: module_diagnostics(self.core))
         if self.lockstep:
             self.create_timer(0.05, self.guard(self.check_timeout))
         else:
