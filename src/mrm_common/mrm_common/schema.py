@@ -31,6 +31,8 @@ class Field:
         length: required list length for ``floats`` (None = any, >= 1).
         nullable: ``None`` is allowed.
         doc: one line for the docs and error messages, with the unit.
+        runtime: a node parameter that may change while the node runs (``ros2 param set``); the
+            others are declared read-only (they take effect at start-up only).
     """
 
     kind: str
@@ -41,6 +43,7 @@ class Field:
     length: int | None = None
     nullable: bool = False
     doc: str = ""
+    runtime: bool = False
 
     @property
     def required(self) -> bool:

@@ -36,17 +36,17 @@ BUS_FIELDS: dict[str, Field] = {
 BRIDGE_FIELDS: dict[str, Field] = {
     **BUS_FIELDS,
     "lockstep_timeout_s": Field("float", default=10.0, low=0.01, high=3600.0,
-                                doc="lockstep: longest wait for a cycle's commands before the run stops [s]"),
+                                doc="lockstep: longest wait for a cycle's commands before the run stops [s]", runtime=True),
     "lockstep_feedback_wait_s": Field("float", default=0.0, low=0.0, high=3600.0,
                                       doc="lockstep: wait this long for a cycle's feedback before it counts as lost, "
-                                      "then 20 ms for the rest of the burst [s]; 0 = lockstep_timeout_s (deterministic)"),
+                                      "then 20 ms for the rest of the burst [s]; 0 = lockstep_timeout_s (deterministic)", runtime=True),
     "feedback_deadline": Field("float", default=0.5, low=0.05, high=0.95,
-                               doc="real time: wait for a cycle's feedback at most this fraction of T"),
+                               doc="real time: wait for a cycle's feedback at most this fraction of T", runtime=True),
     "feedback_loss_cycles": Field("int", default=10, low=1, high=10_000,
                                   doc="cycles without a module's feedback before it counts as lost"),
     "stale_periods": Field("int", default=2, low=1, high=100, doc="a command older than this many periods is stale"),
     "can_log": Field("str", default="", doc="write the bus as a python-can log (.asc, .blf, .log); '' = off"),
-    "exit_when_done": Field("bool", default=True, doc="stop the node after the scenario's duration"),
+    "exit_when_done": Field("bool", default=True, doc="stop the node after the scenario's duration", runtime=True),
     "run_until_stopped": Field("bool", default=False, doc="real modules: run until stopped (Ctrl-C / SIGTERM), "
                                "not for the scenario's duration"),
 }

@@ -2,7 +2,9 @@
 
 Each field becomes a ROS parameter with a ``ParameterDescriptor``: the description (with
 unit and allowed range) and a ``FloatingPointRange`` / ``IntegerRange`` for numbers, so
-``ros2 param describe`` shows them and out-of-range ``ros2 param set`` is refused. Values
+``ros2 param describe`` shows them and out-of-range ``ros2 param set`` is refused. A field is
+``read_only`` unless it is marked ``runtime`` (then :func:`apply_at_runtime` validates a new value
+and applies it while the node runs; a refused value leaves the old one). Values
 from ``--params-file`` / ``-p`` are then validated again with the schema; a bad value raises
 :class:`~mrm_common.errors.ParameterError` naming the parameter and the allowed range, which
 :func:`mrm_common.ros.node.run_node` turns into one clear line and exit code 2.
@@ -14,7 +16,7 @@ import sys
 from collections.abc import Mapping
 from typing import Any
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.parameter import Parameter
 
@@ -40,8 +42,9 @@ def allowed_text(f: Field) -> str:
 
 def descriptor(name: str, f: Field) -> ParameterDescriptor:
     """The ParameterDescriptor of one field (description + range)."""
-    d = ParameterDescriptor(name=name, type=_TYPES[f.kind].value,
-                            description=f"{f.doc or name} (allowed: {allowed_text(f)})")
+    when = "changeable at run time" if f.runtime else "read-only: set at start-up"
+    d = ParameterDescriptor(name=name, type=_TYPES[f.kind].value, read_only=not f.runtime,
+                            description=f"{f.doc or name} (allowed: {allowed_text(f)}; {when})")
     if f.kind == "float":
         d.floating_point_range = [FloatingPointRange(from_value=float(-sys.float_info.max if f.low is None else f.low),
                                                      to_value=float(sys.float_info.max if f.high is None else f.high),
@@ -103,3 +106,35 @@ def _err(f: Field):
     def make(key: str, msg: str) -> ParameterError:
         return ParameterError(key, f"{msg}; allowed: {allowed_text(f)}")
     return make
+
+
+def apply_at_runtime(node, fields: Mapping[str, Field], values: dict[str, Any], prefix: str = "") -> list[str]:
+    """Apply ``ros2 param set`` of the ``runtime`` fields to ``values`` (the dict the node reads).
+
+    A new value is checked like a start-up value (type, range); a bad one is refused with the
+    reason, the old value stays. Read-only fields never get here (rclpy refuses them).
+
+    Returns:
+        the names of the run-time parameters.
+    """
+    runtime = {prefix + k: (k, f) for k, f in fields.items() if f.runtime and f.kind in _TYPES}
+
+    def on_set(params: list[Parameter]) -> SetParametersResult:
+        updates = {}
+        for prm in params:
+            if prm.name not in runtime:
+                continue
+            key, f = runtime[prm.name]
+            value = list(prm.value) if f.kind == "floats" and prm.value is not None else prm.value
+            try:
+                updates[key] = check_value(prm.name, value, f, err=_err(f))
+            except ParameterError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        values.update(updates)
+        for key, value in updates.items():
+            node.get_logger().info(f"parameter {prefix + key} = {value!r} (applied at run time)")
+        return SetParametersResult(successful=True)
+
+    if runtime:
+        node.add_on_set_parameters_callback(on_set)
+    return sorted(runtime)

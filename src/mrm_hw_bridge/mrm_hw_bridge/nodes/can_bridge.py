@@ -32,6 +32,7 @@ from mrm_common.ros import convert
 from mrm_common.ros.command_intake import intake_command
 from mrm_common.ros.diagnostics import Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
+from mrm_common.ros.params import apply_at_runtime
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_hw_bridge.bridge.diagnostics import module_diagnostics
@@ -67,6 +68,7 @@ class CanBridgeNode(MrmNode):
     def __init__(self) -> None:
         super().__init__("can_bridge")
         self.p = finish(declare_common(self, BRIDGE_FIELDS))
+        apply_at_runtime(self, BRIDGE_FIELDS, self.p)
         self.scenario, self.robot, self.core = make_bridge(self.p, load_node_scenario(self.p), clock=time.monotonic)
         self.n, self.T_ns = self.core.n, self.core.config.period_ns
         self.n_cycles = (sys.maxsize if self.p["run_until_stopped"]

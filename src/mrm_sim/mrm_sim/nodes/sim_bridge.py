@@ -29,6 +29,7 @@ from mrm_common.ros import wire
 from mrm_common.ros.command_intake import intake_command
 from mrm_common.ros.diagnostics import ERROR, OK, WARN, Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
+from mrm_common.ros.params import apply_at_runtime
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_common.schema import Field
@@ -38,7 +39,7 @@ from mrm_sim.nodes.latency import LatencyStats, TickMonitor
 
 BRIDGE_FIELDS = {
     "lockstep_timeout_s": Field("float", default=10.0, low=0.05, high=3600.0,
-                                doc="lockstep: longest wait for a cycle's commands before the run stops [s]"),
+                                doc="lockstep: longest wait for a cycle's commands before the run stops [s]", runtime=True),
     "stale_periods": Field("int", default=2, low=1, high=1000,
                            doc="a command older than this many periods is stale → safe torque"),
     "safe_damping": Field("float", default=0.0, low=0.0, high=1e4,
@@ -48,8 +49,8 @@ BRIDGE_FIELDS = {
     "watchdog_arm_s": Field("float", default=0.5, low=0.0, high=60.0,
                             doc="time a joint delivers commands after enable before a stale command latches "
                                 "it in damping [s] (start-up transient: damping, not latched)"),
-    "exit_when_done": Field("bool", default=True, doc="stop the node after the scenario's duration"),
-    "stats_file": Field("str", default="", doc="write timing statistics (JSON) here at exit ('' = none)"),
+    "exit_when_done": Field("bool", default=True, doc="stop the node after the scenario's duration", runtime=True),
+    "stats_file": Field("str", default="", doc="write timing statistics (JSON) here at exit ('' = none)", runtime=True),
 }
 
 
@@ -60,6 +61,7 @@ class SimBridge(MrmNode):
         super().__init__("sim_bridge")
         p = declare_common(self, BRIDGE_FIELDS)
         self.p = p
+        apply_at_runtime(self, BRIDGE_FIELDS, self.p)
         self.scenario = load_node_scenario(p)
         arm = max(1, int(round(p["watchdog_arm_s"] * self.scenario.rate_hz)))
         self.core = SimBridgeCore(self.scenario, p["stale_periods"], p["safe_damping"] or None, p["force_trip_cycles"],
