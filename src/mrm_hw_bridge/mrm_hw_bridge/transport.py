@@ -8,11 +8,54 @@ entry point group; if the environment was installed before that entry point exis
 
 from __future__ import annotations
 
+import errno
+import time
+from dataclasses import dataclass
 from typing import Any
 
 import can
 
 from mrm_common.errors import ConfigError
+
+TX_RETRIES = 3
+"""Sends retried when the transmit queue is full, before the frame is dropped (counted)."""
+TX_RETRY_WAIT_S = 0.0002
+"""Wait between retries [s]: one classic 8-byte frame at 500 kbit/s takes ≈ 0.25 ms on the wire, so
+each wait frees about one slot of the queue; 3 × 0.2 ms stays well inside a 1-2 ms control period."""
+
+
+def tx_queue_full(exc: BaseException) -> bool:
+    """True if a send failed only because the transmit queue is full (SocketCAN ``ENOBUFS``: the
+    ``txqueuelen`` is exhausted while the controller is busy), which is no bus-off."""
+    code = getattr(exc, "error_code", None)
+    return code == errno.ENOBUFS or "No buffer space" in str(exc) or "Transmit buffer full" in str(exc)
+
+
+@dataclass
+class TxStats:
+    """Transmit-queue counters of one bus (diagnostics ``tx_queue_full_retries`` / ``tx_queue_full_dropped``)."""
+
+    retries: int = 0
+    dropped: int = 0
+
+
+def send_frame(bus: can.BusABC, msg: can.Message, stats: TxStats, retries: int = TX_RETRIES,
+               wait_s: float = TX_RETRY_WAIT_S, sleep=time.sleep) -> bool:
+    """Send ``msg``; a full transmit queue is retried ``retries`` times, then the frame is dropped
+    and counted (False). Any other :class:`can.CanError` propagates (the caller treats it as bus-off)."""
+    for attempt in range(retries + 1):
+        try:
+            bus.send(msg)
+            return True
+        except can.CanError as exc:
+            if not tx_queue_full(exc):
+                raise
+            if attempt == retries:
+                stats.dropped += 1
+                return False
+            stats.retries += 1
+            sleep(wait_s)
+    return False
 
 def open_bus(interface: str, channel: str | None = None, bitrate: int | None = None, **kwargs: Any) -> can.BusABC:
     """A python-can bus; raises ConfigError naming the interface if it cannot be opened."""

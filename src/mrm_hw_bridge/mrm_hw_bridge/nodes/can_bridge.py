@@ -38,7 +38,7 @@ from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_hw_bridge.bridge.diagnostics import module_diagnostics
 from mrm_hw_bridge.build import make_bridge
 from mrm_hw_bridge.settings import BRIDGE_FIELDS, finish
-from mrm_hw_bridge.transport import open_bus
+from mrm_hw_bridge.transport import TxStats, open_bus, send_frame
 
 
 LOCKSTEP_BURST_S = 0.02
@@ -75,6 +75,7 @@ class CanBridgeNode(MrmNode):
                          else int(round(self.scenario["duration_s"] * 1e9 / self.T_ns)))
         self.names = joint_names(self.n)
         self.lockstep = bool(self.p["lockstep"])
+        self.tx = TxStats()
         self.bus = open_bus(self.p["interface"], self.p["channel"], self.p["bitrate"], **self.p["interface_args"])
         self.log = can.Logger(self.p["can_log"]) if self.p["can_log"] else None
         self.core.codec.start(_LoggedIO(self))  # the protocol's start-up (CiA 402: NMT + SDO), logged
@@ -112,7 +113,11 @@ class CanBridgeNode(MrmNode):
     # ------------------------------------------------------------------ bus
     def _send(self, msg: can.Message) -> None:
         try:
-            self.bus.send(msg)
+            if not send_frame(self.bus, msg, self.tx):  # queue full after the retries: dropped, counted
+                self.get_logger().warning(f"CAN transmit queue full: frame 0x{msg.arbitration_id:03x} dropped "
+                                          f"({self.tx.dropped} so far; raise txqueuelen, docs/can.md)",
+                                          throttle_duration_sec=1.0)
+                return
         except can.CanError as exc:
             if not self.core.bus_off:
                 self.get_logger().error(f"CAN send failed ({exc}): bus-off, all modules torque off until enable")
@@ -277,6 +282,7 @@ class CanBridgeNode(MrmNode):
               "cycles_total": str(self.n_cycles), "started": str(self.started).lower(),
               "matched_joint_states_readers": str(self.pub_js.get_subscription_count()),
               "matched_effort_command_writers": ",".join(str(s.get_publisher_count()) for s in self.cmd_subs),
+              "tx_queue_full_retries": str(self.tx.retries), "tx_queue_full_dropped": str(self.tx.dropped),
               **d.values, **self.drops.values()}
         return d.level, d.message, kv
 
