@@ -72,8 +72,8 @@ def open_bus(interface: str, channel: str | None = None, bitrate: int | None = N
         args["channel"] = channel
     if bitrate and interface not in ("udp_multicast", "virtual", "mrm_emulator", "mrm_loopback", "socketcan"):
         args["bitrate"] = bitrate
-    try:
-        return can.Bus(interface=interface, **args)
+    try:  # interface "" (and no channel): python-can's own configuration (~/.canrc, can.ini, CAN_* variables)
+        return can.Bus(interface=interface or None, **args)
     except (can.CanError, OSError, ValueError, ImportError, NotImplementedError) as exc:
         raise ConfigError("interface", f"cannot open python-can interface {interface!r} "
                                        f"(channel {channel!r}): {exc}") from exc
