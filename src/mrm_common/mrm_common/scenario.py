@@ -17,11 +17,11 @@ from typing import Any
 import yaml
 
 from mrm_common.errors import ConfigError, ScenarioError
-from mrm_common.schema import Field, validate
+from mrm_common.schema import Field, Schema, validate
 
 CONTROLLERS = ("fuzzy_nzsg", "actor_critic", "pd", "pd_comp")
 
-SCENARIO_SCHEMA = {
+SCENARIO_SCHEMA: Schema = {
     "name": Field("str", doc="scenario name, used in file names and reports"),
     "description": Field("str", default=""),
     "robot": Field("str", doc="module-chain YAML, relative to the scenario file or to config/"),

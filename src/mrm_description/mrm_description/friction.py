@@ -157,7 +157,7 @@ class FrictionModel:
         e = np.exp(-self.f_tau * dq * dq)
         level = self.f_s * e + self.f_c + self.a_p * np.sin(self.k_p * q)
         if self.exact:
-            s, ds = np.sign(dq), 0.0
+            s, ds = np.sign(dq), np.zeros_like(dq)
         else:
             s = np.tanh(dq * self._inv_width)
             ds = (1.0 - s * s) * self._inv_width

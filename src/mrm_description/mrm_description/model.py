@@ -54,7 +54,7 @@ class RobotModel:
     """
 
     def __init__(self, spec: RobotSpec) -> None:
-        self.spec = spec
+        self.spec: RobotSpec | None = spec
         self._build(spec.to_urdf())
 
     @classmethod

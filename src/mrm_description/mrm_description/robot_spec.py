@@ -21,13 +21,13 @@ from typing import Any
 import numpy as np
 
 from mrm_common.errors import RobotDescriptionError
-from mrm_common.schema import Field, validate
+from mrm_common.schema import Field, Schema, validate
 
 from mrm_description.friction import FrictionParams
 
-_XYZ = dict(kind="floats", length=3, low=-10.0, high=10.0)
+_XYZ: dict[str, Any] = dict(kind="floats", length=3, low=-10.0, high=10.0)
 
-MODULE_SCHEMA = {
+MODULE_SCHEMA: Schema = {
     "name": Field("str", default="", doc="free label of the module"),
     "joint": {
         "axis": Field("floats", length=3, low=-1.0, high=1.0, doc="unit rotation axis in the joint frame"),
@@ -81,7 +81,7 @@ MODULE_SCHEMA = {
     },
 }
 
-ROBOT_SCHEMA = {
+ROBOT_SCHEMA: Schema = {
     "name": Field("str", doc="robot name (URDF robot name)"),
     "description": Field("str", default=""),
     "gravity": Field("floats", length=3, default=[0.0, 0.0, -9.81], low=-100.0, high=100.0,
