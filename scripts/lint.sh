@@ -8,5 +8,5 @@ cd "$(dirname "$0")/.."
 echo "[mrm lint] ruff check src" >&2
 .venv/bin/ruff check src
 echo "[mrm lint] mypy src (new findings against .ci/mypy-baseline.txt)" >&2
-.venv/bin/mypy --no-error-summary --hide-error-context 2>&1 | \
+{ .venv/bin/mypy --no-error-summary --hide-error-context 2>&1 || true; } | \
   .venv/bin/mypy-baseline filter --baseline-path .ci/mypy-baseline.txt --no-colors --hide-stats

@@ -50,7 +50,7 @@ def controller_params_schema(name: str) -> dict:
     try:
         return CONTROLLER_CLASSES[name].PARAMS
     except KeyError:
-        raise ScenarioError("controller.name", f"unknown controller {name!r}; known: {', '.join(CONTROLLER_CLASSES)}")
+        raise ScenarioError("controller.name", f"unknown controller {name!r}; known: {', '.join(CONTROLLER_CLASSES)}") from None
 
 
 def controller_params(name: str, params: dict | None) -> dict:

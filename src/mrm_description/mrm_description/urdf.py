@@ -116,7 +116,7 @@ def spec_to_urdf(spec) -> str:
         inertial = ET.SubElement(link, "inertial")
         ET.SubElement(inertial, "origin", {"xyz": _v(m.com), "rpy": "0 0 0"})
         ET.SubElement(inertial, "mass", {"value": _f(m.mass)})
-        I = m.inertia  # noqa: E741 - the inertia matrix
+        I = m.inertia  # the inertia matrix
         ET.SubElement(inertial, "inertia", {
             "ixx": _f(I[0, 0]), "ixy": _f(I[0, 1]), "ixz": _f(I[0, 2]),
             "iyy": _f(I[1, 1]), "iyz": _f(I[1, 2]), "izz": _f(I[2, 2]),

@@ -11,10 +11,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from mrm_tools.series import RunSeries  # noqa: E402
+from mrm_tools.series import RunSeries
 
 
 def _joint_axes(n: int, title: str):

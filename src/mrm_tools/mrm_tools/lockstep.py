@@ -132,11 +132,11 @@ def run_scenario(scenario: Scenario, *, observer: CycleObserver | None = None, p
     wall = time.perf_counter() - t0
     if progress and sys.stderr.isatty():
         print(file=sys.stderr)
-    q = np.array([tr.q for tr in truths]); dq = np.array([tr.dq for tr in truths])
-    tau_s = np.array([tr.tau_s for tr in truths]); force = np.array([tr.f for tr in truths])
-    z = np.array([tr.z for tr in truths]); z_true = np.array([tr.z_hd for tr in truths])
-    q_hat = np.array([it.position for it in intents]); z_hat = np.array([it.cartesian for it in intents])
-    effort = np.array(cmds); u = np.array(motor)
+    q, dq = np.array([tr.q for tr in truths]), np.array([tr.dq for tr in truths])
+    tau_s, force = np.array([tr.tau_s for tr in truths]), np.array([tr.f for tr in truths])
+    z, z_true = np.array([tr.z for tr in truths]), np.array([tr.z_hd for tr in truths])
+    q_hat, z_hat = np.array([it.position for it in intents]), np.array([it.cartesian for it in intents])
+    effort, u = np.array(cmds), np.array(motor)
     q_true = np.full((K, n), np.nan)
     if true_intention_ik is not None:
         guess = q[0].copy()

@@ -119,7 +119,7 @@ class ReadAhead:
                         continue
                 if self._stop.is_set():
                     return
-        except BaseException as exc:  # handed to the consumer
+        except BaseException as exc:  # noqa: BLE001 - handed to the consumer, which re-raises it
             self._error = exc
         finally:
             self._done.set()

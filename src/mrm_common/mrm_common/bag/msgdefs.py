@@ -117,7 +117,7 @@ def _hash_of_definition(text: str, msgtype: str) -> str | None:
         store = get_typestore(Stores.EMPTY)
         store.register(get_types_from_msg(text, msgtype))
         return str(store.hash_rihs01(msgtype))
-    except Exception:  # a foreign .msg that rosbags cannot parse: use the generated definition
+    except Exception:  # noqa: BLE001 - a foreign .msg that rosbags cannot parse (any of its errors): use the generated definition
         return None
 
 

@@ -103,7 +103,7 @@ class McapScan:
                     inner = breakup_chunk(record, validate_crc=True) if isinstance(record, Chunk) else [record]
                 except StopIteration:
                     break
-                except Exception as exc:  # truncated or corrupt tail: keep what came before
+                except Exception as exc:  # noqa: BLE001 - truncated or corrupt tail (any decoder error): keep what came before
                     self.stop_reason = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
                     break
                 if isinstance(record, Chunk):

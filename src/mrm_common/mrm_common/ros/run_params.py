@@ -8,13 +8,13 @@ from __future__ import annotations
 
 from typing import Any
 
-ANY_NAMESPACE = "/**/"
-"""Params-file key prefix matching a node name in every namespace (a plain key matches only ``/``)."""
-
 from mrm_common.ros.params import declare_fields
 from mrm_common.ros.scenario_select import node_scenario
 from mrm_common.scenario import CONTROLLERS, Scenario
 from mrm_common.schema import Field
+
+ANY_NAMESPACE = "/**/"
+"""Params-file key prefix matching a node name in every namespace (a plain key matches only ``/``)."""
 
 COMMON_FIELDS: dict[str, Field] = {
     "scenario": Field("str", default="nominal",

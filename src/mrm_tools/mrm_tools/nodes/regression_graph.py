@@ -185,7 +185,7 @@ def regress_bag_graph(path: Path | str, *, tolerance: float = DEFAULT_TOLERANCE,
                 drv.pub_clock.publish(msg.encode_clock(t))
                 for topic, data in sorted(inputs.get(t, []), key=lambda x: x[0] != T.JOINT_STATES.name):
                     (drv.pub_js if topic == T.JOINT_STATES.name else drv.pub_wr).publish(data)
-                if not drv.spin_until(lambda: all(t in drv.commands[i] for i in drv.commands), cycle_timeout_s):
+                if not drv.spin_until(lambda t=t: all(t in drv.commands[i] for i in drv.commands), cycle_timeout_s):
                     late = [i for i in drv.commands if t not in drv.commands[i]]
                     raise LockstepTimeout(f"graph regression: no effort_command of joint(s) {late} for t = "
                                           f"{t * 1e-9:.4f} s within {cycle_timeout_s:g} s")

@@ -25,7 +25,7 @@ from mrm_hw_bridge.protocol.backend import BridgeProtocol, FrameIO
 from mrm_hw_bridge.protocol.cia402 import objects as ob
 from mrm_hw_bridge.protocol.cia402.network import LockstepNetwork
 from mrm_hw_bridge.protocol.cia402.statemachine import (
-    CW_ENABLE_OPERATION, CW_QUICK_STOP, MODE_CST, MODULE_STATE, DriveState, controlword_toward,
+    CW_ENABLE_OPERATION, MODE_CST, MODULE_STATE, DriveState, controlword_toward,
     state_from_statusword)
 from mrm_hw_bridge.protocol.codec import CodecStats, Decoded, ModuleCodec
 from mrm_hw_bridge.protocol.dbc import COUNTER_MODULO, ErrorCode, Mode, ModuleState
