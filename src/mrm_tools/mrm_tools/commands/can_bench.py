@@ -29,6 +29,8 @@ from mrm_tools.bench.can import log_summary
 from mrm_tools.commands.common import ControllerOpt, DurationOpt, NamespaceOpt, SeedOpt, console, print_metrics, write_metrics_json
 
 CAN_LOG = "can.log"
+BRIDGE_STATS = "can_bridge_stats.json"
+"""can_bridge's run statistics (cycles, missed and held cycles, latency, tick timing)."""
 BRIDGE = "can_bridge"
 EMULATOR = "module_emulator"
 
@@ -49,6 +51,18 @@ def can_graph_class():
                 data[name] = {"ros__parameters": dict(can_params.get(name, {}))}
             self.params.write_text("# written by mrm can-bench\n" + yaml.safe_dump(any_namespace(data), sort_keys=False))
 
+        def start(self, name: str):
+            """As ``Graph.start`` (the bridge one SCHED_FIFO step above the loop's nodes); the emulator,
+            which stands for the modules' firmware, one more above it."""
+            if self.plan.rt_priority <= 0 or name != EMULATOR:
+                return super().start(name)
+            env = self.env
+            self.env = {**env, "MRM_RT_PRIORITY": str(min(99, self.plan.rt_priority + 2))}
+            try:
+                return super().start(name)
+            finally:
+                self.env = env
+
         def stop_order(self) -> list[str]:
             """can_bridge first (torque off), the emulator, players and estimator, the recorder last."""
             order = super().stop_order()
@@ -64,7 +78,7 @@ def can_params(out: Path, lockstep: bool, port: int, faults: dict, protocol: str
     emu = {**bus, "interface_args": "index=1, size=2", "command_timeout_s": 0.02}
     emu.update({f"fault_{k}": v for k, v in faults.items()})
     bridge = {**bus, "interface_args": "index=0, size=2", "can_log": str((out / CAN_LOG).resolve()),
-              "exit_when_done": True}
+              "exit_when_done": True, "stats_file": str((out / BRIDGE_STATS).resolve())}
     if faults and lockstep:
         bridge["lockstep_feedback_wait_s"] = 0.2  # lost frames are expected: count and hold them, go on
     return {BRIDGE: bridge,
@@ -121,6 +135,9 @@ def register(app: typer.Typer) -> None:
                                      "description's can.protocol, else mrm)"),
         port: int = typer.Option(47500, "--port", min=1024, max=65000, help="mrm_loopback UDP port base on 127.0.0.1"),
         domain_id: Optional[int] = typer.Option(None, "--domain-id", min=0, max=232, help="ROS_DOMAIN_ID (default random)"),
+        rt_priority: int = typer.Option(20, "--rt-priority", min=0, max=97,
+                                        help="real time: SCHED_FIFO priority of the loop's nodes where permitted "
+                                             "(can_bridge +1, module_emulator +2, recorder below); 0 = off"),
     ) -> None:
         """The graph through can_bridge ↔ CAN (loopback only) ↔ module_emulator: bag + CAN log + metrics."""
         from mrm_common.ros.scenario_select import node_scenario
@@ -145,7 +162,7 @@ def register(app: typer.Typer) -> None:
             return
         plan = LaunchPlan(scenario=str(sc.path or scenario), out_dir=str(out_dir.resolve()), lockstep=lockstep,
                           controller=controller or "", seed=-1 if seed is None else seed, duration=duration or 0.0,
-                          domain_id=domain_id, namespace=namespace)
+                          domain_id=domain_id, rt_priority=0 if lockstep else rt_priority, namespace=namespace)
         plan_file = out_dir / "can_plan.json"
         plan_file.write_text(json.dumps({**asdict(plan), "can_params": can_params(out_dir, lockstep, port, fault_map,
                                                                                    protocol)},
@@ -194,8 +211,34 @@ def _report(out_dir: Path, sc, lockstep: bool) -> None:
 
         metrics = compute_metrics(series_from_bag(bag))
         print_metrics([metrics])
-        write_metrics_json(out_dir / "metrics.json", metrics, {"mode": "can-bench-lockstep" if lockstep else "can-bench-realtime"})
+        extra = {"mode": "can-bench-lockstep" if lockstep else "can-bench-realtime", **run_figures(summary, out_dir)}
+        stop = extra.get("safe_stop")
+        if stop:
+            console.print(f"[yellow]the run ended in a safe state: {stop['state']}[/yellow] (metrics over the valid "
+                          f"part: tracking {100 * metrics['valid_fraction']['tracking']:.1f} %, commands "
+                          f"{100 * metrics['valid_fraction']['effort']:.1f} % of the window)")
+        write_metrics_json(out_dir / "metrics.json", metrics, extra)
         console.print(f"bag:     {bag}\nCAN log: {out_dir / CAN_LOG}\nmetrics: {out_dir / 'metrics.json'}")
+
+
+def run_figures(summary: dict, out_dir: Path) -> dict:
+    """The bridge's own figures for metrics.json: missed/held cycles, feedback losses, the safe stop (if any)."""
+    out: dict = {}
+    stats_path = out_dir / BRIDGE_STATS
+    if stats_path.is_file():
+        st = json.loads(stats_path.read_text())
+        out["bridge"] = {k: st.get(k) for k in ("cycles", "published_cycles", "missed_cycles", "held_cycles",
+                                                 "longest_hold_cycles", "command_lifetime_s", "stale_events",
+                                                 "latency_p50_us", "latency_p99_us", "worst_tick_gap_us")}
+        out["bridge"]["can"] = st.get("can", {})
+    d = summary.get("diagnostics", {}).get(BRIDGE)
+    if d is not None:
+        state = d["values"].get("supervisor_state", "")
+        stale = d["values"].get("stale_joints", "")
+        if state in ("compliant_stop", "estop") or stale:
+            out["safe_stop"] = {"state": state if not stale else f"{state}; stale joints {stale}",
+                                "level": d["level"], "message": d["message"]}
+    return out
 
 
 def _main() -> None:
