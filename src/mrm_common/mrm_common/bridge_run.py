@@ -45,7 +45,8 @@ ENABLE_HOLD_MAX_S = 1.0
 
 RUN_FIELDS: dict[str, Field] = {
     "lockstep_timeout_s": Field("float", default=10.0, low=0.01, high=3600.0,
-                                doc="lockstep: longest wait for a cycle's commands before the run stops [s]"),
+                                doc="lockstep: longest wait for a cycle's commands before the run stops [s]",
+                                runtime=True),
     "command_lifetime_s": Field("float", default=DEFAULT_COMMAND_LIFETIME_S, low=0.0, high=1.0,
                                 doc="a command late for its cycle is held this long at most, then the joint is "
                                     "damped and reported [s] (default: half the module-side command timeout; "
@@ -53,8 +54,9 @@ RUN_FIELDS: dict[str, Field] = {
     "watchdog_arm_s": Field("float", default=0.5, low=0.0, high=60.0,
                             doc="time a joint delivers commands after enable before a stale command latches "
                                 "it in damping [s] (start-up transient: damping, not latched)"),
-    "exit_when_done": Field("bool", default=True, doc="stop the node after the scenario's duration"),
-    "stats_file": Field("str", default="", doc="write timing statistics (JSON) here at exit ('' = none)"),
+    "exit_when_done": Field("bool", default=True, doc="stop the node after the scenario's duration", runtime=True),
+    "stats_file": Field("str", default="", doc="write timing statistics (JSON) here at exit ('' = none)",
+                        runtime=True),
 }
 """The bridge parameters of the run lifecycle (both bridges declare them)."""
 

@@ -22,7 +22,9 @@ from pathlib import Path
 import yaml
 
 from mrm_bringup.graph_description import COMPOSED_PROCESS, GraphDescription, NodeSpec, describe_graph
+from mrm_common.ros.run_params import any_namespace, plain_sections
 from mrm_common.scenario import Scenario, config_dir
+from mrm_common.topics import NAMESPACE, normalize_namespace, qualified_name
 from mrm_tools.graph_procs import LaunchError  # noqa: F401  (re-exported for callers)
 from mrm_tools.graph_procs import (ManagedProcess, cpu_seconds, graph_env, in_netns, netns_permitted,
                                    resolve_executable, wait_forwarding_sigint)
@@ -45,6 +47,7 @@ class LaunchPlan:
         ready_timeout_s, stop_timeout_s: start-up gate and per-process stop timeouts.
         bridge_params: extra sim_bridge parameters (e.g. stats_file).
         node_params: extra parameters per params-file section (``"/**"`` = every node).
+        namespace: the graph's ROS namespace (topics are relative names in it; default ``/mrm``).
         composed: bridge, controllers and estimator in one process (``mrm_bringup control_graph``,
             in-process hand-over; :mod:`mrm_bringup.graph_description`); False = one process per node.
         rt_priority: > 0 runs the cycle's nodes with SCHED_FIFO at this priority (the bridge one
@@ -69,6 +72,7 @@ class LaunchPlan:
     rt_priority: int = 0
     echo: bool = True
     composed: bool = False
+    namespace: str = NAMESPACE
 
     @property
     def out(self) -> Path:
@@ -98,7 +102,7 @@ def recorder_priority(rt_priority: int) -> int:
 
 def write_params(plan: LaunchPlan, desc: GraphDescription) -> Path:
     """``out_dir/params.yaml``: config/params/mrm.yaml with this run's values (one file for every node)."""
-    base = yaml.safe_load((config_dir() / "params" / "mrm.yaml").read_text())
+    base = plain_sections(yaml.safe_load((config_dir() / "params" / "mrm.yaml").read_text()))
     common = base["/**"]["ros__parameters"]
     common.update(scenario=str(plan.scenario), controller=plan.controller, seed=int(plan.seed),
                   duration=float(plan.duration), lockstep=bool(plan.lockstep))
@@ -109,25 +113,28 @@ def write_params(plan: LaunchPlan, desc: GraphDescription) -> Path:
     for section, values in plan.node_params.items():
         base.setdefault(section, {"ros__parameters": {}})["ros__parameters"].update(values)
     path = plan.out / "params.yaml"
-    path.write_text("# written by mrm launch from config/params/mrm.yaml\n" + yaml.safe_dump(base, sort_keys=False))
+    path.write_text("# written by mrm launch from config/params/mrm.yaml\n" + yaml.safe_dump(any_namespace(base), sort_keys=False))
     return path
 
 
-def node_argv(exe: str, node: str, params: Path, install_dirs: list[Path], spec: NodeSpec | None = None) -> list[str]:
-    """How ``ros2 run <pkg> <exe> --ros-args -r __node:=<node> --params-file <params>`` runs here."""
+def node_argv(exe: str, node: str, params: Path, install_dirs: list[Path], spec: NodeSpec | None = None,
+              namespace: str = NAMESPACE) -> list[str]:
+    """How ``ros2 run <pkg> <exe> --ros-args -r __node:=<node> -r __ns:=<namespace> --params-file <params>`` runs here."""
     where = resolve_executable(spec.executable, install_dirs, spec.package, spec.module) if spec else \
         resolve_executable(exe, install_dirs)
-    return [*where, "--ros-args", "-r", f"__node:={node}", "--params-file", str(params)]
+    return [*where, "--ros-args", "-r", f"__node:={node}", "-r", f"__ns:={namespace}", "--params-file", str(params)]
 
 
-def process_argv(desc: GraphDescription, process: str, params: Path, install_dirs: list[Path]) -> list[str]:
+def process_argv(desc: GraphDescription, process: str, params: Path, install_dirs: list[Path],
+                 namespace: str = NAMESPACE) -> list[str]:
     """argv of one process of the graph: a node's executable, or the composed ``control_graph``."""
     if process == COMPOSED_PROCESS:
         names = ",".join(nd.name for nd in desc.composed_nodes)
         where = resolve_executable(COMPOSED_PROCESS, install_dirs, "mrm_bringup", "mrm_bringup.control_graph")
-        return [*where, "--bridge", desc.bridge, "--nodes", names, "--ros-args", "--params-file", str(params)]
+        return [*where, "--bridge", desc.bridge, "--nodes", names, "--ros-args", "-r", f"__ns:={namespace}",
+                "--params-file", str(params)]
     spec = desc.node(process)
-    return node_argv(spec.executable, spec.name, params, install_dirs, spec)
+    return node_argv(spec.executable, spec.name, params, install_dirs, spec, namespace)
 
 
 class Graph:
@@ -147,7 +154,8 @@ class Graph:
         self.env["MRM_RT_PRIORITY"] = str(int(plan.rt_priority))
         self.env["MRM_COUNTS_DIR"] = str((plan.out / COUNTS_DIR).resolve())
         dirs = [Path(d) for d in plan.install_dirs]
-        self.specs: dict[str, list[str]] = {p: process_argv(self.desc, p, self.params, dirs)
+        ns = normalize_namespace(plan.namespace)
+        self.specs: dict[str, list[str]] = {p: process_argv(self.desc, p, self.params, dirs, ns)
                                             for p in self.desc.processes()}
         self.bridge_process = self.desc.process_of(self.desc.bridge_node.name)
         self.procs: dict[str, ManagedProcess] = {}
@@ -202,8 +210,9 @@ class Graph:
             self.n, bridge=self.desc.bridge, lockstep=self.plan.lockstep, record=self.plan.record,
             composed=self.plan.composed, neighbours=neighbours)
         skip = {T.DIAGNOSTICS.name, T.ROBOT_DESCRIPTION.name, T.RUN_INFO.name, T.CLOCK.name}
-        subs = {t: k for t, k in desc.dds_subscribers().items() if t not in skip}
-        pubs = {t: 1 for t in desc.publishers() if t not in skip}
+        ns = normalize_namespace(self.plan.namespace)  # the description names topics in the default namespace
+        subs = {qualified_name(t, ns): k for t, k in desc.dds_subscribers().items() if t not in skip}
+        pubs = {qualified_name(t, ns): 1 for t in desc.publishers() if t not in skip}
         return desc.names, subs, pubs
 
 

@@ -28,6 +28,7 @@ from rclpy.qos import QoSProfile
 from mrm_common.errors import MrmError
 from mrm_common.ros import intra_process
 from mrm_common.ros.qos import writer_qos
+from mrm_common.topics import NAMESPACE
 
 
 def make_executor(kind: str | None = None):
@@ -47,6 +48,8 @@ class MrmNode(Node):
     """A node that can stop its own run and never lets a callback exception hang the executor."""
 
     def __init__(self, name: str, **kwargs) -> None:
+        # contract topics are relative names: a node without ``-r __ns:=…`` lives in /mrm
+        kwargs.setdefault("namespace", NAMESPACE)
         super().__init__(name, **{**intra_process.node_options(), **kwargs})
         self.exit_code: int | None = None
         self.callback_cpu_ns = 0  # CPU time of this node's callbacks (thread time; composed processes)
