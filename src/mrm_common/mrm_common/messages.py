@@ -184,9 +184,11 @@ def player_state_to_cdr(state: PlayerState) -> bytes:
                                    (state.velocity,), (state.acceleration,), (state.u2,))
 
 
-def effort_command_to_cdr(command: EffortCommand) -> bytes:
-    """``joint_<i>/effort_command``: effort = γ_i·u_i, position and velocity empty."""
-    return encode_joint_state(command.stamp_ns, (f"joint_{command.joint_index}",), _EMPTY, _EMPTY, (command.effort,))
+def effort_command_to_cdr(command: EffortCommand, credential: str = "") -> bytes:
+    """``joint_<i>/effort_command``: effort = γ_i·u_i, position and velocity empty; ``header.frame_id`` =
+    the command's credential (:class:`mrm_common.command_authority.CommandSigner`, ``""`` unsigned)."""
+    return encode_joint_state(command.stamp_ns, (f"joint_{command.joint_index}",), _EMPTY, _EMPTY, (command.effort,),
+                              credential)
 
 
 def critic_layout(critic: CriticState) -> tuple[tuple[str, int, int], ...]:

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import yaml
 
+from mrm_common.command_authority import COMMAND_KEY_ENV, new_command_key
 from mrm_common.scenario import Scenario, config_dir
 from mrm_tools.graph_procs import LaunchError  # noqa: F401  (re-exported for callers)
 from mrm_tools.graph_procs import (ManagedProcess, cpu_seconds, graph_env, in_netns, netns_permitted,
@@ -108,6 +109,8 @@ class Graph:
         self.params = write_params(plan, n)
         self.env = env or graph_env(plan.domain_id, plan.network)
         self.env["MRM_RT_PRIORITY"] = str(int(plan.rt_priority))
+        # the run's command key: the bridge takes only commands its controllers signed (docs/security.md)
+        self.env.setdefault(COMMAND_KEY_ENV, new_command_key())
         dirs = [Path(d) for d in plan.install_dirs]
         self.specs: dict[str, list[str]] = {"sim_bridge": node_argv("sim_bridge", "sim_bridge", self.params, dirs)}
         for i in range(1, n + 1):

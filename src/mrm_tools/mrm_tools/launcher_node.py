@@ -38,6 +38,7 @@ class GraphSession:
         self.stop_requested = False
         self.summary: dict = {"plan": asdict(plan), "domain_id": self.graph.env["ROS_DOMAIN_ID"]}
         self.op = None
+        self.op_diag_log: list = []
 
     def run_info(self) -> dict:
         from mrm_tools.run_info import make_run_info
@@ -113,9 +114,21 @@ class GraphSession:
         self.summary["exit_codes"] = self.graph.stop_all()
         self.summary["cpu_s"] = dict(self.graph.cpu)
         if self.op is not None:
+            self.op_diag_log = list(self.op.diag_log)
             self.op.destroy_node()
             self.op = None
         rclpy.try_shutdown()
+
+
+def authority_incident(diag_log: list, bridge: str) -> dict:
+    """The bridge's last command-authority report with refused commands or foreign publishers ({} = none)."""
+    for _t, name, level, message, values in reversed(diag_log):
+        if name == bridge and (int(values.get("commands_refused", "0")) > 0
+                               or any(k.endswith("_foreign_publishers") for k in values)):
+            keep = {k: v for k, v in values.items() if k == "commands_refused" or "_refused_" in k
+                    or k.endswith("_foreign_publishers") or k == "command_authority"}
+            return {"level": "ERROR", "message": message, **keep}
+    return {}
 
 
 def run_plan(plan: LaunchPlan) -> int:
@@ -150,6 +163,10 @@ def run_plan(plan: LaunchPlan) -> int:
         print(f"[mrm launch] error: {exc}", flush=True)
         code = 2
     session.summary["exit_code"] = code
+    incident = authority_incident(session.op_diag_log, "sim_bridge")
+    if incident:
+        session.summary["command_authority"] = incident
+        print(f"[mrm launch] ERROR: {incident['message']}", flush=True)
     (plan.out / "launch.json").write_text(json.dumps(session.summary, indent=1, default=str))
     return code
 

@@ -191,6 +191,17 @@ def player_state_in(data: bytes, joint_index: int) -> tuple[PlayerState | None, 
     return PlayerState(stamp, joint_index, *vals), ""
 
 
+def command_credential(data: bytes) -> str:
+    """The ``header.frame_id`` of an ``effort_command`` (its credential, :mod:`mrm_common.command_authority`);
+    ``""`` when the bytes do not decode."""
+    try:
+        r = _Reader(data)
+        r.time_ns()
+        return r.string()
+    except Malformed:
+        return ""
+
+
 def effort_command_in(data: bytes, joint_index: int) -> tuple[EffortCommand | None, str]:
     """``joint_<i>/effort_command``: joint i only, one finite effort."""
     try:

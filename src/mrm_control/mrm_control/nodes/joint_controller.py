@@ -18,6 +18,7 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from mrm_common import topics as T
+from mrm_common.command_authority import CommandSigner, command_key_from_env
 from mrm_common.errors import ParameterError
 from mrm_common import messages as M
 from mrm_common.ros import convert, wire
@@ -72,6 +73,7 @@ class JointController(MrmNode):
         self.last_intent_stamp: int | None = None
         self.last_state_stamp: dict[int, int] = {}
 
+        self.signer = CommandSigner(command_key_from_env())  # the run key: the bridge takes only signed commands
         self.pub_cmd = self.create_publisher(JointState, T.EFFORT_COMMAND.for_joint(i).name, topic_qos(T.EFFORT_COMMAND))
         self.pub_state = self.create_publisher(JointTrajectory, T.PLAYER_STATE.for_joint(i).name, topic_qos(T.PLAYER_STATE))
         self.pub_critic = self.create_publisher(Float64MultiArray, T.CRITIC.for_joint(i).name, topic_qos(T.CRITIC))
@@ -145,7 +147,7 @@ class JointController(MrmNode):
                 self.drops.drop(T.JOINT_STATES.name, "late")
                 continue
             out = self.player.update(meas, intent, states)
-            self.pub_cmd.publish(M.effort_command_to_cdr(out.command))
+            self.pub_cmd.publish(M.effort_command_to_cdr(out.command, self.signer.credential(out.command)))
             self.pub_state.publish(M.player_state_to_cdr(out.player_state))
             if out.critic is not None:
                 self.pub_critic.publish(M.critic_to_cdr(out.critic))

@@ -30,6 +30,7 @@ from mrm_common.errors import SafetyError
 from mrm_common.messages import joint_names
 from mrm_common.ros import convert
 from mrm_common.ros.command_intake import intake_command
+from mrm_common.ros.command_watch import make_command_authority, watch_command_publishers
 from mrm_common.ros.diagnostics import Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
@@ -63,6 +64,7 @@ class CanBridgeNode(MrmNode):
         self.wait_since = time.monotonic()
         self.resent = 0
         self.drops = DropCounter()
+        self.authority = make_command_authority(self.n)
         self.rate = RateMeter()
         self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.name, topic_qos(T.JOINT_STATES))
         self.pub_wr = self.create_publisher(WrenchStamped, T.WRENCH.name, topic_qos(T.WRENCH))
@@ -76,6 +78,7 @@ class CanBridgeNode(MrmNode):
                 JointState, t.name, self.guard(lambda m, i=i: self.on_command(i, m)), topic_qos(t)))
         self.create_subscription(Bool, T.ENABLE.name, self.guard(self.on_enable), topic_qos(T.ENABLE))
         self.create_subscription(Bool, T.ESTOP.name, self.guard(self.on_estop), topic_qos(T.ESTOP))
+        watch_command_publishers(self, self.authority)
         self.diag = Diagnostics(self, self.collect, self.p["diagnostics_period_s"])
         if self.lockstep:
             self.create_timer(0.05, self.guard(self.check_timeout))
@@ -221,7 +224,7 @@ class CanBridgeNode(MrmNode):
     # ------------------------------------------------------------------ inputs
     def on_command(self, i: int, msg: JointState) -> None:
         if intake_command(self.drops, i, convert.effort_command_in(msg, i), self.started,
-                          self.core.offer_command) is None:
+                          self.core.offer_command, self.authority, msg.header.frame_id) is None:
             return
         if self.core.commands_complete():
             if self.lockstep:
@@ -255,7 +258,9 @@ class CanBridgeNode(MrmNode):
               "cycles_total": str(self.n_cycles), "started": str(self.started).lower(),
               "matched_joint_states_readers": str(self.pub_js.get_subscription_count()),
               "matched_effort_command_writers": ",".join(str(s.get_publisher_count()) for s in self.cmd_subs),
-              **d.values, **self.drops.values()}
+              **d.values, **self.drops.values(), **self.authority.status()}
+        if self.authority.level() > d.level:
+            return self.authority.level(), self.authority.message(), kv
         return d.level, d.message, kv
 
     def close(self) -> None:

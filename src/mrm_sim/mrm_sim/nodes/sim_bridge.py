@@ -27,6 +27,7 @@ from mrm_common import messages as M
 from mrm_common.messages import joint_names
 from mrm_common.ros import wire
 from mrm_common.ros.command_intake import intake_command
+from mrm_common.ros.command_watch import make_command_authority, watch_command_publishers
 from mrm_common.ros.diagnostics import ERROR, OK, WARN, Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
@@ -70,6 +71,7 @@ class SimBridge(MrmNode):
         self.T = self.core.period_ns
         self.sup = self.core.supervisor
         self.drops = DropCounter()
+        self.authority = make_command_authority(self.n)
         self.rate = RateMeter()
         self.latency = LatencyStats(self.n)
         self.started = False
@@ -100,6 +102,7 @@ class SimBridge(MrmNode):
                                      topic_qos(topic), raw=True)
         self.create_subscription(Bool, T.ENABLE.name, self.guard(self.on_enable), topic_qos(T.ENABLE))
         self.create_subscription(Bool, T.ESTOP.name, self.guard(self.on_estop), topic_qos(T.ESTOP))
+        watch_command_publishers(self, self.authority)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
         self.create_timer(0.02, self.guard(self.check_pending_enable))
         if self.lockstep:
@@ -168,7 +171,8 @@ class SimBridge(MrmNode):
         def offer(c) -> str | None:
             return self.sup.offer_command(i, c.effort, c.stamp_ns, self.tick_ref_ns(), self.core.oldest_current_ns())
 
-        cmd = intake_command(self.drops, i, wire.effort_command_in(data, i), self.started, offer)
+        cmd = intake_command(self.drops, i, wire.effort_command_in(data, i), self.started, offer, self.authority,
+                             wire.command_credential(data))
         if cmd is None:
             return
         k = (cmd.stamp_ns - self.core.origin_ns) // self.T
@@ -268,7 +272,7 @@ class SimBridge(MrmNode):
         kv = {"mode": "lockstep" if self.lockstep else "realtime", "cycle": str(self.core.k),
               "cycles_total": str(self.core.n_cycles), "rate_hz": f"{self.rate.rate_hz():.1f}",
               "missed_cycles": str(self.missed), **self.sup.status(), **self.drops.values(),
-              **self.latency.values()}
+              **self.latency.values(), **self.authority.status()}
         for j, count in self.stale_published.items():
             kv[f"joint_{j}_stale_after_published_cycles"] = str(count)
         if self.core.last_output is not None:
@@ -281,6 +285,8 @@ class SimBridge(MrmNode):
                 kv["estop_reaction_wall_s"] = f"{self.estop_reaction_wall_s:.6f}"
         if self.timeout_msg:
             return ERROR, self.timeout_msg, kv
+        if self.authority.level() == ERROR:
+            return ERROR, self.authority.message(), kv
         if not self.started:
             return WARN, "waiting for enable", kv
         if self.done:
@@ -294,7 +300,7 @@ class SimBridge(MrmNode):
         if self.p["stats_file"]:
             stats = {"n_joints": self.n, "rate_hz": self.scenario.rate_hz, "cycles": self.core.k + 1,
                      "missed_cycles": self.missed, **self.ticks.summary(), **self.latency.summary(),
-                     "worst_diagnostics_ms": self.diag.worst_publish_ms}
+                     "worst_diagnostics_ms": self.diag.worst_publish_ms, **self.authority.status()}
             if self.started:
                 stats["wall_s"] = time.monotonic() - self.t_start
             Path(self.p["stats_file"]).write_text(json.dumps(stats, indent=1))
