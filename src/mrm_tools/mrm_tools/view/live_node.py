@@ -1,0 +1,78 @@
+"""``mrm view`` on a running graph: the ``mrm_view`` node feeds the contract topics into a ViewServer.
+
+Its own process, normal scheduling (never SCHED_FIFO), niced: it cannot take a core from the
+loop. Subscriptions are raw (no message conversion) and best-effort, depth 1, for the cyclic
+topics, so a slow view never makes a reliable writer in the loop wait for acknowledgements
+(DDS sends to best-effort readers without any); the latched topics (robot_description,
+run_info, enable, estop) are reliable transient-local as published. Decimation to the
+display rate happens on arrival, before any decoding.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from mrm_common import topics as T
+from mrm_common.ros.node import MrmNode, run_node
+from mrm_common.ros.qos import topic_qos
+from mrm_tools.view.display import LATCHED
+from mrm_tools.view.server import DEFAULT_PORT, DEFAULT_RATE_HZ, ViewServer, topic_types
+
+BEST_EFFORT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.VOLATILE)
+MAX_JOINTS = 16
+"""Per-joint topics are subscribed for joints 1..MAX_JOINTS (absent ones cost nothing)."""
+
+
+def _msg_class(msgtype: str):
+    pkg, _, name = msgtype.split("/")
+    mod = __import__(f"{pkg}.msg", fromlist=[name])
+    return getattr(mod, name)
+
+
+class ViewNode(MrmNode):
+    """Subscribes to every contract topic and hands each message's bytes to ``server.feed``."""
+
+    def __init__(self, server: ViewServer) -> None:
+        super().__init__("mrm_view")
+        self.server = server
+        self.received = 0
+        latched = {t.name: t for t in T.GLOBAL_TOPICS if t.name in LATCHED}
+        for topic, msgtype in topic_types(MAX_JOINTS).items():
+            qos = topic_qos(latched[topic]) if topic in latched else BEST_EFFORT
+            self.create_subscription(_msg_class(msgtype), topic,
+                                     self.guard(lambda data, t=topic, m=msgtype: self.on_message(t, m, data)),
+                                     qos, raw=True)
+        self.get_logger().info(f"serving ws://127.0.0.1:{server.port} (display rate {server.rate.window_ns and 1e9 / server.rate.window_ns:g} Hz)")
+
+    def on_message(self, topic: str, msgtype: str, data: bytes) -> None:
+        self.received += 1
+        self.server.feed(topic, self.get_clock().now().nanoseconds, data, msgtype)
+
+
+def serve_live(host: str = "127.0.0.1", port: int = DEFAULT_PORT, rate_hz: float = DEFAULT_RATE_HZ) -> int:
+    """Run the live view until Ctrl-C (exit code as :func:`run_node`)."""
+    try:
+        os.nice(10)
+    except OSError:
+        pass
+    os.environ["MRM_RT_PRIORITY"] = "0"
+    server = ViewServer(host, port, rate_hz)
+    try:
+        return run_node(lambda: ViewNode(server), [sys.argv[0]], "mrm_view")
+    finally:
+        server.stop()
+
+
+def main() -> None:
+    """``python -m mrm_tools.view.live_node [PORT [RATE_HZ]]`` (what ``mrm launch --view`` starts)."""
+    port = int(sys.argv[1]) if len(sys.argv) > 1 else DEFAULT_PORT
+    rate = float(sys.argv[2]) if len(sys.argv) > 2 else DEFAULT_RATE_HZ
+    sys.exit(serve_live(port=port, rate_hz=rate))
+
+
+if __name__ == "__main__":
+    main()
