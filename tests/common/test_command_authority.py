@@ -69,6 +69,12 @@ def test_a_second_node_with_the_controllers_name_is_foreign_too():
     assert len(auth.foreign[1]) == 1 and auth.level() == 2
 
 
+def test_an_endpoint_of_a_node_not_yet_discovered_is_not_reported():
+    auth = CommandAuthority(1, KEY)
+    auth.observe_publishers(1, [PublisherInfo("_NODE_NAME_UNKNOWN_", "_NODE_NAMESPACE_UNKNOWN_", "dd")])
+    assert auth.level() == 0
+
+
 def test_in_process_mode_takes_only_in_process_commands():
     auth = CommandAuthority(1, KEY, in_process=True)
     assert auth.check(CMD, IN_PROCESS) is None

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from google.protobuf.json_format import MessageToDict
+from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
 from mrm_common import messages as M
@@ -60,7 +61,11 @@ def listen(port: int, seconds: float, topics: set[str] | None = None, until=None
             try:
                 m = ws.recv(timeout=0.1)
             except TimeoutError:
+                if until is not None and until(rx):
+                    break
                 continue
+            except ConnectionClosed:   # the server stopped (the run ended)
+                break
             if isinstance(m, str):
                 d = json.loads(m)
                 if d["op"] == "serverInfo":

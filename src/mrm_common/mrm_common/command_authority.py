@@ -170,6 +170,8 @@ class CommandAuthority:
         """The graph's publishers on ``joint_<i>/effort_command`` now (the bridge polls them)."""
         j = int(joint_index)
         self.publisher_count[j] = len(publishers)
+        # an endpoint whose node is not discovered yet (rmw: _NODE_NAME_UNKNOWN_) is judged at the next poll
+        publishers = [p for p in publishers if p.node and not p.node.startswith("_NODE_NAME_UNKNOWN")]
         expected = self._expected(j)
         own = [p for p in publishers if p.node == expected]
         foreign = [p for p in publishers if p.node != expected] + own[1:]   # a second 'controller' too

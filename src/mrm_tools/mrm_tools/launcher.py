@@ -46,6 +46,9 @@ class LaunchPlan:
         rt_priority: > 0 runs the cycle's nodes with SCHED_FIFO at this priority (the bridge one
             above) where permitted (root or CAP_SYS_NICE; the kernel's RT throttling still leaves
             5 % to others); the recorder keeps normal scheduling. 0 = normal for all.
+        view_port: > 0 also runs ``mrm view`` (its own process, normal scheduling, niced) serving
+            ws://127.0.0.1:view_port; the graph then stays in the host network namespace (localhost-only
+            DDS) so the browser can reach the port.
     """
 
     scenario: str
@@ -64,6 +67,7 @@ class LaunchPlan:
     node_params: dict = field(default_factory=dict)
     rt_priority: int = 0
     echo: bool = True
+    view_port: int = 0
 
     @property
     def out(self) -> Path:
@@ -118,6 +122,8 @@ class Graph:
         self.specs["intention_estimator"] = node_argv("intention_estimator", "intention_estimator", self.params, dirs)
         if plan.record:
             self.specs["recorder"] = node_argv("recorder", "recorder", self.params, dirs)
+        if plan.view_port:
+            self.specs["mrm_view"] = [sys.executable, "-m", "mrm_tools.view.live_node", str(int(plan.view_port))]
         self.procs: dict[str, ManagedProcess] = {}
         self.cpu: dict[str, float] = {}
 
@@ -125,7 +131,7 @@ class Graph:
         env = self.env
         if self.plan.rt_priority > 0 and name == "sim_bridge":  # the bridge paces the cycle: above the others
             env = {**env, "MRM_RT_PRIORITY": str(min(99, self.plan.rt_priority + 1))}
-        elif name == "recorder":  # not part of the loop: a SCHED_FIFO writer burst would hold a core from it
+        elif name in ("recorder", "mrm_view"):  # not part of the loop: a SCHED_FIFO burst would hold a core from it
             env = {**env, "MRM_RT_PRIORITY": "0"}
         p = ManagedProcess(name, self.specs[name], env, self.plan.out / "logs",
                            sys.stdout if self.plan.echo else None).start()
@@ -183,7 +189,10 @@ def launch(plan: LaunchPlan) -> int:
     plan_file.write_text(json.dumps(asdict(plan), indent=1))
     argv = [sys.executable, "-m", "mrm_tools.launcher", str(plan_file)]
     if not plan.network and os.environ.get("MRM_IN_NETNS") != "1":
-        if netns_permitted():
+        if plan.view_port:
+            print(f"[mrm launch] --view: the graph stays in this network namespace (localhost-only DDS) so that "
+                  f"ws://127.0.0.1:{plan.view_port} is reachable", flush=True)
+        elif netns_permitted():
             argv = in_netns(argv)
         else:
             print("[mrm launch] unshare -n not permitted: running with localhost-only DDS instead", flush=True)

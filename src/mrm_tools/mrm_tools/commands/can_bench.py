@@ -144,6 +144,8 @@ def register(app: typer.Typer) -> None:
         duration: Optional[float] = DurationOpt,
         port: int = typer.Option(47500, "--port", min=1024, max=65000, help="mrm_loopback UDP port base on 127.0.0.1"),
         domain_id: Optional[int] = typer.Option(None, "--domain-id", min=0, max=232, help="ROS_DOMAIN_ID (default random)"),
+        view: bool = typer.Option(False, "--view", help="also serve the live Foxglove view (mrm view) on 127.0.0.1"),
+        view_port: int = typer.Option(8765, "--view-port", min=1, max=65535, help="port of --view"),
     ) -> None:
         """The graph through can_bridge ↔ CAN (loopback only) ↔ module_emulator: bag + CAN log + metrics."""
         from mrm_common.ros.scenario_select import node_scenario
@@ -166,7 +168,7 @@ def register(app: typer.Typer) -> None:
             return
         plan = LaunchPlan(scenario=str(sc.path or scenario), out_dir=str(out_dir.resolve()), lockstep=lockstep,
                           controller=controller or "", seed=-1 if seed is None else seed, duration=duration or 0.0,
-                          domain_id=domain_id)
+                          domain_id=domain_id, view_port=view_port if view else 0)
         plan_file = out_dir / "can_plan.json"
         plan_file.write_text(json.dumps({**asdict(plan), "can_params": can_params(out_dir, lockstep, port, fault_map)},
                                         indent=1))
@@ -184,6 +186,11 @@ def _launch_inner(plan_file: Path) -> int:
     from mrm_tools.graph_procs import graph_env, private_netns, wait_forwarding_sigint
 
     env = graph_env()
+    if json.loads(plan_file.read_text()).get("view_port"):
+        console.print("--view: the graph stays in this network namespace (localhost-only DDS) so the view's port "
+                      "on 127.0.0.1 is reachable")
+        return wait_forwarding_sigint(subprocess.Popen([sys.executable, "-m", "mrm_tools.commands.can_bench",
+                                                        str(plan_file)], env=env))
     argv = private_netns([sys.executable, "-m", "mrm_tools.commands.can_bench", str(plan_file)], env,
                          "[yellow]unshare -n not permitted: localhost-only DDS and a 127.0.0.1 CAN bus[/yellow]",
                          console.print)

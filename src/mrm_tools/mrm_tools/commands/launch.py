@@ -28,6 +28,8 @@ def register(app: typer.Typer) -> None:
                                              "(root / CAP_SYS_NICE; normal scheduling otherwise): on a 2-core "
                                              "machine real time needs it; 0 = normal scheduling; "
                                              "not used with --lockstep"),
+        view: bool = typer.Option(False, "--view", help="also serve the live Foxglove view (mrm view) on 127.0.0.1"),
+        view_port: int = typer.Option(8765, "--view-port", min=1, max=65535, help="port of --view"),
     ) -> None:
         """Run a scenario as the node graph (separate processes), recorded; Ctrl-C stops it cleanly."""
         from mrm_common.ros.scenario_select import node_scenario
@@ -45,7 +47,7 @@ def register(app: typer.Typer) -> None:
                           duration=duration or 0.0, domain_id=domain_id, network=network,
                           # lockstep is paced by the data, not the clock: real-time priority only starves
                           # the recorder there
-                          rt_priority=0 if lockstep else rt_priority)
+                          rt_priority=0 if lockstep else rt_priority, view_port=view_port if view else 0)
         code = launch(plan)
         bag = out_dir / BAG_DIR
         if record and (bag / "metadata.yaml").is_file():

@@ -1,0 +1,33 @@
+"""Acceptance (issue 14): a WebSocket client on `mrm launch --view` during a real-time run sees the
+advertised channels and schemas, ≥ 30 Hz of joint states, transforms and force, transforms that put
+the handle where forward kinematics puts it, and a force arrow equal to `wrench`."""
+
+from __future__ import annotations
+
+import random
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "graph"))
+from graph_support import PYTHON, probe_result, run_in_private_netns  # noqa: E402
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+PROBE = Path(__file__).parent / "probes" / "live_view.py"
+
+
+def test_live_view_of_a_real_time_run(tmp_path):
+    port = random.randint(20000, 30000)
+    r = probe_result(run_in_private_netns([PYTHON, str(PROBE), str(tmp_path / "run"), "3.0", str(port)], timeout=240))
+    assert r["exit"] == 0, r["log_tail"]
+    ch = r["channels"]
+    assert ch["/tf"] == ["protobuf", "foxglove.FrameTransforms"]
+    assert ch["/mrm/view/markers"] == ["protobuf", "foxglove.SceneUpdate"]
+    assert ch["/mrm/joint_states"] == ["cdr", "sensor_msgs/msg/JointState"]
+    assert ch["/mrm/wrench"] == ["cdr", "geometry_msgs/msg/WrenchStamped"]
+    for topic in ("/mrm/joint_states", "/tf", "/mrm/wrench", "/mrm/view/markers"):
+        assert r["rates"][topic] >= 30.0, (topic, r["rates"])
+    assert r["counts"]["/mrm/robot_description"] >= 1 and r["counts"]["/diagnostics"] >= 1
+    assert r["tf_checked"] > 50 and r["tf_max_err"] <= 1e-9
+    assert r["arrow_checked"] > 50 and r["arrow_max_err"] <= 1e-6
