@@ -71,3 +71,21 @@ def test_structure_with_stand_in_launch(fake_launch, scenario, n):
     assert [k["parameters"][1]["joint_index"] for k in ctrl] == list(range(1, n + 1))
     assert {k["package"] for k in ctrl} == {"mrm_control"}
     assert nodes[0]["package"] == "mrm_sim"
+
+
+def test_keystore_argument_puts_each_node_in_its_enclave(fake_launch):
+    ld = load().generate_launch_description()
+    entities = ld.args[0]
+    declared = {a.args[0]: a.kwargs["default_value"] for a in entities if type(a).__name__ == "DeclareLaunchArgument"}
+    assert declared["keystore"] == "" and declared["enclave_prefix"] == "/mrm"
+    fn = [a for a in entities if type(a).__name__ == "OpaqueFunction"][0].kwargs["function"]
+    off = fn(types.SimpleNamespace(launch_configurations=dict(declared)))
+    env_off = {a.args[0]: a.args[1] for a in off if type(a).__name__ == "SetEnvironmentVariable"}
+    assert "ROS_SECURITY_ENABLE" not in env_off and len(env_off["MRM_COMMAND_KEY"]) == 64   # signed commands
+    assert all(not a.kwargs["ros_arguments"] for a in off if type(a).__name__ == "Node")
+    on = fn(types.SimpleNamespace(launch_configurations={**declared, "keystore": "/keys"}))
+    env = {a.args[0]: a.args[1] for a in on if type(a).__name__ == "SetEnvironmentVariable"}
+    assert env["ROS_SECURITY_KEYSTORE"] == "/keys" and env["ROS_SECURITY_ENABLE"] == "true"
+    assert env["ROS_SECURITY_STRATEGY"] == "Enforce"
+    for a in (a for a in on if type(a).__name__ == "Node"):
+        assert a.kwargs["ros_arguments"] == ["--enclave", f"/mrm/{a.kwargs['name']}"]

@@ -4,7 +4,9 @@ Arguments: ``scenario`` (YAML path or name under config/scenarios/), ``robot`` (
 YAML overriding the scenario's), ``controller`` (fuzzy_nzsg | actor_critic | pd | pd_comp),
 ``lockstep`` (true/false), ``params_file`` (default config/params/mrm.yaml), ``record``
 (true/false) and ``out`` (bag directory), ``network`` (true = do not restrict DDS to this
-host). One ``joint_<i>_controller`` is started per module of the robot (read from the
+host), ``keystore`` (an SROS2 keystore, ``mrm keystore DIR``: security on, each node in its
+enclave ``<enclave_prefix>/<node>``; '' = off), ``enclave_prefix`` (default ``/mrm``). One
+``joint_<i>_controller`` is started per module of the robot (read from the
 scenario when the launch runs), all with the same parameter file as ``mrm launch``.
 
 The bridge starts disabled; enable it (latched) with::
@@ -42,15 +44,30 @@ def _graph_nodes(context, *args, **kwargs):
         actions += [SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"),
                     SetEnvironmentVariable("FASTRTPS_DEFAULT_PROFILES_FILE", profile),
                     SetEnvironmentVariable("FASTDDS_DEFAULT_PROFILES_FILE", profile)]
+    from mrm_common.command_authority import COMMAND_KEY_ENV, new_command_key
+
+    # the run's command key: the bridge takes only commands its controllers signed (docs/security.md)
+    actions.append(SetEnvironmentVariable(COMMAND_KEY_ENV, new_command_key()))
+    keystore, prefix = cfg.get("keystore", ""), cfg.get("enclave_prefix", "/mrm").rstrip("/")
+    if keystore:
+        actions += [SetEnvironmentVariable("ROS_SECURITY_KEYSTORE", keystore),
+                    SetEnvironmentVariable("ROS_SECURITY_ENABLE", "true"),
+                    SetEnvironmentVariable("ROS_SECURITY_STRATEGY", "Enforce")]
+
+    def enclave(name: str) -> list[str]:
+        return ["--enclave", f"{prefix}/{name}"] if keystore else []
+
     for pkg, exe in NODE_EXECUTABLES:
         actions.append(Node(package=pkg, executable=exe, name=exe, output="screen",
-                            parameters=[params_file, common]))
+                            parameters=[params_file, common], ros_arguments=enclave(exe)))
     for i in range(1, n + 1):
         actions.append(Node(package="mrm_control", executable="joint_controller", name=f"joint_{i}_controller",
-                            output="screen", parameters=[params_file, {**common, "joint_index": i}]))
+                            output="screen", parameters=[params_file, {**common, "joint_index": i}],
+                            ros_arguments=enclave(f"joint_{i}_controller")))
     if cfg.get("record", "true").lower() == "true":
         actions.append(Node(package="mrm_control", executable="recorder", name="recorder", output="screen",
-                            parameters=[params_file, {**common, "out": cfg.get("out", "runs/ros2_launch/bag")}]))
+                            parameters=[params_file, {**common, "out": cfg.get("out", "runs/ros2_launch/bag")}],
+                            ros_arguments=enclave("recorder")))
     return actions
 
 
@@ -70,5 +87,8 @@ def generate_launch_description():
         DeclareLaunchArgument("out", default_value="runs/ros2_launch/bag", description="bag directory"),
         DeclareLaunchArgument("network", default_value="false",
                               description="true: do not restrict DDS discovery to this host"),
+        DeclareLaunchArgument("keystore", default_value="",
+                              description="SROS2 keystore (mrm keystore DIR); '' = security off"),
+        DeclareLaunchArgument("enclave_prefix", default_value="/mrm", description="enclave of node X: <prefix>/X"),
     ]
     return LaunchDescription(args + [OpaqueFunction(function=_graph_nodes)])

@@ -36,6 +36,7 @@ _report.register(app)
 from mrm_tools.commands.launch import register as _register_launch; _register_launch(app)  # noqa: E402,E702
 from mrm_tools.commands.can_bench import register as _register_can_bench; _register_can_bench(app)  # noqa: E402,E702
 from mrm_tools.commands.view import register as _register_view; _register_view(app)  # noqa: E402,E702
+from mrm_tools.commands.keystore import register as _register_keystore; _register_keystore(app)  # noqa: E402,E702
 
 
 def main() -> None:

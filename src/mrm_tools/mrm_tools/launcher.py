@@ -28,6 +28,7 @@ from mrm_tools.graph_procs import (ManagedProcess, cpu_seconds, graph_env, in_ne
                                    resolve_executable, wait_forwarding_sigint)
 
 BAG_DIR = "bag"
+VIEW_NODE = "mrm_view"
 
 
 @dataclass
@@ -123,7 +124,7 @@ class Graph:
         if plan.record:
             self.specs["recorder"] = node_argv("recorder", "recorder", self.params, dirs)
         if plan.view_port:
-            self.specs["mrm_view"] = [sys.executable, "-m", "mrm_tools.view.live_node", str(int(plan.view_port))]
+            self.specs[VIEW_NODE] = [sys.executable, "-m", "mrm_tools.view.live_node", str(int(plan.view_port))]
         self.procs: dict[str, ManagedProcess] = {}
         self.cpu: dict[str, float] = {}
 
@@ -131,7 +132,7 @@ class Graph:
         env = self.env
         if self.plan.rt_priority > 0 and name == "sim_bridge":  # the bridge paces the cycle: above the others
             env = {**env, "MRM_RT_PRIORITY": str(min(99, self.plan.rt_priority + 1))}
-        elif name in ("recorder", "mrm_view"):  # not part of the loop: a SCHED_FIFO burst would hold a core from it
+        elif name in ("recorder", VIEW_NODE):  # not part of the loop: a SCHED_FIFO burst would hold a core from it
             env = {**env, "MRM_RT_PRIORITY": "0"}
         p = ManagedProcess(name, self.specs[name], env, self.plan.out / "logs",
                            sys.stdout if self.plan.echo else None).start()
@@ -179,7 +180,7 @@ class Graph:
             pubs[t.name] = 1
             if rec:
                 subs.setdefault(t.name, rec)
-        return list(self.specs), subs, pubs
+        return [k for k in self.specs if k != VIEW_NODE], subs, pubs   # the view is no part of the loop: not waited for
 
 
 def launch(plan: LaunchPlan) -> int:

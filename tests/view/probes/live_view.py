@@ -1,11 +1,11 @@
-"""Probe: `mrm launch SCENARIO --view` in real time with a Foxglove WebSocket client attached.
-Args: OUT DURATION PORT. Prints RESULT with per-topic rates and content checks."""
+"""Probe: the real-time graph of `mrm launch nominal --view` (the inner launcher, ``run_plan``, with
+``view_port``) with a Foxglove WebSocket client attached. Args: OUT DURATION PORT [noview].
+Prints RESULT with per-topic rates, content checks and the bridge's timing statistics."""
 
 from __future__ import annotations
 
 import json
 import socket
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -16,21 +16,45 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from fox_client import listen  # noqa: E402
 from test_view_server import chain_position, quat_matrix  # noqa: E402
 
+import threading  # noqa: E402
+
+from mrm_tools.launcher import LaunchPlan  # noqa: E402
+from mrm_tools.launcher_node import run_plan  # noqa: E402
+
 out, duration, port = sys.argv[1], float(sys.argv[2]), int(sys.argv[3])
-mrm = str(Path(sys.executable).parent / "mrm")
-proc = subprocess.Popen([mrm, "launch", "nominal", "--duration", str(duration), "--view", "--view-port", str(port),
-                         "--out", out], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-t0 = time.monotonic()
-while time.monotonic() - t0 < 90:
-    try:
-        socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
-        break
-    except OSError:
-        time.sleep(0.3)
-topics = {"/mrm/joint_states", "/mrm/wrench", "/tf", "/mrm/view/markers", "/mrm/robot_description", "/diagnostics"}
-rx = listen(port, duration + 60, topics, until=lambda r: proc.poll() is not None)
-log = proc.communicate(timeout=120)[0]
-res = {"exit": proc.returncode, "channels": {t: [c["encoding"], c["schemaName"]] for t, c in rx.channels.items()},
+with_view = "noview" not in sys.argv[4:]
+stats_file = str(Path(out).resolve() / "bridge_stats.json")
+plan = LaunchPlan(scenario="nominal", out_dir=out, duration=duration, echo=False, rt_priority=20,
+                  view_port=port if with_view else 0, bridge_params={"stats_file": stats_file})
+done = threading.Event()
+got: dict = {}
+
+
+def client() -> None:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 120 and not done.is_set():
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+            break
+        except OSError:
+            time.sleep(0.3)
+    topics = {"/mrm/joint_states", "/mrm/wrench", "/tf", "/mrm/view/markers", "/mrm/robot_description", "/diagnostics"}
+    got["rx"] = listen(port, duration + 150, topics, until=lambda r: done.is_set())
+
+
+th = threading.Thread(target=client, daemon=True)
+if with_view:
+    th.start()
+code = run_plan(plan)
+done.set()
+if with_view:
+    th.join(30)
+rx = got.get("rx")
+if rx is None:
+    from fox_client import Received  # noqa: E402
+    rx = Received()
+log = ""
+res = {"exit": code, "channels": {t: [c["encoding"], c["schemaName"]] for t, c in rx.channels.items()},
        "counts": {t: len(v) for t, v in rx.messages.items()}, "rates": {}}
 for t, msgs in rx.messages.items():
     stamps = sorted({m[0] for m in msgs})
@@ -56,5 +80,5 @@ for t, _, upd in rx.messages.get("/mrm/view/markers", []):
     arrow_err.append(float(np.max(np.abs(d - f_by[t]))))
 res.update(tf_checked=len(tf_err), tf_max_err=max(tf_err, default=None), arrow_checked=len(arrow_err),
            arrow_max_err=max(arrow_err, default=None), log_tail=log.splitlines()[-6:])
-stats = Path(out) / "bridge_stats.json"
+res["bridge_stats"] = json.loads(Path(stats_file).read_text()) if Path(stats_file).is_file() else None
 print("RESULT " + json.dumps(res), flush=True)
