@@ -16,15 +16,16 @@ import sys
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from mrm_common import topics as T
+from mrm_common.ros.diagnostics import OK, Diagnostics
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
 from mrm_tools.view.display import LATCHED
-from mrm_tools.view.server import DEFAULT_PORT, DEFAULT_RATE_HZ, ViewServer, topic_types
+from mrm_tools.view.server import DEFAULT_PORT, DEFAULT_RATE_HZ, ViewServer
 
 BEST_EFFORT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                          durability=DurabilityPolicy.VOLATILE)
-MAX_JOINTS = 16
-"""Per-joint topics are subscribed for joints 1..MAX_JOINTS (absent ones cost nothing)."""
+SHOWN_PER_JOINT = (T.EFFORT_COMMAND, T.CRITIC)
+"""Per-joint topics the view shows; subscribed once robot_description tells the number of joints."""
 
 
 def _msg_class(msgtype: str):
@@ -40,17 +41,38 @@ class ViewNode(MrmNode):
         super().__init__("mrm_view")
         self.server = server
         self.received = 0
-        latched = {t.name: t for t in T.GLOBAL_TOPICS if t.name in LATCHED}
-        for topic, msgtype in topic_types(MAX_JOINTS).items():
-            qos = topic_qos(latched[topic]) if topic in latched else BEST_EFFORT
-            self.create_subscription(_msg_class(msgtype), topic,
-                                     self.guard(lambda data, t=topic, m=msgtype: self.on_message(t, m, data)),
-                                     qos, raw=True)
+        self.n_subscribed = 0
+        for t in T.GLOBAL_TOPICS:
+            if t is not T.CLOCK and t is not T.INTENTION_CARTESIAN:
+                self._subscribe(t)
+        self.diag = Diagnostics(self, self.collect, 1.0)
         self.get_logger().info(f"serving ws://127.0.0.1:{server.port} (display rate {server.rate.window_ns and 1e9 / server.rate.window_ns:g} Hz)")
+
+    def collect(self) -> tuple[int, str, dict[str, str]]:
+        """The view's own numbers: messages received, shown (passed the display rate), skipped; 3D frames."""
+        r = self.server.rate
+        return OK, f"serving ws://127.0.0.1:{self.server.port}", {
+            "received": str(self.received), "shown": str(r.passed), "skipped": str(r.skipped),
+            "frames_3d": str(self.server.frames)}
+
+    def _subscribe(self, t: T.TopicInfo) -> None:
+        qos = topic_qos(t) if t.name in LATCHED else BEST_EFFORT
+        self.create_subscription(_msg_class(t.msgtype), t.name, self.guard(self._receiver(t.name, t.msgtype)), qos,
+                                 raw=True)
+
+    def _receiver(self, topic: str, msgtype: str):
+        # one positional parameter only: a callback that can take two gets (message, message_info)
+        return lambda data: self.on_message(topic, msgtype, data)
 
     def on_message(self, topic: str, msgtype: str, data: bytes) -> None:
         self.received += 1
         self.server.feed(topic, self.get_clock().now().nanoseconds, data, msgtype)
+        scene = self.server.scene
+        if scene is not None and scene.n > self.n_subscribed:
+            for i in range(self.n_subscribed + 1, scene.n + 1):
+                for t in SHOWN_PER_JOINT:
+                    self._subscribe(t.for_joint(i))
+            self.n_subscribed = scene.n
 
 
 def serve_live(host: str = "127.0.0.1", port: int = DEFAULT_PORT, rate_hz: float = DEFAULT_RATE_HZ) -> int:
@@ -60,6 +82,9 @@ def serve_live(host: str = "127.0.0.1", port: int = DEFAULT_PORT, rate_hz: float
     except OSError:
         pass
     os.environ["MRM_RT_PRIORITY"] = "0"
+    # rclpy 7.1.6's EventsExecutor delivered nothing to this node from other processes (best-effort raw
+    # subscriptions; not understood yet); the single-threaded executor does, at the view's message rate
+    os.environ["MRM_EXECUTOR"] = "single"
     server = ViewServer(host, port, rate_hz)
     try:
         return run_node(lambda: ViewNode(server), [sys.argv[0]], "mrm_view")
