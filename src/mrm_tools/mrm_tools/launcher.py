@@ -180,7 +180,8 @@ class Graph:
             pubs[t.name] = 1
             if rec:
                 subs.setdefault(t.name, rec)
-        return [k for k in self.specs if k != VIEW_NODE], subs, pubs   # the view is no part of the loop: not waited for
+        # with --view the run starts once the view is up too (its diagnostics report its matches), so it shows the start
+        return list(self.specs), subs, pubs
 
 
 def launch(plan: LaunchPlan) -> int:

@@ -24,6 +24,8 @@ from mrm_tools.view.server import DEFAULT_PORT, DEFAULT_RATE_HZ, ViewServer
 
 BEST_EFFORT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                          durability=DurabilityPolicy.VOLATILE)
+NOT_SHOWN = (T.CLOCK, T.INTENTION_CARTESIAN, T.HUMAN_FORCE_TRUE)
+"""Not subscribed: every message the view takes costs it a callback (≈10-30 µs at 1 kHz per topic)."""
 SHOWN_PER_JOINT = (T.EFFORT_COMMAND, T.CRITIC)
 """Per-joint topics the view shows; subscribed once robot_description tells the number of joints."""
 
@@ -43,7 +45,7 @@ class ViewNode(MrmNode):
         self.received = 0
         self.n_subscribed = 0
         for t in T.GLOBAL_TOPICS:
-            if t is not T.CLOCK and t is not T.INTENTION_CARTESIAN:
+            if t not in NOT_SHOWN:
                 self._subscribe(t)
         self.diag = Diagnostics(self, self.collect, 1.0)
         self.get_logger().info(f"serving ws://127.0.0.1:{server.port} (display rate {server.rate.window_ns and 1e9 / server.rate.window_ns:g} Hz)")
@@ -82,9 +84,6 @@ def serve_live(host: str = "127.0.0.1", port: int = DEFAULT_PORT, rate_hz: float
     except OSError:
         pass
     os.environ["MRM_RT_PRIORITY"] = "0"
-    # rclpy 7.1.6's EventsExecutor delivered nothing to this node from other processes (best-effort raw
-    # subscriptions; not understood yet); the single-threaded executor does, at the view's message rate
-    os.environ["MRM_EXECUTOR"] = "single"
     server = ViewServer(host, port, rate_hz)
     try:
         return run_node(lambda: ViewNode(server), [sys.argv[0]], "mrm_view")
