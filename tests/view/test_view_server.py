@@ -12,8 +12,8 @@ import pytest
 from fox_client import listen
 from mrm_common import messages as M
 from mrm_common import topics as T
-from mrm_sim.model import RobotModel
-from mrm_sim.robot_spec import load_robot
+from mrm_description.model import RobotModel
+from mrm_description.robot_spec import load_robot
 from mrm_tools.view.server import ViewServer
 
 BOX = '<visual><origin xyz="0 0 0.1" rpy="0 0 0"/><geometry><box size="0.05 0.06 0.2"/></geometry></visual>'

@@ -3,9 +3,10 @@
 Arguments: ``scenario`` (YAML path or name under config/scenarios/), ``robot`` (module-chain
 YAML overriding the scenario's), ``controller`` (fuzzy_nzsg | actor_critic | pd | pd_comp),
 ``lockstep`` (true/false), ``params_file`` (default config/params/mrm.yaml), ``record``
-(true/false) and ``out`` (bag directory), ``network`` (true = do not restrict DDS to this
-host), ``keystore`` (an SROS2 keystore, ``mrm keystore DIR``: security on, each node in its
-enclave ``<enclave_prefix>/<node>``; '' = off), ``enclave_prefix`` (default ``/mrm``). One
+(true/false) and ``out`` (bag directory), ``composed`` (true = the cycle's nodes in one
+process, ``mrm_bringup control_graph``), ``network`` (true = do not restrict DDS to this
+host), ``keystore`` (an SROS2 keystore, ``mrm keystore DIR``: security on, each process in its
+enclave ``<enclave_prefix>/<process>``; '' = off), ``enclave_prefix`` (default ``/mrm``). One
 ``joint_<i>_controller`` is started per module of the robot (read from the
 scenario when the launch runs), all with the same parameter file as ``mrm launch``.
 
@@ -19,17 +20,36 @@ imported (and its structure tested) where the ``launch`` package is absent (the 
 
 from __future__ import annotations
 
-NODE_EXECUTABLES = (("mrm_sim", "sim_bridge"), ("mrm_control", "intention_estimator"))
+def graph_actions(desc, params_file: str, common: dict, record_out: str, enclave=lambda process: []) -> list:
+    """One ``launch_ros`` Node action per process of the graph description (the composed process
+    ``control_graph`` holds its nodes; ``--nodes`` names them); ``enclave(process)``: its ros_arguments."""
+    from launch_ros.actions import Node
+
+    from mrm_bringup.graph_description import COMPOSED_PROCESS
+
+    actions = []
+    for process, nodes in desc.processes().items():
+        if process == COMPOSED_PROCESS:
+            actions.append(Node(package="mrm_bringup", executable=COMPOSED_PROCESS, name=COMPOSED_PROCESS,
+                                output="screen", parameters=[params_file, common],
+                                arguments=["--bridge", desc.bridge, "--nodes", ",".join(n.name for n in nodes)],
+                                ros_arguments=enclave(COMPOSED_PROCESS)))
+            continue
+        nd = nodes[0]
+        extra = {"out": record_out} if nd.role == "recorder" else {}
+        actions.append(Node(package=nd.package, executable=nd.executable, name=nd.name, output="screen",
+                            parameters=[params_file, {**common, **nd.params, **extra}], ros_arguments=enclave(nd.name)))
+    return actions
 
 
 def _graph_nodes(context, *args, **kwargs):
-    """OpaqueFunction body: read the scenario, then one Node action per process."""
+    """OpaqueFunction body: read the scenario, then the graph of :mod:`mrm_bringup.graph_description`."""
     from launch.actions import SetEnvironmentVariable
-    from launch_ros.actions import Node
 
+    from mrm_bringup.graph_description import describe_graph
     from mrm_common.ros.scenario_select import node_scenario
     from mrm_common.scenario import config_dir
-    from mrm_sim.robot_spec import load_robot
+    from mrm_description.robot_spec import load_robot
 
     cfg = context.launch_configurations
     scenario, robot, controller = cfg["scenario"], cfg.get("robot", ""), cfg.get("controller", "")
@@ -54,21 +74,12 @@ def _graph_nodes(context, *args, **kwargs):
                     SetEnvironmentVariable("ROS_SECURITY_ENABLE", "true"),
                     SetEnvironmentVariable("ROS_SECURITY_STRATEGY", "Enforce")]
 
-    def enclave(name: str) -> list[str]:
-        return ["--enclave", f"{prefix}/{name}"] if keystore else []
+    def enclave(process: str) -> list[str]:
+        return ["--enclave", f"{prefix}/{process}"] if keystore else []
 
-    for pkg, exe in NODE_EXECUTABLES:
-        actions.append(Node(package=pkg, executable=exe, name=exe, output="screen",
-                            parameters=[params_file, common], ros_arguments=enclave(exe)))
-    for i in range(1, n + 1):
-        actions.append(Node(package="mrm_control", executable="joint_controller", name=f"joint_{i}_controller",
-                            output="screen", parameters=[params_file, {**common, "joint_index": i}],
-                            ros_arguments=enclave(f"joint_{i}_controller")))
-    if cfg.get("record", "true").lower() == "true":
-        actions.append(Node(package="mrm_control", executable="recorder", name="recorder", output="screen",
-                            parameters=[params_file, {**common, "out": cfg.get("out", "runs/ros2_launch/bag")}],
-                            ros_arguments=enclave("recorder")))
-    return actions
+    desc = describe_graph(n, lockstep=lockstep, record=cfg.get("record", "true").lower() == "true",
+                          composed=cfg.get("composed", "false").lower() == "true")
+    return actions + graph_actions(desc, params_file, common, cfg.get("out", "runs/ros2_launch/bag"), enclave)
 
 
 def generate_launch_description():
@@ -85,10 +96,12 @@ def generate_launch_description():
                               "('' = config/params/mrm.yaml)"),
         DeclareLaunchArgument("record", default_value="true", description="start the recorder"),
         DeclareLaunchArgument("out", default_value="runs/ros2_launch/bag", description="bag directory"),
+        DeclareLaunchArgument("composed", default_value="false",
+                              description="true: bridge, controllers and estimator in one process (control_graph)"),
         DeclareLaunchArgument("network", default_value="false",
                               description="true: do not restrict DDS discovery to this host"),
         DeclareLaunchArgument("keystore", default_value="",
                               description="SROS2 keystore (mrm keystore DIR); '' = security off"),
-        DeclareLaunchArgument("enclave_prefix", default_value="/mrm", description="enclave of node X: <prefix>/X"),
+        DeclareLaunchArgument("enclave_prefix", default_value="/mrm", description="enclave of process X: <prefix>/X"),
     ]
     return LaunchDescription(args + [OpaqueFunction(function=_graph_nodes)])

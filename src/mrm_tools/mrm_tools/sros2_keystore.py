@@ -65,6 +65,9 @@ def node_topics(n: int) -> dict[str, tuple[list[str], list[str]]]:
             [T.EFFORT_COMMAND.for_joint(i).name, T.PLAYER_STATE.for_joint(i).name, T.CRITIC.for_joint(i).name,
              T.DIAGNOSTICS.name],
             [T.JOINT_STATES.name, T.INTENTION.name, T.CLOCK.name, *states])
+    # the composed process (mrm_bringup control_graph): one participant, one enclave, its nodes' union
+    parts = ["sim_bridge", "intention_estimator", *(f"joint_{i}_controller" for i in range(1, n + 1))]
+    out["control_graph"] = tuple(sorted({t for p in parts for t in out[p][k]}) for k in (0, 1))
     return out
 
 

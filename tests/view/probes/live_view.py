@@ -61,8 +61,8 @@ for t, msgs in rx.messages.items():
     if len(stamps) > 10:   # rate in the run's own (header-stamp) time, over its active span
         res["rates"][t] = (len(stamps) - 1) / ((stamps[-1] - stamps[0]) * 1e-9)
 # content: transforms vs forward kinematics of the received q; arrow vs the received wrench (same stamp)
-from mrm_sim.model import RobotModel  # noqa: E402
-from mrm_sim.robot_spec import load_robot  # noqa: E402
+from mrm_description.model import RobotModel  # noqa: E402
+from mrm_description.robot_spec import load_robot  # noqa: E402
 
 model = RobotModel(load_robot("planar2"))
 q_by = {m[0]: np.array(m[2].position) for m in rx.messages.get("/mrm/joint_states", [])}

@@ -16,7 +16,6 @@ sim_bridge); if the launcher gains a bridge choice, :func:`mrm_tools.can_bench_n
 from __future__ import annotations
 
 import json
-import signal
 import sys
 from dataclasses import asdict
 from pathlib import Path
@@ -31,63 +30,36 @@ from mrm_tools.commands.common import ControllerOpt, DurationOpt, SeedOpt, conso
 CAN_LOG = "can.log"
 BRIDGE = "can_bridge"
 EMULATOR = "module_emulator"
-MODULES = {BRIDGE: "mrm_hw_bridge.nodes.can_bridge", EMULATOR: "mrm_hw_bridge.nodes.module_emulator"}
-
-
-def can_argv(name: str, params: Path) -> list[str]:
-    """How ``ros2 run mrm_hw_bridge <name> --ros-args --params-file <params>`` runs here.
-
-    Always ``python -m``: in a virtualenv ``bin/can_bridge`` is python-can's own CLI of that name.
-    """
-    return [sys.executable, "-m", MODULES[name], "--ros-args", "-r", f"__node:={name}", "--params-file", str(params)]
 
 
 def can_graph_class():
-    """``launcher.Graph`` with the CAN path in place of sim_bridge (built lazily: the launcher is imported on use)."""
+    """``launcher.Graph`` of the CAN description (``bridge="can"``: can_bridge + module_emulator in
+    place of sim_bridge), with the CAN nodes' parameter sections; built lazily (the launcher is imported on use)."""
     from mrm_tools.launcher import Graph, LaunchPlan
 
     class CanGraph(Graph):
         """The graph with the CAN path in place of sim_bridge."""
 
-        def __init__(self, plan: LaunchPlan, n: int, can_params: dict, env: dict[str, str] | None = None) -> None:
-            super().__init__(plan, n, env)
+        def __init__(self, plan: LaunchPlan, n: int, can_params: dict, env: dict[str, str] | None = None,
+                     neighbours: dict[int, tuple[int, ...]] | None = None) -> None:
+            super().__init__(plan, n, env, neighbours=neighbours, bridge="can")
             data = yaml.safe_load(self.params.read_text())
             for name in (BRIDGE, EMULATOR):
                 data[name] = {"ros__parameters": dict(can_params.get(name, {}))}
             self.params.write_text("# written by mrm can-bench\n" + yaml.safe_dump(data, sort_keys=False))
-            rest = {k: v for k, v in self.specs.items() if k != "sim_bridge"}
-            self.specs = {EMULATOR: can_argv(EMULATOR, self.params), BRIDGE: can_argv(BRIDGE, self.params), **rest}
 
-        def stop_all(self) -> dict[str, int | None]:
-            """can_bridge first (torque off), the emulator, players and estimator, the recorder last.
-
-            One SIGINT each, then time to finish (a second SIGINT during rclpy's clean-up aborts a
-            node), then SIGTERM / SIGKILL for those still running.
-            """
-            self.sample_cpu()
-            order = [BRIDGE, EMULATOR] + [k for k in self.procs if k not in (BRIDGE, EMULATOR, "recorder")]
-            order = [k for k in order if k in self.procs] + (["recorder"] if "recorder" in self.procs else [])
-            for name in order:
-                self.procs[name].signal(signal.SIGINT)
-                if name == BRIDGE:
-                    self.procs[name].wait(self.plan.stop_timeout_s)
-            codes = {}
-            for name in order:
-                p = self.procs[name]
-                if p.wait(self.plan.stop_timeout_s) is None:
-                    for sig in (signal.SIGTERM, signal.SIGKILL):
-                        p.signal(sig)
-                        if p.wait(self.plan.stop_timeout_s) is not None:
-                            break
-                codes[name] = p.poll()
-            return codes
+        def stop_order(self) -> list[str]:
+            """can_bridge first (torque off), the emulator, players and estimator, the recorder last."""
+            order = super().stop_order()
+            return order[:1] + [k for k in order[1:] if k == EMULATOR] + [k for k in order[1:] if k != EMULATOR]
 
     return CanGraph
 
 
-def can_params(out: Path, lockstep: bool, port: int, faults: dict) -> dict:
-    """can_bridge / module_emulator parameter sections of the run's parameter file."""
-    bus = {"interface": "mrm_loopback", "channel": f"127.0.0.1:{port}"}
+def can_params(out: Path, lockstep: bool, port: int, faults: dict, protocol: str = "") -> dict:
+    """can_bridge / module_emulator parameter sections of the run's parameter file
+    (``protocol``: mrm, cia402 or '' = the robot description's)."""
+    bus = {"interface": "mrm_loopback", "channel": f"127.0.0.1:{port}", "protocol": protocol}
     emu = {**bus, "interface_args": "index=1, size=2", "command_timeout_s": 0.02}
     emu.update({f"fault_{k}": v for k, v in faults.items()})
     bridge = {**bus, "interface_args": "index=0, size=2", "can_log": str((out / CAN_LOG).resolve()),
@@ -105,16 +77,17 @@ def _parse_faults(text: str) -> dict:
     bad = [k for k in faults if f"fault_{k}" not in EMULATOR_FIELDS]
     if bad:
         raise typer.BadParameter(f"unknown fault {bad[0]!r} (known: drop_rate, delay_s, corrupt_rate, unknown_rate, "
-                                 "reset_node, reset_cycle, bus_off_cycle, bus_off_s, seed)", param_hint="--faults")
+                                 "reset_node, reset_cycle, bus_off_cycle, bus_off_s, fault_node, fault_cycle, "
+                                 "heartbeat_loss_node, heartbeat_loss_cycle, seed)", param_hint="--faults")
     return faults
 
 
-def _in_process(sc, out_dir: Path) -> None:
+def _in_process(sc, out_dir: Path, protocol: str = "") -> None:
     from mrm_tools.can_inprocess import can_components
     from mrm_tools.lockstep import run_scenario
     from mrm_tools.sim_recorder import SimRecorder
 
-    rig = can_components(sc, can_log=str(out_dir / CAN_LOG))
+    rig = can_components(sc, can_log=str(out_dir / CAN_LOG), protocol=protocol)
     recorder = SimRecorder(out_dir / "bag", sc, rig.components, mode="can-bench-in-process")
     try:
         run = run_scenario(sc, observer=recorder, progress=True, components=rig.components)
@@ -142,6 +115,8 @@ def register(app: typer.Typer) -> None:
         controller: Optional[str] = ControllerOpt,
         seed: Optional[int] = SeedOpt,
         duration: Optional[float] = DurationOpt,
+        protocol: str = typer.Option("", "--protocol", help="module protocol: mrm or cia402 (default: the robot "
+                                     "description's can.protocol, else mrm)"),
         port: int = typer.Option(47500, "--port", min=1024, max=65000, help="mrm_loopback UDP port base on 127.0.0.1"),
         domain_id: Optional[int] = typer.Option(None, "--domain-id", min=0, max=232, help="ROS_DOMAIN_ID (default random)"),
         view: bool = typer.Option(False, "--view", help="also serve the live Foxglove view (mrm view) on 127.0.0.1"),
@@ -152,6 +127,8 @@ def register(app: typer.Typer) -> None:
         from mrm_tools.launcher import BAG_DIR, LaunchPlan
 
         fault_map = _parse_faults(faults)
+        if protocol not in ("", "mrm", "cia402"):
+            raise typer.BadParameter(f"unknown protocol {protocol!r} (mrm, cia402)", param_hint="--protocol")
         sc = node_scenario(scenario, controller or "", -1 if seed is None else seed, duration or 0.0)
         lockstep = not realtime
         out_dir = out or Path("runs") / f"{sc.name}_{sc['controller']['name']}_can"
@@ -164,13 +141,14 @@ def register(app: typer.Typer) -> None:
         if in_process:
             if fault_map:
                 raise typer.BadParameter("--faults needs the graph mode", param_hint="--faults")
-            _in_process(sc, out_dir)
+            _in_process(sc, out_dir, protocol)
             return
         plan = LaunchPlan(scenario=str(sc.path or scenario), out_dir=str(out_dir.resolve()), lockstep=lockstep,
                           controller=controller or "", seed=-1 if seed is None else seed, duration=duration or 0.0,
                           domain_id=domain_id, view_port=view_port if view else 0)
         plan_file = out_dir / "can_plan.json"
-        plan_file.write_text(json.dumps({**asdict(plan), "can_params": can_params(out_dir, lockstep, port, fault_map)},
+        plan_file.write_text(json.dumps({**asdict(plan), "can_params": can_params(out_dir, lockstep, port, fault_map,
+                                                                                   protocol)},
                                         indent=1))
         code = _launch_inner(plan_file)
         _report(out_dir, sc, lockstep)

@@ -17,7 +17,7 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Write an SROS2 keystore (CA, governance, one enclave /mrm/<node> per node with its permissions)."""
         from mrm_common.ros.scenario_select import node_scenario
-        from mrm_sim.robot_spec import load_robot
+        from mrm_description.robot_spec import load_robot
         from mrm_tools.sros2_keystore import create_keystore
 
         n = load_robot(node_scenario(scenario).robot_path).n
