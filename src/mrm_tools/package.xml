@@ -17,6 +17,9 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-typer</exec_depend>
   <exec_depend>python3-rich</exec_depend>
+  <exec_depend>python3-cryptography</exec_depend>
+  <!-- mrm view needs foxglove-sdk (PyPI only: `pip install foxglove-sdk`; no rosdep key known to us, so it is
+       not declared here; pyproject.toml has it). -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>rclpy</exec_depend>
