@@ -67,7 +67,8 @@ def test_effort_command_is_granted_to_its_controller_only(keys):
         pub = re.search(r"<publish><topics>(.*?)</topics></publish>", xml).group(1)
         for i in (1, 2):
             granted = f"<topic>rt/mrm/joint_{i}/effort_command</topic>" in pub
-            assert granted == (e == f"/mrm/joint_{i}_controller"), (e, i)
+            # the composed process holds every controller (one participant, one enclave)
+            assert granted == (e in (f"/mrm/joint_{i}_controller", "/mrm/control_graph")), (e, i)
         assert "<default>DENY</default>" in xml and f"<subject_name>CN={e}</subject_name>" in xml
 
 
