@@ -216,8 +216,8 @@ class Graph:
         skip = {T.DIAGNOSTICS.name, T.ROBOT_DESCRIPTION.name, T.RUN_INFO.name, T.CLOCK.name}
         subs = {t: k for t, k in desc.dds_subscribers().items() if t not in skip}
         pubs = {t: 1 for t in desc.publishers() if t not in skip}
-        # with --view the run starts once the view is up too (its diagnostics report its matches), so it shows the start
-        return desc.names + [VIEW_NODE] * bool(self.plan.view_port), subs, pubs
+        # the view is no part of the loop: the run never waits for it (a slow start only misses the beginning)
+        return desc.names, subs, pubs
 
 
 def launch(plan: LaunchPlan) -> int:

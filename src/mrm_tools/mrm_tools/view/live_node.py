@@ -24,6 +24,9 @@ from mrm_tools.view.server import DEFAULT_PORT, DEFAULT_RATE_HZ, ViewServer
 
 BEST_EFFORT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                          durability=DurabilityPolicy.VOLATILE)
+VIEW_QOS = os.environ.get("MRM_VIEW_QOS", "best_effort")
+"""``best_effort`` (default): best-effort depth 1 for the cyclic topics (the loop's writers never keep
+or resend anything for the view); ``contract``: the topics' own QoS (reliable keep-last)."""
 NOT_SHOWN = (T.CLOCK, T.INTENTION_CARTESIAN, T.HUMAN_FORCE_TRUE)
 """Not subscribed: every message the view takes costs it a callback (≈10-30 µs at 1 kHz per topic)."""
 SHOWN_PER_JOINT = (T.EFFORT_COMMAND, T.CRITIC)
@@ -58,7 +61,7 @@ class ViewNode(MrmNode):
             "frames_3d": str(self.server.frames)}
 
     def _subscribe(self, t: T.TopicInfo) -> None:
-        qos = topic_qos(t) if t.name in LATCHED else BEST_EFFORT
+        qos = topic_qos(t) if t.name in LATCHED or VIEW_QOS == "contract" else BEST_EFFORT
         self.create_subscription(_msg_class(t.msgtype), t.name, self.guard(self._receiver(t.name, t.msgtype)), qos,
                                  raw=True)
 
