@@ -124,3 +124,21 @@ def test_tracking_error_is_q_minus_q_hat(served):
     rx, _, _ = served
     msgs = rx.messages["/mrm/view/tracking_error"]
     assert msgs and all(np.allclose(m["error_rad"], 0.01) for _, _, m in msgs)
+
+
+def test_a_late_client_gets_the_robot_again():
+    spec = load_robot("planar2")
+    srv = ViewServer(port=0, rate_hz=50.0)
+    srv.feed(T.ROBOT_DESCRIPTION.name, 0, M.encode_string(spec.to_urdf()))      # before anyone listens
+    out = {}
+    client = threading.Thread(target=lambda: out.setdefault("rx", listen(srv.port, 2.0)))
+    client.start()
+    time.sleep(0.8)
+    for k in range(5):                                                          # the feed goes on
+        t = 10**9 + k * 10**6
+        srv.feed(T.JOINT_STATES.name, t, M.encode_joint_state(t, M.joint_names(2), np.zeros(2), np.zeros(2),
+                                                                np.zeros(2)))
+    client.join()
+    srv.stop()
+    rx = out["rx"]
+    assert len(rx.messages["/mrm/robot_description"]) >= 1 and len(rx.messages["/mrm/view/robot"]) >= 1

@@ -108,6 +108,7 @@ class BagPlayer:
                     self.seek(self._seek_to)
                     self._seek_to = None
                     wall0, bag0 = time.monotonic(), self.position_ns
+                self.server.resend_pending()
                 if not self.playing or self.index >= len(self.items):
                     if self.index >= len(self.items) and self.loop:
                         self.seek(self.start_ns)

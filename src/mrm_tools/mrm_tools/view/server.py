@@ -49,16 +49,21 @@ class ViewServer:
         host, port: where the WebSocket listens (port 0 = any free port, see :attr:`port`).
         rate_hz: display rate [Hz] (0 = every message).
         playback_range_ns: (start, end) of a bag being played (advertises playback control).
-        listener: a foxglove ``ServerListener`` (the bag player's play/pause/seek handler).
+        listener: handles ``on_playback_control_request`` (the bag player's play/pause/seek).
+
+    A client that subscribes to ``robot_description``, ``run_info`` or ``/mrm/view/robot`` after they
+    were sent gets them again (they are latched in ROS; the SDK keeps no last message).
     """
 
     def __init__(self, host: str = "127.0.0.1", port: int = DEFAULT_PORT, rate_hz: float = DEFAULT_RATE_HZ,
                  playback_range_ns: tuple[int, int] | None = None, listener=None) -> None:
         self.context = foxglove.Context()
+        self.playback = listener
+        self._resend: set[str] = set()
         caps = [foxglove.Capability.Time]
         try:
             self.server = foxglove.start_server(name="mrm view", host=host, port=port, context=self.context,
-                                                capabilities=caps, server_listener=listener,
+                                                capabilities=caps, server_listener=self,
                                                 playback_time_range=playback_range_ns)
         except Exception as exc:   # the SDK raises its own error type for a busy port
             raise MrmError(f"mrm view: cannot serve on {host}:{port}: {exc}") from exc
@@ -97,6 +102,7 @@ class ViewServer:
     # ------------------------------------------------------------------ input
     def feed(self, topic: str, log_time_ns: int, data: bytes, msgtype: str | None = None) -> bool:
         """One message; returns True if it was shown (not decimated). Bad bytes are skipped."""
+        self.resend_pending()
         msgtype = msgtype or self._types.get(topic) or topic_types(64).get(topic)
         if msgtype is None:
             return False
@@ -145,6 +151,20 @@ class ViewServer:
         self.markers.log(markers_message(self.scene, frame), log_time=frame.stamp_ns)
         self.server.broadcast_time(frame.stamp_ns)
         self.frames += 1
+
+    # ---------------------------------------------------------------- foxglove ServerListener (server thread)
+    def on_subscribe(self, client, channel) -> None:
+        if channel.topic in (T.ROBOT_DESCRIPTION.name, T.RUN_INFO.name, ROBOT):
+            self._resend.add(channel.topic)   # sent from the feeding thread (never log inside this callback)
+
+    def on_playback_control_request(self, request):
+        return self.playback.on_playback_control_request(request) if self.playback is not None else None
+
+    def resend_pending(self) -> None:
+        """Send the latched messages a client subscribed to since the last call (the feeding thread calls it)."""
+        if self._resend:
+            self._resend.clear()
+            self.replay_latched()
 
     def replay_latched(self) -> None:
         """Send robot_description / run_info again (after a seek the app starts afresh)."""
