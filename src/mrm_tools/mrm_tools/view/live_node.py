@@ -83,8 +83,8 @@ class ViewNode(MrmNode):
 def serve_live(host: str = "127.0.0.1", port: int = DEFAULT_PORT, rate_hz: float = DEFAULT_RATE_HZ) -> int:
     """Run the live view until Ctrl-C (exit code as :func:`run_node`)."""
     try:
-        os.nice(10)
-    except OSError:
+        os.nice(int(os.environ.get("MRM_VIEW_NICE", "10")))   # below normal work; SCHED_FIFO loop nodes preempt it anyway
+    except (OSError, ValueError):
         pass
     os.environ["MRM_RT_PRIORITY"] = "0"
     server = ViewServer(host, port, rate_hz)
