@@ -144,6 +144,8 @@ def test_graph_player_state_dropped_and_counted(injected):
 def test_graph_effort_command_dropped_and_counted(injected):
     d = drops(injected, "sim_bridge", "mrm.joint_1.effort_command")
     assert d["not_finite"] == 2 and d["wrong_length"] == 1 and d["wrong_joint"] == 1
-    assert d["stale"] >= 1  # the injected one (+ any genuine command that arrived too late on a loaded machine)
+    # the well-formed injected one comes from a node that is not joint_1's controller: refused before its
+    # stamp is judged (command authority, docs/security.md)
+    assert d["unauthorised"] >= 1
     applied = [float(x) for x in injected["sim_bridge"]["values"]["applied_effort"].split(",")]
     assert all(math.isfinite(x) for x in applied)
