@@ -21,6 +21,7 @@ from pathlib import Path
 
 import yaml
 
+from mrm_common.command_authority import COMMAND_KEY_ENV, new_command_key
 from mrm_bringup.graph_description import COMPOSED_PROCESS, GraphDescription, NodeSpec, describe_graph
 from mrm_common.ros.run_params import any_namespace, plain_sections
 from mrm_common.scenario import Scenario, config_dir
@@ -30,6 +31,7 @@ from mrm_tools.graph_procs import (ManagedProcess, cpu_seconds, graph_env, in_ne
                                    resolve_executable, wait_forwarding_sigint)
 
 BAG_DIR = "bag"
+VIEW_NODE = "mrm_view"
 COUNTS_DIR = "counts"
 """Per-process published-message counts (``<process>.json``), compared with the bag after the run."""
 
@@ -53,6 +55,9 @@ class LaunchPlan:
         rt_priority: > 0 runs the cycle's nodes with SCHED_FIFO at this priority (the bridge one
             above) where permitted (root or CAP_SYS_NICE; the kernel's RT throttling still leaves
             5 % to others); the recorder runs below them (:func:`recorder_priority`). 0 = normal for all.
+        view_port: > 0 also runs ``mrm view`` (its own process, normal scheduling, niced) serving
+            ws://127.0.0.1:view_port; the graph then stays in the host network namespace (localhost-only
+            DDS) so the browser can reach the port.
     """
 
     scenario: str
@@ -73,6 +78,7 @@ class LaunchPlan:
     echo: bool = True
     composed: bool = False
     namespace: str = NAMESPACE
+    view_port: int = 0
 
     @property
     def out(self) -> Path:
@@ -152,12 +158,16 @@ class Graph:
         self.params = write_params(plan, self.desc)
         self.env = env or graph_env(plan.domain_id, plan.network)
         self.env["MRM_RT_PRIORITY"] = str(int(plan.rt_priority))
+        # the run's command key: the bridge takes only commands its controllers signed (docs/security.md)
+        self.env.setdefault(COMMAND_KEY_ENV, new_command_key())
         self.env["MRM_COUNTS_DIR"] = str((plan.out / COUNTS_DIR).resolve())
         dirs = [Path(d) for d in plan.install_dirs]
         ns = normalize_namespace(plan.namespace)
         self.specs: dict[str, list[str]] = {p: process_argv(self.desc, p, self.params, dirs, ns)
                                             for p in self.desc.processes()}
         self.bridge_process = self.desc.process_of(self.desc.bridge_node.name)
+        if plan.view_port:
+            self.specs[VIEW_NODE] = [sys.executable, "-m", "mrm_tools.view.live_node", str(int(plan.view_port))]
         self.procs: dict[str, ManagedProcess] = {}
         self.cpu: dict[str, float] = {}
 
@@ -167,6 +177,8 @@ class Graph:
             env = {**env, "MRM_RT_PRIORITY": str(min(99, self.plan.rt_priority + 1))}
         elif name == "recorder":  # below every cycle node (they preempt its writer bursts), above normal work
             env = {**env, "MRM_RT_PRIORITY": str(recorder_priority(self.plan.rt_priority))}
+        elif name == VIEW_NODE:  # not part of the loop: normal scheduling (and it nices itself)
+            env = {**env, "MRM_RT_PRIORITY": "0"}
         p = ManagedProcess(name, self.specs[name], env, self.plan.out / "logs",
                            sys.stdout if self.plan.echo else None).start()
         self.procs[name] = p
@@ -213,6 +225,7 @@ class Graph:
         ns = normalize_namespace(self.plan.namespace)  # the description names topics in the default namespace
         subs = {qualified_name(t, ns): k for t, k in desc.dds_subscribers().items() if t not in skip}
         pubs = {qualified_name(t, ns): 1 for t in desc.publishers() if t not in skip}
+        # the view is no part of the loop: the run never waits for it (a slow start only misses the beginning)
         return desc.names, subs, pubs
 
 
@@ -223,7 +236,10 @@ def launch(plan: LaunchPlan) -> int:
     plan_file.write_text(json.dumps(asdict(plan), indent=1))
     argv = [sys.executable, "-m", "mrm_tools.launcher", str(plan_file)]
     if not plan.network and os.environ.get("MRM_IN_NETNS") != "1":
-        if netns_permitted():
+        if plan.view_port:
+            print(f"[mrm launch] --view: the graph stays in this network namespace (localhost-only DDS) so that "
+                  f"ws://127.0.0.1:{plan.view_port} is reachable", flush=True)
+        elif netns_permitted():
             argv = in_netns(argv)
         else:
             print("[mrm launch] unshare -n not permitted: running with localhost-only DDS instead", flush=True)

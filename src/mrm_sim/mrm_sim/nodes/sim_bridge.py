@@ -24,6 +24,7 @@ from mrm_common.bridge_run import RUN_FIELDS, BridgeRun, RunEnd, arm_after_comma
 from mrm_common.messages import joint_names
 from mrm_common.ros import wire
 from mrm_common.ros.command_intake import intake_command
+from mrm_common.ros.command_watch import make_command_authority, watch_command_publishers
 from mrm_common.ros.diagnostics import ERROR, OK, WARN, Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.params import apply_at_runtime
@@ -57,6 +58,7 @@ class SimBridge(MrmNode):
         self.lockstep = bool(p["lockstep"])
         self.sup = self.core.supervisor
         self.drops = DropCounter()
+        self.authority = make_command_authority(self.n)
         self.rate = RateMeter()
         self.timeout_msg = ""
         self.run = BridgeRun(self.core, self.lockstep, p, self.on_end, self.log_at,
@@ -77,6 +79,7 @@ class SimBridge(MrmNode):
                                      topic_qos(topic), raw=True)
         self.create_subscription(Bool, T.ENABLE.relative, self.guard(self.on_enable), topic_qos(T.ENABLE))
         self.create_subscription(Bool, T.ESTOP.relative, self.guard(self.on_estop), topic_qos(T.ESTOP))
+        watch_command_publishers(self, self.authority)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
         self.create_timer(0.02, self.guard(lambda: self.run.poll_enable(self.count_publishers(T.ESTOP.relative))))
         if self.lockstep:
@@ -101,7 +104,8 @@ class SimBridge(MrmNode):
         self.run.on_estop(bool(msg.data))
 
     def on_command(self, i: int, data: bytes) -> None:
-        intake_command(self.drops, i, wire.effort_command_in(data, i), self.run.started, self.run.on_command)
+        intake_command(self.drops, i, wire.effort_command_in(data, i), self.run.started, self.run.on_command,
+                       self.authority, wire.command_credential(data))
 
     def publish(self, s) -> None:
         if self.pub_clock is not None:
@@ -115,12 +119,15 @@ class SimBridge(MrmNode):
     # ---------------------------------------------------------------- diagnostics
     def collect(self) -> tuple[int, str, dict[str, str]]:
         lvl = self.sup.level()
-        kv = {**self.run.values(), "rate_hz": f"{self.rate.rate_hz():.1f}", **self.drops.values()}
+        kv = {**self.run.values(), "rate_hz": f"{self.rate.rate_hz():.1f}", **self.drops.values(),
+              **self.authority.status()}
         kv.update({f"wrench.{k}": v for k, v in self.core.wrench_source.state().items()})   # the observer's state
         if self.core.last_output is not None:
             kv["applied_effort"] = ",".join(f"{x:.6g}" for x in self.core.last_output.effort)
         if self.timeout_msg:
             return ERROR, self.timeout_msg, kv
+        if self.authority.level() == ERROR:
+            return ERROR, self.authority.message(), kv
         if not self.run.started:
             return WARN, "waiting for enable", kv
         if self.run.done:
@@ -132,7 +139,8 @@ class SimBridge(MrmNode):
 
     def close(self) -> None:
         if self.p["stats_file"]:
-            stats = {"n_joints": self.n, **self.run.stats(), "worst_diagnostics_ms": self.diag.worst_publish_ms}
+            stats = {"n_joints": self.n, **self.run.stats(), "worst_diagnostics_ms": self.diag.worst_publish_ms,
+                     **self.authority.status()}
             Path(self.p["stats_file"]).write_text(json.dumps(stats, indent=1))
 
 
