@@ -9,6 +9,7 @@
 
   <exec_depend>mrm_common</exec_depend>
   <exec_depend>mrm_description</exec_depend>
+  <exec_depend>mrm_control</exec_depend>
   <!-- module_emulator only: the emulated modules run the mrm_sim plant (can_bridge does not import it) -->
   <exec_depend>mrm_sim</exec_depend>
   <exec_depend>rclpy</exec_depend>
@@ -20,7 +21,7 @@
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-can</exec_depend>
-  <exec_depend>python3-cantools</exec_depend>
+  <exec_depend>python3-cantools-pip</exec_depend>
   <!-- rosdep key canopen-pip (ros/rosdistro rosdep/python.yaml; no python3-canopen key exists) -->
   <exec_depend>canopen-pip</exec_depend>
 

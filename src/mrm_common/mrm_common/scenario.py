@@ -17,11 +17,11 @@ from typing import Any
 import yaml
 
 from mrm_common.errors import ConfigError, ScenarioError
-from mrm_common.schema import Field, validate
+from mrm_common.schema import Field, Schema, validate
 
 CONTROLLERS = ("fuzzy_nzsg", "actor_critic", "pd", "pd_comp")
 
-SCENARIO_SCHEMA = {
+SCENARIO_SCHEMA: Schema = {
     "name": Field("str", doc="scenario name, used in file names and reports"),
     "description": Field("str", default=""),
     "robot": Field("str", doc="module-chain YAML, relative to the scenario file or to config/"),
@@ -41,7 +41,17 @@ SCENARIO_SCHEMA = {
         "stiffness": Field("floats", default=[300.0, 300.0, 300.0], low=0.0, high=1e5, length=3, doc="G_H diagonal [N/m]"),
         "force_bound_n": Field("float", default=2.6, low=0.01, high=1000.0, doc="b_f, assumed bound on the human force [N]"),
         "force_source": Field("str", default="measured", choices=("measured", "estimated"),
-                              doc="handle force sensor, or f̂ = J⁻ᵀ(τ_s − model)"),
+                              doc="handle force sensor, or f̂ from the joint torque sensors (published on wrench)"),
+        "force_estimator": Field("str", default="momentum_observer", choices=("momentum_observer", "inverse_dynamics"),
+                                 doc="with force_source estimated: link-side momentum observer or filtered inverse dynamics"),
+        "force_observer": {
+            "gain_times_period": Field("float", default=0.5, low=1e-3, high=5.0,
+                                       doc="K·T of the momentum observer (K [1/s] = this × rate)"),
+            "dead_band_n": Field("float", default=0.0, low=0.0, high=100.0,
+                                 doc="soft dead band on |f̂| [N] (docs/algorithm.md E9: basis and cost)"),
+            "calibration_samples": Field("int", default=0, low=0, high=100000,
+                                         doc="start-up τ_s offset calibration [periods] (0 = off; robot at rest, no human)"),
+        },
         "handshake": {
             "centre": Field("floats", default=None, nullable=True, length=3, low=-5.0, high=5.0,
                             doc="centre of the hand's motion in base_link [m]; default: handle at initial_q"),
@@ -135,21 +145,47 @@ class Scenario:
         return yaml.safe_dump(self.data, sort_keys=False)
 
 
+CONFIG_PACKAGE = "mrm_common"
+"""The package whose share folder holds the installed ``config/`` tree (``share/mrm_common/config``)."""
+
+
+def installed_config_dir() -> Path | None:
+    """``share/mrm_common/config`` of a colcon install, found through the ament index (or None)."""
+    try:
+        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+    except ImportError:
+        return None
+    try:
+        d = Path(get_package_share_directory(CONFIG_PACKAGE)) / "config"
+    except (PackageNotFoundError, ValueError, LookupError):
+        return None
+    return d if (d / "robots").is_dir() else None
+
+
 def config_dir() -> Path:
-    """The repository's ``config/`` folder (or ``$MRM_CONFIG_DIR``)."""
+    """The mrm ``config/`` folder (robots, scenarios, params, CAN DBC, the DDS profile).
+
+    Order: ``$MRM_CONFIG_DIR``; the source checkout this module lives in (the repository
+    layout, editable installs, no build needed); the installed ``share/mrm_common/config``
+    found through the ament index (a colcon install, any working directory); the working
+    directory and its parents.
+    """
     import os
 
     env = os.environ.get("MRM_CONFIG_DIR")
     if env:
         return Path(env)
-    # The source checkout (editable installs), then the working directory and its parents
-    # (a colcon install copies the packages, not config/: run from the repo or ros2_ws/).
-    for start in (Path(__file__).resolve(), Path.cwd().resolve() / "_"):
-        for parent in start.parents:
-            if (parent / "config" / "robots").is_dir():
-                return parent / "config"
-    raise ScenarioError("", "cannot find the mrm config/ folder (robots, scenarios); run from the repository "
-                            "or set MRM_CONFIG_DIR=/path/to/mrm/config")
+    checkout = Path(__file__).resolve().parents[3] / "config"  # <repo>/src/mrm_common/mrm_common/scenario.py
+    if (checkout / "robots").is_dir():
+        return checkout
+    installed = installed_config_dir()
+    if installed is not None:
+        return installed
+    for parent in (Path.cwd().resolve() / "_").parents:
+        if (parent / "config" / "robots").is_dir():
+            return parent / "config"
+    raise ScenarioError("", "cannot find the mrm config/ folder (robots, scenarios): run from the repository, "
+                            "source a colcon install (share/mrm_common/config) or set MRM_CONFIG_DIR=/path/to/config")
 
 
 def resolve_config_path(name: str, relative_to: Path | None, sub: str) -> Path:

@@ -80,7 +80,13 @@ def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
                             LOCKSTEP_WALL_TIMEOUT_S if values.get("lockstep") else 0.0)
     sup = supervisor_for(sc, robot, T, values["command_lifetime_s"],
                          arm_after_commands(values["watchdog_arm_s"], 1e9 / T))
-    return sc, robot, CanBridgeCore(cfg, sup, codec=codec, clock=clock)
+    core = CanBridgeCore(cfg, sup, codec=codec, clock=clock)
+    if sc["human"]["force_source"] == "estimated":
+        from mrm_control.wrench_source import make_wrench_source
+        from mrm_description.model import RobotModel
+
+        core.wrench_source = make_wrench_source(sc, robot, RobotModel(robot))
+    return sc, robot, core
 
 
 def make_emulator(values: dict[str, Any], make_plant: Callable[[Scenario], Any],

@@ -38,15 +38,18 @@ class SimRecorder:
         scenario: the run's scenario (goes into ``run_info``).
         components: ``(robot, plant, players, estimator)`` of the run.
         mode: run_info mode string.
+        namespace: the topics' namespace (as a graph under ``--namespace`` would record them).
     """
 
-    def __init__(self, path: Path, scenario: Scenario, components, mode: str = "sim") -> None:
+    def __init__(self, path: Path, scenario: Scenario, components, mode: str = "sim",
+                 namespace: str = T.NAMESPACE) -> None:
         robot, _plant, players, _est = components
         self.n = len(players)
         self.names = msg.joint_names(self.n)
         info = make_run_info(scenario, players, mode)
         self.run_info = run_info_yaml(info)
-        self.writer = BagWriter(path, [topic_spec(t) for t in T.contract_topics(self.n, lockstep=True)],
+        self.ns = ns = T.normalize_namespace(namespace)
+        self.writer = BagWriter(path, [topic_spec(t) for t in T.contract_topics(self.n, lockstep=True, namespace=ns)],
                                 run_info=self.run_info)
         self._diag_every = max(1, int(round(DIAGNOSTICS_PERIOD_S * scenario.rate_hz)))
         self._per_joint = [
@@ -55,7 +58,8 @@ class SimRecorder:
         ]
         self._templates: dict | None = None
         self._critic_templates: dict = {}
-        w = self.writer.write
+        write = self.writer.write
+        w = write if ns == T.NAMESPACE else (lambda name, *a: write(T.qualified_name(name, ns), *a))
         w(T.RUN_INFO.name, 0, msg.encode_string(self.run_info))
         w(T.ROBOT_DESCRIPTION.name, 0, msg.encode_string(robot.to_urdf()))
         w(T.ESTOP.name, 0, msg.encode_bool(False))
@@ -83,6 +87,8 @@ class SimRecorder:
                 batch.append((critic_topic, self._critic_cdr(o.critic)))
         if k % self._diag_every == 0:
             batch.append((T.DIAGNOSTICS.name, msg.encode_diagnostic_array(t, self._diagnostics(outs))))
+        if self.ns != T.NAMESPACE:
+            batch = [(T.qualified_name(name, self.ns), data) for name, data in batch]
         self.writer.write_many(t, batch)
 
     def _make_templates(self, js: JointStateSample, intent: IntentionSample, outs: list[ControlOutput]) -> dict:
@@ -139,12 +145,12 @@ class SimRecorder:
 
 
 def record_lockstep_bag(path: Path, scenario: str = "nominal", duration_s: float = 1.0, controller: str | None = None,
-                        prepare=None) -> Path:
+                        prepare=None, overrides: dict | None = None) -> Path:
     """Run ``scenario`` in lockstep for ``duration_s`` [s] (settle = duration/4) and record its bag at ``path``.
 
     ``controller`` overrides the scenario's controller; ``prepare(components)`` may change the
-    players before the run (e.g. their initial weights). The true intention is kept in joint
-    space (no IK). Returns ``path``.
+    players before the run (e.g. their initial weights); ``overrides`` are further scenario overrides
+    (dotted keys). The true intention is kept in joint space (no IK). Returns ``path``.
     """
     from mrm_common.scenario import load_scenario
     from mrm_tools.lockstep import build, run_scenario
@@ -152,6 +158,7 @@ def record_lockstep_bag(path: Path, scenario: str = "nominal", duration_s: float
     over: dict = {"duration_s": duration_s, "settle_s": duration_s / 4}
     if controller:
         over["controller.name"] = controller
+    over.update(overrides or {})
     sc = load_scenario(scenario, overrides=over)
     comps = build(sc)
     if prepare is not None:

@@ -18,6 +18,7 @@ import can
 
 from mrm_common.bridge_run import BridgeCycle
 from mrm_common.signals import EffortCommand
+from mrm_hw_bridge.transport import TxStats, send_frame
 from mrm_hw_bridge.bridge.core import CanBridgeCore
 
 LOCKSTEP_BURST_S = 0.02
@@ -44,6 +45,7 @@ class CanCycle(BridgeCycle):
         self.supervisor = core.supervisor
         self.period_ns = core.config.period_ns
         self.n_cycles = int(n_cycles)
+        self.tx = TxStats()  # full transmit queue: retries and drops (no bus-off)
         self.burst = burst
         self.on_bus_error = on_bus_error
         self.sent_this_cycle = True
@@ -60,7 +62,11 @@ class CanCycle(BridgeCycle):
     # ------------------------------------------------------------------ bus
     def send(self, msg: can.Message) -> None:
         try:
-            self.bus.send(msg)
+            if not send_frame(self.bus, msg, self.tx):  # queue full after the retries: dropped, counted
+                if self.tx.dropped == 1 or self.tx.dropped % 1000 == 0:
+                    self.on_bus_error(f"CAN transmit queue full: frame 0x{msg.arbitration_id:03x} dropped "
+                                      f"({self.tx.dropped} so far; raise txqueuelen, docs/can.md)")
+                return
         except can.CanError as exc:
             if not self.core.bus_off:
                 self.on_bus_error(f"CAN send failed ({exc}): bus-off, all modules torque off until enable")

@@ -32,6 +32,7 @@ from mrm_common.ros import convert
 from mrm_common.ros.command_intake import intake_command
 from mrm_common.ros.diagnostics import Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
+from mrm_common.ros.params import apply_at_runtime
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_hw_bridge.bridge.can_cycle import CanCycle
@@ -67,6 +68,7 @@ class CanBridgeNode(MrmNode):
     def __init__(self) -> None:
         super().__init__("can_bridge")
         self.p = finish(declare_common(self, BRIDGE_FIELDS))
+        apply_at_runtime(self, BRIDGE_FIELDS, self.p)
         self.scenario, self.robot, self.core = make_bridge(self.p, load_node_scenario(self.p), clock=time.monotonic)
         self.n, self.T_ns = self.core.n, self.core.config.period_ns
         self.names = joint_names(self.n)
@@ -76,28 +78,29 @@ class CanBridgeNode(MrmNode):
         self.resent = 0
         self.drops = DropCounter()
         self.rate = RateMeter()
-        n_cycles = int(round(self.scenario["duration_s"] * 1e9 / self.T_ns))
+        n_cycles = (sys.maxsize if self.p["run_until_stopped"]  # real modules: until stopped
+                    else int(round(self.scenario["duration_s"] * 1e9 / self.T_ns)))
         burst = self.lockstep and self.p["lockstep_feedback_wait_s"] > 0
         self.cycle = CanCycle(self.core, self.bus, n_cycles, self.publish, self.log, burst,
                               on_bus_error=self.get_logger().error)
         self.core.codec.start(_LoggedIO(self))  # the protocol's start-up (CiA 402: NMT + SDO), logged
         self.run = BridgeRun(self.cycle, self.lockstep, self.p, self.on_end, self.log_at, self.feedback_wait_s,
                              clock_ns=lambda: self.get_clock().now().nanoseconds)
-        self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.name, topic_qos(T.JOINT_STATES))
-        self.pub_wr = self.create_publisher(WrenchStamped, T.WRENCH.name, topic_qos(T.WRENCH))
-        self.pub_rd = self.create_publisher(String, T.ROBOT_DESCRIPTION.name, topic_qos(T.ROBOT_DESCRIPTION))
-        self.pub_clock = self.create_publisher(Clock, T.CLOCK.name, topic_qos(T.CLOCK)) if self.lockstep else None
+        self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.relative, topic_qos(T.JOINT_STATES))
+        self.pub_wr = self.create_publisher(WrenchStamped, T.WRENCH.relative, topic_qos(T.WRENCH))
+        self.pub_rd = self.create_publisher(String, T.ROBOT_DESCRIPTION.relative, topic_qos(T.ROBOT_DESCRIPTION))
+        self.pub_clock = self.create_publisher(Clock, T.CLOCK.relative, topic_qos(T.CLOCK)) if self.lockstep else None
         self.pub_rd.publish(String(data=self.robot.to_urdf()))
         self.cmd_subs = []
         for i in range(1, self.n + 1):
             t = T.EFFORT_COMMAND.for_joint(i)
             self.cmd_subs.append(self.create_subscription(
-                JointState, t.name, self.guard(lambda m, i=i: self.on_command(i, m)), topic_qos(t)))
-        self.create_subscription(Bool, T.ENABLE.name, self.guard(self.on_enable), topic_qos(T.ENABLE))
-        self.create_subscription(Bool, T.ESTOP.name, self.guard(self.on_estop), topic_qos(T.ESTOP))
+                JointState, t.relative, self.guard(lambda m, i=i: self.on_command(i, m)), topic_qos(t)))
+        self.create_subscription(Bool, T.ENABLE.relative, self.guard(self.on_enable), topic_qos(T.ENABLE))
+        self.create_subscription(Bool, T.ESTOP.relative, self.guard(self.on_estop), topic_qos(T.ESTOP))
         self.diag = Diagnostics(self, self.collect, self.p["diagnostics_period_s"],
                                 parts=lambda: module_diagnostics(self.core))
-        self.create_timer(0.02, self.guard(lambda: self.run.poll_enable(self.count_publishers(T.ESTOP.name))))
+        self.create_timer(0.02, self.guard(lambda: self.run.poll_enable(self.count_publishers(T.ESTOP.relative))))
         if self.lockstep:
             self.create_timer(0.05, self.guard(self.check_timeout))
         else:
@@ -160,7 +163,7 @@ class CanBridgeNode(MrmNode):
         intake_command(self.drops, i, convert.effort_command_in(msg, i), self.run.started, self.run.on_command)
 
     def on_enable(self, msg: Bool) -> None:
-        self.run.on_enable(bool(msg.data), self.count_publishers(T.ESTOP.name))
+        self.run.on_enable(bool(msg.data), self.count_publishers(T.ESTOP.relative))
 
     def on_estop(self, msg: Bool) -> None:
         self.run.on_estop(bool(msg.data))
@@ -171,6 +174,7 @@ class CanBridgeNode(MrmNode):
         kv = {**self.run.values(), "rate_hz": f"{self.rate.rate_hz():.1f}",
               "matched_joint_states_readers": str(self.pub_js.get_subscription_count()),
               "matched_effort_command_writers": ",".join(str(s.get_publisher_count()) for s in self.cmd_subs),
+              "tx_queue_full_retries": str(self.cycle.tx.retries), "tx_queue_full_dropped": str(self.cycle.tx.dropped),
               **d.values, **self.drops.values()}
         return d.level, d.message, kv
 

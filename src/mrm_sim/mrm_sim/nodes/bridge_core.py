@@ -71,6 +71,12 @@ class SimBridgeCore(BridgeCycle):
         self.n = self.robot.n
         self.period_ns = int(round(1e9 / scenario.rate_hz))
         self.plant = make_plant(scenario)
+        from mrm_control.wrench_source import make_wrench_source
+        from mrm_description.model import RobotModel
+
+        # the controllers' model (robot file): a plant.mismatch is a true-plant property the observer does not know
+        self.wrench_source = make_wrench_source(scenario, self.robot, RobotModel(self.robot))
+        """What goes out on ``wrench``: the sensor's reading, or f̂ (``human.force_source: estimated``)."""
         self.supervisor = supervisor_for(scenario, self.robot, self.period_ns, command_lifetime_s, damping,
                                          force_trip_cycles, arm_after_commands)
         self.origin_ns = 0
@@ -131,6 +137,7 @@ class SimBridgeCore(BridgeCycle):
     def _sample(self) -> BridgeSample:
         t = self.stamp(self.k)
         js, wr = self.plant.measure(t)
+        wr = self.wrench_source.update(js, wr)
         truth = self.plant.truth
         self.last = BridgeSample(self.k, t, js, wr, np.asarray(truth.z_hd, dtype=float),
                                  np.asarray(truth.f, dtype=float))

@@ -26,6 +26,7 @@ from mrm_common.ros import wire
 from mrm_common.ros.command_intake import intake_command
 from mrm_common.ros.diagnostics import ERROR, OK, WARN, Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
+from mrm_common.ros.params import apply_at_runtime
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_common.schema import Field
@@ -47,6 +48,7 @@ class SimBridge(MrmNode):
         super().__init__("sim_bridge")
         p = declare_common(self, BRIDGE_FIELDS)
         self.p = p
+        apply_at_runtime(self, BRIDGE_FIELDS, self.p)
         self.scenario = load_node_scenario(p)
         self.core = SimBridgeCore(self.scenario, p["command_lifetime_s"], p["safe_damping"] or None,
                                   p["force_trip_cycles"], arm_after_commands(p["watchdog_arm_s"], self.scenario.rate_hz))
@@ -61,22 +63,22 @@ class SimBridge(MrmNode):
                              clock_ns=lambda: self.get_clock().now().nanoseconds)
         self.core.sink = self.publish
 
-        self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.name, topic_qos(T.JOINT_STATES))
-        self.pub_wr = self.create_publisher(WrenchStamped, T.WRENCH.name, topic_qos(T.WRENCH))
-        self.pub_true = self.create_publisher(PointStamped, T.HUMAN_INTENTION_TRUE.name, topic_qos(T.HUMAN_INTENTION_TRUE))
-        self.pub_force_true = self.create_publisher(WrenchStamped, T.HUMAN_FORCE_TRUE.name,
+        self.pub_js = self.create_publisher(JointState, T.JOINT_STATES.relative, topic_qos(T.JOINT_STATES))
+        self.pub_wr = self.create_publisher(WrenchStamped, T.WRENCH.relative, topic_qos(T.WRENCH))
+        self.pub_true = self.create_publisher(PointStamped, T.HUMAN_INTENTION_TRUE.relative, topic_qos(T.HUMAN_INTENTION_TRUE))
+        self.pub_force_true = self.create_publisher(WrenchStamped, T.HUMAN_FORCE_TRUE.relative,
                                                     topic_qos(T.HUMAN_FORCE_TRUE))
-        self.pub_desc = self.create_publisher(String, T.ROBOT_DESCRIPTION.name, topic_qos(T.ROBOT_DESCRIPTION))
-        self.pub_clock = (self.create_publisher(Clock, T.CLOCK.name, topic_qos(T.CLOCK)) if self.lockstep else None)
+        self.pub_desc = self.create_publisher(String, T.ROBOT_DESCRIPTION.relative, topic_qos(T.ROBOT_DESCRIPTION))
+        self.pub_clock = (self.create_publisher(Clock, T.CLOCK.relative, topic_qos(T.CLOCK)) if self.lockstep else None)
         self.pub_desc.publish(String(data=self.core.robot.to_urdf()))
         for i in range(1, self.n + 1):
             topic = T.EFFORT_COMMAND.for_joint(i)
-            self.create_subscription(JointState, topic.name, self.guard(lambda m, i=i: self.on_command(i, m)),
+            self.create_subscription(JointState, topic.relative, self.guard(lambda m, i=i: self.on_command(i, m)),
                                      topic_qos(topic), raw=True)
-        self.create_subscription(Bool, T.ENABLE.name, self.guard(self.on_enable), topic_qos(T.ENABLE))
-        self.create_subscription(Bool, T.ESTOP.name, self.guard(self.on_estop), topic_qos(T.ESTOP))
+        self.create_subscription(Bool, T.ENABLE.relative, self.guard(self.on_enable), topic_qos(T.ENABLE))
+        self.create_subscription(Bool, T.ESTOP.relative, self.guard(self.on_estop), topic_qos(T.ESTOP))
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
-        self.create_timer(0.02, self.guard(lambda: self.run.poll_enable(self.count_publishers(T.ESTOP.name))))
+        self.create_timer(0.02, self.guard(lambda: self.run.poll_enable(self.count_publishers(T.ESTOP.relative))))
         if self.lockstep:
             self.create_timer(0.05, self.guard(self.run.check_timeout))
         else:
@@ -93,7 +95,7 @@ class SimBridge(MrmNode):
         self.request_stop(end.code, end.message)
 
     def on_enable(self, msg: Bool) -> None:
-        self.run.on_enable(bool(msg.data), self.count_publishers(T.ESTOP.name))
+        self.run.on_enable(bool(msg.data), self.count_publishers(T.ESTOP.relative))
 
     def on_estop(self, msg: Bool) -> None:
         self.run.on_estop(bool(msg.data))
@@ -114,6 +116,7 @@ class SimBridge(MrmNode):
     def collect(self) -> tuple[int, str, dict[str, str]]:
         lvl = self.sup.level()
         kv = {**self.run.values(), "rate_hz": f"{self.rate.rate_hz():.1f}", **self.drops.values()}
+        kv.update({f"wrench.{k}": v for k, v in self.core.wrench_source.state().items()})   # the observer's state
         if self.core.last_output is not None:
             kv["applied_effort"] = ",".join(f"{x:.6g}" for x in self.core.last_output.effort)
         if self.timeout_msg:

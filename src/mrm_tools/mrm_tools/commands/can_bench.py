@@ -24,8 +24,9 @@ from typing import Optional
 import typer
 import yaml
 
+from mrm_common.ros.run_params import any_namespace, plain_sections
 from mrm_tools.bench.can import log_summary
-from mrm_tools.commands.common import ControllerOpt, DurationOpt, SeedOpt, console, print_metrics, write_metrics_json
+from mrm_tools.commands.common import ControllerOpt, DurationOpt, NamespaceOpt, SeedOpt, console, print_metrics, write_metrics_json
 
 CAN_LOG = "can.log"
 BRIDGE_STATS = "can_bridge_stats.json"
@@ -45,10 +46,10 @@ def can_graph_class():
         def __init__(self, plan: LaunchPlan, n: int, can_params: dict, env: dict[str, str] | None = None,
                      neighbours: dict[int, tuple[int, ...]] | None = None) -> None:
             super().__init__(plan, n, env, neighbours=neighbours, bridge="can")
-            data = yaml.safe_load(self.params.read_text())
+            data = plain_sections(yaml.safe_load(self.params.read_text()))
             for name in (BRIDGE, EMULATOR):
                 data[name] = {"ros__parameters": dict(can_params.get(name, {}))}
-            self.params.write_text("# written by mrm can-bench\n" + yaml.safe_dump(data, sort_keys=False))
+            self.params.write_text("# written by mrm can-bench\n" + yaml.safe_dump(any_namespace(data), sort_keys=False))
 
         def start(self, name: str):
             """As ``Graph.start`` (the bridge one SCHED_FIFO step above the loop's nodes); the emulator,
@@ -129,6 +130,7 @@ def register(app: typer.Typer) -> None:
         controller: Optional[str] = ControllerOpt,
         seed: Optional[int] = SeedOpt,
         duration: Optional[float] = DurationOpt,
+        namespace: str = NamespaceOpt,
         protocol: str = typer.Option("", "--protocol", help="module protocol: mrm or cia402 (default: the robot "
                                      "description's can.protocol, else mrm)"),
         port: int = typer.Option(47500, "--port", min=1024, max=65000, help="mrm_loopback UDP port base on 127.0.0.1"),
@@ -160,7 +162,7 @@ def register(app: typer.Typer) -> None:
             return
         plan = LaunchPlan(scenario=str(sc.path or scenario), out_dir=str(out_dir.resolve()), lockstep=lockstep,
                           controller=controller or "", seed=-1 if seed is None else seed, duration=duration or 0.0,
-                          domain_id=domain_id, rt_priority=0 if lockstep else rt_priority)
+                          domain_id=domain_id, rt_priority=0 if lockstep else rt_priority, namespace=namespace)
         plan_file = out_dir / "can_plan.json"
         plan_file.write_text(json.dumps({**asdict(plan), "can_params": can_params(out_dir, lockstep, port, fault_map,
                                                                                    protocol)},
