@@ -50,5 +50,8 @@ def test_fault_parameters_build_a_fault_config() -> None:
 def test_shipped_params_file_is_valid() -> None:
     d = yaml.safe_load((Path(__file__).resolve().parents[2] / "config" / "can" / "params.yaml").read_text())
     common = {k: v for k, v in d["/**"]["ros__parameters"].items() if k in ("scenario", "lockstep")}
-    validate({**common, **d["can_bridge"]["ros__parameters"]}, BRIDGE_FIELDS)
-    validate({**common, **d["module_emulator"]["ros__parameters"]}, EMULATOR_FIELDS)
+    def section(name: str) -> dict:  # node sections may be namespace-wildcarded (``/**/can_bridge``)
+        return (d.get(f"/**/{name}") or d[name])["ros__parameters"]
+
+    validate({**common, **section("can_bridge")}, BRIDGE_FIELDS)
+    validate({**common, **section("module_emulator")}, EMULATOR_FIELDS)
