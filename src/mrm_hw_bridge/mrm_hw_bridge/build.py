@@ -8,7 +8,8 @@ from typing import Any, Callable
 from mrm_common.errors import MrmError, ParameterError
 import numpy as np
 
-from mrm_common.safety import JointLimits, SafetyConfig, SafetySupervisor, limits_from_robot
+from mrm_common.bridge_run import arm_after_commands
+from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, JointLimits, SafetyConfig, SafetySupervisor, limits_from_robot
 from mrm_common.scenario import Scenario, load_scenario
 from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
 from mrm_hw_bridge.emulator.core import ModuleEmulator
@@ -51,15 +52,16 @@ def period_ns(values: dict[str, Any], scenario: Scenario) -> int:
     return int(round(1e9 / rate))
 
 
-def supervisor_for(scenario: Scenario, robot: Any, period: int, stale_periods: int = 2) -> SafetySupervisor:
+def supervisor_for(scenario: Scenario, robot: Any, period: int,
+                   command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S, arm_after: int = 20) -> SafetySupervisor:
     """The one safety supervisor, configured as for sim_bridge from the scenario and robot."""
     limits = limits_from_robot(robot, effort_scale=scenario["control"]["effort_limit_scale"])
     if np.all(np.isinf(limits.position_low)):  # ModuleSpec names them lower/upper
         lo = np.array([getattr(m, "lower", -math.inf) for m in robot.modules], dtype=float)
         hi = np.array([getattr(m, "upper", math.inf) for m in robot.modules], dtype=float)
         limits = JointLimits(limits.effort, limits.velocity, lo, hi, limits.damping)
-    cfg = SafetyConfig(period_ns=period, stale_periods=stale_periods,
-                       force_bound_n=float(scenario["human"]["force_bound_n"]))
+    cfg = SafetyConfig(period_ns=period, command_lifetime_s=command_lifetime_s,
+                       force_bound_n=float(scenario["human"]["force_bound_n"]), arm_after_commands=arm_after)
     return SafetySupervisor(limits, cfg)
 
 
@@ -76,8 +78,15 @@ def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
     cfg = BridgeConfig(ids, force, T, values["bitrate"], values["feedback_loss_cycles"])
     codec = master_protocol(robot, ids, force, values.get("protocol", ""), values.get("eds", ""),
                             LOCKSTEP_WALL_TIMEOUT_S if values.get("lockstep") else 0.0)
-    return sc, robot, CanBridgeCore(cfg, supervisor_for(sc, robot, T, values["stale_periods"]), codec=codec,
-                                    clock=clock)
+    sup = supervisor_for(sc, robot, T, values["command_lifetime_s"],
+                         arm_after_commands(values["watchdog_arm_s"], 1e9 / T))
+    core = CanBridgeCore(cfg, sup, codec=codec, clock=clock)
+    if sc["human"]["force_source"] == "estimated":
+        from mrm_control.wrench_source import make_wrench_source
+        from mrm_description.model import RobotModel
+
+        core.wrench_source = make_wrench_source(sc, robot, RobotModel(robot))
+    return sc, robot, core
 
 
 def make_emulator(values: dict[str, Any], make_plant: Callable[[Scenario], Any],

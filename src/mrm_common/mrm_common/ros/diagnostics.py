@@ -69,7 +69,7 @@ class Diagnostics:
         self.node = node
         self.collect = collect
         self.parts = parts
-        self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS.name, topic_qos(DIAGNOSTICS))
+        self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS.relative, topic_qos(DIAGNOSTICS))
         self.timer = node.create_timer(period_s, node.guard(self.publish))
         self.worst_publish_ms = 0.0  # longest publish [ms] (collect() included): must stay far below T
 
@@ -85,6 +85,14 @@ class Diagnostics:
             if sub.topic_name not in skip:
                 out[f"matched_publishers:{sub.topic_name}"] = str(sub.get_publisher_count())
         return out
+
+    def publish_final(self, wait_s: float = 0.5) -> None:
+        """Publish now and wait (at most ``wait_s``) until every reader acknowledged it: the last
+        status of a node that is about to stop must not die with its writer."""
+        from rclpy.duration import Duration
+
+        self.publish()
+        self.pub.wait_for_all_acked(Duration(nanoseconds=int(wait_s * 1e9)))
 
     def publish(self) -> None:
         t0 = time.perf_counter()

@@ -28,6 +28,7 @@ from rclpy.qos import QoSProfile
 from mrm_common.errors import MrmError
 from mrm_common.ros import intra_process
 from mrm_common.ros.qos import writer_qos
+from mrm_common.topics import NAMESPACE
 
 
 def make_executor(kind: str | None = None):
@@ -47,6 +48,8 @@ class MrmNode(Node):
     """A node that can stop its own run and never lets a callback exception hang the executor."""
 
     def __init__(self, name: str, **kwargs) -> None:
+        # contract topics are relative names: a node without ``-r __ns:=…`` lives in /mrm
+        kwargs.setdefault("namespace", NAMESPACE)
         super().__init__(name, **{**intra_process.node_options(), **kwargs})
         self.exit_code: int | None = None
         self.callback_cpu_ns = 0  # CPU time of this node's callbacks (thread time; composed processes)
@@ -99,6 +102,17 @@ class MrmNode(Node):
             self.exit_code = code
             if reason:
                 (self.get_logger().error if code else self.get_logger().info)(reason)
+
+    def log_at(self, level: str, text: str) -> None:
+        """Log ``text`` at ``info``, ``warn`` or ``error`` (for ROS-free cores that report through a callback;
+        rclpy ties a severity to its call site, so each level has its own line here)."""
+        logger = self.get_logger()
+        if level == "error":
+            logger.error(text)
+        elif level == "warn":
+            logger.warning(text)
+        else:
+            logger.info(text)
 
     def guard(self, fn: Callable) -> Callable:
         """Wrap a callback: an exception is logged and stops the node (exit code 1)."""
