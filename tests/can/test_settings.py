@@ -48,7 +48,9 @@ def test_fault_parameters_build_a_fault_config() -> None:
 
 
 def test_shipped_params_file_is_valid() -> None:
-    d = yaml.safe_load((Path(__file__).resolve().parents[2] / "config" / "can" / "params.yaml").read_text())
+    from mrm_common.ros.run_params import plain_sections
+
+    d = plain_sections(yaml.safe_load((Path(__file__).resolve().parents[2] / "config" / "can" / "params.yaml").read_text()))
     common = {k: v for k, v in d["/**"]["ros__parameters"].items() if k in ("scenario", "lockstep")}
     validate({**common, **d["can_bridge"]["ros__parameters"]}, BRIDGE_FIELDS)
     validate({**common, **d["module_emulator"]["ros__parameters"]}, EMULATOR_FIELDS)
