@@ -41,7 +41,17 @@ SCENARIO_SCHEMA: Schema = {
         "stiffness": Field("floats", default=[300.0, 300.0, 300.0], low=0.0, high=1e5, length=3, doc="G_H diagonal [N/m]"),
         "force_bound_n": Field("float", default=2.6, low=0.01, high=1000.0, doc="b_f, assumed bound on the human force [N]"),
         "force_source": Field("str", default="measured", choices=("measured", "estimated"),
-                              doc="handle force sensor, or f̂ = J⁻ᵀ(τ_s − model)"),
+                              doc="handle force sensor, or f̂ from the joint torque sensors (published on wrench)"),
+        "force_estimator": Field("str", default="momentum_observer", choices=("momentum_observer", "inverse_dynamics"),
+                                 doc="with force_source estimated: link-side momentum observer or filtered inverse dynamics"),
+        "force_observer": {
+            "gain_times_period": Field("float", default=0.5, low=1e-3, high=5.0,
+                                       doc="K·T of the momentum observer (K [1/s] = this × rate)"),
+            "dead_band_n": Field("float", default=0.0, low=0.0, high=100.0,
+                                 doc="soft dead band on |f̂| [N] (docs/algorithm.md E9: basis and cost)"),
+            "calibration_samples": Field("int", default=0, low=0, high=100000,
+                                         doc="start-up τ_s offset calibration [periods] (0 = off; robot at rest, no human)"),
+        },
         "handshake": {
             "centre": Field("floats", default=None, nullable=True, length=3, low=-5.0, high=5.0,
                             doc="centre of the hand's motion in base_link [m]; default: handle at initial_q"),

@@ -49,12 +49,14 @@ def can_components(scenario: Scenario, can_log: str | None = None, transport: st
     ``protocol``: ``mrm``, ``cia402`` or '' (the robot description's)."""
     from mrm_tools.lockstep import build
 
-    robot, _plant, players, estimator = build(scenario)
+    robot, sourced, players, estimator = build(scenario)
     n = len(robot.modules)
     T = int(round(1e9 / scenario.rate_hz))
     ids = list(range(1, n + 1))
     sup = supervisor_for(scenario, robot, T)
     core = CanBridgeCore(BridgeConfig(ids, FORCE_ID, T), sup, codec=master_protocol(robot, ids, FORCE_ID, protocol))
+    if scenario["human"]["force_source"] == "estimated":
+        core.wrench_source = sourced.wrench_source     # f̂ from the CAN samples, as can_bridge does
     proc = None
     emu = None
     if transport == "mrm_emulator":

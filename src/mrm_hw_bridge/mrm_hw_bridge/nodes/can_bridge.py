@@ -30,6 +30,7 @@ from mrm_common.bridge_run import BridgeRun, RunEnd
 from mrm_common.messages import joint_names
 from mrm_common.ros import convert
 from mrm_common.ros.command_intake import intake_command
+from mrm_common.ros.command_watch import make_command_authority, watch_command_publishers
 from mrm_common.ros.diagnostics import Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.params import apply_at_runtime
@@ -77,6 +78,7 @@ class CanBridgeNode(MrmNode):
         self.log = can.Logger(self.p["can_log"]) if self.p["can_log"] else None
         self.resent = 0
         self.drops = DropCounter()
+        self.authority = make_command_authority(self.n)
         self.rate = RateMeter()
         n_cycles = (sys.maxsize if self.p["run_until_stopped"]  # real modules: until stopped
                     else int(round(self.scenario["duration_s"] * 1e9 / self.T_ns)))
@@ -98,6 +100,7 @@ class CanBridgeNode(MrmNode):
                 JointState, t.relative, self.guard(lambda m, i=i: self.on_command(i, m)), topic_qos(t)))
         self.create_subscription(Bool, T.ENABLE.relative, self.guard(self.on_enable), topic_qos(T.ENABLE))
         self.create_subscription(Bool, T.ESTOP.relative, self.guard(self.on_estop), topic_qos(T.ESTOP))
+        watch_command_publishers(self, self.authority)
         self.diag = Diagnostics(self, self.collect, self.p["diagnostics_period_s"],
                                 parts=lambda: module_diagnostics(self.core))
         self.create_timer(0.02, self.guard(lambda: self.run.poll_enable(self.count_publishers(T.ESTOP.relative))))
@@ -160,7 +163,8 @@ class CanBridgeNode(MrmNode):
 
     # ------------------------------------------------------------------ inputs
     def on_command(self, i: int, msg: JointState) -> None:
-        intake_command(self.drops, i, convert.effort_command_in(msg, i), self.run.started, self.run.on_command)
+        intake_command(self.drops, i, convert.effort_command_in(msg, i), self.run.started, self.run.on_command,
+                       self.authority, msg.header.frame_id)
 
     def on_enable(self, msg: Bool) -> None:
         self.run.on_enable(bool(msg.data), self.count_publishers(T.ESTOP.relative))
@@ -175,7 +179,9 @@ class CanBridgeNode(MrmNode):
               "matched_joint_states_readers": str(self.pub_js.get_subscription_count()),
               "matched_effort_command_writers": ",".join(str(s.get_publisher_count()) for s in self.cmd_subs),
               "tx_queue_full_retries": str(self.cycle.tx.retries), "tx_queue_full_dropped": str(self.cycle.tx.dropped),
-              **d.values, **self.drops.values()}
+              **d.values, **self.drops.values(), **self.authority.status()}
+        if self.authority.level() > d.level:
+            return self.authority.level(), self.authority.message(), kv
         return d.level, d.message, kv
 
     def close(self) -> None:

@@ -24,11 +24,25 @@ import typer
 from mrm_tools.results_report import CONTROLLERS, SCENARIOS, VARIANTS, render_markdown
 
 
+class _WrenchLog:
+    """Cycle observer keeping the published wrench and the true force (f̂ error of estimated-force runs)."""
+
+    def __init__(self) -> None:
+        self.published: list = []
+        self.true: list = []
+
+    def on_cycle(self, k, js, wr, intent, outs, truth) -> None:
+        self.published.append(wr.force)
+        self.true.append(truth.f)
+
+
 def run_one(scenario: str, controller: str, duration: float | None) -> dict:
     """One lockstep run → metrics + per-2 s window RMS + last-5 s RMS + last-10 s tracking and force RMS.
 
     ``controller`` may name a variant (:data:`mrm_tools.results_report.VARIANTS`), e.g.
-    ``pd_comp@true`` (the controllers' model is the true plant) or ``fuzzy_nzsg@alpha0`` (learning off).
+    ``pd_comp@true`` (the controllers' model is the true plant) or ``fuzzy_nzsg@alpha0`` (learning off)
+    or ``fuzzy_nzsg@estimated`` (no handle sensor: f̂ on ``wrench``; such a run also reports
+    ``force_estimate_error_rms_n``, the RMS of |f̂ − f| after the settle time).
     """
     from mrm_common.scenario import load_scenario
     from mrm_tools.lockstep import run_scenario
@@ -40,8 +54,13 @@ def run_one(scenario: str, controller: str, duration: float | None) -> dict:
         over["duration_s"] = duration
         over["settle_s"] = min(2.0, 0.25 * duration)
     sc = load_scenario(scenario, over)
-    run = run_scenario(sc)
+    log = _WrenchLog() if sc["human"]["force_source"] == "estimated" else None
+    run = run_scenario(sc, observer=log)
     s = run.series
+    if log is not None:
+        k0 = int(round(sc["settle_s"] * sc.rate_hz))
+        err = np.asarray(log.published[k0:]) - np.asarray(log.true[k0:])
+        run.metrics["force_estimate_error_rms_n"] = float(np.sqrt(np.mean(np.sum(err * err, axis=1))))
     t = s.t
 
     def last(seconds: float) -> tuple[float, float]:
