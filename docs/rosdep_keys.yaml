@@ -6,6 +6,7 @@ snapshot: 8468e88ccd523427f9131e39d2af0938f1c298b2
 keys:
   canopen-pip: rosdep/python.yaml               # pip key: PyPI canopen
   python3-can: rosdep/python.yaml
+  python3-cryptography: rosdep/python.yaml
   python3-cantools-pip: rosdep/python.yaml      # pip key: PyPI cantools
   python3-matplotlib: rosdep/python.yaml
   python3-numpy: rosdep/python.yaml
@@ -36,3 +37,4 @@ workspace:  # packages of this repository (rosdep --ignore-src skips them)
   - mrm_bringup
 no_key:
   mcap: "pip install mcap (MCAP reader/writer; no rosdep key, no Debian/Ubuntu package in the snapshot)"
+  foxglove: "pip install foxglove-sdk (mrm view; no rosdep key in the snapshot)"

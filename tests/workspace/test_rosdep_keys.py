@@ -3,6 +3,7 @@ or a package of this workspace, and every Python import has its key (mcap: no ke
 
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -39,5 +40,5 @@ def test_a_dependency_without_a_key_is_said_so_in_package_xml():
                                             for f in (SRC / p / p).rglob("*.py"))]
         for pkg in users:
             text = (SRC / pkg / "package.xml").read_text()
-            assert f"<!-- {module}" in text and "no rosdep key" in text, pkg
+            assert re.search(rf"<!--[^>]*\b{module}[^>]*no rosdep key", text), (pkg, module)
             assert f"<exec_depend>python3-{module}</exec_depend>" not in text, pkg

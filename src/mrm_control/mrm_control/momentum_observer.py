@@ -88,7 +88,7 @@ class MomentumObserver:
         if not (math.isfinite(damping_m) and damping_m >= 0.0):
             raise ParameterError("damping_m", f"must be >= 0, got {damping_m!r}")
         self.model = model
-        self.n = n = int(model.n)
+        self.n = int(model.n)
         self.period_s = float(period_s)
         self.gain_per_s = k
         self.a = math.exp(-k * period_s)

@@ -123,7 +123,7 @@ class GraphSession:
 
 def authority_incident(diag_log: list, bridge: str) -> dict:
     """The bridge's last command-authority report with refused commands or foreign publishers ({} = none)."""
-    for _t, name, level, message, values in reversed(diag_log):
+    for _t, name, _level, message, values in reversed(diag_log):
         if name == bridge and (int(values.get("commands_refused", "0")) > 0
                                or any(k.endswith("_foreign_publishers") for k in values)):
             keep = {k: v for k, v in values.items() if k == "commands_refused" or "_refused_" in k
