@@ -113,8 +113,10 @@ def test_force_arrow_equals_the_wrench_and_starts_at_the_handle(served):
 def test_robot_shapes_come_from_the_urdf_visuals(served):
     rx, _, _ = served
     (_, _, upd), = rx.messages["/mrm/view/robot"]
-    (ent,) = upd["entities"]
-    assert ent["frame_id"] == "link_2"
+    ents = upd["entities"]
+    # the description's own shapes (one entity per link with visuals) plus the box added to link_2
+    assert {e["frame_id"] for e in ents} >= {"link_1", "link_2"}
+    (ent,) = [e for e in ents if e["frame_id"] == "link_2" and e.get("cubes")]
     cube = ent["cubes"][0]
     assert [cube["size"][k] for k in "xyz"] == pytest.approx([0.05, 0.06, 0.2])
     assert cube["pose"]["position"]["z"] == pytest.approx(0.1)
