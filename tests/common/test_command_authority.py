@@ -63,10 +63,18 @@ def test_graph_only_mode_refuses_all_while_contested_and_reports_the_foreigner()
     assert auth.level() == 2 and "/rogue (gid bb)" in auth.status()["joint_1_foreign_publishers"]
 
 
-def test_a_second_node_with_the_controllers_name_is_foreign_too():
-    auth = CommandAuthority(1, KEY)
+def test_a_second_node_with_the_controllers_name_is_foreign_without_a_key():
+    auth = CommandAuthority(1)
     auth.observe_publishers(1, [OWN, PublisherInfo("joint_1_controller", "/", "cc")])
     assert len(auth.foreign[1]) == 1 and auth.level() == 2
+
+
+def test_with_a_key_a_restarted_controller_beside_its_stale_endpoint_is_no_rogue():
+    # the killed controller's endpoint lingers until its DDS lease runs out; the restarted one signs
+    auth = CommandAuthority(1, KEY)
+    auth.observe_publishers(1, [OWN, PublisherInfo("joint_1_controller", "/", "cc")])
+    assert auth.foreign[1] == () and auth.level() == 0
+    assert auth.check(CMD, "") == UNAUTHORISED and auth.level() == 2   # an unsigned copy is still refused
 
 
 def test_an_endpoint_of_a_node_not_yet_discovered_is_not_reported():

@@ -44,15 +44,17 @@ def compare(bag: Path, ref: dict[tuple[int, int], float], n: int, cycles: int) -
     return worst
 
 
-def test_mrm_launch_lockstep_equals_in_process(tmp_path):
+@pytest.mark.parametrize("deployment", ["--per-process", "--composed"])
+def test_mrm_launch_lockstep_equals_in_process(tmp_path, deployment):
     out = tmp_path / "run"
-    cp = run_in_private_netns([MRM, "launch", "nominal", "--lockstep", "--duration", "0.5", "--out", str(out)],
-                              timeout=150)
+    cp = run_in_private_netns([MRM, "launch", "nominal", "--lockstep", "--duration", "0.5", "--out", str(out),
+                               deployment], timeout=150)
     assert cp.returncode == 0, cp.stdout[-4000:] + cp.stderr[-4000:]
     assert "metrics" in cp.stdout and "tracking RMS" in cp.stdout  # the table is printed
     assert (out / "metrics.json").is_file()
-    for name in ("sim_bridge", "joint_1_controller", "joint_2_controller", "intention_estimator", "recorder"):
-        assert f"[{name}]" in cp.stdout  # logs prefixed by node name
+    if deployment == "--per-process":  # composed: one process (control_graph) logs for the cycle's nodes
+        for name in ("sim_bridge", "joint_1_controller", "joint_2_controller", "intention_estimator", "recorder"):
+            assert f"[{name}]" in cp.stdout  # logs prefixed by node name
     info = json.loads((out / "launch.json").read_text())
     assert all(code == 0 for code in info["exit_codes"].values()), info["exit_codes"]
     worst = compare(out / "bag", in_process_commands("nominal", 0.5), 2, 500)

@@ -174,7 +174,12 @@ class CommandAuthority:
         publishers = [p for p in publishers if p.node and not p.node.startswith("_NODE_NAME_UNKNOWN")]
         expected = self._expected(j)
         own = [p for p in publishers if p.node == expected]
-        foreign = [p for p in publishers if p.node != expected] + own[1:]   # a second 'controller' too
+        foreign = [p for p in publishers if p.node != expected]
+        if self.mode != SIGNED:
+            # a second 'controller' too; with signed commands a second endpoint of the controller's name is
+            # the restarted controller beside the killed one's endpoint whose DDS lease has not run out yet
+            # (its commands are authenticated either way)
+            foreign += own[1:]
         self.foreign[j] = tuple(foreign)
         self.foreign_seen.setdefault(j, set()).update(foreign)
 

@@ -34,6 +34,7 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from rclpy.qos import DurabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 
 DRAIN_BUDGET_S = 0.005
@@ -62,8 +63,12 @@ class CountingPublisher:
         self.manager = manager
         self._dds = True
         self._dds_checked = -1.0
+        # a latched (transient-local) sample is for late joiners too: always written to DDS
+        self._latched = _is_transient_local(pub)
 
     def _dds_wanted(self) -> bool:
+        if self._latched:
+            return True
         now = time.monotonic()
         if now - self._dds_checked > DDS_CHECK_PERIOD_S:
             self._dds_checked = now
@@ -255,3 +260,9 @@ def load_component(factory: Callable, name: str, cli_args: list[str] | None = No
         return factory()
     finally:
         _node_options = {}
+
+
+def _is_transient_local(pub) -> bool:
+    """True when ``pub`` offers transient-local durability (robot_description, run_info, estop, enable)."""
+    qos = getattr(pub, "qos_profile", None)
+    return qos is not None and qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
