@@ -10,6 +10,6 @@ if [ -z "$py" ] || ! "$py" --version >/dev/null 2>&1; then
   exit 0
 fi
 command -v uv >/dev/null 2>&1 || python3 -m pip install --quiet --disable-pip-version-check uv
-UV_PYTHON_DOWNLOADS=never UV_PROJECT_ENVIRONMENT=.venv312 uv sync --frozen --inexact --python "$py" --quiet
+UV_PYTHON_DOWNLOADS=never UV_PROJECT_ENVIRONMENT=.venv312 uv sync --frozen --inexact --compile-bytecode --python "$py" --quiet
 exec bash scripts/in_netns.sh .venv312/bin/python -m pytest -q -p no:cacheprovider \
   tests/common tests/sim tests/control tests/bag tests/tools tests/safety
