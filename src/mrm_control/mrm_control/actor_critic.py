@@ -35,12 +35,13 @@ from pathlib import Path
 from mrm_common.schema import Field
 from mrm_common.signals import ControlOutput, IntentionSample, JointMeasurement, PlayerState
 from mrm_control.compensator import JointEstimate
-from mrm_control.critic import CostDesign, Critic
+from mrm_control.critic import CostDesign
 from mrm_control.fuzzy import PolynomialBasis
 from mrm_control.identifier import WindowIdentifier
 from mrm_control.player import LEARNING_PARAMS
 from mrm_control.player_common import (DESIGN_PARAMS, JointInput, LearningPlayer, build_output, check_params,
                                        critic_state, safe_output, saturate)
+from mrm_control.rule_critic import RuleCritic
 from mrm_control.weights import load_joint_weights, save_joint_weights
 
 PARAMS: dict[str, Field] = {
@@ -92,7 +93,7 @@ class ActorCriticPlayer(LearningPlayer):
         self.identifier = WindowIdentifier(nw, period_s, self._rate, nw * period_s, [-a_max] * n_id, [a_max] * n_id)
         if weights is None:
             weights = [p["initial_weight_scale"] * w for w in self.optimum] * 2
-        self.critic = Critic(PolynomialBasis, 0, weights[:3])
+        self.critic = RuleCritic(PolynomialBasis, 0, weights[:3])
         self.actor = [float(w) for w in weights[3:6]]
         if len(weights) > 6:
             self.identifier.theta = [float(w) for w in weights[6:6 + n_id]]

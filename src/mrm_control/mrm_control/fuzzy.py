@@ -133,6 +133,18 @@ class FuzzyQuadraticBasis:
         return idx, phi, d1, d2, loc
 
 
+    @staticmethod
+    def rules(s1: float, s2: float) -> list[tuple[int, float, float, float]]:
+        """The active rules at (s1, s2), for the fused critic (:mod:`mrm_control.rule_critic`).
+
+        Returns:
+            ``[(3k, δ_k, ∂δ_k/∂s1, ∂δ_k/∂s2), ...]``: the index of rule k's first feature and its
+            firing strength with its gradient, in the order :meth:`features_pdc` lists them.
+        """
+        mu2 = memberships(s2)
+        return [(3 * (3 * a + b), ma * mb, dma * mb, ma * dmb) for a, ma, dma in memberships(s1) for b, mb, dmb in mu2]
+
+
 class PolynomialBasis:
     """Plain quadratic polynomial features (s1², s1 s2, s2²): the critic without fuzzy logic."""
 
@@ -148,6 +160,11 @@ class PolynomialBasis:
         """Same contract as :meth:`FuzzyQuadraticBasis.features_pdc` (one rule: both gradients agree)."""
         d2 = [0.0, s1, 2.0 * s2]
         return ([0, 1, 2], [s1 * s1, s1 * s2, s2 * s2], [2.0 * s1, s2, 0.0], d2, d2)
+
+    @staticmethod
+    def rules(s1: float, s2: float) -> list[tuple[int, float, float, float]]:
+        """Same contract as :meth:`FuzzyQuadraticBasis.rules`: one rule, δ = 1 everywhere."""
+        return [(0, 1.0, 0.0, 0.0)]
 
 
 def dense(idx: Sequence[int], values: Sequence[float], n: int) -> list[float]:

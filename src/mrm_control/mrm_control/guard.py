@@ -29,7 +29,7 @@ class DivergenceGuard:
         reference_weights: Ŵ₀, the centre of the trust region.
     """
 
-    __slots__ = ("max_error", "max_velocity_error", "weight_radius", "max_residual", "w0", "_r2", "reason",
+    __slots__ = ("max_error", "max_velocity_error", "weight_radius", "max_residual", "w0", "_radius", "reason",
                  "trips")
 
     def __init__(self, max_error: float, max_velocity_error: float, weight_radius: float, max_residual: float,
@@ -40,7 +40,7 @@ class DivergenceGuard:
         self.max_residual = max_residual
         self.w0 = [float(x) for x in reference_weights]
         norm2 = sum(x * x for x in self.w0) or 1.0
-        self._r2 = weight_radius * weight_radius * norm2
+        self._radius = weight_radius * math.sqrt(norm2)
         self.reason = ""
         self.trips = 0
 
@@ -75,14 +75,11 @@ class DivergenceGuard:
         if abs(residual) > self.max_residual:
             self.trip(f"|e_ic| = {abs(residual):.3g} > {self.max_residual:.3g}")
             return True
-        d2 = 0.0
-        for w, w0 in zip(weights, self.w0):
-            d = w - w0
-            d2 += d * d
-        if not math.isfinite(d2):
+        d = math.dist(weights, self.w0)  # one C call (correctly rounded up to ~1 ulp: only the boundary may differ)
+        if not math.isfinite(d):
             self.trip("non-finite critic weight")
-        elif d2 > self._r2:
-            self.trip(f"weights left the trust region (|W - W0| = {math.sqrt(d2):.3g})")
+        elif d > self._radius:
+            self.trip(f"weights left the trust region (|W - W0| = {d:.3g})")
         return self.tripped
 
     def check_weights(self, weights: Sequence[float], n_rules: int) -> bool:

@@ -93,20 +93,19 @@ class WindowIdentifier:
         if self._count < L:
             return 0.0
         ev = self._e
-        y = (e - ev[(h - 1) % L] - ev[(h - n) % L] + ev[(h - n - 1) % L]) / self.period_s
         T = self.period_s
+        y = (e - ev[(h - 1) % L] - ev[(h - n) % L] + ev[(h - n - 1) % L]) / T
         first, last = self._rows[(h - n - 1) % L], self._rows[(h - 1) % L]
         psi = [T * (s - 0.5 * (a + b)) for s, a, b in zip(self._sum, first, last)]
         theta = self.theta
         eps = y - psi[0]                                  # y − TΣc a = θᵀΨ_Φ
         psi = psi[1:]
+        norm = self.ref2
         for t, p in zip(theta, psi):
             eps -= t * p
+            norm += p * p
         self.discrepancy = eps * self._inv_window
         if self.rate > 0.0 and math.isfinite(eps):
-            norm = self.ref2
-            for p in psi:
-                norm += p * p
             step = self.rate * eps / norm
             lo, hi = self.lower, self.upper
             for i, p in enumerate(psi):
@@ -125,7 +124,6 @@ class WindowIdentifier:
         h = self._head
         r = [float(x) for x in row]
         s = self._sum
-        for i, (x, o) in enumerate(zip(r, self._rows[(h + 1) % L])):
-            s[i] += x - o
+        self._sum = [si + (x - o) for si, x, o in zip(s, r, self._rows[(h + 1) % L])]
         self._rows[h] = r
         self._head = (h + 1) % L

@@ -95,15 +95,12 @@ class Planar2Link:
         return (self.l1 * math.cos(t1) + self.l2 * math.cos(t12),
                 self.l1 * math.sin(t1) + self.l2 * math.sin(t12))
 
-    def _lift(self, x: float, y: float, h: float) -> list[float]:
-        c, e1, e2, n = self.c, self.e1, self.e2, self.n
+    def position(self, q: Sequence[float]) -> list[float]:
+        x, y = self.planar(q)
+        c, e1, e2, n, h = self.c, self.e1, self.e2, self.n, self.h
         return [c[0] + x * e1[0] + y * e2[0] + h * n[0],
                 c[1] + x * e1[1] + y * e2[1] + h * n[1],
                 c[2] + x * e1[2] + y * e2[2] + h * n[2]]
-
-    def position(self, q: Sequence[float]) -> list[float]:
-        x, y = self.planar(q)
-        return self._lift(x, y, self.h)
 
     def jacobian(self, q: Sequence[float]) -> list[list[float]]:
         t1 = q[0] + self.d1
@@ -141,7 +138,8 @@ class Planar2Link:
             s2 = -s2
         t2 = math.atan2(s2, c2)
         t1 = math.atan2(y, x) - math.atan2(l2 * s2, l1 + l2 * c2)
-        return [unwrap_near(t1 - self.d1, q_ref[0]), unwrap_near(t2 - self.d2, q_ref[1])]
+        a1, a2 = t1 - self.d1, t2 - self.d2  # unwrap_near(a, q_ref), inlined (hot path)
+        return [a1 + TWO_PI * round((q_ref[0] - a1) / TWO_PI), a2 + TWO_PI * round((q_ref[1] - a2) / TWO_PI)]
 
     # -- identification -----------------------------------------------------------------------
     @classmethod

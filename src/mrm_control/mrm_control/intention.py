@@ -29,8 +29,9 @@ measurements behind them: ``docs/algorithm.md``, "Intention estimator" (E1-E8).
 from __future__ import annotations
 
 import math
-from operator import mul
 from collections.abc import Mapping, Sequence
+from itertools import repeat
+from operator import add, mul, sub
 from typing import Any
 
 import numpy as np
@@ -75,11 +76,19 @@ _EPS = 1e-9
 _AXIS = {"x": 0, "y": 1, "z": 2}
 
 
+_F64 = np.dtype(np.float64)
+
+
 def _floats(values: Any) -> list[float]:
     """A float64 numpy vector (fast path) or any sequence of numbers, as a list of floats."""
-    if isinstance(values, np.ndarray) and values.dtype == np.float64 and values.ndim == 1:
+    if type(values) is np.ndarray and values.ndim == 1 and (values.dtype is _F64 or values.dtype == _F64):
         return values.tolist()
     return [float(v) for v in values]
+
+
+def _leaky_step(w: list[float], decay: float, gain: float, s: list[float]) -> list[float]:
+    """decay·w + gain·s element by element, in C (the same numbers as the list comprehension)."""
+    return list(map(add, map(mul, repeat(decay), w), map(mul, repeat(gain), s)))
 
 
 def validate_params(params: Mapping[str, Any] | None, prefix: str = "") -> dict[str, Any]:
@@ -224,8 +233,7 @@ class IntentionEstimator(IntentionEstimatorBase):
             if prev is not None:
                 s_prev, nrm = prev
                 g = self._alpha_t * fa / (_EPS + nrm) if self._normalised else self._alpha_t * fa
-                d = self._decay
-                w = [d * wj + g * sj for wj, sj in zip(w, s_prev)]
+                w = _leaky_step(w, self._decay, g, s_prev)
                 if max(w) > wmax or min(w) < -wmax:
                     self.counts["offset_saturated"] += 1
                     w = [wmax if v > wmax else (-wmax if v < -wmax else v) for v in w]
@@ -246,13 +254,12 @@ class IntentionEstimator(IntentionEstimatorBase):
                 self.counts["joint_limited"] += 1
                 q_hat = clamped
         self._q_hat = q_hat
-        n = self.n
-        delta = [q_hat[i] - q[i] for i in range(n)]
+        delta = list(map(sub, q_hat, q))
         ddq = self._svf_rate.update(dq)
         if self._difference:
             prev = self._delta_prev if self._delta_prev is not None else delta
             inv_t = 1.0 / self.period_s
-            raw = [(delta[i] - prev[i]) * inv_t for i in range(n)]
+            raw = [(d - p) * inv_t for d, p in zip(delta, prev)]
             a = self._rate_a
             if a < 1.0 and self._rate_prev is not None:
                 ddelta = [r + a * (v - r) for r, v in zip(self._rate_prev, raw)]
@@ -265,8 +272,9 @@ class IntentionEstimator(IntentionEstimatorBase):
         else:
             ddelta = self._svf_delta.update(delta)
             acc_delta = self._svf_delta.a
-        vel = [dq[i] + ddelta[i] for i in range(n)]
-        acc = [ddq[i] + acc_delta[i] for i in range(n)]
-        out = IntentionSample(stamp, np.array(q_hat), np.array(vel), np.array(acc), np.array(zhat))
+        vel = list(map(add, dq, ddelta))
+        acc = list(map(add, ddq, acc_delta))
+        out = IntentionSample(stamp, np.array(q_hat, dtype=float), np.array(vel, dtype=float),
+                              np.array(acc, dtype=float), np.array(zhat, dtype=float))
         self._last = out
         return out

@@ -31,12 +31,13 @@ from pathlib import Path
 from mrm_common.schema import Field
 from mrm_common.signals import ControlOutput, IntentionSample, JointMeasurement, PlayerState
 from mrm_control.compensator import Compensator, JointEstimate
-from mrm_control.critic import CostDesign, Critic
+from mrm_control.critic import CostDesign
 from mrm_control.fuzzy import N_RULES, FuzzyQuadraticBasis, quadratic_weights
 from mrm_control.identifier import WindowIdentifier
 from mrm_control.mismatch_features import N_MISMATCH, MismatchFeatures
 from mrm_control.player_common import (COMPENSATOR_PARAMS, DESIGN_PARAMS, JointInput, LearningPlayer, build_output,
                                        check_params, critic_state, safe_output, saturate)
+from mrm_control.rule_critic import RuleCritic
 from mrm_control.weights import load_joint_weights, save_joint_weights
 
 LEARNING_PARAMS: dict[str, Field] = {
@@ -113,7 +114,7 @@ class FuzzyNzsgPlayer(LearningPlayer):
         theta = None
         if len(weights) == len(self.optimum) + N_MISMATCH:  # critic + mismatch weights (see :attr:`weights`)
             weights, theta = list(weights[:len(self.optimum)]), [float(x) for x in weights[len(self.optimum):]]
-        self.critic = Critic(FuzzyQuadraticBasis, len(self.neighbours), weights)
+        self.critic = RuleCritic(FuzzyQuadraticBasis, len(self.neighbours), weights)
         if p["admissible_floor"] > 0.0:
             for k in range(N_RULES):
                 for j in (1, 2):
