@@ -45,8 +45,8 @@ class WindowIdentifier:
         lower, upper: projection bounds of θ, one per regressor component.
     """
 
-    __slots__ = ("n", "period_s", "rate", "ref2", "lower", "upper", "theta", "_e", "_rows", "_sum", "_head",
-                 "_count", "discrepancy", "_inv_window")
+    __slots__ = ("n", "period_s", "rate", "ref2", "lower", "upper", "theta", "_e", "_a", "_rows", "_sum_a", "_sum",
+                 "_head", "_count", "discrepancy", "_inv_window")
 
     def __init__(self, window: int, period_s: float, rate: float, reference: float,
                  lower: Sequence[float], upper: Sequence[float]) -> None:
@@ -73,9 +73,13 @@ class WindowIdentifier:
     def reset(self) -> None:
         """Forget the measurement history (θ is kept)."""
         p = len(self.theta)
-        self._e: list[float] = [0.0] * (self.n + 2)      # e_k … e_{k−N−1}, ring
-        self._rows: list[list[float]] = [[0.0] * (p + 1) for _ in range(self.n + 2)]
-        self._sum = [0.0] * (p + 1)                       # Σ of the last N+1 rows (a_j, Φ_j)
+        L = self.n + 2
+        # rings of L = N + 2 cycles, indexed by the head (negative indices wrap): e_k, a_k and Φ_k
+        self._e: list[float] = [0.0] * L
+        self._a: list[float] = [0.0] * L
+        self._rows: list[list[float]] = [[0.0] * p for _ in range(L)]
+        self._sum_a = 0.0                                 # Σ of the last N+1 a_j
+        self._sum = [0.0] * p                             # Σ of the last N+1 Φ_j
         self._head = 0
         self._count = 0
         self.discrepancy = 0.0
@@ -86,20 +90,20 @@ class WindowIdentifier:
         Returns the window's mean discrepancy ε/(NT) [rad/s²] (0 until the window is full).
         """
         n = self.n
-        L = n + 2
         h = self._head
-        self._e[h] = e
-        self._count += 1
-        if self._count < L:
-            return 0.0
         ev = self._e
+        ev[h] = e
+        self._count += 1
+        if self._count < n + 2:
+            return 0.0
         T = self.period_s
-        y = (e - ev[(h - 1) % L] - ev[(h - n) % L] + ev[(h - n - 1) % L]) / T
-        first, last = self._rows[(h - n - 1) % L], self._rows[(h - 1) % L]
-        psi = [T * (s - 0.5 * (a + b)) for s, a, b in zip(self._sum, first, last)]
+        y = (e - ev[h - 1] - ev[h - n] + ev[h - n - 1]) / T
+        first, last = h - n - 1, h - 1                    # rows k−N−1 and k−1: the window's ends (c = ½)
+        ra = self._a
+        eps = y - T * (self._sum_a - 0.5 * (ra[first] + ra[last]))   # y − TΣc a = θᵀΨ
+        rows = self._rows
+        psi = [T * (s - 0.5 * (a + b)) for s, a, b in zip(self._sum, rows[first], rows[last])]
         theta = self.theta
-        eps = y - psi[0]                                  # y − TΣc a = θᵀΨ_Φ
-        psi = psi[1:]
         norm = self.ref2
         for t, p in zip(theta, psi):
             eps -= t * p
@@ -107,10 +111,9 @@ class WindowIdentifier:
         self.discrepancy = eps * self._inv_window
         if self.rate > 0.0 and math.isfinite(eps):
             step = self.rate * eps / norm
-            lo, hi = self.lower, self.upper
-            for i, p in enumerate(psi):
-                t = theta[i] + step * p
-                theta[i] = lo[i] if t < lo[i] else hi[i] if t > hi[i] else t
+            # θ ← Π(θ + step Ψ): the projection onto [lower, upper], in place
+            theta[:] = [lo if (t := th + step * p) < lo else hi if t > hi else t
+                        for th, p, lo, hi in zip(theta, psi, self.lower, self.upper)]
         return self.discrepancy
 
     def push(self, row: Sequence[float]) -> None:
@@ -122,8 +125,11 @@ class WindowIdentifier:
         """
         L = self.n + 2
         h = self._head
-        r = [float(x) for x in row]
-        s = self._sum
-        self._sum = [si + (x - o) for si, x, o in zip(s, r, self._rows[(h + 1) % L])]
-        self._rows[h] = r
-        self._head = (h + 1) % L
+        a = float(row[0])
+        phi = list(map(float, row[1:]))
+        out = h + 1 - L                                   # row k−N−1 (a negative index)
+        self._sum_a += a - self._a[out]
+        self._sum = [s + (x - o) for s, x, o in zip(self._sum, phi, self._rows[out])]
+        self._a[h] = a
+        self._rows[h] = phi
+        self._head = h + 1 if h + 1 < L else 0

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from itertools import repeat
 from operator import add, mul, sub
 from typing import Any
 
@@ -84,11 +83,6 @@ def _floats(values: Any) -> list[float]:
     if type(values) is np.ndarray and values.ndim == 1 and (values.dtype is _F64 or values.dtype == _F64):
         return values.tolist()
     return [float(v) for v in values]
-
-
-def _leaky_step(w: list[float], decay: float, gain: float, s: list[float]) -> list[float]:
-    """decay·w + gain·s element by element, in C (the same numbers as the list comprehension)."""
-    return list(map(add, map(mul, repeat(decay), w), map(mul, repeat(gain), s)))
 
 
 def validate_params(params: Mapping[str, Any] | None, prefix: str = "") -> dict[str, Any]:
@@ -233,7 +227,8 @@ class IntentionEstimator(IntentionEstimatorBase):
             if prev is not None:
                 s_prev, nrm = prev
                 g = self._alpha_t * fa / (_EPS + nrm) if self._normalised else self._alpha_t * fa
-                w = _leaky_step(w, self._decay, g, s_prev)
+                d = self._decay
+                w = [d * wj + g * sj for wj, sj in zip(w, s_prev)]
                 if max(w) > wmax or min(w) < -wmax:
                     self.counts["offset_saturated"] += 1
                     w = [wmax if v > wmax else (-wmax if v < -wmax else v) for v in w]
@@ -274,7 +269,6 @@ class IntentionEstimator(IntentionEstimatorBase):
             acc_delta = self._svf_delta.a
         vel = list(map(add, dq, ddelta))
         acc = list(map(add, ddq, acc_delta))
-        out = IntentionSample(stamp, np.array(q_hat, dtype=float), np.array(vel, dtype=float),
-                              np.array(acc, dtype=float), np.array(zhat, dtype=float))
+        out = IntentionSample(stamp, np.array(q_hat), np.array(vel), np.array(acc), np.array(zhat))
         self._last = out
         return out

@@ -100,6 +100,7 @@ class FuzzyNzsgPlayer(LearningPlayer):
         self.neighbours = tuple(neighbours) if neighbours is not None else tuple(
             m for m in range(1, est.n_joints + 1) if m != est.joint_index)
         self._slot = {m: s for s, m in enumerate(self.neighbours)}
+        self._g_of = {m: est.g_of(m) for m in self.neighbours}
         self.period_s = period_s
         d = CostDesign(p["bandwidth_rad_s"], p["damping_ratio"], p["neighbour_cost_weight"],
                        p["mf_position_range_rad"], p["mf_velocity_range_rad_s"])
@@ -208,12 +209,15 @@ class FuzzyNzsgPlayer(LearningPlayer):
             v = a2 + bias                           # realised feedback acceleration (model + identified part)
             nb = []
             cost_nb = 0.0
+            prev = self._prev_intention
+            if neighbour_states and prev is not None:  # what the neighbours used at k−1 (as DesiredTrajectory.joint)
+                prev_q, prev_v = prev.position.tolist(), prev.velocity.tolist()
             for j, st in neighbour_states.items():
                 slot = self._slot.get(j)
                 if slot is None:
                     continue
-                qj, vj = self.inputs.desired.joint(self._prev_intention, j)  # what player j used at k−1
-                aj = self.est.g_of(j) * st.u2
+                qj, vj = (prev_q[j - 1], prev_v[j - 1]) if prev is not None else (math.nan, math.nan)
+                aj = self._g_of[j] * st.u2
                 ej, dej = st.position - qj, st.velocity - vj
                 if not (math.isfinite(ej) and math.isfinite(dej) and math.isfinite(aj)):
                     continue

@@ -77,12 +77,6 @@ class DesiredTrajectory:
         self.hold = qd
         return qd, vd, ad
 
-    def joint(self, intention: IntentionSample | None, m: int) -> tuple[float, float]:
-        """q̂_m, q̂̇_m of another joint m (1-based); NaN if unknown."""
-        if intention is None:
-            return math.nan, math.nan
-        return float(intention.position[m - 1]), float(intention.velocity[m - 1])
-
 
 class JointInput:
     """Input stage of a player: measurement hygiene, the desired trajectory and the (q, q̇) observer.

@@ -18,10 +18,8 @@ returned too (it factorises the same way) for the normalised learning law.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
-from itertools import chain, repeat
 from math import exp
-from operator import mul
+from collections.abc import Sequence
 
 from mrm_common.errors import ParameterError
 
@@ -82,13 +80,4 @@ class AxisRbf:
         gf, nf = self._gauss(force * s[0])
         gz, nz = self._gauss(position * s[1])
         gv, nv = self._gauss(velocity * s[2])
-        m = self.m
-        # the outer products g_i·g_j, then (g_i·g_j)·g_k, element by element in C (the same numbers as
-        # the nested loops [a·b for a in gf for b in gz], [ab·c for ab in … for c in gv])
-        ab = list(map(mul, _each_repeated(gf, m), gz * m))
-        return list(map(mul, _each_repeated(ab, m), gv * (m * m))), nf * nz * nv
-
-
-def _each_repeated(values: Sequence[float], times: int) -> Iterable[float]:
-    """v₀ … v₀ (``times``), v₁ … v₁, …: the outer index of an outer product, lazily."""
-    return chain.from_iterable(map(repeat, values, repeat(times, len(values))))
+        return [ab * c for ab in [a * b for a in gf for b in gz] for c in gv], nf * nz * nv

@@ -7,8 +7,9 @@ Both bases the players use (:class:`~mrm_control.fuzzy.FuzzyQuadraticBasis`,
 once, and :meth:`RuleCritic.learn` forms φ, ∇φ·ṡ, the value, the residual, the norm and the step
 in one pass over those rules, instead of the reference's five per-feature lists and four loops.
 
-Every sum is accumulated in the reference's order with the reference's expressions, so the
-results are the same floating-point numbers (``tests/control/test_rule_critic.py`` checks this
+Every sum is accumulated in the reference's order with the reference's expressions (δ·(2s) for
+the reference's (δ·2)·s: doubling is exact, so both round the same real number), so the results
+are the same floating-point numbers (``tests/control/test_rule_critic.py`` checks this
 against :class:`~mrm_control.critic.Critic` on random states, weights and neighbours).
 Units as in :mod:`mrm_control.critic`: s dimensionless, ṡ [1/s], the residual [1/s].
 """
@@ -40,10 +41,11 @@ class RuleCritic(Critic):
         w = self.w
         g = 0.0
         if blended:  # δ_k ∂m/∂s2 = δ_k (0, s1, 2 s2)
+            two_s2 = 2.0 * s2
             for i, delta, _, _ in rules:
                 g += w[i] * 0.0  # the reference's term: keeps a non-finite weight visible
                 g += w[i + 1] * (delta * s1)
-                g += w[i + 2] * (delta * 2.0 * s2)
+                g += w[i + 2] * (delta * two_s2)
             return g
         m0, m1, m2 = s1 * s1, s1 * s2, s2 * s2
         for i, delta, _, dd2 in rules:
@@ -58,15 +60,16 @@ class RuleCritic(Critic):
         w = self.w
         s1, s2 = self._s1, self._s2
         m0, m1, m2 = s1 * s1, s1 * s2, s2 * s2
+        two_s1, two_s2 = 2.0 * s1, 2.0 * s2
         value = 0.0
         res = utility
         norm = 1.0
         own = []
         for i, delta, dd1, dd2 in self._rules:
             # σ = ∂φ/∂s1 ṡ1 + ∂φ/∂s2 ṡ2 of the rule's three features
-            x0 = (dd1 * m0 + delta * 2.0 * s1) * ds1 + (dd2 * m0) * ds2
+            x0 = (dd1 * m0 + delta * two_s1) * ds1 + (dd2 * m0) * ds2
             x1 = (dd1 * m1 + delta * s2) * ds1 + (dd2 * m1 + delta * s1) * ds2
-            x2 = (dd1 * m2) * ds1 + (dd2 * m2 + delta * 2.0 * s2) * ds2
+            x2 = (dd1 * m2) * ds1 + (dd2 * m2 + delta * two_s2) * ds2
             w0, w1, w2 = w[i], w[i + 1], w[i + 2]
             value += w0 * (delta * m0)
             value += w1 * (delta * m1)
