@@ -56,3 +56,31 @@ def test_bad_construction_is_refused():
         WindowIdentifier(5, T, 0.1, 0.1, [1.0], [0.0])
     with pytest.raises(ParameterError, match="reference"):
         WindowIdentifier(5, T, 0.1, 0.0, [0.0], [1.0])
+
+
+def test_ring_buffer_equals_the_window_regression_written_out():
+    """Independent oracle: y_k and Ψ_k from their definitions (explicit sums over the stored history)."""
+    import numpy as np
+
+    rng = np.random.default_rng(8)
+    n, p = 7, 3
+    idf = WindowIdentifier(n, T, 0.0, 0.1, [-5.0] * p, [5.0] * p)   # rate 0: θ stays, ε is the plain residual
+    idf.theta = [0.3, -0.2, 0.5]
+    es, rows = [], []
+    for k in range(60):
+        e = float(rng.normal(scale=1e-4))
+        disc = idf.observe(e)
+        es.append(e)
+        if k >= n + 1:
+            y = (es[k] - es[k - 1] - es[k - n] + es[k - n - 1]) / T
+            window = np.array(rows[k - n - 1:k])                 # rows k−N−1 … k−1
+            c = np.ones(n + 1)
+            c[0] = c[-1] = 0.5
+            psi = T * c @ window
+            eps = y - psi[0] - np.dot(idf.theta, psi[1:])
+            assert disc == pytest.approx(eps / (n * T), rel=1e-9, abs=1e-9)
+        else:
+            assert disc == 0.0
+        row = list(rng.normal(size=p + 1))
+        idf.push(row)
+        rows.append(row)
