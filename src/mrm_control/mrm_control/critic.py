@@ -20,6 +20,9 @@ residual is divided by J₀ as well (units 1/s).
 Update law (eq. 33, normalised gradient): σ = ∇φ·ṡ with the *nominal-model*
 ṡ = (ė/E, g u2/V), e_ic = U/J₀ + Ŵᵀσ and  Ŵ ← Ŵ − α T e_ic σ / (1 + σᵀσ).
 The measured ë in σ makes the law diverge (paper-notes).
+
+:class:`Critic` is the reference (per-feature lists from ``basis.features_pdc``); the players run
+:class:`mrm_control.rule_critic.RuleCritic`, the same numbers from the active rules in fused passes.
 """
 
 from __future__ import annotations

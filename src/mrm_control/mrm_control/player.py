@@ -210,7 +210,7 @@ class FuzzyNzsgPlayer(LearningPlayer):
             nb = []
             cost_nb = 0.0
             prev = self._prev_intention
-            if neighbour_states and prev is not None:  # what the neighbours used at k−1 (as DesiredTrajectory.joint)
+            if neighbour_states and prev is not None:  # the intention the neighbours used at k−1 (NaN: none yet)
                 prev_q, prev_v = prev.position.tolist(), prev.velocity.tolist()
             for j, st in neighbour_states.items():
                 slot = self._slot.get(j)
