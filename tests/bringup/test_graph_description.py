@@ -37,12 +37,17 @@ def test_factories_and_modules_exist():
 def test_one_process_per_node_unless_composed():
     d = describe_graph(3)
     assert list(d.processes()) == d.names
-    c = describe_graph(3, composed=True)
+    c = describe_graph(3, composed=True, lockstep=True)
     procs = c.processes()
     assert list(procs) == ["recorder", COMPOSED_PROCESS]
     assert [nd.name for nd in procs[COMPOSED_PROCESS]] == ["sim_bridge", "joint_1_controller", "joint_2_controller",
                                                            "joint_3_controller", "intention_estimator"]
     assert c.process_of("joint_2_controller") == COMPOSED_PROCESS and c.process_of("recorder") == "recorder"
+    # real time: the emulated plant runs in its own process (parallel to the controllers, like hardware)
+    rt = describe_graph(3, composed=True).processes()
+    assert list(rt) == ["recorder", "sim_bridge", COMPOSED_PROCESS]
+    assert [nd.name for nd in rt[COMPOSED_PROCESS]] == ["joint_1_controller", "joint_2_controller",
+                                                        "joint_3_controller", "intention_estimator"]
     # the emulator stands in for the hardware: its own process also when composed
     can = describe_graph(2, bridge="can", composed=True).processes()
     assert "module_emulator" in can and "can_bridge" not in can
@@ -56,7 +61,7 @@ def test_dds_subscribers_per_process_and_composed():
     assert s[T.EFFORT_COMMAND.for_joint(2).name] == 2  # bridge, recorder
     assert s[T.PLAYER_STATE.for_joint(2).name] == 3  # joints 1 and 3, recorder
     assert s[T.PLAYER_STATE.for_joint(1).name] == 2
-    c = describe_graph(n, composed=True)
+    c = describe_graph(n, composed=True, lockstep=True)
     sc = c.dds_subscribers()
     # in the composed process the cycle's data is handed over in-process: only the recorder is on DDS
     for t in (T.JOINT_STATES, T.WRENCH, T.INTENTION, T.EFFORT_COMMAND.for_joint(1), T.PLAYER_STATE.for_joint(2)):
@@ -64,7 +69,27 @@ def test_dds_subscribers_per_process_and_composed():
     assert sc[T.ENABLE.name] == 2  # enable comes from outside: bridge + recorder on DDS
     assert T.EFFORT_COMMAND.for_joint(3).name in c.intra_process_topics()
     assert T.ENABLE.name not in c.intra_process_topics()
-    assert not describe_graph(n, record=False, composed=True).dds_subscribers().get(T.JOINT_STATES.name)
+    assert not describe_graph(n, record=False, composed=True, lockstep=True).dds_subscribers().get(T.JOINT_STATES.name)
+    # real time, composed: the sim bridge's outputs cross to the controllers' process over DDS
+    rt = describe_graph(n, composed=True).dds_subscribers()
+    assert rt[T.JOINT_STATES.name] == n + 2 and rt[T.EFFORT_COMMAND.for_joint(1).name] == 2
+    assert rt[T.PLAYER_STATE.for_joint(2).name] == 1  # neighbours in-process: only the recorder
+
+
+@pytest.mark.parametrize("composed", [False, True])
+def test_record_channel_takes_the_recorder_off_dds(composed):
+    """With the recording channel the recorder subscribes no cycle topic on DDS; the rest stays."""
+    n = 2
+    plain = describe_graph(n, composed=composed)
+    ch = describe_graph(n, composed=composed, record_channel=True)
+    assert not plain.channel_topics
+    assert set(ch.channel_topics) == set(ch.cycle_topics()) and T.JOINT_STATES.name in ch.channel_topics
+    a, b = plain.dds_subscribers(), ch.dds_subscribers()
+    for t in ch.channel_topics:
+        assert b.get(t, 0) == a.get(t, 0) - 1, t  # exactly the recorder's subscription is gone
+    for t in (T.DIAGNOSTICS.name, T.ENABLE.name, T.ROBOT_DESCRIPTION.name):
+        assert b.get(t) == a.get(t), t
+    assert not describe_graph(n, record=False, record_channel=True).channel_topics  # no recorder, no channel
 
 
 def test_neighbours_follow_the_controller():

@@ -33,7 +33,9 @@ def test_can_bench_graph_records_bag_and_can_log(tmp_path) -> None:
     summary = json.loads((out / "can_bench.json").read_text())
     assert summary["exit_codes"]["can_bridge"] == 0
     assert summary["diagnostics"]["can_bridge"]["values"]["malformed_frames"] == "0"
-    assert 0.5 < summary["can_log"]["load_at_control_rate"] < 0.7  # 2 modules + force at 1 kHz
+    # 2 modules + force at 1 kHz ≈ 0.6; heartbeats come at wall-clock rate, so a run slowed by load
+    # carries more of them per SYNC (0.72 seen on the loaded CI machine)
+    assert 0.5 < summary["can_log"]["load_at_control_rate"] < 0.8
     play = subprocess.run([sys.executable, "-m", "can.player", "-i", "virtual", "-c", "replay", "--ignore-timestamps",
                            str(out / "can.log")], capture_output=True, text=True, timeout=60)
     assert play.returncode == 0, play.stderr[-2000:]

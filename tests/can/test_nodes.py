@@ -193,6 +193,9 @@ def test_killed_bridge_leaves_no_torque(tmp_path, ros_env) -> None:
     lags = [float(x) for x in re.findall(r"noticed ([0-9.]+) ms after the timer", log)]
     print("killed can_bridge: module torque off after", trips, f"ms (timeout {TIMEOUT_MS} ms); the emulator's "
           f"thread noticed the timer ≤ {max(lags, default=0):.1f} ms late")
-    assert len(trips) == 2, log[-3000:] + (tmp_path / "bridge.log").read_text()[-3000:] + tail
+    # each module torques off after the kill; a loaded machine may also pause the bridge > the timeout
+    # before (a trip, then commands resume): extra trips are allowed, a module without one is not
+    tripped = {int(x) for x in re.findall(r"module (\d+): command timeout, torque off", log)}
+    assert tripped == {1, 2}, log[-3000:] + (tmp_path / "bridge.log").read_text()[-3000:] + tail
     assert all(abs(t - TIMEOUT_MS) <= 0.15 for t in trips), trips
     assert max(lags) < 500.0

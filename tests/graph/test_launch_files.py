@@ -87,13 +87,17 @@ def test_emulated_graph(fake_launch, scenario, n):
 
 
 def test_composed_launch_is_one_control_process(fake_launch):
-    declared, _, nodes = run("emulated", scenario="chain3", composed="true")
+    declared, _, nodes = run("emulated", scenario="chain3", composed="true", lockstep="true")
     assert declared["composed"] == "false"
     assert [k["name"] for k in nodes] == ["recorder", "control_graph", "robot_state_publisher"]
     cg = nodes[1]
     assert (cg["package"], cg["executable"]) == ("mrm_bringup", "control_graph")
     assert cg["arguments"] == ["--bridge", "sim", "--nodes",
                                "sim_bridge,joint_1_controller,joint_2_controller,joint_3_controller,intention_estimator"]
+    # real time: the emulated plant runs in its own process, the controllers and estimator composed
+    _, _, rt = run("emulated", scenario="chain3", composed="true")
+    assert [k["name"] for k in rt] == ["recorder", "sim_bridge", "control_graph", "robot_state_publisher"]
+    assert rt[2]["arguments"][-1] == "joint_1_controller,joint_2_controller,joint_3_controller,intention_estimator"
 
 
 @pytest.mark.parametrize("graph", sorted(FILES))

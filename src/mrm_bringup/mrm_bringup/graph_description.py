@@ -65,6 +65,8 @@ class GraphDescription:
         composed: the composable cycle nodes share one process (:data:`COMPOSED_PROCESS`).
         nodes: every node.
         recorded_topics: what the recorder subscribes and must hold (contract topics of the run).
+        record_channel: the cycle topics reach the recorder over the recording channel
+            (:mod:`mrm_common.record_channel`), not DDS.
     """
 
     n_joints: int
@@ -73,6 +75,14 @@ class GraphDescription:
     composed: bool
     nodes: tuple[NodeSpec, ...]
     recorded_topics: tuple[T.TopicInfo, ...]
+    record_channel: bool = False
+
+    @property
+    def channel_topics(self) -> tuple[str, ...]:
+        """Topics the recorder takes over the recording channel (none unless ``record_channel``)."""
+        if not self.record_channel or not any(nd.role == ROLE_RECORDER for nd in self.nodes):
+            return ()
+        return self.cycle_topics()
 
     # ------------------------------------------------------------ nodes and processes
     def node(self, name: str) -> NodeSpec:
@@ -128,10 +138,13 @@ class GraphDescription:
         topic published in the same process has none)."""
         intra = self.intra_process_topics()
         group = {nd.name for nd in self.composed_nodes}
+        channel = set(self.channel_topics)
         out: dict[str, int] = {}
         for nd in self.nodes:
             for t in nd.subscribes:
                 if t in intra and nd.name in group:
+                    continue
+                if t in channel and nd.role == ROLE_RECORDER:
                     continue
                 out[t] = out.get(t, 0) + 1
         return out
@@ -172,7 +185,8 @@ def controller_node(i: int, neighbours: tuple[int, ...]) -> NodeSpec:
 
 
 def describe_graph(n_joints: int, *, bridge: str = "sim", lockstep: bool = False, record: bool = True,
-                   composed: bool = False, neighbours: dict[int, tuple[int, ...]] | None = None) -> GraphDescription:
+                   composed: bool = False, neighbours: dict[int, tuple[int, ...]] | None = None,
+                   record_channel: bool = False) -> GraphDescription:
     """The graph of a run.
 
     Args:
@@ -181,9 +195,17 @@ def describe_graph(n_joints: int, *, bridge: str = "sim", lockstep: bool = False
         lockstep: the bridge waits for every command (and publishes ``/clock``).
         record: start the recorder.
         composed: bridge, controllers and estimator in one process (the emulator, standing in for the
-            hardware, and the recorder keep their own).
+            hardware, and the recorder keep their own; in real time the sim bridge too, below).
         neighbours: joint → the joints whose player_state it reads (default: the chain neighbours
             i−1, i+1, as fuzzy_nzsg; take it from the players where the controller differs).
+        record_channel: the recorder takes the cycle topics over the recording channel (``mrm launch``
+            does: rclpy's per-message cost made recording over DDS the largest cost of the cycle).
+
+    In real time the emulated plant (``sim_bridge``) is not composed: like the CAN bench's module
+    emulator it stands in for hardware and runs in its own process, on the other core, so the
+    plant's integration (≈ 0.3 ms per 1 kHz period here) and the controllers' math run in parallel
+    instead of one after the other under one GIL. In lockstep (nothing runs in parallel) it joins the
+    composed process.
     """
     if bridge not in BRIDGES:
         raise ValueError(f"bridge must be one of {BRIDGES}, got {bridge!r}")
@@ -201,7 +223,8 @@ def describe_graph(n_joints: int, *, bridge: str = "sim", lockstep: bool = False
     pubs, subs = _bridge_io(n_joints, lockstep, truth=bridge == "sim")
     if bridge == "sim":
         nodes.append(NodeSpec("sim_bridge", "mrm_sim", "sim_bridge", "mrm_sim.nodes.sim_bridge",
-                              "mrm_sim.nodes.sim_bridge:SimBridge", ROLE_BRIDGE, publishes=pubs, subscribes=subs))
+                              "mrm_sim.nodes.sim_bridge:SimBridge", ROLE_BRIDGE, publishes=pubs, subscribes=subs,
+                              composable=lockstep))
     else:
         nodes.append(NodeSpec("module_emulator", "mrm_hw_bridge", "module_emulator",
                               "mrm_hw_bridge.nodes.module_emulator",
@@ -217,4 +240,4 @@ def describe_graph(n_joints: int, *, bridge: str = "sim", lockstep: bool = False
                           "mrm_control.nodes.intention_estimator:IntentionEstimatorNode", ROLE_ESTIMATOR,
                           publishes=(T.INTENTION.name, T.INTENTION_CARTESIAN.name, T.DIAGNOSTICS.name),
                           subscribes=(T.JOINT_STATES.name, T.WRENCH.name)))
-    return GraphDescription(n_joints, bridge, lockstep, composed, tuple(nodes), topics)
+    return GraphDescription(n_joints, bridge, lockstep, composed, tuple(nodes), topics, record_channel)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import secrets
 import signal
 import sys
 from dataclasses import asdict, dataclass, field
@@ -22,6 +23,7 @@ from pathlib import Path
 import yaml
 
 from mrm_common.command_authority import COMMAND_KEY_ENV, new_command_key
+from mrm_common.record_channel import ENV_CHANNEL, ENV_TOPICS
 from mrm_bringup.graph_description import COMPOSED_PROCESS, GraphDescription, NodeSpec, describe_graph
 from mrm_common.ros.run_params import any_namespace, plain_sections
 from mrm_common.scenario import Scenario, config_dir
@@ -55,6 +57,8 @@ class LaunchPlan:
         rt_priority: > 0 runs the cycle's nodes with SCHED_FIFO at this priority (the bridge one
             above) where permitted (root or CAP_SYS_NICE; the kernel's RT throttling still leaves
             5 % to others); the recorder runs below them (:func:`recorder_priority`). 0 = normal for all.
+        record_channel: the recorder takes the cycle topics over the recording channel
+            (:mod:`mrm_common.record_channel`; False: over DDS, like ``ros2 bag record``).
         view_port: > 0 also runs ``mrm view`` (its own process, normal scheduling, niced) serving
             ws://127.0.0.1:view_port; the graph then stays in the host network namespace (localhost-only
             DDS) so the browser can reach the port.
@@ -79,6 +83,7 @@ class LaunchPlan:
     composed: bool = False
     namespace: str = NAMESPACE
     view_port: int = 0
+    record_channel: bool = True
 
     @property
     def out(self) -> Path:
@@ -153,7 +158,7 @@ class Graph:
         self.plan = plan
         self.n = n
         self.desc = describe_graph(n, bridge=bridge, lockstep=plan.lockstep, record=plan.record,
-                                   composed=plan.composed, neighbours=neighbours)
+                                   composed=plan.composed, neighbours=neighbours, record_channel=plan.record_channel)
         plan.out.mkdir(parents=True, exist_ok=True)
         self.params = write_params(plan, self.desc)
         self.env = env or graph_env(plan.domain_id, plan.network)
@@ -163,6 +168,9 @@ class Graph:
         self.env["MRM_COUNTS_DIR"] = str((plan.out / COUNTS_DIR).resolve())
         dirs = [Path(d) for d in plan.install_dirs]
         ns = normalize_namespace(plan.namespace)
+        if self.desc.channel_topics:  # the recorder listens, every publishing process connects
+            self.env[ENV_CHANNEL] = f"mrm-record-{os.getpid()}-{secrets.token_hex(4)}"
+            self.env[ENV_TOPICS] = ",".join(qualified_name(t, ns) for t in self.desc.channel_topics)
         self.specs: dict[str, list[str]] = {p: process_argv(self.desc, p, self.params, dirs, ns)
                                             for p in self.desc.processes()}
         self.bridge_process = self.desc.process_of(self.desc.bridge_node.name)
@@ -220,7 +228,7 @@ class Graph:
 
         desc = self.desc if neighbours is None else describe_graph(
             self.n, bridge=self.desc.bridge, lockstep=self.plan.lockstep, record=self.plan.record,
-            composed=self.plan.composed, neighbours=neighbours)
+            composed=self.plan.composed, neighbours=neighbours, record_channel=self.plan.record_channel)
         skip = {T.DIAGNOSTICS.name, T.ROBOT_DESCRIPTION.name, T.RUN_INFO.name, T.CLOCK.name}
         ns = normalize_namespace(self.plan.namespace)  # the description names topics in the default namespace
         subs = {qualified_name(t, ns): k for t, k in desc.dds_subscribers().items() if t not in skip}

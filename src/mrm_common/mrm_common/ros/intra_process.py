@@ -37,6 +37,8 @@ from dataclasses import dataclass, field
 from rclpy.qos import DurabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 
+from mrm_common.ros import record_link
+
 DRAIN_BUDGET_S = 0.005
 """Longest drain before yielding to the executor [s]: far below any control period's slack in
 real time (a 1 kHz cycle's whole hand-over takes ≈ 0.1 ms), a few lockstep cycles per slice."""
@@ -47,6 +49,9 @@ WAKE_DELAY_S = 1e-5
 DDS_CHECK_PERIOD_S = 0.05
 """How often a publisher re-reads its DDS subscription count [s] (a late subscriber misses at most this)."""
 
+DDS_RECHECK_EMPTY_S = 0.002
+"""How long a publisher trusts "no DDS subscriber" [s] (short: a new subscriber must not wait)."""
+
 
 class CountingPublisher:
     """An rclpy publisher that counts its messages and, in a composed process, hands them over in-process.
@@ -55,36 +60,43 @@ class CountingPublisher:
         pub: the rclpy publisher (DDS). count: messages published. topic_name: its topic.
     """
 
-    def __init__(self, pub, msg_type, manager: "IntraProcess | None" = None) -> None:
+    def __init__(self, pub, msg_type, manager: "IntraProcess | None" = None, tap=None) -> None:
         self.pub = pub
         self.msg_type = msg_type
         self.topic_name = pub.topic_name
         self.count = 0
         self.manager = manager
+        self.tap = tap
+        """The recording channel's tap (:mod:`mrm_common.ros.record_link`), or None."""
         self._dds = True
         self._dds_checked = -1.0
         # a latched (transient-local) sample is for late joiners too: always written to DDS
         self._latched = _is_transient_local(pub)
+        # skip the DDS write when DDS has no subscriber: composed (in-process subscribers need none)
+        # or recorded over the channel (the recorder needs none)
+        self._maybe_skip = manager is not None or tap is not None
 
     def _dds_wanted(self) -> bool:
         if self._latched:
             return True
         now = time.monotonic()
-        if now - self._dds_checked > DDS_CHECK_PERIOD_S:
+        # a "no subscriber" answer is trusted for a shorter time: a subscriber that just matched
+        # (a lockstep player before the first sample) is seen within DDS_RECHECK_EMPTY_S
+        if now - self._dds_checked > (DDS_CHECK_PERIOD_S if self._dds else DDS_RECHECK_EMPTY_S):
             self._dds_checked = now
             self._dds = self.pub.get_subscription_count() > 0
         return self._dds
 
     def publish(self, msg) -> None:
         self.count += 1
+        if self.tap is not None:
+            self.tap.add(msg)
         m = self.manager
-        if m is None:
-            self.pub.publish(msg)
-            return
-        subs = m.local.get(self.topic_name)
-        if subs:
-            m.enqueue(subs, msg)
-        if self._dds_wanted():
+        if m is not None:
+            subs = m.local.get(self.topic_name)
+            if subs:
+                m.enqueue(subs, msg)
+        if not self._maybe_skip or self._dds_wanted():
             self.pub.publish(msg)
 
     def get_subscription_count(self) -> int:
@@ -139,9 +151,9 @@ class IntraProcess:
         self._wake = None
 
     # ---------------------------------------------------------------- building
-    def add_publisher(self, pub, msg_type) -> CountingPublisher:
+    def add_publisher(self, pub, msg_type, tap=None) -> CountingPublisher:
         self.publishers[pub.topic_name] = self.publishers.get(pub.topic_name, 0) + 1
-        return CountingPublisher(pub, msg_type, self)
+        return CountingPublisher(pub, msg_type, self, tap)
 
     def add_subscription(self, node, msg_type, topic: str, callback: Callable, qos, raw: bool,
                          kwargs: dict) -> LocalSubscription:
@@ -188,6 +200,7 @@ class IntraProcess:
     def _on_wake(self) -> None:
         self._wake.cancel()
         self.drain()
+        record_link.flush()
 
     def enter(self) -> None:
         self.depth += 1

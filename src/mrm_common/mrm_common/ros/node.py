@@ -26,7 +26,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
 from mrm_common.errors import MrmError
-from mrm_common.ros import intra_process
+from mrm_common.ros import intra_process, record_link
 from mrm_common.ros.qos import writer_qos
 from mrm_common.topics import NAMESPACE
 
@@ -52,7 +52,7 @@ class MrmNode(Node):
         kwargs.setdefault("namespace", NAMESPACE)
         super().__init__(name, **{**intra_process.node_options(), **kwargs})
         self.exit_code: int | None = None
-        self.callback_cpu_ns = 0  # CPU time of this node's callbacks (thread time; composed processes)
+        self.callback_cpu_ns = 0  # CPU time of this node's callbacks (thread time)
 
     # ------------------------------------------------------------ publishers / subscriptions
     def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
@@ -63,7 +63,9 @@ class MrmNode(Node):
             qos_profile = writer_qos(qos_profile)
         pub = super().create_publisher(msg_type, topic, qos_profile, **kwargs)
         ipc = intra_process.active()
-        wrapped = ipc.add_publisher(pub, msg_type) if ipc is not None else intra_process.CountingPublisher(pub, msg_type)
+        tap = record_link.tap_for(pub.topic_name)
+        wrapped = (ipc.add_publisher(pub, msg_type, tap) if ipc is not None
+                   else intra_process.CountingPublisher(pub, msg_type, tap=tap))
         self.__dict__.setdefault("_mrm_publishers", []).append(wrapped)
         return wrapped
 
@@ -130,7 +132,15 @@ class MrmNode(Node):
                 return None
 
         if ipc is None:
-            return wrapped
+            @functools.wraps(fn)
+            def single(*args):
+                t0 = thread_time_ns()
+                try:
+                    return wrapped(*args)
+                finally:
+                    record_link.flush()  # what the callback published, to the recorder in one send
+                    self.callback_cpu_ns += thread_time_ns() - t0
+            return single
 
         @functools.wraps(fn)
         def composed(*args):
@@ -142,6 +152,8 @@ class MrmNode(Node):
             finally:
                 self.callback_cpu_ns += thread_time_ns() - t0
                 ipc.exit()
+                if ipc.depth == 0:
+                    record_link.flush()
         return composed
 
     def close(self) -> None:
@@ -207,6 +219,7 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
         for node in nodes:
             if rclpy.ok():
                 node.wait_acknowledged()
+        record_link.close()  # the backlog to the recorder before the counts that it is compared with
         write_publish_counts(nodes, name if composed or not nodes else nodes[0].get_name())
         for node in nodes:
             try:

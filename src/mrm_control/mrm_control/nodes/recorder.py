@@ -18,8 +18,10 @@ Jazzy equivalent (same topics and QoS, see docs/graph.md)::
 
 from __future__ import annotations
 
+import os
 import struct
 import sys
+import threading
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -27,6 +29,7 @@ from pathlib import Path
 from mrm_common import topics as T
 from mrm_common.bag import BagWriter, TopicSpec
 from mrm_common.errors import ParameterError
+from mrm_common.record_channel import ENV_CHANNEL, ENV_TOPICS, ChannelServer, channel_topics
 from mrm_common.ros.diagnostics import ERROR, OK, Diagnostics
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import qos_profile
@@ -89,7 +92,11 @@ class Recorder(MrmNode):
         clock = self.sim_clock if p["lockstep"] else time.time_ns
         self._sim_ns = 0
         self._subs: dict = {}
+        self.lockstep = bool(p["lockstep"])
+        self.channel = self._open_channel()
         for info in self.topics:
+            if info.name in self.channel_topics:
+                continue  # arrives over the recording channel, never from DDS
             def on_raw(data: bytes, name: str = info.name) -> None:
                 if name == T.CLOCK.name:
                     self.on_clock(data)
@@ -100,6 +107,38 @@ class Recorder(MrmNode):
                                                              self.guard(on_raw), qos, raw=True)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
         self.get_logger().info(f"recording {len(self.topics)} topics to {p['out']}")
+
+    def _open_channel(self) -> ChannelServer | None:
+        """The recording channel's server when the launcher set ``MRM_RECORD_CHANNEL`` (else None)."""
+        name = os.environ.get(ENV_CHANNEL, "")
+        known = {t.name for t in self.topics}
+        self.channel_topics = channel_topics(os.environ.get(ENV_TOPICS)) & known if name else frozenset()
+        self.announced: dict[str, int] = {}
+        self.channel_errors: list[str] = []
+        self._lock = threading.Lock()
+        if not name:
+            return None
+        return ChannelServer(name, self.on_channel_message, self.on_channel_announce, self.on_channel_error)
+
+    def on_channel_message(self, topic: str, log_ns: int, data: bytes) -> None:
+        """A message from the recording channel (reader thread): logged at its publish time in real
+        time, at the run's clock in lockstep (as the DDS path)."""
+        if topic not in self.counts:
+            self.on_channel_error(f"recording channel: message on {topic}, not a topic of this bag")
+            return
+        with self._lock:
+            if topic == T.CLOCK.name:
+                self.on_clock(data)
+            self.writer.write(topic, self._sim_ns if self.lockstep else log_ns, data)
+            self.counts[topic] += 1
+
+    def on_channel_announce(self, topic: str) -> None:
+        with self._lock:
+            self.announced[topic] = self.announced.get(topic, 0) + 1
+
+    def on_channel_error(self, text: str) -> None:
+        self.channel_errors.append(text)
+        self.get_logger().error(text)
 
     def sim_clock(self) -> int:
         """Lockstep: the run's own clock (newest ``/clock`` received, 0 before the first), as rosbag2
@@ -117,6 +156,13 @@ class Recorder(MrmNode):
         # matched publishers per topic: launchers gate on these before enabling a run
         kv.update({f"matched_{k.strip('/').replace('/', '.')}": str(s.get_publisher_count())
                    for k, s in self._subs.items()})
+        # over the recording channel a publisher "matches" when its process announced the topic
+        kv.update({f"matched_{k.strip('/').replace('/', '.')}": str(self.announced.get(k, 0))
+                   for k in self.channel_topics})
+        if self.channel is not None:
+            kv["channel_connections"] = str(self.channel.connections)
+            if self.channel_errors:
+                kv["channel_error"] = self.channel_errors[-1]
         if err:
             return ERROR, f"bag write failed: {err}", kv
         return OK, "recording", kv
@@ -124,6 +170,8 @@ class Recorder(MrmNode):
     def close(self) -> None:
         if not self._closed:
             self._closed = True
+            if self.channel is not None:
+                self.channel.close()  # the graph's processes closed their streams before the recorder stops
             self.writer.close()
             self.get_logger().info(f"bag finalised: {self.writer.path} ({sum(self.counts.values())} messages)")
 

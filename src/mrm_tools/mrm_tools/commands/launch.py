@@ -34,6 +34,9 @@ def register(app: typer.Typer) -> None:
         composed: bool = typer.Option(True, "--composed/--per-process",
                                       help="bridge, controllers and estimator in one process (mrm_bringup "
                                            "control_graph, in-process hand-over; the default) or one process per node"),
+        record_channel: bool = typer.Option(True, "--record-channel/--record-dds",
+                                            help="the recorder takes the cycle topics over the recording channel "
+                                                 "(the default; docs/graph.md) or over DDS as ros2 bag record would"),
     ) -> None:
         """Run a scenario as the node graph, recorded; Ctrl-C stops it cleanly. Fails (exit code 4) when the
         bag lacks a message the publishers counted."""
@@ -53,7 +56,7 @@ def register(app: typer.Typer) -> None:
                           # lockstep is paced by the data, not the clock: real-time priority only starves
                           # the recorder there
                           rt_priority=0 if lockstep else rt_priority, composed=composed, namespace=namespace,
-                          view_port=view_port if view else 0)
+                          view_port=view_port if view else 0, record_channel=record_channel)
         code = launch(plan)
         bag = out_dir / BAG_DIR
         if record and (bag / "metadata.yaml").is_file():
