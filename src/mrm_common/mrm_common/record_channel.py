@@ -89,7 +89,8 @@ class ChannelWriter:
         self.max_pending_bytes = max_pending_bytes
         self.connect_timeout_s, self.retry_s = connect_timeout_s, retry_s
         self._sock: socket.socket | None = None
-        self._first_try = self._last_try = None
+        self._first_try: float | None = None
+        self._last_try: float | None = None
         self._ids: dict[str, int] = {}
         self._buf = bytearray()
         self._lock = threading.Lock()
@@ -105,7 +106,7 @@ class ChannelWriter:
         now = time.monotonic()
         if self._last_try is not None and now - self._last_try < self.retry_s:
             return False
-        self._first_try = now if self._first_try is None else self._first_try
+        first = self._first_try = now if self._first_try is None else self._first_try
         self._last_try = now
         sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
         try:
@@ -113,7 +114,7 @@ class ChannelWriter:
             sock.connect(self._addr)
         except OSError as exc:
             sock.close()
-            if now - self._first_try > self.connect_timeout_s:
+            if now - first > self.connect_timeout_s:
                 self.broken = f"no recorder listening on {self.name!r} after {self.connect_timeout_s:g} s " \
                               f"({exc.strerror or exc})"
                 self._buf.clear()
@@ -301,11 +302,11 @@ def decode_frames(buf: bytes | bytearray, names: dict[int, str], on_message: Cal
         else:
             if length < 10:
                 raise ChannelError(f"recording channel: message frame of {length} bytes")
-            topic = names.get(tid)
-            if topic is None:
+            name = names.get(tid)
+            if name is None:
                 raise ChannelError(f"recording channel: message on topic id {tid}, never announced")
             (log_ns,) = struct.unpack_from("<q", buf, body)
-            on_message(topic, log_ns, bytes(mv[body + 8:pos + 4 + length]))
+            on_message(name, log_ns, bytes(mv[body + 8:pos + 4 + length]))
         pos += 4 + length
     mv.release()
     return pos
