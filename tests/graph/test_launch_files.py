@@ -142,3 +142,13 @@ def test_every_declared_argument_is_documented():
     for graph in FILES:
         for name, default, doc in arguments(graph):
             assert doc and isinstance(default, str), (graph, name)
+
+
+def test_one_launch_description_serves_every_file(fake_launch):
+    """The files only name their graph: the description is mrm_bringup.launch_description's."""
+    from mrm_bringup.launch_description import launch_description
+
+    for graph in FILES:
+        assert load(graph).GRAPH == graph
+    with pytest.raises(ValueError, match="unknown graph"):
+        launch_description("no_such_graph")

@@ -1,45 +1,23 @@
 """ROS 2 Jazzy launch file: the graph on real modules (can_bridge on a CAN bus: SocketCAN set-up in docs/can.md).
 
 ``ros2 launch mrm_bringup can_hardware.launch.py`` (``ros2 launch mrm_bringup can_hardware.launch.py --show-args`` lists the
-arguments; plus interface, channel, bitrate, module_ids, force_node_id, interface_args, can_params_file; can_bridge runs until stopped). The processes come from :func:`mrm_bringup.launch_graph.graph_nodes`
-(graph ``can_hardware``), one per node, all in the namespace given by ``namespace`` (default ``/mrm``),
+arguments; plus interface, channel, bitrate, module_ids, force_node_id, interface_args, can_params_file; can_bridge runs until stopped). The launch description is :func:`mrm_bringup.launch_description.launch_description`
+(graph ``can_hardware``): one process per node (``composed:=true``: the cycle in one), all in the namespace given by ``namespace`` (default ``/mrm``),
 robot_state_publisher included (``/tf``, ``/tf_static`` from ``joint_states``).
 
 The bridge starts disabled; enable it (latched) with::
 
     ros2 topic pub -r 1 --qos-durability transient_local --qos-depth 1 /mrm/enable std_msgs/msg/Bool "{data: true}"
 
-This file imports ``launch`` only inside its functions, so it can be imported (and its structure
-tested) where the ``launch`` package is absent (the PyPI wheels).
+Like that function, this file imports ``launch`` only when the launch runs, so it can be imported
+(and its structure tested) where the ``launch`` package is absent (the PyPI wheels).
 """
 
-from __future__ import annotations
+from mrm_bringup.launch_description import launch_description
 
 GRAPH = "can_hardware"
 
 
-def _graph(context, *args, **kwargs):
-    """OpaqueFunction body: read the scenario and robot, then one Node action per process."""
-    from launch.actions import SetEnvironmentVariable
-    from launch_ros.actions import Node
-
-    from mrm_bringup.launch_graph import environment, graph_nodes
-
-    cfg = dict(context.launch_configurations)
-    actions = [SetEnvironmentVariable(k, v) for k, v in environment(cfg).items()]
-    for spec in graph_nodes(GRAPH, cfg):
-        actions.append(Node(package=spec.package, executable=spec.executable, name=spec.name,
-                            namespace=spec.namespace, output="screen", parameters=spec.parameters,
-                            arguments=spec.arguments))
-    return actions
-
-
 def generate_launch_description():
-    """The launch description (arguments + the graph, built when the launch runs)."""
-    from launch import LaunchDescription
-    from launch.actions import DeclareLaunchArgument, OpaqueFunction
-
-    from mrm_bringup.launch_graph import arguments
-
-    args = [DeclareLaunchArgument(name, default_value=default, description=doc) for name, default, doc in arguments(GRAPH)]
-    return LaunchDescription(args + [OpaqueFunction(function=_graph)])
+    """The launch description of the ``can_hardware`` graph."""
+    return launch_description(GRAPH)
