@@ -3,15 +3,13 @@
 <package format="3">
   <name>mrm_hw_bridge</name>
   <version>0.1.0</version>
-  <description>python-can bridge to joint-torque-sensor modules and a CAN module emulator.</description>
+  <description>python-can bridge to joint-torque-sensor modules (mrm and CiA 402 protocols).</description>
   <maintainer email="mrm-dev@example.org">mrm developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>mrm_common</exec_depend>
   <exec_depend>mrm_description</exec_depend>
   <exec_depend>mrm_control</exec_depend>
-  <!-- module_emulator only: the emulated modules run the mrm_sim plant (can_bridge does not import it) -->
-  <exec_depend>mrm_sim</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -14,16 +14,14 @@ setup(
     zip_safe=True,
     maintainer="mrm developers",
     maintainer_email="mrm-dev@example.org",
-    description="python-can bridge to joint-torque-sensor modules and a CAN module emulator.",
+    description="python-can bridge to joint-torque-sensor modules (mrm and CiA 402 protocols).",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             'can_bridge = mrm_hw_bridge.nodes.can_bridge:main',
-            'module_emulator = mrm_hw_bridge.nodes.module_emulator:main'
         ],
-        # python-can backend: can.Bus(interface="mrm_emulator", scenario=..., ...)
+        # python-can backend: the UDP loopback bus on 127.0.0.1 (mrm_emulator is registered by the simulator package)
         "can.interface": [
-            "mrm_emulator = mrm_hw_bridge.emulator.bus:EmulatorBus",
             "mrm_loopback = mrm_hw_bridge.loopback_bus:LoopbackUdpBus",
         ],
     },

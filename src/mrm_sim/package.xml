@@ -3,13 +3,15 @@
 <package format="3">
   <name>mrm_sim</name>
   <version>0.1.0</version>
-  <description>Pinocchio emulation of joint-torque-sensor robot modules and the human, plus the sim_bridge node.</description>
+  <description>Pinocchio emulation of joint-torque-sensor robot modules and the human, plus the sim_bridge and module_emulator nodes.</description>
   <maintainer email="mrm-dev@example.org">mrm developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>mrm_common</exec_depend>
   <exec_depend>mrm_description</exec_depend>
   <exec_depend>mrm_control</exec_depend>
+  <!-- module_emulator: the emulated modules speak the bridge's CAN protocols (codec, DBC, CiA 402 objects) -->
+  <exec_depend>mrm_hw_bridge</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
@@ -18,6 +20,7 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>pinocchio</exec_depend>
+  <exec_depend>python3-can</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

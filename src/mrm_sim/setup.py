@@ -14,11 +14,16 @@ setup(
     zip_safe=True,
     maintainer="mrm developers",
     maintainer_email="mrm-dev@example.org",
-    description="Pinocchio emulation of joint-torque-sensor robot modules and the human, plus the sim_bridge node.",
+    description="Pinocchio emulation of joint-torque-sensor robot modules and the human, plus the sim_bridge and module_emulator nodes.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            'sim_bridge = mrm_sim.nodes.sim_bridge:main'
+            'sim_bridge = mrm_sim.nodes.sim_bridge:main',
+            'module_emulator = mrm_sim.nodes.module_emulator:main',
+        ],
+        # python-can backend: can.Bus(interface="mrm_emulator", scenario=..., ...)
+        "can.interface": [
+            "mrm_emulator = mrm_sim.module_emulator.bus:EmulatorBus",
         ],
     },
 )

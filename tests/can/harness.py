@@ -11,9 +11,9 @@ from fake_plant import FakePlant
 from mrm_common.safety import JointLimits, SafetyConfig, SafetySupervisor
 from mrm_common.signals import EffortCommand
 from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
-from mrm_hw_bridge.emulator.bus import EmulatorBus, ManualClock
-from mrm_hw_bridge.emulator.core import ModuleEmulator
-from mrm_hw_bridge.emulator.faults import FaultConfig
+from mrm_sim.module_emulator.bus import EmulatorBus, ManualClock
+from mrm_sim.module_emulator.emulator import ModuleEmulator
+from mrm_sim.module_emulator.faults import FaultConfig
 from mrm_hw_bridge.loop import CanLoop
 
 RATE_HZ = 1000.0

@@ -54,7 +54,7 @@ def _start_can_graph(tmp_path: Path, env: dict, port: int) -> tuple[subprocess.P
     (emulator, bridge, CAN log of the bridge); their logs are emu.log and bridge.log in ``tmp_path``."""
     common = {"scenario": "nominal", "rate_hz": 250.0, "channel": f"127.0.0.1:{port}"}
     can_log = tmp_path / "bus.log"
-    emu = _start("mrm_hw_bridge.nodes.module_emulator",
+    emu = _start("mrm_sim.nodes.module_emulator",
                  {**common, "interface_args": '"index=1, size=2"', "command_timeout_s": TIMEOUT_MS / 1e3},
                  tmp_path / "emu.log", env)
     bridge = _start("mrm_hw_bridge.nodes.can_bridge",

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from mrm_common.errors import ParameterError
-from mrm_hw_bridge.emulator.faults import FaultConfig
+from mrm_sim.module_emulator.faults import FaultConfig
 from mrm_hw_bridge.settings import BRIDGE_FIELDS, EMULATOR_FIELDS, fault_dict, module_ids, validate
 
 

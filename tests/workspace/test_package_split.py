@@ -10,9 +10,8 @@ from pathlib import Path
 import pytest
 
 SRC = Path(__file__).resolve().parents[2] / "src"
-# Modules outside mrm_sim that run the simulated plant on purpose (emulated modules, mrm sim / bench).
-SIM_USERS = {"mrm_tools", "mrm_bringup", "mrm_hw_bridge/mrm_hw_bridge/emulator/bus.py",
-             "mrm_hw_bridge/mrm_hw_bridge/nodes/module_emulator.py"}
+# Packages outside mrm_sim that run the simulated plant on purpose (mrm sim / bench, the launch graphs).
+SIM_USERS = {"mrm_tools", "mrm_bringup"}
 
 
 def _sim_imports(py: Path) -> list[tuple[int, bool]]:
@@ -44,6 +43,19 @@ def test_only_simulation_users_import_the_simulator():
 
     bad = sorted(str(p.relative_to(SRC)) for p in _outside_sim() if _sim_imports(p) and not allowed(p))
     assert not bad, f"import the simulator although they are not simulation: {bad}"
+
+
+def test_the_hardware_package_never_imports_the_simulator():
+    """mrm_hw_bridge (bridge, protocols, transport) has no mrm_sim import and no mrm_sim dependency:
+    the emulated modules are mrm_sim's (mrm_sim.module_emulator), using mrm_hw_bridge's protocols."""
+    pkg = SRC / "mrm_hw_bridge"
+    bad = [f"{p.relative_to(SRC)}:{line}" for p in pkg.rglob("*.py") for line, _ in _sim_imports(p)]
+    assert not bad, bad
+    assert "<exec_depend>mrm_sim</exec_depend>" not in (pkg / "package.xml").read_text()
+    assert "mrm_sim" not in (pkg / "setup.py").read_text()
+    sim_xml = (SRC / "mrm_sim" / "package.xml").read_text()
+    assert "<exec_depend>mrm_hw_bridge</exec_depend>" in sim_xml
+    assert "module_emulator = mrm_sim.nodes.module_emulator:main" in (SRC / "mrm_sim" / "setup.py").read_text()
 
 
 @pytest.mark.parametrize("module", ["mrm_hw_bridge.nodes.can_bridge", "mrm_control.nodes.joint_controller",

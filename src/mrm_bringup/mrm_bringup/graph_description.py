@@ -203,9 +203,9 @@ def describe_graph(n_joints: int, *, bridge: str = "sim", lockstep: bool = False
         nodes.append(NodeSpec("sim_bridge", "mrm_sim", "sim_bridge", "mrm_sim.nodes.sim_bridge",
                               "mrm_sim.nodes.sim_bridge:SimBridge", ROLE_BRIDGE, publishes=pubs, subscribes=subs))
     else:
-        nodes.append(NodeSpec("module_emulator", "mrm_hw_bridge", "module_emulator",
-                              "mrm_hw_bridge.nodes.module_emulator",
-                              "mrm_hw_bridge.nodes.module_emulator:ModuleEmulatorNode", ROLE_EMULATOR,
+        nodes.append(NodeSpec("module_emulator", "mrm_sim", "module_emulator",
+                              "mrm_sim.nodes.module_emulator",
+                              "mrm_sim.nodes.module_emulator:ModuleEmulatorNode", ROLE_EMULATOR,
                               publishes=(*GROUND_TRUTH, T.DIAGNOSTICS.name), in_cycle=False, composable=False))
         nodes.append(NodeSpec("can_bridge", "mrm_hw_bridge", "can_bridge", "mrm_hw_bridge.nodes.can_bridge",
                               "mrm_hw_bridge.nodes.can_bridge:CanBridgeNode", ROLE_BRIDGE,

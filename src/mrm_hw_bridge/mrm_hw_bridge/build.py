@@ -1,9 +1,10 @@
-"""Build the bridge core and the emulator from validated node parameters (ROS-free, used by the nodes)."""
+"""Build the CAN bridge core from validated node parameters (ROS-free; the emulator's builder is
+``mrm_sim.module_emulator.build``, which reuses the scenario/rate helpers here)."""
 
 from __future__ import annotations
 
 import math
-from typing import Any, Callable
+from typing import Any
 
 from mrm_common.errors import MrmError, ParameterError
 import numpy as np
@@ -12,10 +13,8 @@ from mrm_common.bridge_run import arm_after_commands
 from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, JointLimits, SafetyConfig, SafetySupervisor, limits_from_robot
 from mrm_common.scenario import Scenario, load_scenario
 from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
-from mrm_hw_bridge.emulator.core import ModuleEmulator
-from mrm_hw_bridge.emulator.faults import FaultConfig
-from mrm_hw_bridge.protocol.bus_description import master_protocol, module_protocol
-from mrm_hw_bridge.settings import fault_dict, module_ids
+from mrm_hw_bridge.protocol.bus_description import master_protocol
+from mrm_hw_bridge.settings import module_ids
 
 
 LOCKSTEP_WALL_TIMEOUT_S = 2.0
@@ -87,27 +86,3 @@ def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
 
         core.wrench_source = make_wrench_source(sc, robot, RobotModel(robot))
     return sc, robot, core
-
-
-def make_emulator(values: dict[str, Any], make_plant: Callable[[Scenario], Any],
-                  scenario: Scenario | None = None) -> tuple[Scenario, ModuleEmulator]:
-    """(scenario, ModuleEmulator on ``make_plant(scenario)``) for the module_emulator parameters.
-
-    ``make_plant`` is injected (the module_emulator node passes ``mrm_sim.plant.make_plant``), so this
-    module, which can_bridge imports too, does not depend on the simulator.
-    """
-    from mrm_description.robot_spec import load_robot
-
-    sc = with_rate(values, scenario or scenario_of(values))
-    robot = load_robot(sc.robot_path)
-    T = period_ns(values, sc)
-    ids = module_ids(values, len(robot.modules))
-    rated = [float(m.effort_limit) for m in robot.modules]
-    wall = max(values["command_timeout_s"], LOCKSTEP_WALL_TIMEOUT_S) if values.get("lockstep") else None
-    force = values["force_node_id"] or None
-    emu = ModuleEmulator(make_plant(sc), ids, force, T * 1e-9, rated,
-                         values["command_timeout_s"], values["stale_cycles"], values["heartbeat_period_s"],
-                         FaultConfig.from_dict(fault_dict(values)), wall_timeout_s=wall,
-                         protocol=module_protocol(robot, ids, force, values.get("protocol", ""), values.get("eds", "")))
-    return sc, emu
-

@@ -1,9 +1,10 @@
 """Open any python-can bus from parameters (socketcan, pcan, kvaser, slcan, udp_multicast, remote, virtual,
 mrm_emulator, mrm_loopback …).
 
-``mrm_emulator`` is registered as a python-can interface through the ``can.interface``
-entry point group; if the environment was installed before that entry point existed,
-:func:`open_bus` instantiates :class:`~mrm_hw_bridge.emulator.bus.EmulatorBus` directly.
+``mrm_emulator`` (the emulated modules, ``mrm_sim.module_emulator.bus.EmulatorBus``) is a
+python-can interface through mrm_sim's ``can.interface`` entry point: python-can finds it where
+mrm_sim is installed (this package does not import the simulator). ``mrm_loopback`` is this
+package's own (:mod:`mrm_hw_bridge.loopback_bus`).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import Any
 import can
 
 from mrm_common.errors import ConfigError
+from mrm_hw_bridge.loopback_bus import LoopbackUdpBus
 
 TX_RETRIES = 3
 """Sends retried when the transmit queue is full, before the frame is dropped (counted)."""
@@ -59,13 +61,7 @@ def send_frame(bus: can.BusABC, msg: can.Message, stats: TxStats, retries: int =
 
 def open_bus(interface: str, channel: str | None = None, bitrate: int | None = None, **kwargs: Any) -> can.BusABC:
     """A python-can bus; raises ConfigError naming the interface if it cannot be opened."""
-    if interface == "mrm_emulator" and interface not in can.interfaces.BACKENDS:
-        from mrm_hw_bridge.emulator.bus import EmulatorBus
-
-        return EmulatorBus(channel or "mrm0", **kwargs)
     if interface == "mrm_loopback" and interface not in can.interfaces.BACKENDS:
-        from mrm_hw_bridge.loopback_bus import LoopbackUdpBus
-
         return LoopbackUdpBus(channel or "127.0.0.1:47500", **kwargs)
     args: dict[str, Any] = dict(kwargs)
     if channel:

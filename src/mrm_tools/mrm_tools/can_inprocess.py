@@ -18,7 +18,8 @@ from mrm_common.scenario import Scenario
 from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
 from mrm_hw_bridge.build import supervisor_for
 from mrm_hw_bridge.can_plant import CanPlant
-from mrm_hw_bridge.emulator.bus import EmulatorBus, ManualClock, emulator_from_scenario
+from mrm_sim.module_emulator.build import emulator_from_scenario
+from mrm_sim.module_emulator.bus import EmulatorBus, ManualClock
 from mrm_hw_bridge.loop import CanLoop
 from mrm_hw_bridge.protocol.bus_description import master_protocol
 
@@ -71,7 +72,7 @@ def can_components(scenario: Scenario, can_log: str | None = None, transport: st
 
         from mrm_hw_bridge.transport import open_bus
 
-        proc = subprocess.Popen([sys.executable, "-m", "mrm_hw_bridge.emulator.run", "--scenario",
+        proc = subprocess.Popen([sys.executable, "-m", "mrm_sim.module_emulator.run", "--scenario",
                                  str(scenario.path), "--rate", str(scenario.rate_hz), "--channel", channel,
                                  "--index", "1", "--size", "2", "--timeout", "5.0"])
         bus = open_bus("mrm_loopback", channel, index=0, size=2)

@@ -23,7 +23,17 @@ from pathlib import Path
 import can
 import numpy as np
 
+from mrm_common.safety import JointLimits, SafetyConfig, SafetySupervisor, limits_from_robot
+from mrm_common.scenario import load_scenario
 from mrm_common.signals import EffortCommand
+from mrm_description.robot_spec import load_robot
+from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
+from mrm_hw_bridge.loop import CanLoop
+from mrm_hw_bridge.protocol.bus_description import master_protocol
+from mrm_hw_bridge.protocol.busload import cycle_bits, cycle_bits_cia402, frame_bits
+from mrm_hw_bridge.transport import open_bus
+from mrm_sim.module_emulator.build import emulator_from_scenario
+from mrm_sim.module_emulator.bus import EmulatorBus, ManualClock
 
 BITRATE = 1_000_000
 ROBOTS = {2: "robots/planar2.yaml", 3: "robots/chain3.yaml", 7: "robots/chain7.yaml"}
@@ -41,14 +51,6 @@ def _pd(n: int):
 
 
 def _rig(n: int, rate: float, log_path: str | None, clock, protocol: str = "mrm"):
-    from mrm_common.safety import SafetyConfig, SafetySupervisor, limits_from_robot
-    from mrm_common.scenario import load_scenario
-    from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
-    from mrm_hw_bridge.emulator.bus import EmulatorBus, emulator_from_scenario
-    from mrm_hw_bridge.loop import CanLoop
-    from mrm_description.robot_spec import load_robot
-    from mrm_hw_bridge.protocol.bus_description import master_protocol
-
     sc = load_scenario("nominal", {"robot": ROBOTS[n], "control.rate_hz": rate, "initial_q": None})
     robot = load_robot(sc.robot_path)
     emu = emulator_from_scenario(sc, force_id=16, protocol=protocol)
@@ -64,9 +66,6 @@ def _rig(n: int, rate: float, log_path: str | None, clock, protocol: str = "mrm"
 
 def bus_load_rows(quick: bool, protocol: str = "mrm") -> list[dict]:
     """Bus load per module count and rate for one module protocol (``mrm`` or ``cia402``)."""
-    from mrm_hw_bridge.emulator.bus import ManualClock
-    from mrm_hw_bridge.protocol.busload import cycle_bits, cycle_bits_cia402, frame_bits
-
     cia = protocol == "cia402"
     theory = cycle_bits_cia402 if cia else cycle_bits
 
@@ -109,17 +108,12 @@ def bus_load_rows(quick: bool, protocol: str = "mrm") -> list[dict]:
 
 
 def transport_rows(quick: bool) -> list[dict]:
-    from mrm_common.safety import JointLimits, SafetyConfig, SafetySupervisor
-    from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
-    from mrm_hw_bridge.loop import CanLoop
-    from mrm_hw_bridge.transport import open_bus
-
     rows = []
     cycles = 300 if quick else 2000
     for plant in ("null", "scenario"):
         port = 46000 + (os.getpid() % 400) * 4 + (0 if plant == "null" else 2)
         chan = f"127.0.0.1:{port}"
-        proc = subprocess.Popen([sys.executable, "-m", "mrm_hw_bridge.emulator.run", "--plant", plant,
+        proc = subprocess.Popen([sys.executable, "-m", "mrm_sim.module_emulator.run", "--plant", plant,
                                  "--channel", chan, "--index", "1", "--size", "2", "--modules", "2",
                                  "--seconds", "120"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         bus = open_bus("mrm_loopback", chan, index=0, size=2)
@@ -156,8 +150,6 @@ def transport_rows(quick: bool) -> list[dict]:
 
 def log_summary(path: Path, rate_hz: float, bitrate: int = BITRATE) -> dict:
     """Frames and bus load of a recorded CAN log (exact stuffed bit counts)."""
-    from mrm_hw_bridge.protocol.busload import frame_bits
-
     frames = [f for f in can.LogReader(str(path)) if not f.is_error_frame]
     if len(frames) < 2:
         return {"frames": len(frames)}

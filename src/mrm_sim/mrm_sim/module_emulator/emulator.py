@@ -12,7 +12,7 @@ the DBC carries them. Commands are applied from when they arrive until the
 next SYNC steps the plant. The module-side watchdogs (command timeout by wall
 clock, command older than ``stale_cycles`` SYNCs) turn a module's torque off,
 so a dead bridge never leaves the last torque applied. Fault injection:
-:class:`~mrm_hw_bridge.emulator.faults.FaultConfig`.
+:class:`~mrm_sim.module_emulator.faults.FaultConfig`.
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ import numpy as np
 
 from mrm_common import can_scaling as cs
 from mrm_common.errors import ParameterError
-from mrm_hw_bridge.emulator.faults import FaultConfig, FaultInjector
-from mrm_hw_bridge.emulator.module import EmulatedModule, ModuleEvent
+from mrm_sim.module_emulator.faults import FaultConfig, FaultInjector
+from mrm_sim.module_emulator.module import EmulatedModule, ModuleEvent
 from mrm_hw_bridge.protocol.backend import EmulatedProtocol
 from mrm_hw_bridge.protocol.codec import ModuleCodec
 from mrm_hw_bridge.protocol.dbc import COUNTER_MODULO, CYCLE_ECHO_MODULO, ErrorCode, ModuleState

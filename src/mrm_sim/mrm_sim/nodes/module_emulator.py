@@ -26,10 +26,9 @@ from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_common.signals import WrenchSample
-from mrm_hw_bridge.build import make_emulator
 from mrm_hw_bridge.settings import EMULATOR_FIELDS, finish
 from mrm_hw_bridge.transport import open_bus
-from mrm_sim.plant import make_plant  # the emulated modules run the simulated plant
+from mrm_sim.module_emulator.build import make_emulator
 
 
 class ModuleEmulatorNode(MrmNode):
@@ -38,7 +37,7 @@ class ModuleEmulatorNode(MrmNode):
     def __init__(self) -> None:
         super().__init__("module_emulator")
         self.p = finish(declare_common(self, EMULATOR_FIELDS))
-        self.scenario, self.emu = make_emulator(self.p, make_plant, load_node_scenario(self.p))
+        self.scenario, self.emu = make_emulator(self.p, load_node_scenario(self.p))
         self.bus = open_bus(self.p["interface"], self.p["channel"], self.p["bitrate"], **self.p["interface_args"])
         self.pub_truth = self.create_publisher(PointStamped, topics.HUMAN_INTENTION_TRUE.relative,
                                                topic_qos(topics.HUMAN_INTENTION_TRUE))

@@ -1,4 +1,4 @@
-"""ROS-free module emulator process: ``python -m mrm_hw_bridge.emulator.run --scenario nominal ...``.
+"""ROS-free module emulator process: ``python -m mrm_sim.module_emulator.run --scenario nominal ...``.
 
 Serves a ModuleEmulator on any python-can bus until SIGINT/SIGTERM or ``--seconds``.
 Used by the CAN benchmark (transport rate); ``--plant null`` replaces the physics
@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from mrm_common.signals import JointStateSample, WrenchSample
-from mrm_hw_bridge.emulator.core import ModuleEmulator
+from mrm_sim.module_emulator.emulator import ModuleEmulator
 from mrm_hw_bridge.transport import open_bus
 
 
@@ -72,8 +72,9 @@ def main() -> None:
         n = a.modules or 2
         emu = ModuleEmulator(NullPlant(n), list(range(1, n + 1)), 16, 1.0 / a.rate, [30.0] * n, a.timeout)
     else:
+        # deliberate: --plant null (the transport alone) runs without loading the plant (Pinocchio)
         from mrm_common.scenario import load_scenario
-        from mrm_hw_bridge.emulator.bus import emulator_from_scenario
+        from mrm_sim.module_emulator.build import emulator_from_scenario
 
         sc = load_scenario(a.scenario, {"control.rate_hz": a.rate})
         emu = emulator_from_scenario(sc, command_timeout_s=a.timeout, protocol=a.protocol)

@@ -14,16 +14,14 @@ from __future__ import annotations
 
 import collections
 import time
-from typing import Any, Callable, Sequence
+from typing import Any, Callable
 
 import can
 from can.bus import BusState
 
 from mrm_common.errors import ParameterError
-from mrm_hw_bridge.emulator.core import ModuleEmulator
-from mrm_hw_bridge.emulator.faults import FaultConfig
-from mrm_hw_bridge.protocol.bus_description import module_protocol
-from mrm_sim.plant import make_plant  # the emulated modules run the simulated plant
+from mrm_sim.module_emulator.build import emulator_from_scenario
+from mrm_sim.module_emulator.emulator import ModuleEmulator
 
 
 class ManualClock:
@@ -40,26 +38,6 @@ class ManualClock:
 
     def advance(self, dt_s: float) -> None:
         self.now_s += float(dt_s)
-
-
-def emulator_from_scenario(scenario: Any, module_ids: Sequence[int] | None = None, force_id: int | None = 16,
-                           faults: FaultConfig | dict | None = None, command_timeout_s: float = 0.02,
-                           stale_cycles: int = 2, protocol: str = "") -> ModuleEmulator:
-    """A ModuleEmulator on ``mrm_sim.plant.make_plant(scenario)`` (scenario: path, name or Scenario);
-    ``protocol``: ``mrm``, ``cia402`` or '' (the robot description's)."""
-    from mrm_common.scenario import Scenario, load_scenario
-    from mrm_description.robot_spec import load_robot
-
-    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    robot = load_robot(sc.robot_path)
-    n = len(robot.modules)
-    ids = list(module_ids) if module_ids is not None else list(range(1, n + 1))
-    if len(ids) != n:
-        raise ParameterError("module_ids", f"the robot has {n} modules, got {len(ids)} node ids")
-    rated = [float(getattr(m, "effort_limit", getattr(m, "torque_limit", 32.0))) for m in robot.modules]
-    fc = faults if isinstance(faults, FaultConfig) else FaultConfig.from_dict(faults)
-    return ModuleEmulator(make_plant(sc), ids, force_id, sc.period_s, rated, command_timeout_s, stale_cycles,
-                          faults=fc, protocol=module_protocol(robot, ids, force_id, protocol))
 
 
 class EmulatorBus(can.BusABC):
