@@ -10,7 +10,7 @@ from mrm_common.signals import JointMeasurement
 from mrm_control.estimator_factory import make_estimator
 from mrm_control.factory import make_players
 from mrm_description.model import RobotModel
-from mrm_sim.plant import make_plant
+from mrm_sim.scenario_plant import make_plant
 from mrm_description.robot_spec import load_robot
 
 

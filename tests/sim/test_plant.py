@@ -8,7 +8,8 @@ import pytest
 from mrm_common.errors import ModelError, ScenarioError
 from mrm_common.scenario import scenario_from_dict
 from mrm_sim.human import HandshakeIntention, HumanLimb
-from mrm_sim.plant import Plant, make_plant
+from mrm_sim.plant import Plant
+from mrm_sim.scenario_plant import make_plant
 from mrm_description.robot_spec import load_robot
 
 

@@ -8,7 +8,7 @@ import pytest
 from mrm_common.errors import ScenarioError
 from mrm_common.scenario import load_scenario
 from mrm_description.mismatch import torque_sensor_calibration
-from mrm_sim.plant import make_plant
+from mrm_sim.scenario_plant import make_plant
 
 
 def test_torque_sensor_gain_and_offset_reach_the_reading():

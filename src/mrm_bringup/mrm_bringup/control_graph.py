@@ -20,6 +20,11 @@ import sys
 from functools import partial
 
 from mrm_bringup.graph_description import COMPOSED_PROCESS, ROLE_BRIDGE, describe_graph
+from mrm_common.errors import MrmError
+from mrm_common.ros.intra_process import load_component
+from mrm_common.ros.node import run_nodes
+from mrm_common.ros.scenario_select import node_scenario
+from mrm_description.robot_spec import load_robot
 
 
 def _factory(path: str):
@@ -41,9 +46,6 @@ def _common_params(argv: list[str]) -> dict:
 
 def _joints_from_params(argv: list[str]) -> int:
     """The robot's module count from the ``--params-file`` scenario (when ``--nodes`` is not given)."""
-    from mrm_common.ros.scenario_select import node_scenario
-    from mrm_description.robot_spec import load_robot
-
     common = _common_params(argv)
     sc = node_scenario(common.get("scenario", "nominal"), common.get("controller", ""), int(common.get("seed", -1)),
                        float(common.get("duration", 0.0)), robot=common.get("robot", ""))
@@ -61,10 +63,6 @@ def parse(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
 
 def main(args: list[str] | None = None) -> None:
     """Entry point (``ros2 run mrm_bringup control_graph``)."""
-    from mrm_common.errors import MrmError
-    from mrm_common.ros.intra_process import load_component
-    from mrm_common.ros.node import run_nodes
-
     argv = list(sys.argv if args is None else args)
     opts, ros_argv = parse(argv)
     try:

@@ -57,7 +57,7 @@ def make_estimator(scenario, robot_spec, model: Any | None = None) -> IntentionE
         raw["learning_rate"] = ESTIMATED_FORCE_LEARNING_RATE
     params = validate_params(raw, PREFIX)
     if model is None:
-        from mrm_description.model import RobotModel
+        from mrm_description.model import RobotModel  # deliberate: Pinocchio (heavy) only when no model is passed in
 
         model = RobotModel(robot_spec)
     kin = make_kinematics(model, params)

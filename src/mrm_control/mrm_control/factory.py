@@ -76,7 +76,7 @@ def coupling_estimates(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if parallel:  # same axis everywhere: D = ±1 below the diagonal, Θ = 0 (no Pinocchio needed)
         D = np.tril(np.array([[float(rotor_axes[i] @ axes[j]) for j in range(n)] for i in range(n)]), k=-1)
         return D, np.zeros((n, n, n))
-    from mrm_description.model import RobotModel
+    from mrm_description.model import RobotModel  # deliberate: Pinocchio (heavy) only where the axes are not parallel
 
     model = RobotModel(robot)
     return model.coupling_D(q), model.coupling_Theta(q)

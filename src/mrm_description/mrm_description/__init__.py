@@ -23,7 +23,7 @@ __all__ = ["FrictionModel", "FrictionParams", "ModuleSpec", "RobotModel", "Robot
 
 def __getattr__(name: str) -> Any:
     if name == "RobotModel":
-        from mrm_description.model import RobotModel
+        from mrm_description.model import RobotModel  # deliberate: Pinocchio (heavy) on first use only
 
         return RobotModel
     raise AttributeError(f"module 'mrm_description' has no attribute {name!r}")

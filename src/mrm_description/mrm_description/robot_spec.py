@@ -24,6 +24,8 @@ from mrm_common.errors import RobotDescriptionError
 from mrm_common.schema import Field, Schema, validate
 
 from mrm_description.friction import FrictionParams
+from mrm_common.scenario import read_config_yaml
+from mrm_description.urdf import spec_to_urdf
 
 _XYZ: dict[str, Any] = dict(kind="floats", length=3, low=-10.0, high=10.0)
 
@@ -198,8 +200,6 @@ class RobotSpec:
 
     def to_urdf(self) -> str:
         """The URDF (self-contained: rotor inertia, gear ratio and gravity in mrm tags)."""
-        from mrm_description.urdf import spec_to_urdf
-
         return spec_to_urdf(self)
 
 
@@ -286,7 +286,5 @@ def load_robot(path: str | Path) -> RobotSpec:
     Raises:
         RobotDescriptionError: unreadable file, bad YAML, unknown key or bad value (key named).
     """
-    from mrm_common.scenario import read_config_yaml
-
     data, p = read_config_yaml(path, "robots", "robot", RobotDescriptionError)
     return robot_from_dict(data, p.resolve())

@@ -6,12 +6,15 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from mrm_common.errors import MrmError, ParameterError
 import numpy as np
 
 from mrm_common.bridge_run import arm_after_commands
+from mrm_common.errors import MrmError, ParameterError
 from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, JointLimits, SafetyConfig, SafetySupervisor, limits_from_robot
-from mrm_common.scenario import Scenario, load_scenario
+from mrm_common.scenario import Scenario, load_scenario, scenario_from_dict
+from mrm_control.wrench_source import make_wrench_source
+from mrm_description.model import RobotModel
+from mrm_description.robot_spec import load_robot
 from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
 from mrm_hw_bridge.protocol.bus_description import master_protocol
 from mrm_hw_bridge.settings import module_ids
@@ -31,8 +34,6 @@ def scenario_of(values: dict[str, Any]) -> Scenario:
 
 def with_rate(values: dict[str, Any], scenario: Scenario) -> Scenario:
     """The scenario with ``rate_hz`` (if set) as its control rate, so plant and SYNC agree."""
-    from mrm_common.scenario import scenario_from_dict
-
     rate = values.get("rate_hz") or 0.0
     if not rate or rate == scenario.rate_hz:
         return scenario
@@ -67,8 +68,6 @@ def supervisor_for(scenario: Scenario, robot: Any, period: int,
 def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
                 clock=None) -> tuple[Scenario, Any, CanBridgeCore]:
     """(scenario, robot spec, CanBridgeCore) for the can_bridge parameters (scenario default: ``values``')."""
-    from mrm_description.robot_spec import load_robot
-
     sc = with_rate(values, scenario or scenario_of(values))
     robot = load_robot(sc.robot_path)
     T = period_ns(values, sc)
@@ -81,8 +80,5 @@ def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
                          arm_after_commands(values["watchdog_arm_s"], 1e9 / T))
     core = CanBridgeCore(cfg, sup, codec=codec, clock=clock)
     if sc["human"]["force_source"] == "estimated":
-        from mrm_control.wrench_source import make_wrench_source
-        from mrm_description.model import RobotModel
-
         core.wrench_source = make_wrench_source(sc, robot, RobotModel(robot))
     return sc, robot, core

@@ -49,7 +49,7 @@ from mrm_description.robot_spec import RobotSpec
 from mrm_sim.sensors import ForceSensor, JointSensors, quantise_array
 from mrm_sim.truth import PlantTruth
 
-__all__ = ["Plant", "PlantTruth", "make_plant"]
+__all__ = ["Plant", "PlantTruth"]
 
 SIGN_WIDTH_MIN = 1e-3      # rad/s, floor of the friction sign regularisation
 SIGN_STABILITY_GAIN = 1.5  # λ_max·h kept ≤ this (RK4 real-axis limit 2.78)
@@ -320,13 +320,3 @@ class Plant:
         qm, vm, tm, fm = self._samples       # private: lists or arrays never handed out
         array = np.array
         return JointStateSample(stamp_ns, array(qm), array(vm), array(tm)), WrenchSample(stamp_ns, array(fm), False)
-
-
-def make_plant(scenario, seed: int | None = None, integrator: str | None = None) -> Plant:
-    """The plant a scenario describes (robot, human, sensors, friction options, seed).
-
-    See :func:`mrm_sim.scenario_plant.plant_from_scenario`.
-    """
-    from mrm_sim.scenario_plant import plant_from_scenario
-
-    return plant_from_scenario(scenario, seed, integrator)

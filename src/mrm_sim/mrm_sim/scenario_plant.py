@@ -12,7 +12,7 @@ from mrm_sim.plant import Plant
 from mrm_description.robot_spec import load_robot
 
 
-def plant_from_scenario(scenario, seed: int | None = None, integrator: str | None = None) -> Plant:
+def make_plant(scenario, seed: int | None = None, integrator: str | None = None) -> Plant:
     """The plant a scenario describes (robot, human, sensors, friction options, seed).
 
     The handshake centre defaults to the handle position at the initial posture.

@@ -18,6 +18,8 @@ from mrm_common.bag.series import TopicSeries, read_series
 from mrm_common.errors import BagError
 from mrm_common.scenario import Scenario, scenario_from_dict
 from mrm_tools.series import RunSeries
+from mrm_control.estimator_factory import make_estimator
+from mrm_description.robot_spec import load_robot
 
 
 def _align(base_ns: np.ndarray, s: TopicSeries | None, field: str, width: int) -> np.ndarray:
@@ -103,13 +105,9 @@ def series_from_bag(path: Path | str, label: str | None = None, true_intention: 
     gear = np.ones(n)
     q_true = None
     if sc is not None:
-        from mrm_description.robot_spec import load_robot
-
         robot = load_robot(sc.robot_path)
         gear = np.array([m.gear_ratio for m in robot.modules], dtype=float)
         if true_intention and np.isfinite(z_true).all():
-            from mrm_control.estimator_factory import make_estimator
-
             ik = make_estimator(sc, robot).inverse_kinematics
             q_true = np.zeros_like(q)
             guess = q[0]

@@ -15,6 +15,12 @@ from dataclasses import asdict
 import yaml
 
 from mrm_tools.commands.can_bench import BRIDGE, EMULATOR, can_graph_class
+from mrm_control.factory import make_players
+from mrm_description.robot_spec import load_robot
+from mrm_tools.graph_procs import LaunchError
+from mrm_tools.launcher import plan_scenario
+from mrm_tools.operator_node import OperatorNode
+from mrm_tools.run_info import make_run_info, run_info_yaml
 
 RECORDER_MUST_MATCH = ("mrm.joint_states", "mrm.wrench", "mrm.human.intention_true", "mrm.human.force_true")
 
@@ -23,13 +29,7 @@ def run_can_plan(plan, params: dict) -> int:
     """Start, gate, enable, wait for can_bridge to finish, stop (``plan``: a ``launcher.LaunchPlan``). Exit code."""
     import rclpy
 
-    from mrm_tools.graph_procs import LaunchError
-    from mrm_tools.launcher import plan_scenario
 
-    from mrm_control.factory import make_players
-    from mrm_description.robot_spec import load_robot
-    from mrm_tools.operator_node import OperatorNode
-    from mrm_tools.run_info import make_run_info, run_info_yaml
 
     sc = plan_scenario(plan)
     robot = load_robot(sc.robot_path)

@@ -22,6 +22,8 @@ from mrm_sim.module_emulator.build import emulator_from_scenario
 from mrm_sim.module_emulator.bus import EmulatorBus, ManualClock
 from mrm_hw_bridge.loop import CanLoop
 from mrm_hw_bridge.protocol.bus_description import master_protocol
+from mrm_hw_bridge.transport import open_bus
+from mrm_tools.lockstep import build
 
 FORCE_ID = 16
 
@@ -48,8 +50,6 @@ def can_components(scenario: Scenario, can_log: str | None = None, transport: st
                    channel: str = "127.0.0.1:47700", protocol: str = "") -> CanRig:
     """The scenario's robot, players and estimator with the plant replaced by the CAN path (enabled);
     ``protocol``: ``mrm``, ``cia402`` or '' (the robot description's)."""
-    from mrm_tools.lockstep import build
-
     robot, sourced, players, estimator = build(scenario)
     n = len(robot.modules)
     T = int(round(1e9 / scenario.rate_hz))
@@ -70,7 +70,6 @@ def can_components(scenario: Scenario, can_log: str | None = None, transport: st
     else:
         import can
 
-        from mrm_hw_bridge.transport import open_bus
 
         proc = subprocess.Popen([sys.executable, "-m", "mrm_sim.module_emulator.run", "--scenario",
                                  str(scenario.path), "--rate", str(scenario.rate_hz), "--channel", channel,

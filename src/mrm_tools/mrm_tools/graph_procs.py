@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import TextIO
 
 from mrm_common.errors import MrmError
+from mrm_common.scenario import config_dir
 
 NETNS_SCRIPT = 'ip link set lo up && (ip route add 224.0.0.0/4 dev lo 2>/dev/null || true); exec "$@"'
 EXECUTABLES = {"sim_bridge": ("mrm_sim", "sim_bridge", "mrm_sim.nodes.sim_bridge"),
@@ -31,8 +32,6 @@ nodes come from :mod:`mrm_bringup.graph_description`."""
 
 
 def repo_root() -> Path:
-    from mrm_common.scenario import config_dir
-
     return config_dir().parent
 
 

@@ -23,7 +23,9 @@ import yaml
 
 from mrm_common.command_authority import COMMAND_KEY_ENV, new_command_key
 from mrm_bringup.graph_description import COMPOSED_PROCESS, GraphDescription, NodeSpec, describe_graph
+from mrm_common import topics as T
 from mrm_common.ros.run_params import any_namespace, plain_sections
+from mrm_common.ros.scenario_select import node_scenario
 from mrm_common.scenario import Scenario, config_dir
 from mrm_common.topics import NAMESPACE, normalize_namespace, qualified_name
 from mrm_tools.graph_procs import LaunchError  # noqa: F401  (re-exported for callers)
@@ -87,8 +89,6 @@ class LaunchPlan:
 
 def plan_scenario(plan: LaunchPlan) -> Scenario:
     """The scenario the nodes will load (same overrides as :mod:`mrm_common.ros.run_params`)."""
-    from mrm_common.ros.scenario_select import node_scenario
-
     return node_scenario(plan.scenario, plan.controller, plan.seed, plan.duration)
 
 
@@ -216,8 +216,6 @@ class Graph:
     def expected(self, neighbours: dict[int, tuple[int, ...]] | None = None) -> tuple[list[str], dict[str, int], dict[str, int]]:
         """Node names and minimum DDS endpoint counts for the readiness gate (from the description:
         inside the composed process the hand-over needs no DDS subscription)."""
-        from mrm_common import topics as T
-
         desc = self.desc if neighbours is None else describe_graph(
             self.n, bridge=self.desc.bridge, lockstep=self.plan.lockstep, record=self.plan.record,
             composed=self.plan.composed, neighbours=neighbours)
@@ -251,7 +249,7 @@ def launch(plan: LaunchPlan) -> int:
 
 
 def _main() -> None:
-    from mrm_tools.launcher_node import run_plan
+    from mrm_tools.launcher_node import run_plan  # cycle: launcher_node builds on this module; _main is its process
 
     plan = LaunchPlan(**json.loads(Path(sys.argv[1]).read_text()))
     sys.exit(run_plan(plan))

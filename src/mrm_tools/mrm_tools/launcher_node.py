@@ -15,6 +15,10 @@ import yaml
 from mrm_tools.graph_procs import LaunchError, cpu_seconds
 from mrm_tools.launcher import Graph, LaunchPlan, plan_scenario
 from mrm_tools.operator_node import OperatorNode
+from mrm_control.factory import make_players
+from mrm_description.robot_spec import load_robot
+from mrm_tools.run_info import make_run_info
+from mrm_tools.run_info import run_info_yaml
 
 
 class GraphSession:
@@ -26,9 +30,6 @@ class GraphSession:
     """
 
     def __init__(self, plan: LaunchPlan, handle_signals: bool = False) -> None:
-        from mrm_control.factory import make_players
-        from mrm_description.robot_spec import load_robot
-
         self.plan = plan
         self.scenario = plan_scenario(plan)
         self.robot = load_robot(self.scenario.robot_path)
@@ -42,8 +43,6 @@ class GraphSession:
         self.op_diag_log: list = []
 
     def run_info(self) -> dict:
-        from mrm_tools.run_info import make_run_info
-
         mode = "graph-lockstep" if self.plan.lockstep else "graph-realtime"
         return make_run_info(self.scenario, self.players, mode,
                              {"parameters": yaml.safe_load(self.graph.params.read_text()),
@@ -51,8 +50,6 @@ class GraphSession:
                               "network": "host" if self.plan.network else "localhost"})
 
     def __enter__(self) -> "GraphSession":
-        from mrm_tools.run_info import run_info_yaml
-
         for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE",
                   "FASTDDS_DEFAULT_PROFILES_FILE"):
             if k in self.graph.env:

@@ -23,8 +23,14 @@ import numpy as np
 
 from mrm_common.scenario import Scenario
 from mrm_common.signals import ControlOutput, IntentionSample, JointMeasurement, JointStateSample, WrenchSample
-from mrm_sim.plant import make_plant
+from mrm_sim.scenario_plant import make_plant
 from mrm_tools.series import RunSeries
+from mrm_control.estimator_factory import make_estimator
+from mrm_control.factory import make_players
+from mrm_control.wrench_source import make_wrench_source
+from mrm_description.model import RobotModel
+from mrm_description.robot_spec import load_robot
+from mrm_tools.metrics import compute_metrics
 
 
 class CycleObserver(Protocol):
@@ -74,12 +80,6 @@ class SourcedPlant:
 
 def build(scenario: Scenario):
     """Robot spec, plant (behind its wrench source), players and estimator of a scenario."""
-    from mrm_control.estimator_factory import make_estimator
-    from mrm_control.factory import make_players
-    from mrm_control.wrench_source import make_wrench_source
-    from mrm_description.model import RobotModel
-    from mrm_description.robot_spec import load_robot
-
     robot = load_robot(scenario.robot_path)
     plant = make_plant(scenario)
     players = make_players(scenario, robot)
@@ -101,8 +101,6 @@ def run_scenario(scenario: Scenario, *, observer: CycleObserver | None = None, p
         true_intention_ik: ``f(z_hd, q_guess) -> q`` for the joint-space ground truth; default
             the estimator's inverse kinematics.
     """
-    from mrm_tools.metrics import compute_metrics
-
     robot, plant, players, estimator = components or build(scenario)
     if true_intention_ik is None:
         true_intention_ik = getattr(estimator, "inverse_kinematics", None)

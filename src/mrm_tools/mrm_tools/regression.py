@@ -29,6 +29,9 @@ from mrm_common.bag import iter_raw
 from mrm_common.errors import BagError
 from mrm_common.scenario import Scenario, scenario_from_dict
 from mrm_common.signals import JointMeasurement, JointStateSample, WrenchSample
+from mrm_control.estimator_factory import make_estimator
+from mrm_control.factory import CONTROLLER_CLASSES, controller_params, joint_estimates, make_player
+from mrm_description.robot_spec import load_robot
 
 DEFAULT_TOLERANCE = 1e-9
 """Largest |Δ effort| [N·m] accepted as 'the same command'."""
@@ -135,10 +138,6 @@ def read_recorded_run(path: Path | str) -> RecordedRun:
 
 def make_cores(scenario: Scenario, initial_weights: dict | None):
     """Fresh (estimator, players) of a scenario; ``initial_weights`` (run_info form) override the defaults."""
-    from mrm_control.estimator_factory import make_estimator
-    from mrm_control.factory import CONTROLLER_CLASSES, controller_params, joint_estimates, make_player
-    from mrm_description.robot_spec import load_robot
-
     robot = load_robot(scenario.robot_path)
     ests = joint_estimates(scenario, robot)
     ctrl = scenario["controller"]

@@ -197,7 +197,7 @@ def play(path: Path | str, sink: ReplaySink, selection: TopicSelection, *, rate:
         should_stop: polled between messages (Ctrl-C handling).
         pacer: a :class:`PacedClock` (one is made from ``rate`` if None).
     """
-    from mrm_tools.replay import replay_items
+    from mrm_tools.replay import replay_items  # cycle: replay re-exports this module's names
 
     pacer = pacer or PacedClock(rate)
     stats = ReplayStats(rate=pacer.rate)

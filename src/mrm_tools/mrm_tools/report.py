@@ -88,7 +88,7 @@ def load_runs(bags: Sequence[Path | str], labels: Sequence[str] | None = None) -
 
 def fig_windowed_rms(runs: list[RunSeries], windows: list[list[float]], window_s: float, path: Path) -> Path:
     """Tracking RMS per window [mrad], one line per run."""
-    from mrm_tools.figures import plt
+    from mrm_tools.figures import plt  # deliberate: matplotlib (heavy) only when a figure is drawn
 
     fig, ax = plt.subplots(1, 1, figsize=(9, 3.2))
     for r, w in zip(runs, windows):
@@ -193,7 +193,7 @@ def make_report(bags: Sequence[Path | str], out_dir: Path | str, fmt: str = "md"
         raise ConfigError("--format", f"unknown format {fmt!r}; choose one of {', '.join(FORMATS)}")
     if not window_s > 0:
         raise ConfigError("--window", f"must be > 0 s, got {window_s!r}")
-    from mrm_tools.figures import write_figures
+    from mrm_tools.figures import write_figures  # deliberate: matplotlib (heavy) only when figures are asked for
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -19,6 +19,8 @@ from mrm_common.bag.cdr_template import CdrTemplate
 from mrm_common.scenario import Scenario
 from mrm_common.signals import ControlOutput, EffortCommand, IntentionSample, JointStateSample, PlayerState, WrenchSample
 from mrm_tools.run_info import make_run_info, run_info_yaml
+from mrm_common.scenario import load_scenario
+from mrm_tools.lockstep import build, run_scenario
 
 DIAGNOSTICS_PERIOD_S = 1.0
 """/diagnostics is written once per simulated second (the nodes publish at 1 Hz)."""
@@ -152,9 +154,6 @@ def record_lockstep_bag(path: Path, scenario: str = "nominal", duration_s: float
     players before the run (e.g. their initial weights); ``overrides`` are further scenario overrides
     (dotted keys). The true intention is kept in joint space (no IK). Returns ``path``.
     """
-    from mrm_common.scenario import load_scenario
-    from mrm_tools.lockstep import build, run_scenario
-
     over: dict = {"duration_s": duration_s, "settle_s": duration_s / 4}
     if controller:
         over["controller.name"] = controller

@@ -25,6 +25,8 @@ from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_common.schema import Field
 from mrm_control.nodes.player_core import NewRunDetector
+from mrm_control.estimator_factory import make_estimator
+from mrm_description.robot_spec import load_robot
 
 
 class IntentionEstimatorNode(MrmNode):
@@ -36,8 +38,6 @@ class IntentionEstimatorNode(MrmNode):
             "float", default=2.0, low=0.1, high=1000.0,
             doc="real time: samples older than this many periods when complete are skipped (late)")})
         sc = load_node_scenario(p)
-        from mrm_control.estimator_factory import make_estimator
-        from mrm_description.robot_spec import load_robot
 
         robot = load_robot(sc.robot_path)
         self.n = robot.n

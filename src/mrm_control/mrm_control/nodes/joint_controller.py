@@ -30,6 +30,8 @@ from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_common.schema import Field
 from mrm_common.signals import JointMeasurement
 from mrm_control.nodes.player_core import NewRunDetector, PlayerScheduler
+from mrm_control.factory import controller_params, controller_params_schema, make_player
+from mrm_description.robot_spec import load_robot
 
 CONTROLLER_FIELDS = {
     "joint_index": Field("int", default=1, low=1, high=64, doc="i: the joint this player drives (1-based)"),
@@ -48,8 +50,6 @@ class JointController(MrmNode):
         self.p = p
         i = self.i = p["joint_index"]
         sc = load_node_scenario(p)
-        from mrm_control.factory import controller_params, controller_params_schema, make_player
-        from mrm_description.robot_spec import load_robot
 
         robot = load_robot(sc.robot_path)
         self.n = robot.n

@@ -32,6 +32,7 @@ from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import qos_profile
 from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_common.schema import Field
+from mrm_description.robot_spec import load_robot
 
 RECORDER_FIELDS = {
     "out": Field("str", default="", doc="bag directory to create (must not exist)"),
@@ -77,7 +78,6 @@ class Recorder(MrmNode):
         if not p["out"]:
             raise ParameterError("out", "is required: the bag directory to create")
         sc = load_node_scenario(p)
-        from mrm_description.robot_spec import load_robot
 
         n = load_robot(sc.robot_path).n
         self.topics = T.contract_topics(n, lockstep=bool(p["lockstep"]), namespace=self.get_namespace())

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter, deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 import can
@@ -37,6 +37,7 @@ import numpy as np
 from mrm_common.errors import ConfigError, SafetyError
 from mrm_common.safety import ENABLED, MODE_OFF, SafetySupervisor
 from mrm_common.signals import EffortCommand, JointStateSample, WrenchSample
+from mrm_hw_bridge.bridge.diagnostics import BridgeDiagnostics, bridge_diagnostics
 from mrm_hw_bridge.bridge.modules import ModuleView
 from mrm_hw_bridge.protocol.backend import BridgeProtocol
 from mrm_hw_bridge.protocol.busload import frame_bits
@@ -75,15 +76,6 @@ class BridgeConfig:
             raise ConfigError("bitrate", f"classic CAN bitrate must be 10 kbit/s .. 1 Mbit/s, got {self.bitrate}")
         if self.feedback_loss_cycles < 1:
             raise ConfigError("feedback_loss_cycles", f"must be >= 1, got {self.feedback_loss_cycles}")
-
-
-@dataclass
-class BridgeDiagnostics:
-    """One /diagnostics status, ROS-free."""
-
-    level: int
-    message: str
-    values: dict[str, str] = field(default_factory=dict)
 
 
 class CanBridgeCore:
@@ -364,6 +356,4 @@ class CanBridgeCore:
     # ------------------------------------------------------------------ diagnostics
     def diagnostics(self, now_s: float) -> BridgeDiagnostics:
         """Level, summary and key values: bus load, frame counters, module states (see ``bridge.diagnostics``)."""
-        from mrm_hw_bridge.bridge.diagnostics import bridge_diagnostics
-
         return bridge_diagnostics(self, now_s)

@@ -2,21 +2,29 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from mrm_common.safety import ENABLED, ESTOP
 from mrm_hw_bridge.protocol.dbc import ModuleState
 
 if TYPE_CHECKING:
-    from mrm_hw_bridge.bridge.core import BridgeDiagnostics, CanBridgeCore
+    from mrm_hw_bridge.bridge.core import CanBridgeCore  # core.py calls bridge_diagnostics
 
 OK, WARN, ERROR = 0, 1, 2
 
 
-def bridge_diagnostics(core: "CanBridgeCore", now_s: float) -> "BridgeDiagnostics":
-    """ERROR on bus-off, a FAULT module, a latched module while enabled, or estop; else the supervisor's level."""
-    from mrm_hw_bridge.bridge.core import BridgeDiagnostics
+@dataclass
+class BridgeDiagnostics:
+    """One /diagnostics status, ROS-free."""
 
+    level: int
+    message: str
+    values: dict[str, str] = field(default_factory=dict)
+
+
+def bridge_diagnostics(core: "CanBridgeCore", now_s: float) -> BridgeDiagnostics:
+    """ERROR on bus-off, a FAULT module, a latched module while enabled, or estop; else the supervisor's level."""
     s = core.codec.stats.summary()
     c = core.counters
     kv = {"cycle": str(core.cycle), "bus_load": f"{core.bus_load(now_s):.4f}", "bus_off": str(core.bus_off).lower(),

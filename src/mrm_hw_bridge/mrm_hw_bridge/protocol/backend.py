@@ -12,7 +12,7 @@ knows which frames are on the wire:
   emulated firmware's command values, encoding of feedback, force, heartbeat and error frames,
   and protocol services the firmware answers by itself (CANopen: SDO server, NMT slave).
 
-:func:`bridge_protocol` and :func:`emulated_protocol` build a backend by name.
+:func:`mrm_hw_bridge.protocol.bus_description.bridge_protocol` and ``emulated_protocol`` build a backend by name.
 """
 
 from __future__ import annotations
@@ -23,10 +23,10 @@ from typing import TYPE_CHECKING, Any, Protocol, Sequence
 import can
 
 from mrm_common.errors import ConfigError
+from mrm_hw_bridge.protocol.dbc import ErrorCode, Mode, ModuleState
 
 if TYPE_CHECKING:
-    from mrm_hw_bridge.protocol.codec import CodecStats, Decoded
-    from mrm_hw_bridge.protocol.dbc import ErrorCode, ModuleState
+    from mrm_hw_bridge.protocol.codec import CodecStats, Decoded  # codec.py implements these ABCs
 
 PROTOCOL_NAMES = ("mrm", "cia402")
 
@@ -60,8 +60,6 @@ class BridgeProtocol(ABC):
 
     def stop_command(self, node: int, counter: int, cycle: int, timestamp: float = 0.0) -> can.Message:
         """Torque off now (estop, shutdown): default the OFF command."""
-        from mrm_hw_bridge.protocol.dbc import Mode
-
         return self.command(node, 0.0, False, Mode.OFF, counter, cycle, timestamp)
 
     @abstractmethod
@@ -146,27 +144,3 @@ def check_name(name: str, key: str = "protocol") -> str:
     if name not in PROTOCOL_NAMES:
         raise ConfigError(key, f"unknown module protocol {name!r} (known: {', '.join(PROTOCOL_NAMES)})")
     return name
-
-
-def bridge_protocol(name: str, module_ids: list[int], force_id: int | None, **kwargs: Any) -> BridgeProtocol:
-    """The bridge-side backend ``name`` (``cia402`` needs ``bus=`` a BusDescription and ``robot=``)."""
-    check_name(name)
-    if name == "mrm":
-        from mrm_hw_bridge.protocol.codec import ModuleCodec
-
-        return ModuleCodec(module_ids, force_id, accept=("feedback", "force", "heartbeat", "error"))
-    from mrm_hw_bridge.protocol.cia402.master import Cia402Master
-
-    return Cia402Master(module_ids, force_id, **kwargs)
-
-
-def emulated_protocol(name: str, module_ids: list[int], force_id: int | None, **kwargs: Any) -> EmulatedProtocol:
-    """The module-side backend ``name``."""
-    check_name(name)
-    if name == "mrm":
-        from mrm_hw_bridge.protocol.emulated_mrm import MrmEmulated
-
-        return MrmEmulated(module_ids, force_id)
-    from mrm_hw_bridge.protocol.cia402.emulated import Cia402Emulated
-
-    return Cia402Emulated(module_ids, force_id, **kwargs)

@@ -24,9 +24,13 @@ from typing import Any
 
 from mrm_common.errors import ConfigError
 from mrm_common.schema import Field, validate
-from mrm_hw_bridge.protocol.backend import (PROTOCOL_NAMES, BridgeProtocol, EmulatedProtocol, bridge_protocol,
-                                            check_name, emulated_protocol)
+from mrm_hw_bridge.protocol.backend import PROTOCOL_NAMES, BridgeProtocol, EmulatedProtocol, check_name
+from mrm_hw_bridge.protocol.cia402.emulated import Cia402Emulated
+from mrm_hw_bridge.protocol.cia402.master import Cia402Master
+from mrm_hw_bridge.protocol.codec import ModuleCodec
+from mrm_hw_bridge.protocol.emulated_mrm import MrmEmulated
 from mrm_hw_bridge.protocol.cia402.scaling import DriveScaling
+from mrm_common.scenario import config_dir
 
 DEFAULT_EDS = "can/mrm_cia402.eds"
 
@@ -56,8 +60,6 @@ class BusDescription:
 
 def eds_path(text: str) -> Path:
     """An EDS file: a path, or relative to config/ (ConfigError if missing)."""
-    from mrm_common.scenario import config_dir
-
     p = Path(text).expanduser()
     if not p.is_absolute() and not p.is_file():
         p = config_dir() / p
@@ -103,3 +105,19 @@ def master_protocol(robot: Any, ids: list[int], force: int | None, protocol: str
     if bus.heartbeat_timeout_s < min_heartbeat_timeout_s:
         bus = replace(bus, heartbeat_timeout_s=float(min_heartbeat_timeout_s))
     return bridge_protocol(bus.protocol, ids, force, **({"bus": bus} if bus.protocol == "cia402" else {}))
+
+
+def bridge_protocol(name: str, module_ids: list[int], force_id: int | None, **kwargs: Any) -> BridgeProtocol:
+    """The bridge-side backend ``name`` (``cia402`` needs ``bus=`` a BusDescription and ``robot=``)."""
+    check_name(name)
+    if name == "mrm":
+        return ModuleCodec(module_ids, force_id, accept=("feedback", "force", "heartbeat", "error"))
+    return Cia402Master(module_ids, force_id, **kwargs)
+
+
+def emulated_protocol(name: str, module_ids: list[int], force_id: int | None, **kwargs: Any) -> EmulatedProtocol:
+    """The module-side backend ``name``."""
+    check_name(name)
+    if name == "mrm":
+        return MrmEmulated(module_ids, force_id)
+    return Cia402Emulated(module_ids, force_id, **kwargs)

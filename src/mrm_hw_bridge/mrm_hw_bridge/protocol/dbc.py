@@ -24,6 +24,7 @@ from cantools.database.conversion import BaseConversion
 
 from mrm_common import can_scaling as cs
 from mrm_common.errors import ConfigError
+from mrm_common.scenario import config_dir
 
 SYNC_ID = 0x010
 """SYNC: one frame per cycle, fixed id (no node id), the highest priority of the protocol."""
@@ -154,8 +155,6 @@ def build_database() -> Database:
 
 def default_dbc_path() -> Path:
     """``config/can/mrm_modules.dbc`` of the repository (via ``mrm_common.scenario.config_dir``)."""
-    from mrm_common.scenario import config_dir
-
     return config_dir() / "can" / "mrm_modules.dbc"
 
 

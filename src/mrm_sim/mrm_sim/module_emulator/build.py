@@ -2,7 +2,7 @@
 
 Two entry points: :func:`emulator_from_scenario` (benches, tests, the ROS-free emulator process) and
 :func:`make_emulator` (the ``module_emulator`` node's validated parameters). Both put the emulated
-modules on ``mrm_sim.plant.make_plant(scenario)`` with the module protocol (``mrm`` or ``cia402``)
+modules on ``mrm_sim.scenario_plant.make_plant(scenario)`` with the module protocol (``mrm`` or ``cia402``)
 of the robot description; the scenario/rate helpers are the CAN bridge's (``mrm_hw_bridge.build``),
 so SYNC and plant run at the same rate on both ends of the bus.
 """
@@ -19,7 +19,7 @@ from mrm_hw_bridge.protocol.bus_description import module_protocol
 from mrm_hw_bridge.settings import fault_dict, module_ids
 from mrm_sim.module_emulator.emulator import ModuleEmulator
 from mrm_sim.module_emulator.faults import FaultConfig
-from mrm_sim.plant import make_plant
+from mrm_sim.scenario_plant import make_plant
 
 
 def emulator_from_scenario(scenario: Any, module_ids: Sequence[int] | None = None, force_id: int | None = 16,

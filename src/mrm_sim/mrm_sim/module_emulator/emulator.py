@@ -7,7 +7,7 @@ SYNC is answered at once), else when SYNC k+1 arrives (a period whose SYNC was
 lost is stepped then too). Each SYNC ``k`` then samples ``plant.measure(k·T)`` and answers
 with one feedback frame per module and one force frame, the rolling counters
 equal to ``k mod 16``. Physics is the same as sim_bridge's
-(``mrm_sim.plant.make_plant(scenario)``); signals are quantised and clipped as
+(``mrm_sim.scenario_plant.make_plant(scenario)``); signals are quantised and clipped as
 the DBC carries them. Commands are applied from when they arrive until the
 next SYNC steps the plant. The module-side watchdogs (command timeout by wall
 clock, command older than ``stale_cycles`` SYNCs) turn a module's torque off,

@@ -23,6 +23,10 @@ from mrm_common.bridge_run import BridgeCycle
 from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, JointLimits, SafetyConfig, SafetyOutput, SafetySupervisor, limits_from_robot
 from mrm_common.scenario import Scenario
 from mrm_common.signals import JointStateSample, WrenchSample
+from mrm_control.wrench_source import make_wrench_source
+from mrm_description.model import RobotModel
+from mrm_description.robot_spec import load_robot
+from mrm_sim.scenario_plant import make_plant
 
 
 @dataclass
@@ -63,16 +67,11 @@ class SimBridgeCore(BridgeCycle):
     def __init__(self, scenario: Scenario, command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S,
                  damping: float | None = None,
                  force_trip_cycles: int = 3, arm_after_commands: int = 20) -> None:
-        from mrm_sim.plant import make_plant
-        from mrm_description.robot_spec import load_robot
-
         self.scenario = scenario
         self.robot = load_robot(scenario.robot_path)
         self.n = self.robot.n
         self.period_ns = int(round(1e9 / scenario.rate_hz))
         self.plant = make_plant(scenario)
-        from mrm_control.wrench_source import make_wrench_source
-        from mrm_description.model import RobotModel
 
         # the controllers' model (robot file): a plant.mismatch is a true-plant property the observer does not know
         self.wrench_source = make_wrench_source(scenario, self.robot, RobotModel(self.robot))

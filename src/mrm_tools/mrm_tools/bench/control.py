@@ -16,6 +16,8 @@ import numpy as np
 
 from mrm_common.scenario import load_scenario
 from mrm_common.signals import IntentionSample, JointMeasurement, PlayerState
+from mrm_control.factory import make_players
+from mrm_description.robot_spec import load_robot
 
 CASES = (("fuzzy_nzsg", "planar2"), ("actor_critic", "planar2"), ("pd", "planar2"), ("pd_comp", "planar2"),
          ("fuzzy_nzsg", "chain7"))
@@ -28,9 +30,6 @@ def _pct(ns: list[int]) -> tuple[float, float]:
 
 def player_case(controller: str, robot: str, steps: int) -> dict:
     """Time one player's ``update``; returns a bench row."""
-    from mrm_control.factory import make_players
-    from mrm_description.robot_spec import load_robot
-
     sc = load_scenario("nominal", {"controller.name": controller, "robot": f"../robots/{robot}.yaml"})
     spec = load_robot(sc.robot_path)
     players = make_players(sc, spec)

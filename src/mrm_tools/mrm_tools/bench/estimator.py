@@ -16,6 +16,12 @@ import numpy as np
 
 from mrm_common.scenario import config_dir
 from mrm_common.signals import JointStateSample, WrenchSample
+from mrm_control.estimator_factory import make_kinematics
+from mrm_control.force_estimate import ForceEstimator
+from mrm_control.intention import IntentionEstimator, validate_params
+from mrm_control.momentum_observer import MomentumObserver
+from mrm_description.model import RobotModel
+from mrm_description.robot_spec import load_robot
 
 CASES = (("planar2", "auto"), ("chain3", "auto"), ("chain7", "auto"))
 
@@ -40,11 +46,6 @@ def _percentiles(samples_ns: list[int]) -> tuple[float, float]:
 
 def estimator_case(robot: str, steps: int) -> dict:
     """Time ``IntentionEstimator.update`` on one robot; returns a bench row."""
-    from mrm_control.estimator_factory import make_kinematics
-    from mrm_control.intention import IntentionEstimator, validate_params
-    from mrm_description.model import RobotModel
-    from mrm_description.robot_spec import load_robot
-
     spec = load_robot(config_dir() / "robots" / f"{robot}.yaml")
     model = RobotModel(spec)
     params = validate_params({})
@@ -68,10 +69,6 @@ def estimator_case(robot: str, steps: int) -> dict:
 
 def force_case(robot: str, steps: int) -> dict:
     """Time ``ForceEstimator.update`` (f̂ from τ_s) on one robot; returns a bench row."""
-    from mrm_control.force_estimate import ForceEstimator
-    from mrm_description.model import RobotModel
-    from mrm_description.robot_spec import load_robot
-
     spec = load_robot(config_dir() / "robots" / f"{robot}.yaml")
     model = RobotModel(spec)
     fe = ForceEstimator(model, 1e-3, delay_cycles=1)
@@ -93,10 +90,6 @@ def force_case(robot: str, steps: int) -> dict:
 
 def observer_case(robot: str, steps: int) -> dict:
     """Time ``MomentumObserver.update`` (link-side momentum observer, f̂ from τ_s) on one robot."""
-    from mrm_control.momentum_observer import MomentumObserver
-    from mrm_description.model import RobotModel
-    from mrm_description.robot_spec import load_robot
-
     spec = load_robot(config_dir() / "robots" / f"{robot}.yaml")
     model = RobotModel(spec)
     obs = MomentumObserver(model, 1e-3, delay_cycles=1)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import time
 
 from mrm_common.scenario import load_scenario
+from mrm_tools.lockstep import build, run_scenario
+from mrm_tools.sim_recorder import SimRecorder
 
 CASES = (
     ("planar2", "nominal", "pd"),
@@ -25,8 +27,6 @@ def lockstep_case(robot: str, scenario: str, controller: str, duration_s: float,
     import tempfile
     from pathlib import Path
 
-    from mrm_tools.lockstep import build, run_scenario
-    from mrm_tools.sim_recorder import SimRecorder
 
     over = {"controller.name": controller, "duration_s": duration_s, "settle_s": 0.0}
     if robot != "planar2":

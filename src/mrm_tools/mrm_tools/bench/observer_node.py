@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from mrm_common import topics as T
 
 
 def main(argv: list[str]) -> int:
@@ -21,7 +22,6 @@ def main(argv: list[str]) -> int:
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
 
-    from mrm_common import topics as T
 
     seconds = float(argv[0])
     topic = argv[1] if len(argv) > 1 else T.JOINT_STATES.name

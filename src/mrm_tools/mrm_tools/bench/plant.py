@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from mrm_common.scenario import load_scenario
-from mrm_sim.plant import make_plant
+from mrm_sim.scenario_plant import make_plant
 
 CASES = (("planar2", "rk4", 2), ("planar2", "imex", 1), ("chain3", "rk4", 2), ("chain3", "imex", 1),
          ("chain7", "rk4", 2), ("chain7", "imex", 1))

@@ -19,6 +19,12 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from mrm_common import topics as T
+from mrm_common.bag import read_bag
+from mrm_tools.bag_series import series_from_bag
+from mrm_tools.commands.launch import completeness
+from mrm_tools.launcher import BAG_DIR, LaunchPlan, launch, plan_scenario
+from mrm_tools.metrics import compute_metrics
 
 HOG = "while True: pass"
 SAFETY_STOPS = ("compliant_stop", "estop", "damping")
@@ -40,9 +46,6 @@ class RealtimeSpec:
 
 def safety_states(bag: Path, bridge: str = "sim_bridge") -> dict:
     """Supervisor states and stale joints the bridge reported on /diagnostics during the run."""
-    from mrm_common import topics as T
-    from mrm_common.bag import read_bag
-
     states: list[str] = []
     stale: set[str] = set()
     for m in read_bag(bag, [T.DIAGNOSTICS.name]):
@@ -60,9 +63,6 @@ def safety_states(bag: Path, bridge: str = "sim_bridge") -> dict:
 
 
 def run(spec: RealtimeSpec) -> dict:
-    from mrm_tools.commands.launch import completeness
-    from mrm_tools.launcher import BAG_DIR, LaunchPlan, launch, plan_scenario
-
     out = Path(spec.out)
     out.mkdir(parents=True, exist_ok=True)
     stats = out / "bridge_stats.json"
@@ -107,9 +107,6 @@ def run(spec: RealtimeSpec) -> dict:
         result["run_s"] = run_s
     bag = out / BAG_DIR
     if (bag / "metadata.yaml").is_file():
-        from mrm_tools.bag_series import series_from_bag
-        from mrm_tools.metrics import compute_metrics
-
         check = completeness(plan, sc)
         result["completeness"] = check.as_dict()
         run_s = result.get("run_s") or float("nan")

@@ -22,6 +22,8 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from mrm_tools.graph_procs import graph_env, in_netns, netns_permitted
+from mrm_tools.sim_recorder import record_lockstep_bag
 
 PROBE_TOPICS = ["/clock:rosgraph_msgs/msg/Clock", "/mrm/joint_states:sensor_msgs/msg/JointState",
                 "/mrm/wrench:geometry_msgs/msg/WrenchStamped"]
@@ -32,8 +34,6 @@ def replay_once(bag: Path, rate: float, realtime: bool, work: Path, rt_probe: bo
 
     ``realtime``: the replay asks for SCHED_FIFO; ``rt_probe``: the subscriber runs under ``chrt -f 10``.
     """
-    from mrm_tools.graph_procs import graph_env, in_netns, netns_permitted
-
     tag = f"x{rate:g}{'_rt' if realtime else ''}{'_rtp' if rt_probe else ''}"
     probe_out, stats_out = work / f"probe_{tag}.json", work / f"stats_{tag}.json"
     py = sys.executable
@@ -74,8 +74,6 @@ def subscriber_rows(msgs: list, rate: float, case: str) -> list[dict]:
 
 def run(quick: bool = False) -> list[dict]:
     """Rows for ``mrm bench`` (see module docstring)."""
-    from mrm_tools.sim_recorder import record_lockstep_bag
-
     out: list[dict] = []
     with tempfile.TemporaryDirectory(prefix="mrm_bench_replay_") as tmp:
         work = Path(tmp)

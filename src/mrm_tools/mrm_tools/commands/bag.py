@@ -19,6 +19,7 @@ def repair_command(
     force: bool = typer.Option(False, "--force", help="rewrite even a bag that is already complete"),
 ) -> None:
     """Make a bag cut short (SIGKILL, power loss, full disk) complete again: keeps every whole chunk."""
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_common.bag.repair import repair
 
     report = repair(bag, keep_original=keep_original, force=force)
@@ -37,6 +38,7 @@ def repair_command(
 @bag_app.command("info")
 def info_command(bag: Path = typer.Argument(..., help="bag directory or .mcap file")) -> None:
     """Topics, types, message counts and duration (read sequentially: works on unfinished bags too)."""
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_common.bag.reader import McapScan, mcap_files
 
     for file in mcap_files(bag):

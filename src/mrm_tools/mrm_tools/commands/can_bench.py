@@ -38,6 +38,7 @@ EMULATOR = "module_emulator"
 def can_graph_class():
     """``launcher.Graph`` of the CAN description (``bridge="can"``: can_bridge + module_emulator in
     place of sim_bridge), with the CAN nodes' parameter sections; built lazily (the launcher is imported on use)."""
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_tools.launcher import Graph, LaunchPlan
 
     class CanGraph(Graph):
@@ -86,6 +87,7 @@ def can_params(out: Path, lockstep: bool, port: int, faults: dict, protocol: str
 
 
 def _parse_faults(text: str) -> dict:
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_hw_bridge.settings import EMULATOR_FIELDS, parse_interface_args
 
     faults = parse_interface_args(text or "")
@@ -98,6 +100,7 @@ def _parse_faults(text: str) -> dict:
 
 
 def _in_process(sc, out_dir: Path, protocol: str = "") -> None:
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_tools.can_inprocess import can_components
     from mrm_tools.lockstep import run_scenario
     from mrm_tools.sim_recorder import SimRecorder
@@ -142,6 +145,7 @@ def register(app: typer.Typer) -> None:
         view_port: int = typer.Option(8765, "--view-port", min=1, max=65535, help="port of --view"),
     ) -> None:
         """The graph through can_bridge ↔ CAN (loopback only) ↔ module_emulator: bag + CAN log + metrics."""
+        # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
         from mrm_common.ros.scenario_select import node_scenario
         from mrm_tools.launcher import BAG_DIR, LaunchPlan
 
@@ -181,6 +185,7 @@ def _launch_inner(plan_file: Path) -> int:
     """Run the inner part in a private network namespace (as ``launcher.launch`` does)."""
     import subprocess
 
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_tools.graph_procs import graph_env, private_netns, wait_forwarding_sigint
 
     env = graph_env()
@@ -196,6 +201,7 @@ def _launch_inner(plan_file: Path) -> int:
 
 
 def _report(out_dir: Path, sc, lockstep: bool) -> None:
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_tools.launcher import BAG_DIR
 
     summary_path = out_dir / "can_bench.json"
@@ -214,6 +220,7 @@ def _report(out_dir: Path, sc, lockstep: bool) -> None:
     summary_path.write_text(json.dumps(summary, indent=1, default=str))
     bag = out_dir / BAG_DIR
     if (bag / "metadata.yaml").is_file():
+        # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
         from mrm_tools.bag_series import series_from_bag
         from mrm_tools.metrics import compute_metrics
 
@@ -250,10 +257,12 @@ def run_figures(summary: dict, out_dir: Path) -> dict:
 
 
 def _main() -> None:
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_tools.launcher import LaunchPlan
 
     data = json.loads(Path(sys.argv[1]).read_text())
     params = data.pop("can_params")
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_tools.can_bench_node import run_can_plan
 
     sys.exit(run_can_plan(LaunchPlan(**data), params))

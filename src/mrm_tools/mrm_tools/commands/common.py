@@ -29,6 +29,7 @@ DurationOpt = typer.Option(None, "--duration", callback=_duration, help="overrid
 
 
 def _namespace(value: str) -> str:
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_common.errors import ParameterError
     from mrm_common.topics import normalize_namespace
 
@@ -48,6 +49,7 @@ def scenario_with_overrides(path: str, controller: Optional[str], seed: Optional
     The same rule as the nodes and ``mrm launch`` (:func:`mrm_common.ros.scenario_select.node_scenario`),
     so ``mrm sim`` and the graph compute their metrics over the same window.
     """
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_common.ros.scenario_select import node_scenario
 
     sc = node_scenario(path, controller or "", -1 if seed is None else seed, duration or 0.0)

@@ -16,6 +16,7 @@ def register(app: typer.Typer) -> None:
         scenario: str = typer.Option("nominal", "--scenario", help="scenario whose robot sets the joints"),
     ) -> None:
         """Write an SROS2 keystore (CA, governance, one enclave /mrm/<node> per node with its permissions)."""
+        # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
         from mrm_common.ros.scenario_select import node_scenario
         from mrm_description.robot_spec import load_robot
         from mrm_tools.sros2_keystore import create_keystore

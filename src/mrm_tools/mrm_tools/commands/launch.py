@@ -37,6 +37,7 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Run a scenario as the node graph, recorded; Ctrl-C stops it cleanly. Fails (exit code 4) when the
         bag lacks a message the publishers counted."""
+        # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
         from mrm_common.ros.scenario_select import node_scenario
         from mrm_tools.launcher import BAG_DIR, LaunchPlan, launch
 
@@ -57,6 +58,7 @@ def register(app: typer.Typer) -> None:
         code = launch(plan)
         bag = out_dir / BAG_DIR
         if record and (bag / "metadata.yaml").is_file():
+            # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
             from mrm_tools.bag_series import series_from_bag
             from mrm_tools.metrics import compute_metrics
 
@@ -81,6 +83,7 @@ def register(app: typer.Typer) -> None:
 
 def completeness(plan, sc):
     """The bag against the publishers' counters (:mod:`mrm_tools.bag_completeness`)."""
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_bringup.graph_description import describe_graph
     from mrm_description.robot_spec import load_robot
     from mrm_tools.bag_completeness import check_completeness

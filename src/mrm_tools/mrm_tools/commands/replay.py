@@ -21,6 +21,7 @@ def _print_stats(stats) -> None:
 
 
 def _regress(bag: Path, tolerance: float, graph: bool) -> None:
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_tools.regression import regress_bag
 
     report = regress_bag(bag, tolerance)
@@ -36,6 +37,7 @@ def _regress_graph(bag: Path, tolerance: float) -> bool:
     """The graph variant in its own process, inside a private network namespace where permitted."""
     import subprocess
 
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_tools.graph_procs import graph_env, private_netns
 
     env = graph_env()
@@ -74,6 +76,7 @@ def register(app: typer.Typer) -> None:
                                               "(for `ros2 bag play BAG --topics $(mrm replay BAG --ros2-topics)`)"),
     ) -> None:
         """Publish a bag's topics at the recorded pace (or ×RATE) with /clock; --regress checks it reproduces."""
+        # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
         from mrm_tools.replay import bag_topics, select_topics
 
         if regress:
@@ -103,6 +106,7 @@ def register(app: typer.Typer) -> None:
         if not selection.selected:
             console.print("[yellow]nothing to replay[/yellow]")
             return
+        # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
         from mrm_tools.nodes.replay_node import run_replay
 
         stats = run_replay(bag, selection, rate=rate, clock=clock, clock_hz=clock_hz, loop=loop, delay_s=delay,
@@ -120,6 +124,7 @@ def register(app: typer.Typer) -> None:
 
 
 def _unsafe(name: str) -> bool:
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_tools.replay import is_unsafe
 
     return is_unsafe(name)

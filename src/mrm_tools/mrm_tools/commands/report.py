@@ -21,6 +21,7 @@ def register(app: typer.Typer) -> None:
         title: Optional[str] = typer.Option(None, "--title", help="page title"),
     ) -> None:
         """Figures like the paper's Figs. 3-7, the metrics table and windowed tracking RMS, as one page."""
+        # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
         from mrm_tools.report import make_report
 
         result = make_report(bags, out, fmt, label or None, window, title)

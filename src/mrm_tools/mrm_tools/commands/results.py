@@ -44,6 +44,7 @@ def run_one(scenario: str, controller: str, duration: float | None) -> dict:
     or ``fuzzy_nzsg@estimated`` (no handle sensor: f̂ on ``wrench``; such a run also reports
     ``force_estimate_error_rms_n``, the RMS of |f̂ − f| after the settle time).
     """
+    # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
     from mrm_common.scenario import load_scenario
     from mrm_tools.lockstep import run_scenario
     from mrm_tools.metrics import windowed_rms_mrad

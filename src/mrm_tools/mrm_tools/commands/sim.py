@@ -33,6 +33,7 @@ def register(app: typer.Typer) -> None:
         namespace: str = NamespaceOpt,
     ) -> None:
         """Run a scenario in lockstep in one process: bag + metrics.json + figures."""
+        # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
         from mrm_tools.figures import write_figures
         from mrm_tools.lockstep import build, run_scenario
 
@@ -44,6 +45,7 @@ def register(app: typer.Typer) -> None:
         components = build(sc)
         recorder = None
         if bag:
+            # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
             from mrm_tools.sim_recorder import SimRecorder
 
             recorder = SimRecorder(out_dir / "bag", sc, components, namespace=namespace)

@@ -29,10 +29,12 @@ def register(app: typer.Typer) -> None:
         In Foxglove: Open connection → Foxglove WebSocket → ws://localhost:8765, then import
         config/foxglove/mrm_view_layout.json (docs/viewing.md)."""
         if bag is None:
+            # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
             from mrm_tools.view.live_node import serve_live
 
             console.print(f"mrm view: the running graph on ws://127.0.0.1:{port} (Ctrl-C to stop)")
             raise typer.Exit(serve_live(port=port, rate_hz=rate))
+        # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
         from mrm_tools.view.bag_player import BagPlayer
 
         player = BagPlayer(bag, port=port, rate_hz=rate, speed=speed, start_playing=not paused, loop=loop)

@@ -31,6 +31,11 @@ from mrm_common.ros.run_params import any_namespace
 from mrm_common.scenario import scenario_from_dict
 from mrm_tools.regression import (DEFAULT_TOLERANCE, RegressionReport, compare_commands, make_cores, mode_notes,
                                   read_recorded_run)
+from mrm_bringup.graph_description import ROLE_ESTIMATOR
+from mrm_common.ros.qos import topic_qos
+from mrm_description.robot_spec import load_robot
+from mrm_tools.graph_procs import LaunchError, ManagedProcess, graph_env
+from mrm_tools.launcher import node_argv
 
 
 def write_node_config(run_info: dict, folder: Path) -> Path:
@@ -60,8 +65,6 @@ def write_node_config(run_info: dict, folder: Path) -> Path:
 
 
 def scenario_robot_modules(scenario) -> list:
-    from mrm_description.robot_spec import load_robot
-
     return list(load_robot(scenario.robot_path).modules)
 
 
@@ -78,7 +81,6 @@ class Driver:
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
 
-        from mrm_common.ros.qos import topic_qos
 
         self.node, self.n = node, n
         self.readers = readers  # joint → how many players read its player_state
@@ -139,9 +141,6 @@ def regress_bag_graph(path: Path | str, *, tolerance: float = DEFAULT_TOLERANCE,
     """
     import rclpy
 
-    from mrm_tools.graph_procs import LaunchError, ManagedProcess, graph_env
-    from mrm_bringup.graph_description import ROLE_ESTIMATOR
-    from mrm_tools.launcher import node_argv
 
     rec = read_recorded_run(path)
     n = max(len(rec.joint_states[0].position), 1)
