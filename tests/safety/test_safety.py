@@ -279,3 +279,23 @@ def test_watchdog_latches_only_once_armed_by_enough_commands():
     assert s.stale_joints == [1, 2] and out.reasons == ["stale"] * 2
     feed(s, 8, [1.0, 1.0])
     assert s.output(8 * T, [0, 0], [0, 0]).modes == [MODE_DAMPING] * 2  # latched until enable
+
+
+def test_supervisor_for_a_scenario_is_the_one_every_bridge_uses():
+    """supervisor_for (mrm_common.safety): the robot file's limits × effort_limit_scale, b_f from the
+    scenario; sim_bridge's core and can_bridge's builder both take theirs from it."""
+    import mrm_hw_bridge.build as hw_build
+    import mrm_sim.nodes.bridge_core as sim_core
+    from mrm_common.safety import supervisor_for
+    from mrm_common.scenario import load_scenario
+    from mrm_description.robot_spec import load_robot
+
+    sc = load_scenario("nominal", {"control.effort_limit_scale": 0.5, "human.force_bound_n": 7.5})
+    robot = load_robot(sc.robot_path)
+    sup = supervisor_for(sc, robot, T, command_lifetime_s=0.004, arm_after_commands=7)
+    assert np.allclose(sup.limits.effort, 0.5 * np.array([m.effort_limit for m in robot.modules]))
+    assert np.allclose(sup.limits.position_low, [m.lower for m in robot.modules])
+    assert np.allclose(sup.limits.position_high, [m.upper for m in robot.modules])
+    assert sup.config.force_bound_n == 7.5 and sup.config.command_lifetime_s == 0.004
+    assert sup.config.arm_after_commands == 7 and sup.config.period_ns == T
+    assert sim_core.supervisor_for is supervisor_for and hw_build.supervisor_for is supervisor_for

@@ -58,6 +58,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mrm_common.errors import ConfigError, SafetyError
+from mrm_common.scenario import Scenario
 
 DISABLED, ENABLED, ESTOP, COMPLIANT_STOP = "disabled", "enabled", "estop", "compliant_stop"
 """Supervisor states (:attr:`SafetySupervisor.state`)."""
@@ -475,3 +476,16 @@ def limits_from_robot(robot, damping: float | None = None, effort_scale: float =
         hi.append(float(getattr(m, "upper", math.inf)))
         d.append(float(damping) if damping is not None else float(getattr(m, "safe_damping", 0.05 * e)))
     return JointLimits(np.array(eff), np.array(vel), np.array(lo), np.array(hi), np.array(d))
+
+
+def supervisor_for(scenario: Scenario, robot, period_ns: int, command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S,
+                   damping: float | None = None, force_trip_cycles: int = 3,
+                   arm_after_commands: int = 20) -> SafetySupervisor:
+    """The safety supervisor of every bridge for a scenario's robot: the robot's limits (effort ×
+    ``control.effort_limit_scale``), b_f = ``human.force_bound_n``, period T = ``period_ns`` [ns], the
+    command lifetime [s] and the watchdog's arming count (damping None = the modules' safe damping)."""
+    limits = limits_from_robot(robot, damping=damping, effort_scale=scenario["control"]["effort_limit_scale"])
+    cfg = SafetyConfig(period_ns=period_ns, command_lifetime_s=command_lifetime_s,
+                       force_bound_n=float(scenario["human"]["force_bound_n"]), force_trip_cycles=force_trip_cycles,
+                       arm_after_commands=arm_after_commands)
+    return SafetySupervisor(limits, cfg)

@@ -3,14 +3,12 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
-import numpy as np
 
 from mrm_common.bridge_run import arm_after_commands
 from mrm_common.errors import MrmError, ParameterError
-from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, JointLimits, SafetyConfig, SafetySupervisor, limits_from_robot
+from mrm_common.safety import supervisor_for
 from mrm_common.scenario import Scenario, load_scenario, scenario_from_dict
 from mrm_control.wrench_source import make_wrench_source
 from mrm_description.model import RobotModel
@@ -52,19 +50,6 @@ def period_ns(values: dict[str, Any], scenario: Scenario) -> int:
     return int(round(1e9 / rate))
 
 
-def supervisor_for(scenario: Scenario, robot: Any, period: int,
-                   command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S, arm_after: int = 20) -> SafetySupervisor:
-    """The one safety supervisor, configured as for sim_bridge from the scenario and robot."""
-    limits = limits_from_robot(robot, effort_scale=scenario["control"]["effort_limit_scale"])
-    if np.all(np.isinf(limits.position_low)):  # ModuleSpec names them lower/upper
-        lo = np.array([getattr(m, "lower", -math.inf) for m in robot.modules], dtype=float)
-        hi = np.array([getattr(m, "upper", math.inf) for m in robot.modules], dtype=float)
-        limits = JointLimits(limits.effort, limits.velocity, lo, hi, limits.damping)
-    cfg = SafetyConfig(period_ns=period, command_lifetime_s=command_lifetime_s,
-                       force_bound_n=float(scenario["human"]["force_bound_n"]), arm_after_commands=arm_after)
-    return SafetySupervisor(limits, cfg)
-
-
 def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
                 clock=None) -> tuple[Scenario, Any, CanBridgeCore]:
     """(scenario, robot spec, CanBridgeCore) for the can_bridge parameters (scenario default: ``values``')."""
@@ -77,7 +62,7 @@ def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
     codec = master_protocol(robot, ids, force, values.get("protocol", ""), values.get("eds", ""),
                             LOCKSTEP_WALL_TIMEOUT_S if values.get("lockstep") else 0.0)
     sup = supervisor_for(sc, robot, T, values["command_lifetime_s"],
-                         arm_after_commands(values["watchdog_arm_s"], 1e9 / T))
+                         arm_after_commands=arm_after_commands(values["watchdog_arm_s"], 1e9 / T))
     core = CanBridgeCore(cfg, sup, codec=codec, clock=clock)
     if sc["human"]["force_source"] == "estimated":
         core.wrench_source = make_wrench_source(sc, robot, RobotModel(robot))

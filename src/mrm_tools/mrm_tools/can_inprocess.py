@@ -14,9 +14,9 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from mrm_common.safety import supervisor_for
 from mrm_common.scenario import Scenario
 from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
-from mrm_hw_bridge.build import supervisor_for
 from mrm_hw_bridge.can_plant import CanPlant
 from mrm_sim.module_emulator.build import emulator_from_scenario
 from mrm_sim.module_emulator.bus import EmulatorBus, ManualClock

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mrm_common.bridge_run import BridgeCycle
-from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, JointLimits, SafetyConfig, SafetyOutput, SafetySupervisor, limits_from_robot
+from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, SafetyOutput, supervisor_for
 from mrm_common.scenario import Scenario
 from mrm_common.signals import JointStateSample, WrenchSample
 from mrm_control.wrench_source import make_wrench_source
@@ -39,18 +39,6 @@ class BridgeSample:
     wrench: WrenchSample
     z_hd: np.ndarray
     force_true: np.ndarray
-
-
-def supervisor_for(scenario: Scenario, robot, period_ns: int, command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S,
-                   damping: float | None = None, force_trip_cycles: int = 3,
-                   arm_after_commands: int = 20) -> SafetySupervisor:
-    """The safety supervisor of a scenario's robot (limits × ``control.effort_limit_scale``, b_f)."""
-    limits: JointLimits = limits_from_robot(robot, damping=damping,
-                                            effort_scale=scenario["control"]["effort_limit_scale"])
-    cfg = SafetyConfig(period_ns=period_ns, command_lifetime_s=command_lifetime_s,
-                       force_bound_n=float(scenario["human"]["force_bound_n"]), force_trip_cycles=force_trip_cycles,
-                       arm_after_commands=arm_after_commands)
-    return SafetySupervisor(limits, cfg)
 
 
 class SimBridgeCore(BridgeCycle):
