@@ -1,152 +1,29 @@
-"""The one safety supervisor of every mrm bridge (sim_bridge, can_bridge). ROS-free.
+"""The safety supervisor's rules and states (see :mod:`mrm_common.safety` for the rules in order).
 
-The supervisor sits between the players' effort commands and the actuators.
-Each control tick the bridge calls :meth:`SafetySupervisor.output`, which
-returns the joint-output torque to apply over the next period, always finite
-and within ``±limits.effort``. Rules, in priority order:
-
-1. **estop** (latched): torque off (0 N·m) from the next tick on. Only an explicit
-   ``estop = false`` clears the latch, and torque comes back only after a new
-   ``enable = true`` after that.
-2. **disabled** (the start state, or ``enable = false``): torque off.
-3. **compliant stop** (force monitor): the human force ``|f|`` exceeded the assumed
-   bound b_f for ``force_trip_cycles`` consecutive ticks (or is not finite). All
-   joints go to the safe torque (damping) so the human can move the arm freely
-   and the controllers stop pushing; latched until the next ``enable = true``.
-4. **command lifetime** (watchdog): a late command is not a fault. The torque for the
-   period starting at cycle stamp t_c is the joint's newest command; if that one is
-   older than t_c (the command for t_c is late or lost) it is *held* (zero-order hold,
-   counted per joint: ``held_cycles``, the longest hold) for up to ``command_lifetime_s``.
-   Only a command older than the lifetime is *stale*: the joint gets the safe torque, and
-   once its controller has delivered ``arm_after_commands`` commands since the last
-   enable this latches it in damping until the next ``enable = true`` (a killed
-   controller is detected; a restarted one resumes only after enable). Before that,
-   during the start-up transient, the damping is not latched. No command yet: damping.
-5. **velocity limit**: ``|q̇| > limits.velocity`` → safe torque on that joint.
-6. **position limit**: outside ``[position_low, position_high]`` the part of the
-   command that drives further out is removed and damping added.
-7. **torque limit**: every output is clipped to ``±limits.effort``.
-
-Safe torque = joint damping ``τ = −d·q̇`` clipped to the limits (not zero, which
-would drop a loaded chain); 0 where q̇ is not finite. Commands are accepted only
-when finite and stamped on the tick grid, not in the future, newer than the last one and
-not older than the lifetime; rejected ones are counted by reason.
-
-Why hold and not extrapolate: the players' command is the output of a feedback law on a
-sampled state; extrapolating it (first order from the last two) amplifies its
-sample-to-sample noise and chattering (the sliding-mode part switches sign) and can leave
-the range the controller would ever command, while a zero-order hold applies a torque the
-controller did command a few periods ago -- what CiA 402 drives and ros2_control hardware
-interfaces do with a missing set point (the target stays until replaced).
-
-Where the default lifetime comes from (:data:`DEFAULT_COMMAND_LIFETIME_S`, 10 ms): the
-actuator's own command watchdog (the module firmware, ``module_emulator``'s
-``command_timeout_s`` = 20 ms) cuts the torque (uncontrolled: a loaded chain drops); the
-bridge has to decide first, with damping, and one period of frames in flight plus the
-module's one-period detection lag fit in the other half. Dynamics: a held torque that is
-wrong by Δτ for L seconds moves a joint of inertia J by at most Δτ·L²/(2·J); see
-docs/graph.md ("Command lifetime") for the figures of the shipped robots.
-
+:class:`SafetySupervisor` decides each tick's torque from the operator inputs (estop, enable), the
+force monitor, the commands' lifetime (:class:`~mrm_common.safety.command_lifetime.CommandLifetime`)
+and the joint limits; :func:`supervisor_for` configures it from a scenario and robot, the same for
+every bridge.
 """
 
 from __future__ import annotations
 
 import math
-from collections import Counter, deque
+from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from mrm_common.errors import ConfigError, SafetyError
+from mrm_common.errors import SafetyError
+from mrm_common.safety.command_lifetime import CommandLifetime
+from mrm_common.safety.config import DEFAULT_COMMAND_LIFETIME_S, SafetyConfig
+from mrm_common.safety.limits import JointLimits, limits_from_robot
 from mrm_common.scenario import Scenario
 
 DISABLED, ENABLED, ESTOP, COMPLIANT_STOP = "disabled", "enabled", "estop", "compliant_stop"
 """Supervisor states (:attr:`SafetySupervisor.state`)."""
 
 MODE_OFF, MODE_COMMAND, MODE_DAMPING = "off", "command", "damping"
-
-DEFAULT_COMMAND_LIFETIME_S = 0.01
-"""Default command lifetime [s]: half the module-side command timeout (20 ms); see the module docstring."""
-
-
-@dataclass(frozen=True)
-class JointLimits:
-    """Per-joint limits, joint output side (n joints).
-
-    Attributes:
-        effort: torque limit [N·m], > 0.
-        velocity: speed limit [rad/s], > 0.
-        position_low, position_high: position range [rad].
-        damping: safe-torque damping d [N·m·s/rad], >= 0.
-    """
-
-    effort: np.ndarray
-    velocity: np.ndarray
-    position_low: np.ndarray
-    position_high: np.ndarray
-    damping: np.ndarray
-
-    def __post_init__(self) -> None:
-        n = len(np.atleast_1d(self.effort))
-        for name in ("effort", "velocity", "position_low", "position_high", "damping"):
-            v = np.asarray(getattr(self, name), dtype=float).reshape(-1)
-            if v.shape != (n,):
-                raise ConfigError(f"safety.{name}", f"must have {n} elements, got {v.size}")
-            if not np.all(np.isfinite(v)) and name not in ("position_low", "position_high"):
-                raise ConfigError(f"safety.{name}", f"must be finite, got {v.tolist()}")
-            object.__setattr__(self, name, v)
-        if np.any(self.effort <= 0) or np.any(self.velocity <= 0):
-            raise ConfigError("safety.effort", "effort and velocity limits must be > 0")
-        if np.any(self.damping < 0):
-            raise ConfigError("safety.damping", f"must be >= 0, got {self.damping.tolist()}")
-        if np.any(self.position_low >= self.position_high):
-            raise ConfigError("safety.position_low", "must be < position_high for every joint")
-
-    @property
-    def n(self) -> int:
-        return int(self.effort.size)
-
-
-@dataclass(frozen=True)
-class SafetyConfig:
-    """Timing and force-monitor settings.
-
-    Attributes:
-        period_ns: control period T [ns].
-        command_lifetime_s: a command is held for at most this long past its own cycle [s]
-            (>= 0; 0 = no hold, a late command expires at once); older = stale.
-        force_bound_n: b_f, the assumed bound on the human force [N] (inf = off).
-        force_trip_cycles: consecutive ticks above b_f before the compliant stop.
-        arm_after_commands: accepted commands of a joint (since enable) before its watchdog latches.
-    """
-
-    period_ns: int
-    command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S
-    force_bound_n: float = math.inf
-    force_trip_cycles: int = 3
-    arm_after_commands: int = 20
-
-    def __post_init__(self) -> None:
-        if self.period_ns <= 0:
-            raise ConfigError("safety.period_ns", f"must be > 0, got {self.period_ns}")
-        if not (math.isfinite(self.command_lifetime_s) and 0.0 <= self.command_lifetime_s <= 3600.0):
-            raise ConfigError("safety.command_lifetime_s", f"must be in [0, 3600] s, got {self.command_lifetime_s}")
-        if not self.force_bound_n > 0:
-            raise ConfigError("safety.force_bound_n", f"must be > 0, got {self.force_bound_n}")
-        if self.force_trip_cycles < 1:
-            raise ConfigError("safety.force_trip_cycles", f"must be >= 1, got {self.force_trip_cycles}")
-        if self.arm_after_commands < 1:
-            raise ConfigError("safety.arm_after_commands", f"must be >= 1, got {self.arm_after_commands}")
-
-    @property
-    def lifetime_ns(self) -> int:
-        """The command lifetime [ns]."""
-        return int(round(self.command_lifetime_s * 1e9))
-
-    @property
-    def lifetime_periods(self) -> int:
-        """Whole periods a command may be held (``floor(lifetime / T)``)."""
-        return self.lifetime_ns // self.period_ns
 
 
 @dataclass
@@ -164,15 +41,6 @@ class SafetyOutput:
     modes: list[str]
     reasons: list[str]
     state: str
-
-
-@dataclass
-class _Slot:
-    effort: float = 0.0
-    stamp_ns: int | None = None
-    stale_latched: bool = False
-    accepted: int = 0  # commands accepted since the last enable
-    hold: int = 0  # consecutive cycles the current command has been held
 
 
 @dataclass
@@ -202,17 +70,23 @@ class SafetySupervisor:
     def __init__(self, limits: JointLimits, config: SafetyConfig, origin_ns: int = 0) -> None:
         self.limits = limits
         self.config = config
-        self.origin_ns = int(origin_ns)
         self.state = DISABLED
         self.estop_latched = False
         self.counters = SafetyCounters()
-        self._slots = [_Slot() for _ in range(limits.n)]
+        c = self.counters
+        self.commands = CommandLifetime(limits.n, config, c.rejected, c.held, c.longest_hold, origin_ns)
+        """Each joint's newest command and its lifetime (:mod:`mrm_common.safety.command_lifetime`)."""
+        self._slots = self.commands.slots
         self._force_over = 0
         self.estop_at_ns: int | None = None
         self.torque_off_at_ns: int | None = None
         self.stale_at_ns: dict[int, int] = {}
         self.last_modes: list[str] = [MODE_OFF] * limits.n
-        self._published: deque[int] = deque(maxlen=config.lifetime_periods + 2)
+
+    @property
+    def origin_ns(self) -> int:
+        """Stamp of tick 0 [ns] (commands lie on ``origin + k·T``)."""
+        return self.commands.origin_ns
 
     # ---- operator inputs -------------------------------------------------
     def set_estop(self, stop: bool, now_ns: int) -> None:
@@ -242,15 +116,12 @@ class SafetySupervisor:
             raise SafetyError("enable refused: estop is latched (publish estop=false first)")
         self.state = ENABLED
         self._force_over = 0
-        for s in self._slots:
-            s.stale_latched = False
-            s.accepted = 0
+        self.commands.new_run()
         self.stale_at_ns.clear()
 
     def set_origin(self, origin_ns: int) -> None:
         """Stamp of tick 0 (the bridge's first cycle; forgets the published cycles of a previous run)."""
-        self.origin_ns = int(origin_ns)
-        self._published.clear()
+        self.commands.set_origin(origin_ns)
 
     # ---- commands and force ---------------------------------------------
     def offer_command(self, joint_index: int, effort: float, stamp_ns: int, now_ns: int,
@@ -264,14 +135,7 @@ class SafetySupervisor:
             None if accepted, else the reason it was dropped (also counted):
             ``joint``, ``not_finite``, ``off_grid``, ``future``, ``stale``, ``old``.
         """
-        reason = self._check_command(joint_index, effort, stamp_ns, now_ns, oldest_ns)
-        if reason is not None:
-            self.counters.rejected[reason] += 1
-            return reason
-        slot = self._slots[joint_index - 1]
-        slot.effort, slot.stamp_ns = float(effort), int(stamp_ns)
-        slot.accepted += 1
-        return None
+        return self.commands.offer(joint_index, effort, stamp_ns, now_ns, oldest_ns)
 
     def note_published(self, stamp_ns: int) -> None:
         """The bridge published the sample of cycle ``stamp_ns`` (players can answer it).
@@ -281,38 +145,11 @@ class SafetySupervisor:
         command's life; a command goes stale when ``lifetime_periods + 1`` published cycles
         after its own went unanswered. Without notes the lifetime is plain time.
         """
-        self._published.append(int(stamp_ns))
+        self.commands.note_published(stamp_ns)
 
     def oldest_within_lifetime(self, ref_ns: int) -> int:
         """The oldest command stamp still within the lifetime at cycle ``ref_ns`` (see :meth:`note_published`)."""
-        pub = self._published
-        if not pub:
-            return ref_ns - self.config.lifetime_ns
-        m = self.config.lifetime_periods + 1
-        return pub[-m] if len(pub) >= m else pub[0]
-
-    def _check_command(self, joint_index: int, effort: float, stamp_ns: int, now_ns: int,
-                       oldest_ns: int | None) -> str | None:
-        if not isinstance(joint_index, int) or not 1 <= joint_index <= self.limits.n:
-            return "joint"
-        try:
-            if not math.isfinite(effort):
-                return "not_finite"
-        except TypeError:
-            return "not_finite"
-        T = self.config.period_ns
-        if (stamp_ns - self.origin_ns) % T != 0:
-            return "off_grid"
-        if stamp_ns > now_ns:
-            return "future"
-        if oldest_ns is None:
-            oldest_ns = self.oldest_within_lifetime(now_ns)
-        if stamp_ns < oldest_ns:
-            return "stale"
-        last = self._slots[joint_index - 1].stamp_ns
-        if last is not None and stamp_ns <= last:
-            return "old"
-        return None
+        return self.commands.oldest_within_lifetime(ref_ns)
 
     def observe_force(self, force: np.ndarray) -> None:
         """Force monitor for b_f: call once per tick with the human force [N] (base_link)."""
@@ -364,7 +201,6 @@ class SafetySupervisor:
         modes, reasons = [MODE_COMMAND] * n, [""] * n
         if oldest_ns is None:
             oldest_ns = self.oldest_within_lifetime(cycle_ns)
-        held = self.counters.held
         for i, slot in enumerate(self._slots):
             if self.state == COMPLIANT_STOP:
                 out[i], modes[i], reasons[i] = damp[i], MODE_DAMPING, COMPLIANT_STOP
@@ -383,14 +219,8 @@ class SafetySupervisor:
                 reasons[i] = "stale" if slot.stale_latched else "no_command"
                 slot.hold = 0
                 continue
-            if slot.stamp_ns < cycle_ns:  # late for its cycle, within the lifetime: hold it (counted)
-                slot.hold += 1
-                held[i + 1] += 1
-                if slot.hold > self.counters.longest_hold[i + 1]:
-                    self.counters.longest_hold[i + 1] = slot.hold
+            if self.commands.count_hold(i, cycle_ns):  # late for its cycle, within the lifetime: held
                 reasons[i] = "held"
-            else:
-                slot.hold = 0
             if not math.isfinite(v[i]) or abs(v[i]) > lim.velocity[i]:
                 out[i], modes[i], reasons[i] = damp[i], MODE_DAMPING, "velocity_limit"
                 continue
@@ -417,7 +247,7 @@ class SafetySupervisor:
     @property
     def held_cycles(self) -> int:
         """Joint-cycles a command was held (all joints, since start)."""
-        return int(sum(self.counters.held.values()))
+        return self.commands.held_cycles
 
     @property
     def stale_joints(self) -> list[int]:
@@ -458,24 +288,6 @@ class SafetySupervisor:
         if self.torque_off_at_ns is not None:
             kv["torque_off_at_ns"] = str(self.torque_off_at_ns)
         return kv
-
-
-def limits_from_robot(robot, damping: float | None = None, effort_scale: float = 1.0) -> JointLimits:
-    """JointLimits from a :class:`mrm_description.robot_spec.RobotSpec` (duck-typed ``modules``).
-
-    Uses each module's ``effort_limit`` [N·m] (× ``effort_scale``), ``velocity_limit`` [rad/s] and
-    ``lower``/``upper`` [rad]. The safe-torque damping is ``damping`` [N·m·s/rad] when given, else
-    the module's ``safe_damping`` if it has one, else 5 % of its effort limit per rad/s.
-    """
-    eff, vel, lo, hi, d = [], [], [], [], []
-    for m in robot.modules:
-        e = float(m.effort_limit) * effort_scale
-        eff.append(e)
-        vel.append(float(getattr(m, "velocity_limit", 10.0)))
-        lo.append(float(getattr(m, "lower", -math.inf)))
-        hi.append(float(getattr(m, "upper", math.inf)))
-        d.append(float(damping) if damping is not None else float(getattr(m, "safe_damping", 0.05 * e)))
-    return JointLimits(np.array(eff), np.array(vel), np.array(lo), np.array(hi), np.array(d))
 
 
 def supervisor_for(scenario: Scenario, robot, period_ns: int, command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S,
