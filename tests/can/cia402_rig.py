@@ -1,68 +1,14 @@
-"""In-process CiA 402 closed loop for the tests: FakePlant ↔ emulated CiA 402 drives ↔ EmulatorBus ↔ bridge core."""
+"""The in-process CAN loop of :mod:`harness` with the CiA 402 protocol (emulated drives ↔ master)."""
 
 from __future__ import annotations
 
-import weakref
-from dataclasses import dataclass
-from types import SimpleNamespace
+from harness import FORCE_ID, GEAR, LIMIT, RES, T, Rig, fake_robot
+from harness import make_rig as _make_rig
 
-import numpy as np
-
-from fake_plant import FakePlant
-from mrm_common.safety import JointLimits, SafetyConfig, SafetySupervisor
-from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
-from mrm_sim.module_emulator.bus import EmulatorBus, ManualClock
-from mrm_sim.module_emulator.emulator import ModuleEmulator
-from mrm_sim.module_emulator.faults import FaultConfig
-from mrm_hw_bridge.loop import CanLoop
-from mrm_hw_bridge.protocol.bus_description import bus_description
-from mrm_hw_bridge.protocol.cia402.emulated import Cia402Emulated
-from mrm_hw_bridge.protocol.cia402.master import Cia402Master
-
-RATE_HZ = 1000.0
-T = 1.0 / RATE_HZ
-LIMIT = 5.0
-FORCE_ID = 16
-GEAR = 100.0
-RES = 2 * np.pi / 2**19
-
-
-def fake_robot(n: int):
-    """A robot-description stand-in: n modules, γ = 100, 19-bit output encoder, 8 N·m effort limit."""
-    mod = SimpleNamespace(gear_ratio=GEAR, effort_limit=8.0, sensors=SimpleNamespace(encoder_resolution=RES))
-    return SimpleNamespace(modules=[mod] * n, raw={"can": {"protocol": "cia402"}})
-
-
-@dataclass
-class Rig:
-    plant: FakePlant
-    emu: ModuleEmulator
-    bus: EmulatorBus
-    clock: ManualClock
-    sup: SafetySupervisor
-    core: CanBridgeCore
-    loop: CanLoop
-    master: Cia402Master
-    drives: Cia402Emulated
+__all__ = ["FORCE_ID", "GEAR", "LIMIT", "RES", "T", "Rig", "fake_robot", "make_rig"]
 
 
 def make_rig(faults: dict | None = None, n: int = 2, timeout_s: float = 0.02, log_path: str | None = None,
              start: bool = True) -> Rig:
-    nodes = list(range(1, n + 1))
-    bus_desc = bus_description(fake_robot(n))
-    plant = FakePlant(n, T)
-    drives = Cia402Emulated(nodes, FORCE_ID, bus_desc)
-    emu = ModuleEmulator(plant, nodes, FORCE_ID, T, [8.0] * n, command_timeout_s=timeout_s,
-                         faults=FaultConfig.from_dict(faults), protocol=drives)
-    clock = ManualClock()
-    bus = EmulatorBus(emulator=emu, clock=clock, log_path=log_path)
-    limits = JointLimits(np.full(n, LIMIT), np.full(n, 5.0), np.full(n, -3.0), np.full(n, 3.0), np.full(n, 0.5))
-    sup = SafetySupervisor(limits, SafetyConfig(period_ns=int(T * 1e9)))
-    master = Cia402Master(nodes, FORCE_ID, bus_desc)
-    core = CanBridgeCore(BridgeConfig(nodes, FORCE_ID, int(T * 1e9)), sup, codec=master)
-    loop = CanLoop(core, bus, clock)
-    if start:
-        loop.open()
-    rig = Rig(plant, emu, bus, clock, sup, core, loop, master, drives)
-    weakref.finalize(rig, bus.shutdown)
-    return rig
+    """``harness.make_rig(protocol="cia402", ...)``."""
+    return _make_rig(faults, n, timeout_s, log_path, protocol="cia402", start=start)

@@ -72,6 +72,18 @@ class CodecStats:
         return out
 
 
+def frame_rejection(msg: can.Message) -> str | None:
+    """Why no module protocol (mrm or CiA 402, either end) takes ``msg``: ``error_frame``, ``remote``,
+    ``extended`` (29-bit id), or None. The one check every decoder makes first."""
+    if msg.is_error_frame:
+        return "error_frame"
+    if msg.is_remote_frame:
+        return "remote"
+    if msg.is_extended_id:
+        return "extended"
+    return None
+
+
 class ModuleCodec(BridgeProtocol):
     """The ``mrm`` protocol for one bus configuration (both ends; the bridge backend of ``mrm``).
 
@@ -154,14 +166,9 @@ class ModuleCodec(BridgeProtocol):
 
     def decode(self, msg: can.Message, now_s: float | None = None) -> Decoded | None:
         """Decode a received frame, or count why it was rejected and return None."""
-        if msg.is_error_frame:
-            self._reject("error_frame")
-            return None
-        if msg.is_remote_frame:
-            self._reject("remote")
-            return None
-        if msg.is_extended_id:
-            self._reject("extended")
+        unusable = frame_rejection(msg)
+        if unusable is not None:
+            self._reject(unusable)
             return None
         hit = self._by_id.get(msg.arbitration_id)
         if hit is None or hit[0] not in self.accept:

@@ -23,7 +23,7 @@ from mrm_hw_bridge.protocol.cia402.network import LockstepNetwork
 from mrm_hw_bridge.protocol.cia402.pdo_codec import PdoCodec
 from mrm_hw_bridge.protocol.cia402.statemachine import (
     MODE_CST, DriveState, next_state, statusword)
-from mrm_hw_bridge.protocol.codec import CodecStats, Decoded
+from mrm_hw_bridge.protocol.codec import CodecStats, Decoded, frame_rejection
 from mrm_hw_bridge.protocol.dbc import CYCLE_ECHO_MODULO, ErrorCode, Mode, ModuleState
 
 if TYPE_CHECKING:
@@ -122,9 +122,9 @@ class Cia402Emulated(EmulatedProtocol):
 
     # ------------------------------------------------------------------ frames in
     def decode(self, msg: can.Message, now_s: float) -> Decoded | None:
-        if msg.is_error_frame or msg.is_remote_frame or msg.is_extended_id:
-            self.stats.rejected["error_frame" if msg.is_error_frame else
-                                "remote" if msg.is_remote_frame else "extended"] += 1
+        unusable = frame_rejection(msg)
+        if unusable is not None:
+            self.stats.rejected[unusable] += 1
             return None
         cid, data = msg.arbitration_id, bytes(msg.data)
         if cid == ob.SYNC_ID:

@@ -28,7 +28,7 @@ from mrm_hw_bridge.protocol.cia402.pdo_codec import PdoCodec
 from mrm_hw_bridge.protocol.cia402.statemachine import (
     CW_ENABLE_OPERATION, MODE_CST, MODULE_STATE, DriveState, controlword_toward,
     state_from_statusword)
-from mrm_hw_bridge.protocol.codec import CodecStats, Decoded, ModuleCodec
+from mrm_hw_bridge.protocol.codec import CodecStats, Decoded, ModuleCodec, frame_rejection
 from mrm_hw_bridge.protocol.dbc import COUNTER_MODULO, ErrorCode, Mode, ModuleState
 
 if TYPE_CHECKING:
@@ -234,14 +234,9 @@ class Cia402Master(BridgeProtocol):
 
     def decode(self, msg: can.Message, now_s: float | None = None) -> Decoded | None:
         now = float(msg.timestamp or 0.0) if now_s is None else float(now_s)
-        if msg.is_error_frame:
-            self._reject("error_frame")
-            return None
-        if msg.is_remote_frame:
-            self._reject("remote")
-            return None
-        if msg.is_extended_id:
-            self._reject("extended")
+        unusable = frame_rejection(msg)
+        if unusable is not None:
+            self._reject(unusable)
             return None
         cid, data = msg.arbitration_id, bytes(msg.data)
         if cid in self._force_ids:
