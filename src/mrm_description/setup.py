@@ -1,3 +1,5 @@
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = "mrm_description"
@@ -9,6 +11,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/mrm_description']),
         ('share/mrm_description', ['package.xml']),
+        # the shipped URDFs (python -m mrm_description.urdf_files regenerates them; a test checks they are current)
+        ('share/mrm_description/urdf', sorted(glob('urdf/*.urdf'))),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

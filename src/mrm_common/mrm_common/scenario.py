@@ -149,16 +149,25 @@ CONFIG_PACKAGE = "mrm_common"
 """The package whose share folder holds the installed ``config/`` tree (``share/mrm_common/config``)."""
 
 
-def installed_config_dir() -> Path | None:
-    """``share/mrm_common/config`` of a colcon install, found through the ament index (or None)."""
+def package_share_dir(package: str) -> Path | None:
+    """``share/<package>`` of an installed (colcon) package, found through the ament index, or None
+    (no ``ament_index_python``, or the package is not on ``AMENT_PREFIX_PATH``)."""
     try:
         from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
-    except ImportError:
+    except ImportError:  # deliberate: the ament index is optional (the repository layout runs without ROS)
         return None
     try:
-        d = Path(get_package_share_directory(CONFIG_PACKAGE)) / "config"
+        return Path(get_package_share_directory(package))
     except (PackageNotFoundError, ValueError, LookupError):
         return None
+
+
+def installed_config_dir() -> Path | None:
+    """``share/mrm_common/config`` of a colcon install, found through the ament index (or None)."""
+    share = package_share_dir(CONFIG_PACKAGE)
+    if share is None:
+        return None
+    d = share / "config"
     return d if (d / "robots").is_dir() else None
 
 
