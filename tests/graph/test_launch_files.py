@@ -152,3 +152,50 @@ def test_one_launch_description_serves_every_file(fake_launch):
         assert load(graph).GRAPH == graph
     with pytest.raises(ValueError, match="unknown graph"):
         launch_description("no_such_graph")
+
+
+SECURITY_ENV = ("ROS_SECURITY_KEYSTORE", "ROS_SECURITY_ENABLE", "ROS_SECURITY_STRATEGY")
+
+
+@pytest.mark.parametrize("graph", sorted(FILES))
+def test_no_keystore_no_security(fake_launch, graph):
+    declared, env, nodes = run(graph)
+    assert declared["keystore"] == "" and declared["enclave"] == "" and declared["security_strategy"] == "Enforce"
+    assert not set(SECURITY_ENV) & set(env)
+    assert all(k["ros_arguments"] == [] for k in nodes)
+
+
+@pytest.mark.parametrize("graph,composed", [("emulated", "false"), ("emulated", "true"), ("can_bench", "false")])
+def test_keystore_sets_the_security_environment_and_an_enclave_per_process(fake_launch, tmp_path, graph, composed):
+    """The SROS2 variables for every process and ``--enclave <prefix>/<process>``, each an enclave of the
+    keystore ``mrm keystore`` writes (the PyPI Fast DDS has no security plugins: nothing runs secured here)."""
+    from mrm_tools.sros2_keystore import create_keystore
+
+    create_keystore(tmp_path / "keys", 3, prefix="/arm_b")
+    _, env, nodes = run(graph, scenario="chain3", namespace="/arm_b", composed=composed, keystore=str(tmp_path / "keys"),
+                        security_strategy="Permissive")
+    assert env["ROS_SECURITY_KEYSTORE"] == str((tmp_path / "keys").resolve())
+    assert env["ROS_SECURITY_ENABLE"] == "true" and env["ROS_SECURITY_STRATEGY"] == "Permissive"
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"  # security does not replace localhost-only
+    for k in nodes:
+        assert k["ros_arguments"] == ["--enclave", f"/arm_b/{k['name']}"], k["name"]
+        assert (tmp_path / "keys" / "enclaves" / "arm_b" / k["name"] / "permissions.p7s").is_file()
+    assert "control_graph" in [k["name"] for k in nodes] or composed == "false"
+
+
+def test_enclave_prefix_and_bad_security_settings_are_clear_errors(fake_launch, tmp_path):
+    from mrm_common.errors import ConfigError
+    from mrm_tools.sros2_keystore import create_keystore
+
+    create_keystore(tmp_path / "keys", 2, prefix="/lab/mrm")
+    _, env, nodes = run("emulated", keystore=str(tmp_path / "keys"), enclave="/lab/mrm")
+    assert env["ROS_SECURITY_STRATEGY"] == "Enforce"
+    assert {k["ros_arguments"][1] for k in nodes} == {f"/lab/mrm/{k['name']}" for k in nodes}
+    with pytest.raises(ConfigError, match="no enclave /mrm/recorder"):  # the namespace's prefix: not in the keystore
+        run("emulated", keystore=str(tmp_path / "keys"))
+    with pytest.raises(ConfigError, match="joint_3_controller"):  # a 2-joint keystore for a 3-joint robot
+        run("emulated", scenario="chain3", keystore=str(tmp_path / "keys"), enclave="/lab/mrm")
+    with pytest.raises(ConfigError, match="not an SROS2 keystore"):
+        run("emulated", keystore=str(tmp_path))
+    with pytest.raises(ConfigError, match="Enforce, Permissive"):
+        run("emulated", keystore=str(tmp_path / "keys"), enclave="/lab/mrm", security_strategy="enforce")

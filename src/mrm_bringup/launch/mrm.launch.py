@@ -1,7 +1,7 @@
 """ROS 2 Jazzy launch file: the emulated graph (sim_bridge: the Pinocchio plant and the human).
 
 ``ros2 launch mrm_bringup mrm.launch.py`` (``ros2 launch mrm_bringup mrm.launch.py --show-args`` lists the
-arguments; scenario, robot, controller, namespace, lockstep, params_file, record, out, network, frame_prefix). The launch description is :func:`mrm_bringup.launch_description.launch_description`
+arguments; scenario, robot, controller, namespace, lockstep, params_file, record, out, network, frame_prefix, keystore, enclave, security_strategy). The launch description is :func:`mrm_bringup.launch_description.launch_description`
 (graph ``emulated``): one process per node (``composed:=true``: the cycle in one), all in the namespace given by ``namespace`` (default ``/mrm``),
 robot_state_publisher included (``/tf``, ``/tf_static`` from ``joint_states``).
 

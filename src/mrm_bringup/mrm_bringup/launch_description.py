@@ -28,7 +28,7 @@ def graph_actions(graph: str, context: Any) -> list[Any]:
     for spec in graph_nodes(graph, cfg):
         actions.append(Node(package=spec.package, executable=spec.executable, name=spec.name,
                             namespace=spec.namespace, output="screen", parameters=spec.parameters,
-                            arguments=spec.arguments))
+                            arguments=spec.arguments, ros_arguments=spec.ros_arguments))
     return actions
 
 

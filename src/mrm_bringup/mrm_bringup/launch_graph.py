@@ -14,14 +14,22 @@ one process per node, or ``composed:=true`` for the cycle's nodes in ``control_g
 the launch argument ``namespace`` (default ``/mrm``) with the same parameter files as ``mrm launch``.
 ``use_sim_time`` is set where ``/clock`` drives the run (lockstep) for robot_state_publisher, the one
 node that stamps with ROS time (the mrm nodes stamp from the data they move).
+
+SROS2 (docs/security.md): ``keystore:=DIR`` sets ``ROS_SECURITY_KEYSTORE``, ``ROS_SECURITY_ENABLE=true``
+and ``ROS_SECURITY_STRATEGY`` (``security_strategy``, default ``Enforce``) for every process, and each
+process runs in the enclave ``<enclave>/<process name>`` (``--ros-args --enclave``; ``enclave`` default:
+the namespace, the layout ``mrm keystore`` writes). The PyPI Fast DDS has no security plugins, so
+here only the environment and arguments are tested, not an authenticated graph.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 from mrm_bringup.graph_description import COMPOSED_PROCESS, ROLE_EMULATOR, ROLE_RECORDER, describe_graph
+from mrm_common.errors import ConfigError
 from mrm_common.ros.scenario_select import node_scenario
 from mrm_common.scenario import config_dir
 from mrm_common.topics import normalize_namespace
@@ -41,7 +49,11 @@ COMMON_ARGUMENTS: tuple[tuple[str, str, str], ...] = (
     ("out", "runs/ros2_launch/bag", "bag directory of the recorder"),
     ("network", "false", "true: do not restrict DDS discovery to this host"),
     ("frame_prefix", "", "tf frame prefix of robot_state_publisher (e.g. 'arm_a/' for a second arm)"),
+    ("keystore", "", "SROS2 keystore directory ('' = security off; `mrm keystore DIR` writes one)"),
+    ("enclave", "", "SROS2 enclave prefix: each process runs in <enclave>/<process> ('' = the namespace)"),
+    ("security_strategy", "Enforce", "ROS_SECURITY_STRATEGY with a keystore: Enforce or Permissive"),
 )
+SECURITY_STRATEGIES = ("Enforce", "Permissive")
 CAN_ARGUMENTS: tuple[tuple[str, str, str], ...] = (
     ("interface", "socketcan", "python-can interface (socketcan, pcan, kvaser, slcan, mrm_loopback, ...)"),
     ("channel", "can0", "python-can channel (can0, PCAN_USBBUS1, 127.0.0.1:47500)"),
@@ -73,6 +85,8 @@ class LaunchNode:
     namespace: str
     parameters: list[Any] = field(default_factory=list)
     arguments: list[str] = field(default_factory=list)
+    ros_arguments: list[str] = field(default_factory=list)
+    """``--ros-args`` of the process (the SROS2 ``--enclave``)."""
 
 
 def _true(cfg: dict[str, str], key: str, default: str = "false") -> bool:
@@ -80,12 +94,55 @@ def _true(cfg: dict[str, str], key: str, default: str = "false") -> bool:
 
 
 def environment(cfg: dict[str, str]) -> dict[str, str]:
-    """Environment variables the launch sets (localhost-only DDS unless ``network``)."""
-    if _true(cfg, "network"):
-        return {}
-    profile = str(config_dir() / "fastdds_localhost.xml")
-    return {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "FASTRTPS_DEFAULT_PROFILES_FILE": profile,
-            "FASTDDS_DEFAULT_PROFILES_FILE": profile}
+    """Environment variables the launch sets: localhost-only DDS unless ``network``; SROS2 with a ``keystore``.
+
+    Raises:
+        ConfigError: the keystore is not a keystore directory, or an unknown ``security_strategy``.
+    """
+    env: dict[str, str] = {}
+    if not _true(cfg, "network"):
+        profile = str(config_dir() / "fastdds_localhost.xml")
+        env.update({"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "FASTRTPS_DEFAULT_PROFILES_FILE": profile,
+                    "FASTDDS_DEFAULT_PROFILES_FILE": profile})
+    keystore = str(cfg.get("keystore") or "").strip()
+    if keystore:
+        env.update({"ROS_SECURITY_KEYSTORE": str(_keystore(keystore)), "ROS_SECURITY_ENABLE": "true",
+                    "ROS_SECURITY_STRATEGY": _strategy(cfg)})
+    return env
+
+
+def _keystore(path: str) -> Path:
+    p = Path(path).expanduser().resolve()
+    if not (p / "enclaves").is_dir():
+        raise ConfigError("keystore", f"{p} is not an SROS2 keystore (no enclaves/ folder; `mrm keystore {path}` "
+                                      "or `ros2 security create_keystore` writes one)")
+    return p
+
+
+def _strategy(cfg: dict[str, str]) -> str:
+    s = str(cfg.get("security_strategy") or "Enforce").strip()
+    if s not in SECURITY_STRATEGIES:
+        raise ConfigError("security_strategy", f"must be one of {', '.join(SECURITY_STRATEGIES)}, got {s!r}")
+    return s
+
+
+def enclaves(cfg: dict[str, str], processes: list[str], namespace: str) -> dict[str, list[str]]:
+    """``--ros-args`` per process: ``--enclave <enclave>/<process>`` with a keystore, none without.
+
+    Raises:
+        ConfigError: the keystore has no enclave for one of the processes (named).
+    """
+    keystore = str(cfg.get("keystore") or "").strip()
+    if not keystore:
+        return {p: [] for p in processes}
+    root = _keystore(keystore)
+    prefix = normalize_namespace(cfg.get("enclave") or namespace)
+    out = {p: ["--enclave", f"{prefix.rstrip('/')}/{p}"] for p in processes}
+    missing = [args[1] for args in out.values() if not (root / "enclaves" / args[1].strip("/")).is_dir()]
+    if missing:
+        raise ConfigError("enclave", f"keystore {root} has no enclave {', '.join(missing)} "
+                                     "(`mrm keystore` writes one per node; `ros2 security create_enclave`)")
+    return out
 
 
 def graph_nodes(graph: str, cfg: dict[str, str]) -> list[LaunchNode]:
@@ -129,4 +186,5 @@ def graph_nodes(graph: str, cfg: dict[str, str]) -> list[LaunchNode]:
     nodes.append(LaunchNode("robot_state_publisher", "robot_state_publisher", "robot_state_publisher", ns,
                             [{"robot_description": robot.to_urdf(), "use_sim_time": lockstep,
                               "frame_prefix": cfg["frame_prefix"]}]))
-    return nodes
+    ros_args = enclaves(cfg, [nd.name for nd in nodes], ns)
+    return [replace(nd, ros_arguments=ros_args[nd.name]) for nd in nodes]

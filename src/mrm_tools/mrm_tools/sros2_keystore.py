@@ -59,6 +59,8 @@ def node_topics(n: int) -> dict[str, tuple[list[str], list[str]]]:
         "recorder": ([T.DIAGNOSTICS.name], ["*"]),
         "mrm_view": ([], ["*"]),
         "mrm_operator": ([T.ENABLE.name, T.ESTOP.name, T.RUN_INFO.name], [T.DIAGNOSTICS.name, "*"]),
+        # the Jazzy launch files' /tf publisher (tf2 publishes the global /tf, /tf_static)
+        "robot_state_publisher": (["/tf", "/tf_static", T.ROBOT_DESCRIPTION.name], [T.JOINT_STATES.name, T.CLOCK.name]),
     }
     for i in range(1, n + 1):
         out[f"joint_{i}_controller"] = (
