@@ -17,12 +17,13 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from collections.abc import Callable
 from functools import partial
 
 from mrm_bringup.graph_description import COMPOSED_PROCESS, ROLE_BRIDGE, describe_graph
 from mrm_common.errors import MrmError
 from mrm_common.ros.intra_process import load_component
-from mrm_common.ros.node import run_nodes
+from mrm_common.ros.node import MrmNode, run_nodes
 from mrm_common.ros.scenario_select import node_scenario
 from mrm_description.robot_spec import load_robot
 
@@ -75,7 +76,7 @@ def main(args: list[str] | None = None) -> None:
         print(f"[{COMPOSED_PROCESS}] error: {exc}", file=sys.stderr, flush=True)
         sys.exit(2)
     specs.sort(key=lambda s: s.role != ROLE_BRIDGE)  # the bridge first: it is closed first (torque off)
-    factories = [partial(load_component, _factory(s.factory), s.name) for s in specs]
+    factories: list[Callable[[], MrmNode]] = [partial(load_component, _factory(s.factory), s.name) for s in specs]
     bridge = specs[0] if specs and specs[0].role == ROLE_BRIDGE else None
 
     def stop_when(nodes) -> int | None:

@@ -23,12 +23,15 @@ from the scenario; ``controller.weights_file`` (if set) is loaded into every lea
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
 from mrm_common.errors import ScenarioError
 from mrm_common.scenario import Scenario
+from mrm_common.schema import Field
 from mrm_control.actor_critic import ActorCriticPlayer
 from mrm_control.base import JointPlayer
 from mrm_control.compensator import JointEstimate
@@ -37,7 +40,15 @@ from mrm_control.player import FuzzyNzsgPlayer
 from mrm_description.mismatch import torque_sensor_calibration, true_friction, true_spec
 
 #: controller name → player class (each has ``PARAMS``: dict of mrm_common.schema.Field).
-CONTROLLER_CLASSES: dict[str, type] = {
+class PlayerClass(Protocol):
+    """What the factory needs of a controller class: its parameter schema and its constructor."""
+
+    PARAMS: dict[str, Field]
+
+    def __call__(self, est: JointEstimate, params: Mapping | None, period_s: float) -> JointPlayer: ...
+
+
+CONTROLLER_CLASSES: dict[str, PlayerClass] = {
     "fuzzy_nzsg": FuzzyNzsgPlayer,
     "actor_critic": ActorCriticPlayer,
     "pd": PdPlayer,
@@ -45,12 +56,17 @@ CONTROLLER_CLASSES: dict[str, type] = {
 }
 
 
-def controller_params_schema(name: str) -> dict:
-    """The flat parameter schema (name → Field) of controller ``name``."""
+def controller_class(name: str) -> PlayerClass:
+    """The class of controller ``name`` (ScenarioError naming the known ones)."""
     try:
-        return CONTROLLER_CLASSES[name].PARAMS
+        return CONTROLLER_CLASSES[name]
     except KeyError:
         raise ScenarioError("controller.name", f"unknown controller {name!r}; known: {', '.join(CONTROLLER_CLASSES)}") from None
+
+
+def controller_params_schema(name: str) -> dict:
+    """The flat parameter schema (name → Field) of controller ``name``."""
+    return controller_class(name).PARAMS
 
 
 def controller_params(name: str, params: dict | None) -> dict:
@@ -122,9 +138,7 @@ def joint_estimates(scenario: Scenario, robot) -> list[JointEstimate]:
 def make_player(scenario: Scenario, robot, joint_index: int, estimate: JointEstimate | None = None) -> JointPlayer:
     """One player (e.g. for a ``joint_<i>_controller`` node)."""
     ctrl = scenario["controller"]
-    cls = CONTROLLER_CLASSES.get(ctrl["name"])
-    if cls is None:
-        controller_params_schema(ctrl["name"])
+    cls = controller_class(ctrl["name"])
     est = estimate or joint_estimates(scenario, robot)[joint_index - 1]
     player = cls(est, controller_params(ctrl["name"], ctrl["params"]), scenario.period_s)
     wf = ctrl.get("weights_file")

@@ -95,10 +95,10 @@ class DampedLeastSquaresIK:
     def _evaluate_separately(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return np.asarray(self._pos(q), dtype=float), np.asarray(self._jac(q), dtype=float)[:3]
 
-    def _at(self, q: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    def _at(self, q: Sequence[float] | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(ξ(q), J(q)), cached for the last q (the estimator asks several times per cycle)."""
         key = tuple(q.tolist()) if isinstance(q, np.ndarray) else tuple(q)
-        if key != self._cache_q:
+        if key != self._cache_q or self._cache is None:
             self._cache = self.evaluate(np.array(key, dtype=float))
             self._cache_q = key
         return self._cache

@@ -110,7 +110,7 @@ class IntentionEstimator(IntentionEstimatorBase):
         kinematics: HandleKinematics,
         params: Mapping[str, Any] | None = None,
         period_s: float = 1e-3,
-        initial_position: Sequence[float] | None = None,
+        initial_position: Sequence[float] | np.ndarray | None = None,
         joint_limits: tuple[Sequence[float], Sequence[float]] | None = None,
         param_prefix: str = "",
     ) -> None:

@@ -117,6 +117,8 @@ class EstimatedWrench(WrenchSource):
 
     def _calibrate(self, js: JointStateSample) -> None:
         cal = self.calibration
+        if cal is None:  # no calibration configured: nothing to learn
+            return
         cal.add(js.position, js.velocity, js.effort)
         if not cal.done:
             return

@@ -25,6 +25,7 @@ import operator
 import numpy as np
 import pinocchio as pin
 
+from mrm_common.errors import ConfigError
 from mrm_description.friction import FrictionModel
 from mrm_description.model import RobotModel
 
@@ -148,7 +149,10 @@ class FloatKernel:
             f, z_hd = [0.0, 0.0, 0.0], z
             rhs = [x - b for x, b in zip(net, bias)]
         else:
-            f = [g * (zh - zz) - c * d for g, c, zh, zz, d in zip(self._G, self._C, z_hd, z, dz)]
+            G, C = self._G, self._C
+            if G is None or C is None:
+                raise ConfigError("human", "a human target z_Hd, but no limb stiffness and damping")
+            f = [g * (zh - zz) - c * d for g, c, zh, zz, d in zip(G, C, z_hd, z, dz)]
             f0, f1, f2 = f
             J0, J1, J2 = J
             rhs = [x - b + a0 * f0 + a1 * f1 + a2 * f2 for x, b, a0, a1, a2 in zip(net, bias, J0, J1, J2)]

@@ -64,8 +64,8 @@ class JointSensors:
         self._hist = np.zeros((int(self.delay.max()) + 1, n))
         self._head = 0
         self._cols = np.arange(n)
-        self._q_prev = np.zeros(n)
-        self._v = np.zeros(n)
+        self._q_prev: list[float] = [0.0] * n  # the last encoder reading [rad] (lists: the hot path)
+        self._v: list[float] = [0.0] * n  # the filtered velocity [rad/s]
         self._quantise = self.resolution > 0.0
         self._all_quantised = bool(np.all(self._quantise))
         self._res_safe = np.where(self._quantise, self.resolution, 1.0)
@@ -104,8 +104,8 @@ class JointSensors:
 
     def sample(self, q: np.ndarray, tau_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One period's readings from the true q [rad] and τ_s [N·m]: (q_m, q̇_m, τ_m), fresh arrays."""
-        qm, vm, tau_m = self.sample_lists(q, tau_s)
-        qm, vm, tau_m = np.array(qm), np.array(vm), np.array(tau_m)
+        q_l, v_l, tau_l = self.sample_lists(q, tau_s)
+        qm, vm, tau_m = np.array(q_l), np.array(v_l), np.array(tau_l)
         if self.dbc:
             return (quantise_array(qm, can_scaling.POSITION), quantise_array(vm, can_scaling.VELOCITY),
                     quantise_array(tau_m, can_scaling.JOINT_TORQUE))

@@ -14,6 +14,8 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+import can
+
 from mrm_common.safety import supervisor_for
 from mrm_common.scenario import Scenario
 from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
@@ -64,12 +66,10 @@ def can_components(scenario: Scenario, can_log: str | None = None, transport: st
         clock = ManualClock()
         emu = emulator_from_scenario(scenario, ids, FORCE_ID, command_timeout_s=max(0.02, 3 * T * 1e-9),
                                      protocol=protocol)
-        bus = EmulatorBus(emulator=emu, clock=clock, log_path=can_log)
+        bus: can.BusABC = EmulatorBus(emulator=emu, clock=clock, log_path=can_log)
         loop = CanLoop(core, bus, clock)
         truth = emu
     else:
-        import can
-
 
         proc = subprocess.Popen([sys.executable, "-m", "mrm_sim.module_emulator.run", "--scenario",
                                  str(scenario.path), "--rate", str(scenario.rate_hz), "--channel", channel,

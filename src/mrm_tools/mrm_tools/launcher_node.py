@@ -39,8 +39,15 @@ class GraphSession:
         self.handle_signals = handle_signals
         self.stop_requested = False
         self.summary: dict = {"plan": asdict(plan), "domain_id": self.graph.env["ROS_DOMAIN_ID"]}
-        self.op = None
+        self.op: OperatorNode | None = None
         self.op_diag_log: list = []
+
+    @property
+    def operator(self) -> OperatorNode:
+        """The operator node (enable, estop, diagnostics); only inside ``with GraphSession(plan) as g:``."""
+        if self.op is None:
+            raise LaunchError("the graph session has not started (use: with GraphSession(plan) as g:)")
+        return self.op
 
     def run_info(self) -> dict:
         mode = "graph-lockstep" if self.plan.lockstep else "graph-realtime"
@@ -64,7 +71,7 @@ class GraphSession:
         self.t0 = time.monotonic()
         try:
             self.graph.start_all()
-            self.op.publish_run_info(run_info_yaml(self.run_info()))
+            self.operator.publish_run_info(run_info_yaml(self.run_info()))
             self.wait_ready()
         except BaseException:
             self.__exit__(None, None, None)
@@ -84,24 +91,26 @@ class GraphSession:
 
         def ready() -> bool:
             nonlocal missing
-            missing = self.op.graph_ready(nodes, subs, pubs) or self.op.matches_missing(nodes, subs, t0)
+            missing = self.operator.graph_ready(nodes, subs, pubs) or self.operator.matches_missing(nodes, subs, t0)
             return not missing or self.stop_requested or bool(self.dead())
 
-        self.op.spin_for(self.plan.ready_timeout_s, ready)
+        self.operator.spin_for(self.plan.ready_timeout_s, ready)
         if self.dead():
             raise LaunchError(f"node(s) exited during start-up: {self.dead()}")
         if missing and not self.stop_requested:
             raise LaunchError(f"graph not ready after {self.plan.ready_timeout_s:g} s: {'; '.join(missing)}")
-        self.op.spin_for(0.2)
+        self.operator.spin_for(0.2)
         self.summary.setdefault("ready_s", time.monotonic() - self.t0)
         return time.monotonic() - t0
 
     def dead(self) -> dict[str, int]:
-        return {k: p.poll() for k, p in self.graph.procs.items() if p.poll() is not None}
+        """Exit codes of the graph's processes that have ended."""
+        codes = {k: p.poll() for k, p in self.graph.procs.items()}
+        return {k: c for k, c in codes.items() if c is not None}
 
     def enable(self) -> None:
-        self.op.estop(False)
-        self.op.enable(True)
+        self.operator.estop(False)
+        self.operator.enable(True)
 
     def cpu_snapshot(self) -> dict[str, float]:
         """CPU seconds used so far by each running node (from /proc)."""
@@ -112,8 +121,8 @@ class GraphSession:
         self.summary["exit_codes"] = self.graph.stop_all()
         self.summary["cpu_s"] = dict(self.graph.cpu)
         if self.op is not None:
-            self.op_diag_log = list(self.op.diag_log)
-            self.op.destroy_node()
+            self.op_diag_log = list(self.operator.diag_log)
+            self.operator.destroy_node()
             self.op = None
         rclpy.try_shutdown()
 
@@ -142,7 +151,7 @@ def run_plan(plan: LaunchPlan) -> int:
             guard_s = None if plan.lockstep else g.scenario["duration_s"] + 30.0
             t_run = time.monotonic()
             while not g.stop_requested and bridge.poll() is None:
-                g.op.spin_for(0.2)
+                g.operator.spin_for(0.2)
                 g.graph.sample_cpu()
                 if guard_s is not None and time.monotonic() - t_run > guard_s:
                     print("[mrm launch] the bridge did not finish in time: stopping", flush=True)
@@ -157,7 +166,7 @@ def run_plan(plan: LaunchPlan) -> int:
             g.summary["cpu_run_s"] = {k: g.graph.cpu[k] - c for k, c in cpu0.items() if k in g.graph.cpu}
             if bridge.poll() is not None:
                 code = code or bridge.poll() or 0
-                g.op.spin_for(0.5)  # let the recorder take the last messages
+                g.operator.spin_for(0.5)  # let the recorder take the last messages
             if g.stop_requested:
                 print("[mrm launch] interrupted: stopping the graph", flush=True)
     except LaunchError as exc:

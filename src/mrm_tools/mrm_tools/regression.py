@@ -26,11 +26,14 @@ import yaml
 from mrm_common import messages as msg
 from mrm_common import topics as T
 from mrm_common.bag import iter_raw
-from mrm_common.errors import BagError
+from mrm_common.errors import BagError, ConfigError
 from mrm_common.scenario import Scenario, scenario_from_dict
 from mrm_common.signals import JointMeasurement, JointStateSample, WrenchSample
+from mrm_control.actor_critic import ActorCriticPlayer
+from mrm_control.base import JointPlayer
 from mrm_control.estimator_factory import make_estimator
 from mrm_control.factory import CONTROLLER_CLASSES, controller_params, joint_estimates, make_player
+from mrm_control.player import FuzzyNzsgPlayer
 from mrm_description.robot_spec import load_robot
 
 DEFAULT_TOLERANCE = 1e-9
@@ -141,11 +144,13 @@ def make_cores(scenario: Scenario, initial_weights: dict | None):
     robot = load_robot(scenario.robot_path)
     ests = joint_estimates(scenario, robot)
     ctrl = scenario["controller"]
-    players = []
+    players: list[JointPlayer] = []
     for i, est in enumerate(ests, start=1):
         w = (initial_weights or {}).get(f"joint_{i}")
         if w is not None:
             cls = CONTROLLER_CLASSES[ctrl["name"]]
+            if not (isinstance(cls, type) and issubclass(cls, (FuzzyNzsgPlayer, ActorCriticPlayer))):
+                raise ConfigError("initial_weights", f"controller {ctrl['name']!r} has no critic weights to set")
             players.append(cls(est, controller_params(ctrl["name"], ctrl["params"]), scenario.period_s,
                                weights=[float(x) for x in w]))
         else:

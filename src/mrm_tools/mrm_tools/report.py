@@ -77,7 +77,7 @@ def load_runs(bags: Sequence[Path | str], labels: Sequence[str] | None = None) -
     if labels is not None and len(labels) != len(bags):
         raise ConfigError("--label", f"{len(labels)} labels for {len(bags)} bags")
     runs = [series_from_bag(b, labels[i] if labels else None) for i, b in enumerate(bags)]
-    for r, name in zip(runs, unique_labels([r.label for r in runs], bags)):
+    for r, name in zip(runs, unique_labels([r.label for r in runs], [Path(b) for b in bags])):
         r.label = name
     joints = {r.n for r in runs}
     if len(joints) > 1:

@@ -7,7 +7,9 @@ and a graph bag are read, replayed and reported the same way.
 
 from __future__ import annotations
 
+from functools import partial
 import dataclasses
+from typing import Any
 from pathlib import Path
 
 import numpy as np
@@ -99,20 +101,16 @@ class SimRecorder:
         if not (len(js.position) == len(js.velocity) == len(js.effort) == n == len(intent.position)
                 == len(intent.velocity) == len(intent.acceleration)):
             raise ValueError(f"sim recorder: sample shapes differ from the {n} joints of the run")
-        tp = {
+        tp: dict[str, Any] = {  # CdrTemplates by topic kind; 'joints': per joint (player_state, effort_command)
             "clock": CdrTemplate(lambda t, v: msg.encode_clock(t), 0),
             "js": CdrTemplate(lambda t, v: msg.encode_joint_state(t, names, v[:n], v[n:2 * n], v[2 * n:]), 3 * n),
             "wrench": CdrTemplate(lambda t, v: msg.encode_wrench_stamped(t, v), 3),
             "point": CdrTemplate(lambda t, v: msg.encode_point_stamped(t, v), 3),
             "intention": CdrTemplate(lambda t, v: msg.encode_joint_trajectory(t, names, v[:n], v[n:2 * n], v[2 * n:]),
                                      3 * n),
-            "joints": [],
         }
-        for o in outs:
-            i = o.command.joint_index
-            tp["joints"].append((
-                CdrTemplate(lambda t, v, i=i: msg.player_state_to_cdr(PlayerState(t, i, *v)), 4),
-                CdrTemplate(lambda t, v, i=i: msg.effort_command_to_cdr(EffortCommand(t, i, v[0])), 1)))
+        tp["joints"] = [(CdrTemplate(partial(_player_state_cdr, o.command.joint_index), 4),
+                         CdrTemplate(partial(_effort_command_cdr, o.command.joint_index), 1)) for o in outs]
         self._templates = tp
         return tp
 
@@ -168,3 +166,13 @@ def record_lockstep_bag(path: Path, scenario: str = "nominal", duration_s: float
     finally:
         rec.close()
     return path
+
+
+def _player_state_cdr(joint_index: int, stamp_ns: int, values) -> bytes:
+    """CDR of joint ``joint_index``'s player_state (values: the state's four numbers)."""
+    return msg.player_state_to_cdr(PlayerState(stamp_ns, joint_index, *values))
+
+
+def _effort_command_cdr(joint_index: int, stamp_ns: int, values) -> bytes:
+    """CDR of joint ``joint_index``'s effort_command (values: the effort [N·m])."""
+    return msg.effort_command_to_cdr(EffortCommand(stamp_ns, joint_index, values[0]))

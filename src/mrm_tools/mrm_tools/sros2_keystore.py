@@ -69,7 +69,8 @@ def node_topics(n: int) -> dict[str, tuple[list[str], list[str]]]:
             [T.JOINT_STATES.name, T.INTENTION.name, T.CLOCK.name, *states])
     # the composed process (mrm_bringup control_graph): one participant, one enclave, its nodes' union
     parts = ["sim_bridge", "intention_estimator", *(f"joint_{i}_controller" for i in range(1, n + 1))]
-    out["control_graph"] = tuple(sorted({t for p in parts for t in out[p][k]}) for k in (0, 1))
+    pubs, subs = (sorted({t for p in parts for t in out[p][k]}) for k in (0, 1))
+    out["control_graph"] = (pubs, subs)
     return out
 
 
@@ -189,18 +190,18 @@ def create_keystore(path: Path | str, n_joints: int, prefix: str = "/mrm") -> li
     enclaves = []
     for node, (pub, sub) in node_topics(n_joints).items():
         enclave = f"{prefix.rstrip('/')}/{node}"
-        d = root / "enclaves" / enclave.strip("/")
-        d.mkdir(parents=True, exist_ok=True)
+        edir = root / "enclaves" / enclave.strip("/")
+        edir.mkdir(parents=True, exist_ok=True)
         depth = "../" * (len(enclave.strip("/").split("/")) + 1)
         key = ec.generate_private_key(ec.SECP256R1())
         cert = _cert(enclave, ca.subject, key.public_key(), ca_key, ca=False)
-        (d / "cert.pem").write_bytes(cert.public_bytes(serialization.Encoding.PEM))
-        _write_key(d / "key.pem", key)
+        (edir / "cert.pem").write_bytes(cert.public_bytes(serialization.Encoding.PEM))
+        _write_key(edir / "key.pem", key)
         perm = permissions_xml(enclave, node, pub, sub, cert).encode()
-        (d / "permissions.xml").write_bytes(perm)
-        _sign(d / "permissions.p7s", perm, ca, ca_key)
-        _link(d / "identity_ca.cert.pem", f"{depth}public/identity_ca.cert.pem")
-        _link(d / "permissions_ca.cert.pem", f"{depth}public/permissions_ca.cert.pem")
-        _link(d / "governance.p7s", f"{depth[3:]}governance.p7s")
+        (edir / "permissions.xml").write_bytes(perm)
+        _sign(edir / "permissions.p7s", perm, ca, ca_key)
+        _link(edir / "identity_ca.cert.pem", f"{depth}public/identity_ca.cert.pem")
+        _link(edir / "permissions_ca.cert.pem", f"{depth}public/permissions_ca.cert.pem")
+        _link(edir / "governance.p7s", f"{depth[3:]}governance.p7s")
         enclaves.append(enclave)
     return enclaves

@@ -33,9 +33,14 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 from rclpy.qos import DurabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.timer import Timer
+
+if TYPE_CHECKING:
+    from mrm_common.ros.node import MrmNode  # node.py builds on this module
 
 DRAIN_BUDGET_S = 0.005
 """Longest drain before yielding to the executor [s]: far below any control period's slack in
@@ -108,14 +113,15 @@ class CountingPublisher:
 class LocalSubscription:
     """A subscription of a composed process' node; ``dds`` is its rclpy subscription, if it needs one."""
 
-    node: object
+    node: "MrmNode"
     msg_type: type
     topic_name: str
     callback: Callable
     qos: object
     raw: bool
     kwargs: dict = field(default_factory=dict)
-    dds: object = None
+    dds: Any = None
+    """The rclpy Subscription when the topic has no in-process publisher (rclpy is untyped here)."""
     manager: "IntraProcess | None" = None
 
     def get_publisher_count(self) -> int:
@@ -136,7 +142,7 @@ class IntraProcess:
         self.draining = False
         self.finalized = False
         self.delivered = 0
-        self._wake = None
+        self._wake: Timer | None = None
 
     # ---------------------------------------------------------------- building
     def add_publisher(self, pub, msg_type) -> CountingPublisher:
@@ -168,8 +174,9 @@ class IntraProcess:
             self._connect(sub)
         self.pending = []
         # rclpy's EventsExecutor has no guard conditions: a cancelled timer, reset to wake the executor
-        self._wake = wake_node.create_timer(WAKE_DELAY_S, self._on_wake)
-        self._wake.cancel()
+        wake = wake_node.create_timer(WAKE_DELAY_S, self._on_wake)
+        wake.cancel()
+        self._wake = wake
 
     def intra_topics(self) -> list[str]:
         return sorted(self.local)
@@ -186,7 +193,8 @@ class IntraProcess:
             self._wake.reset()
 
     def _on_wake(self) -> None:
-        self._wake.cancel()
+        if self._wake is not None:
+            self._wake.cancel()
         self.drain()
 
     def enter(self) -> None:

@@ -194,9 +194,10 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
         executor = make_executor()
         for node in nodes:
             executor.add_node(node)
-        while rclpy.ok() and (code := stop_when(nodes)) is None:
+        stopped: int | None = None
+        while rclpy.ok() and (stopped := stop_when(nodes)) is None:
             executor.spin_once(timeout_sec=0.1)
-        code = code or 0
+        code = stopped or 0
     except (KeyboardInterrupt, ExternalShutdownException):
         code = stop_when(nodes) or 0
     except MrmError as exc:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import struct
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -93,7 +94,7 @@ class _Reader:
         return v
 
 
-def _finite(*seqs: tuple[float, ...]) -> bool:
+def _finite(*seqs: Sequence[float]) -> bool:
     for seq in seqs:
         for x in seq:
             if not _isfinite(x):

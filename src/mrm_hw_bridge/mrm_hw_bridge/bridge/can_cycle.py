@@ -17,7 +17,7 @@ from collections.abc import Callable
 import can
 
 from mrm_common.bridge_run import BridgeCycle
-from mrm_common.signals import EffortCommand
+from mrm_common.signals import EffortCommand, JointStateSample, WrenchSample
 from mrm_hw_bridge.transport import TxStats, send_frame
 from mrm_hw_bridge.bridge.core import CanBridgeCore
 
@@ -49,7 +49,7 @@ class CanCycle(BridgeCycle):
         self.burst = burst
         self.on_bus_error = on_bus_error
         self.sent_this_cycle = True
-        self.last_sample = None
+        self.last_sample: tuple[JointStateSample, WrenchSample] | None = None
 
     @property
     def cycle(self) -> int:
@@ -121,8 +121,8 @@ class CanCycle(BridgeCycle):
         self.send(self.core.begin_cycle())
         self.sent_this_cycle = False
         self.drain(time.monotonic() + wait_s)
-        self.last_sample = self.core.sample()
-        self.sink(*self.last_sample)
+        js, wr = self.last_sample = self.core.sample()
+        self.sink(js, wr)
         self.supervisor.note_published(self.core.stamp())
 
     def send_commands(self) -> None:

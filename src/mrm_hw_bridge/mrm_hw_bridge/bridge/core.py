@@ -29,13 +29,13 @@ from __future__ import annotations
 import math
 from collections import Counter, deque
 from dataclasses import dataclass
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import can
 import numpy as np
 
 from mrm_common.errors import ConfigError, SafetyError
-from mrm_common.safety import ENABLED, MODE_OFF, SafetySupervisor
+from mrm_common.safety import ENABLED, MODE_OFF, SafetyOutput, SafetySupervisor
 from mrm_common.signals import EffortCommand, JointStateSample, WrenchSample
 from mrm_hw_bridge.bridge.diagnostics import BridgeDiagnostics, bridge_diagnostics
 from mrm_hw_bridge.bridge.modules import ModuleView
@@ -43,6 +43,9 @@ from mrm_hw_bridge.protocol.backend import BridgeProtocol
 from mrm_hw_bridge.protocol.busload import frame_bits
 from mrm_hw_bridge.protocol.codec import Decoded, ModuleCodec
 from mrm_hw_bridge.protocol.dbc import COUNTER_MODULO, ErrorCode, Mode, ModuleState
+
+if TYPE_CHECKING:
+    from mrm_control.wrench_source import WrenchSource  # set by make_bridge (estimated force); Pinocchio
 
 OK, WARN, ERROR = 0, 1, 2
 CAN_ERR_BUSOFF = 0x40
@@ -113,8 +116,8 @@ class CanBridgeCore:
         """Cycle whose sample went out: later feedback of that cycle is late (held, not fresh)."""
         self._synced_cycle: int | None = None
         self.error_log: deque[tuple[int, int, str]] = deque(maxlen=20)
-        self.last_output = None
-        self.wrench_source = None
+        self.last_output: SafetyOutput | None = None
+        self.wrench_source: WrenchSource | None = None
         """Optional ``mrm_control.wrench_source.WrenchSource``: with one, ``sample`` publishes its wrench (f̂)."""
 
     # ------------------------------------------------------------------ time

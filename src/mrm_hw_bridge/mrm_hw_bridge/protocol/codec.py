@@ -179,12 +179,18 @@ class ModuleCodec(BridgeProtocol):
         if msg.dlc != tmpl.length or len(msg.data) != tmpl.length:
             self._reject("dlc")
             return None
-        values = tmpl.decode(bytes(msg.data), decode_choices=False, scaling=True)
+        decoded = tmpl.decode(bytes(msg.data), decode_choices=False, scaling=True)
+        if not isinstance(decoded, dict):  # a multiplexed container: none in the mrm DBC
+            self._reject("unknown_id")
+            return None
+        values: dict[str, float] = {}
         for sig in tmpl.signals:
-            v = values[sig.name]
-            if (sig.minimum is not None and v < sig.minimum - 1e-9) or (sig.maximum is not None and v > sig.maximum + 1e-9):
+            v = decoded[sig.name]
+            if not isinstance(v, (int, float)) or (sig.minimum is not None and v < sig.minimum - 1e-9) \
+                    or (sig.maximum is not None and v > sig.maximum + 1e-9):
                 self._reject("out_of_range")
                 return None
+            values[sig.name] = v
         lost = 0
         if kind in COUNTED_KINDS:
             verdict = self._counters.setdefault((kind, node), RollingCounter()).check(int(values["Counter"]))

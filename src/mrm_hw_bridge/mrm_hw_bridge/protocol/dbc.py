@@ -167,9 +167,12 @@ def load_database(path: str | Path | None = None) -> Database:
 @lru_cache(maxsize=8)
 def _load(p: str) -> Database:
     try:
-        return cantools.database.load_file(str(p), strict=True)
+        db = cantools.database.load_file(str(p), strict=True)
     except (OSError, cantools.database.errors.Error) as exc:
         raise ConfigError("dbc", f"cannot read CAN database {p}: {exc}") from exc
+    if not isinstance(db, Database):
+        raise ConfigError("dbc", f"{p} is not a CAN database (a {type(db).__name__})")
+    return db
 
 
 def check_node_ids(module_ids: list[int], force_id: int | None) -> None:

@@ -18,6 +18,7 @@ from typing import Any, Callable
 
 import can
 from can.bus import BusState
+from can.typechecking import AutoDetectedConfig
 
 from mrm_common.errors import ParameterError
 from mrm_sim.module_emulator.build import emulator_from_scenario
@@ -74,7 +75,7 @@ class EmulatorBus(can.BusABC):
 
     # ------------------------------------------------------------------ python-can API
     @property
-    def state(self) -> BusState:  # type: ignore[override]
+    def state(self) -> BusState:
         return BusState.ERROR if self.emulator.is_bus_off(self.clock()) else BusState.ACTIVE
 
     @state.setter
@@ -131,5 +132,5 @@ class EmulatorBus(can.BusABC):
         super().shutdown()
 
     @staticmethod
-    def _detect_available_configs() -> list[dict]:
+    def _detect_available_configs() -> list[AutoDetectedConfig]:
         return [{"interface": "mrm_emulator", "channel": "mrm_emulator"}]

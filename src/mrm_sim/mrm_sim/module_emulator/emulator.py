@@ -187,8 +187,8 @@ class ModuleEmulator:
         for node, at in cfg.heartbeat_loss_at_cycle.items():
             if node in self._by_node and (prev is None or prev < at) and at <= k:
                 self._silent_heartbeat.add(node)
-        at = cfg.bus_off_at_cycle
-        if at is not None and (prev is None or prev < at) and at <= k:
+        off_at = cfg.bus_off_at_cycle
+        if off_at is not None and (prev is None or prev < off_at) and off_at <= k:
             return self._enter_bus_off(now_s)
         for m in self.modules:
             m.on_sync(k, now_s)

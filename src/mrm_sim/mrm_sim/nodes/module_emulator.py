@@ -86,7 +86,8 @@ class ModuleEmulatorNode(MrmNode):
             self._report_timeouts()
 
     def _publish_truth(self) -> None:
-        stamp = self.emu.stamp_ns if self.p["lockstep"] else self.get_clock().now().nanoseconds
+        lockstep_stamp = self.emu.stamp_ns if self.p["lockstep"] else None  # set by the SYNC that got us here
+        stamp = lockstep_stamp if lockstep_stamp is not None else self.get_clock().now().nanoseconds
         truth = self.emu.truth
         self.pub_truth.publish(convert.point_msg(stamp, truth.z_hd))
         self.pub_force_true.publish(convert.wrench_msg(WrenchSample(stamp, np.asarray(truth.f, dtype=float))))

@@ -71,7 +71,7 @@ def bus_load_rows(quick: bool, protocol: str = "mrm") -> list[dict]:
 
     rows = []
     duration = 0.2 if quick else 1.0
-    per_cycle_7 = None
+    per_cycle_7 = 0.0  # the largest measured bits per cycle with 7 modules
     with tempfile.TemporaryDirectory() as tmp:
         for n in (2, 3, 7):
             for rate in (500.0, 1000.0):
@@ -99,10 +99,10 @@ def bus_load_rows(quick: bool, protocol: str = "mrm") -> list[dict]:
                     "note": f"{len(frames)} frames in .blf, all incl. heartbeats",
                 })
                 if n == 7:
-                    per_cycle_7 = max(per_cycle_7 or 0.0, cyc_bits)
+                    per_cycle_7 = max(per_cycle_7, cyc_bits)
     worst7 = theory(7, worst=True)
     rows.append({"section": "can", "case": f"{protocol} 7 mod: max rate < 70 % load", "bits/cycle": per_cycle_7,
-                 "rate_hz": 0.7 * BITRATE / per_cycle_7,
+                 "rate_hz": 0.7 * BITRATE / per_cycle_7 if per_cycle_7 > 0 else float("nan"),
                  "note": f"measured stuffing; worst-case stuffing: {0.7 * BITRATE / worst7:.0f} Hz"})
     return rows
 

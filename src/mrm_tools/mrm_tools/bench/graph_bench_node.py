@@ -26,9 +26,9 @@ def measure(scenario: str, seconds: float, record: bool, out: str, rt_priority: 
         g.enable()
         bridge = g.graph.procs[g.graph.bridge_process]
         cpu0, t0 = g.cpu_snapshot(), time.monotonic()
-        g.op.spin_for(seconds + 0.5, lambda: bridge.poll() is not None)
+        g.operator.spin_for(seconds + 0.5, lambda: bridge.poll() is not None)
         cpu1, t1 = g.cpu_snapshot(), time.monotonic()
-        g.op.spin_for(5.0, lambda: bridge.poll() is not None)
+        g.operator.spin_for(5.0, lambda: bridge.poll() is not None)
     cpu = {k: 100.0 * (cpu1[k] - cpu0[k]) / (t1 - t0) for k in cpu0 if k in cpu1}
     if "sim_bridge" not in cpu1:  # the bridge ended inside the window: use its full-run share
         cpu.pop("sim_bridge", None)

@@ -27,14 +27,16 @@ def main(argv: list[str]) -> int:
     topic = argv[1] if len(argv) > 1 else T.JOINT_STATES.name
     rclpy.init()
     node = rclpy.create_node("mrm_bench_observer")
-    state = {"n": 0, "first": None, "last": None}
+    count = [0]
+    first: list[float] = []  # arrival time of the first message [s] (monotonic)
+    last = [0.0]
 
     def cb(_data) -> None:
         now = time.monotonic()
-        state["n"] += 1
-        state["last"] = now
-        if state["first"] is None:
-            state["first"] = now
+        count[0] += 1
+        last[0] = now
+        if not first:
+            first.append(now)
 
     node.create_subscription(JointState, topic, cb, QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT),
                              raw=True)
@@ -46,9 +48,9 @@ def main(argv: list[str]) -> int:
             ex.spin_once(timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass  # SIGINT / SIGTERM: the run is over, report what was seen
-    span = (state["last"] - state["first"]) if state["n"] > 1 else 0.0
-    print("RESULT " + json.dumps({"count": state["n"], "span_s": span,
-                                  "hz": (state["n"] - 1) / span if span > 0 else 0.0}), flush=True)
+    n = count[0]
+    span = (last[0] - first[0]) if n > 1 else 0.0
+    print("RESULT " + json.dumps({"count": n, "span_s": span, "hz": (n - 1) / span if span > 0 else 0.0}), flush=True)
     try:
         node.destroy_node()
     finally:

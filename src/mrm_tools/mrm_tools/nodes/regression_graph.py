@@ -14,6 +14,7 @@ there; tests run under ``scripts/in_netns.sh``).
 
 from __future__ import annotations
 
+from functools import partial
 import struct
 import tempfile
 import time
@@ -184,7 +185,7 @@ def regress_bag_graph(path: Path | str, *, tolerance: float = DEFAULT_TOLERANCE,
                 drv.pub_clock.publish(msg.encode_clock(t))
                 for topic, data in sorted(inputs.get(t, []), key=lambda x: x[0] != T.JOINT_STATES.name):
                     (drv.pub_js if topic == T.JOINT_STATES.name else drv.pub_wr).publish(data)
-                if not drv.spin_until(lambda t=t: all(t in drv.commands[i] for i in drv.commands), cycle_timeout_s):
+                if not drv.spin_until(partial(_all_answered, drv.commands, t), cycle_timeout_s):
                     late = [i for i in drv.commands if t not in drv.commands[i]]
                     raise LockstepTimeout(f"graph regression: no effort_command of joint(s) {late} for t = "
                                           f"{t * 1e-9:.4f} s within {cycle_timeout_s:g} s")
@@ -218,3 +219,8 @@ if __name__ == "__main__":
     import sys
 
     sys.exit(_main(sys.argv[1:]))
+
+
+def _all_answered(commands: dict, stamp_ns: int) -> bool:
+    """Every joint's effort_command for cycle ``stamp_ns`` arrived."""
+    return all(stamp_ns in commands[i] for i in commands)

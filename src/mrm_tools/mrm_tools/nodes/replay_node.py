@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import importlib
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, MutableMapping, Sequence
 from pathlib import Path
 
 from mrm_common import topics as T
@@ -27,7 +27,7 @@ from mrm_tools.replay import (
     play,
 )
 
-def localhost_environment(env: dict[str, str] | None = None) -> dict[str, str]:
+def localhost_environment(env: MutableMapping[str, str] | None = None) -> MutableMapping[str, str]:
     """Default the DDS environment to localhost only (contract "Network"), keeping what the user set."""
     env = os.environ if env is None else env
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")

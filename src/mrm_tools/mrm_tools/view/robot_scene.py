@@ -67,17 +67,27 @@ def _floats(text: str | None, n: int, default: tuple[float, ...], what: str) -> 
     return v
 
 
+def _vec3(text: str | None, default: tuple[float, float, float], what: str) -> tuple[float, float, float]:
+    x, y, z = _floats(text, 3, default, what)
+    return (x, y, z)
+
+
+def _vec4(text: str | None, default: tuple[float, float, float, float], what: str) -> tuple[float, float, float, float]:
+    a, b, c, d = _floats(text, 4, default, what)
+    return (a, b, c, d)
+
+
 def _quat(rpy: tuple[float, ...]) -> tuple[float, float, float, float]:
     q = pin.Quaternion(pin.rpy.rpyToMatrix(*rpy))
     return (q.x, q.y, q.z, q.w)
 
 
-def _materials(root: ET.Element) -> dict[str, tuple[float, ...]]:
+def _materials(root: ET.Element) -> dict[str, tuple[float, float, float, float]]:
     out = {}
     for m in root.findall("material"):
-        c = m.find("color")
-        if m.get("name") and c is not None:
-            out[m.get("name")] = _floats(c.get("rgba"), 4, DEFAULT_RGBA, f"material {m.get('name')}")
+        c, name = m.find("color"), m.get("name")
+        if name and c is not None:
+            out[name] = _vec4(c.get("rgba"), DEFAULT_RGBA, f"material {name}")
     return out
 
 
@@ -93,20 +103,20 @@ def parse_visuals(urdf: str) -> list[VisualShape]:
         name = link.get("name", "")
         for vis in link.findall("visual"):
             o = vis.find("origin")
-            xyz = _floats(o.get("xyz") if o is not None else None, 3, (0.0, 0.0, 0.0), f"{name} visual origin")
-            rpy = _floats(o.get("rpy") if o is not None else None, 3, (0.0, 0.0, 0.0), f"{name} visual origin")
+            xyz = _vec3(o.get("xyz") if o is not None else None, (0.0, 0.0, 0.0), f"{name} visual origin")
+            rpy = _vec3(o.get("rpy") if o is not None else None, (0.0, 0.0, 0.0), f"{name} visual origin")
             mat = vis.find("material")
             rgba = DEFAULT_RGBA
             if mat is not None:
                 c = mat.find("color")
-                rgba = (_floats(c.get("rgba"), 4, DEFAULT_RGBA, f"{name} color") if c is not None
+                rgba = (_vec4(c.get("rgba"), DEFAULT_RGBA, f"{name} color") if c is not None
                         else named.get(mat.get("name", ""), DEFAULT_RGBA))
             geo = vis.find("geometry")
             if geo is None or len(geo) == 0:
                 continue
             g = geo[0]
             if g.tag == "box":
-                size = _floats(g.get("size"), 3, (0.0, 0.0, 0.0), f"{name} box size")
+                size = _vec3(g.get("size"), (0.0, 0.0, 0.0), f"{name} box size")
             elif g.tag == "cylinder":
                 r, h = float(g.get("radius", 0)), float(g.get("length", 0))
                 size = (2 * r, 2 * r, h)
@@ -114,10 +124,10 @@ def parse_visuals(urdf: str) -> list[VisualShape]:
                 r = float(g.get("radius", 0))
                 size = (2 * r, 2 * r, 2 * r)
             elif g.tag == "mesh":
-                size = _floats(g.get("scale"), 3, (1.0, 1.0, 1.0), f"{name} mesh scale")
+                size = _vec3(g.get("scale"), (1.0, 1.0, 1.0), f"{name} mesh scale")
             else:
                 continue
-            shapes.append(VisualShape(name, g.tag, size, xyz, _quat(rpy), tuple(rgba), g.get("filename", "")))
+            shapes.append(VisualShape(name, g.tag, size, xyz, _quat(rpy), rgba, g.get("filename", "")))
     return shapes
 
 
@@ -154,8 +164,9 @@ class RobotScene:
         out = {}
         for j in root.findall("joint"):
             p, c = j.find("parent"), j.find("child")
-            if p is not None and c is not None:
-                out[c.get("link")] = p.get("link")
+            parent, child = (p.get("link") if p is not None else None), (c.get("link") if c is not None else None)
+            if parent and child:
+                out[child] = parent
         return out
 
     def _fk(self, q: np.ndarray) -> None:
@@ -178,7 +189,8 @@ class RobotScene:
                 continue
             rel = poses[parent].actInv(poses[child])
             quat = pin.Quaternion(rel.rotation)
-            out.append(Transform(parent, child, tuple(map(float, rel.translation)),
+            x, y, z = (float(v) for v in rel.translation)
+            out.append(Transform(parent, child, (x, y, z),
                                  (float(quat.x), float(quat.y), float(quat.z), float(quat.w))))
         return out
 

@@ -124,10 +124,12 @@ class ViewServer:
         if topic == T.ROBOT_DESCRIPTION.name:
             text = str(M.decode(T.ROBOT_DESCRIPTION.msgtype, data).data)
             if text != self.urdf:
-                self.scene, self.urdf = RobotScene(text), text
+                scene = self.scene = RobotScene(text)
+                self.urdf = text
                 self.join.reset()
-                self.declare(topic_types(self.scene.n))
-            self.robot.log(robot_message(self.scene, when), log_time=when)
+                self.declare(topic_types(scene.n))
+            if self.scene is not None:
+                self.robot.log(robot_message(self.scene, when), log_time=when)
         elif topic == T.JOINT_STATES.name:
             stamp, _f, _names, q, _v, _e = wire.decode_joint_state(data)
             self._show(self.join.joint_states(stamp, np.array(q)))

@@ -73,7 +73,7 @@ class Cia402Emulated(EmulatedProtocol):
             del self.network[n]  # a reboot: the old dictionary leaves the network
         self.network[n] = node
         rated = int(round(1000.0 * self.scaling[n].rated_torque_nm))
-        node.set_data(ob.RATED_TORQUE, 0, node.object_dictionary[ob.RATED_TORQUE].encode_raw(rated))
+        node.set_data(ob.RATED_TORQUE, 0, ob.od_variable(node.object_dictionary, ob.RATED_TORQUE).encode_raw(rated))
         node.add_read_callback(lambda index, subindex, od, n=n: self._read(n, index, subindex))
         node.add_write_callback(lambda index, subindex, od, data, n=n: self._write(n, index, data))
         node.nmt.state = "PRE-OPERATIONAL"
@@ -139,7 +139,8 @@ class Cia402Emulated(EmulatedProtocol):
             self.stats.rx["sync"] += 1
             return Decoded("sync", 0, {"SyncCounter": raw}, now_s)
         if cid == 0x000:
-            return self._on_nmt(data, now_s)
+            self._on_nmt(data, now_s)  # protocol-internal: nothing for the emulator core
+            return None
         if cid in self._rpdo:
             return self._on_rpdo(*self._rpdo[cid], data, now_s)
         node = cid - 0x600
@@ -171,12 +172,12 @@ class Cia402Emulated(EmulatedProtocol):
         node.rpdo.read(from_od=False)
         node.tpdo.read(from_od=False)
         self._rpdo = {k: v for k, v in self._rpdo.items() if v[0] != n}
-        for pdo in node.rpdo.map.values():
+        for pdo in (node.rpdo.map or {}).values():
             if pdo.enabled and pdo.map:
                 self._rpdo[pdo.cob_id] = (n, PdoCodec(pdo))
-        self._tpdos[n] = [(PdoCodec(p), p.trans_type) for p in node.tpdo.map.values()
+        self._tpdos[n] = [(PdoCodec(p), p.trans_type) for p in (node.tpdo.map or {}).values()
                           if p.enabled and p.map and 1 <= (p.trans_type or 0) <= 240]
-        mode = int(node.sdo[ob.MODES_OF_OPERATION].raw)
+        mode = ob.sdo_int(node, ob.MODES_OF_OPERATION)
         self._live[n][ob.MODES_DISPLAY] = mode
 
     def _on_rpdo(self, n: int, pdo: Any, data: bytes, now_s: float) -> Decoded | None:
@@ -200,7 +201,7 @@ class Cia402Emulated(EmulatedProtocol):
         s = self.scaling[n]
         lim = self._live[n].get(ob.MAX_TORQUE)
         if lim is None:
-            lim = self._live[n][ob.MAX_TORQUE] = int(self.nodes[n].sdo[ob.MAX_TORQUE].raw)
+            lim = self._live[n][ob.MAX_TORQUE] = ob.sdo_int(self.nodes[n], ob.MAX_TORQUE)
         torque = s.torque(max(-lim, min(lim, pm)))
         cycle = self.firmware.cycle if self.firmware is not None and self.firmware.cycle is not None else 0
         return Decoded("command", n, {"TorqueSetpoint": torque, "Enable": enable, "Mode": int(mode),
@@ -233,7 +234,7 @@ class Cia402Emulated(EmulatedProtocol):
                 continue
             for index in pdo.indices:
                 if index not in live:  # a mapped object that is no process value: the dictionary's
-                    live[index] = int(self.nodes[node].sdo[index].raw)
+                    live[index] = ob.sdo_int(self.nodes[node], index)
             out.append(can.Message(arbitration_id=pdo.cob_id, data=pdo.pack(live), is_extended_id=False,
                                    timestamp=timestamp))
         self.stats.tx["feedback"] += len(out)

@@ -47,7 +47,7 @@ def decode_log(path: str | Path, node_ids: list[int], eds: str | Path | None = N
         node = net.add_node(n, eds_path)
         for kind, maps in (("rpdo", node.rpdo), ("tpdo", node.tpdo)):
             maps.read(from_od=True)
-            for i, pdo in maps.map.items():
+            for i, pdo in (maps.map or {}).items():
                 if pdo.enabled and pdo.map:
                     pdos[pdo.cob_id] = (n, f"{kind}{i}", pdo)
     out = []
@@ -61,21 +61,21 @@ def decode_log(path: str | Path, node_ids: list[int], eds: str | Path | None = N
                 pdo.data = bytearray(data)
                 out.append(LoggedFrame(t, n, kind, {v.name: int(v.raw) for v in pdo.map}))
                 continue
-        node = cid & 0x7F
-        base = cid - node
+        nid = cid & 0x7F
+        base = cid - nid
         if cid == ob.SYNC_ID:
             out.append(LoggedFrame(t, 0, "sync", {"counter": data[0] if data else 0}))
         elif cid == 0:
             out.append(LoggedFrame(t, data[1] if len(data) > 1 else 0, "nmt", {"command": data[0] if data else 0}))
         elif base == ob.EMCY_BASE and len(data) == 8:
-            out.append(LoggedFrame(t, node, "emcy", {"code": data[0] | data[1] << 8, "register": data[2]}))
+            out.append(LoggedFrame(t, nid, "emcy", {"code": data[0] | data[1] << 8, "register": data[2]}))
         elif base == ob.HEARTBEAT_BASE and len(data) == 1:
-            out.append(LoggedFrame(t, node, "heartbeat", {"state": data[0]}))
+            out.append(LoggedFrame(t, nid, "heartbeat", {"state": data[0]}))
         elif base in (0x600, 0x580):
-            out.append(LoggedFrame(t, node, "sdo_request" if base == 0x600 else "sdo_response",
+            out.append(LoggedFrame(t, nid, "sdo_request" if base == 0x600 else "sdo_response",
                                    {"index": data[1] | data[2] << 8 if len(data) > 2 else 0}))
         else:
-            out.append(LoggedFrame(t, node, "other"))
+            out.append(LoggedFrame(t, nid, "other"))
     return out
 
 

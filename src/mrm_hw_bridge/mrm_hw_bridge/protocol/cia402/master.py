@@ -15,6 +15,7 @@ feedback of a module is complete when both TPDOs of that cycle are in.
 from __future__ import annotations
 
 import math
+from functools import partial
 from typing import TYPE_CHECKING, Sequence
 
 import can
@@ -56,8 +57,9 @@ class Cia402Master(BridgeProtocol):
         self.bus = bus
         self.module_ids = [int(n) for n in module_ids]
         self.stats = CodecStats()
-        self.force_codec = ModuleCodec([], force_id, accept=("force", "heartbeat", "error")) if force_id else None
-        if self.force_codec is not None:
+        self.force_codec: ModuleCodec | None = None
+        if force_id:
+            self.force_codec = ModuleCodec([], force_id, accept=("force", "heartbeat", "error"))
             self.force_codec.stats = self.stats
             self._force_ids = {self.force_codec.frame_id(k, force_id) for k in ("force", "heartbeat", "error")}
             if force_id in self.module_ids:
@@ -77,7 +79,10 @@ class Cia402Master(BridgeProtocol):
         self._tpdo: dict[int, tuple[int, str]] = {}
         for n, maps in self.maps.items():
             for which in ("tpdo1", "tpdo2"):
-                self._tpdo[maps[which].cob_id] = (n, which)
+                cob = maps[which].cob_id
+                if cob is None:
+                    raise ConfigError("eds", f"drive {n}: {which} has no COB-ID in the EDS")
+                self._tpdo[cob] = (n, which)
         self.drive_state: dict[int, DriveState | None] = {n: None for n in self.module_ids}
         self.nmt_state: dict[int, int | None] = {n: None for n in self.module_ids}
         self._parts: dict[int, dict[str, tuple[int, dict[int, int]]]] = {n: {} for n in self.module_ids}
@@ -88,7 +93,11 @@ class Cia402Master(BridgeProtocol):
         self.emcy_log: list[tuple[int, int, int]] = []
         """(node, EMCY code, error register) of every emergency received."""
         for n, node in self.nodes.items():
-            node.emcy.add_callback(lambda e, n=n: self.emcy_log.append((n, e.code, e.register)))
+            node.emcy.add_callback(partial(self._log_emcy, n))
+
+    def _log_emcy(self, node: int, emcy: canopen.emcy.EmcyError) -> None:
+        """canopen's EMCY callback: (node, code, register) into :attr:`emcy_log`."""
+        self.emcy_log.append((node, emcy.code, emcy.register))
 
     # ------------------------------------------------------------------ set-up
     @staticmethod
@@ -239,7 +248,7 @@ class Cia402Master(BridgeProtocol):
             self._reject(unusable)
             return None
         cid, data = msg.arbitration_id, bytes(msg.data)
-        if cid in self._force_ids:
+        if self.force_codec is not None and cid in self._force_ids:
             return self.force_codec.decode(msg)
         if cid in self._tpdo:
             return self._on_tpdo(*self._tpdo[cid], data, now)
@@ -270,7 +279,8 @@ class Cia402Master(BridgeProtocol):
             self.drive_state[node] = st
         parts = self._parts[node]
         parts[which] = (self.sync_cycle, values)
-        state = MODULE_STATE[self.drive_state[node]] if self.drive_state[node] is not None else ModuleState.BOOT
+        drive = self.drive_state[node]
+        state = MODULE_STATE[drive] if drive is not None else ModuleState.BOOT
         if all(parts.get(w, (None,))[0] == self.sync_cycle for w in ("tpdo1", "tpdo2")):
             v = {**parts["tpdo1"][1], **parts["tpdo2"][1]}
             parts.clear()
@@ -318,7 +328,7 @@ class Cia402Master(BridgeProtocol):
     # ------------------------------------------------------------------ watchdog, diagnostics
     def watch(self, now_s: float) -> list[tuple[int, str]]:
         """Heartbeat consumer: a drive silent for ``heartbeat_timeout_s`` → (node, ``heartbeat``), once per loss."""
-        out = []
+        out: list[tuple[int, str]] = []
         if not self.started:
             return out
         for n in self.module_ids:
@@ -334,11 +344,15 @@ class Cia402Master(BridgeProtocol):
     def describe(self) -> dict[str, str]:
         nmt = {ob.NMT_BOOTUP: "BOOTUP", ob.NMT_STOPPED: "STOPPED", ob.NMT_OPERATIONAL: "OPERATIONAL",
                ob.NMT_PRE_OPERATIONAL: "PRE-OPERATIONAL", None: "UNKNOWN"}
-        out = {f"drive_{n}": f"{self.drive_state[n].name if self.drive_state[n] is not None else 'UNKNOWN'} "
-                             f"nmt {nmt.get(self.nmt_state[n], '?')}" for n in self.module_ids}
+        out = {f"drive_{n}": f"{_state_name(self.drive_state[n])} nmt {nmt.get(self.nmt_state[n], '?')}"
+               for n in self.module_ids}
         out["heartbeat_lost"] = ",".join(str(n) for n in sorted(self.heartbeat_lost))
         out["emcy_frames"] = str(len(self.emcy_log))
         if self.emcy_log:
             n, code, reg = self.emcy_log[-1]
             out["emcy_last"] = f"node {n} code 0x{code:04X} register 0x{reg:02X}"
         return out
+
+
+def _state_name(state: DriveState | None) -> str:
+    return state.name if state is not None else "UNKNOWN"

@@ -72,6 +72,8 @@ class LockstepNetwork(canopen.Network):
         """Read the bus until a frame with ``until_id`` arrived (True) or ``timeout_s`` (default
         ``sdo_timeout_s``) passed."""
         deadline = time.monotonic() + (self.sdo_timeout_s if timeout_s is None else timeout_s)
+        if self._recv is None:  # sending only (no bus to read): nothing can arrive
+            return False
         while True:
             left = deadline - time.monotonic()
             msg = self._recv(max(0.0, min(0.05, left)))

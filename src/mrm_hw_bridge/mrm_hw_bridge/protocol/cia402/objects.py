@@ -70,3 +70,19 @@ def error_from_emcy(code: int) -> ErrorCode:
     cls = code & 0xFF00
     return {0x4200: ErrorCode.OVER_TEMPERATURE, 0x8300: ErrorCode.OVER_TORQUE, 0x7300: ErrorCode.TORQUE_SENSOR,
             0x8100: ErrorCode.COMMAND_TIMEOUT, 0x8200: ErrorCode.COMMAND_REJECTED}.get(cls, ErrorCode.NONE)
+
+
+def od_variable(od: canopen.ObjectDictionary, index: int) -> canopen.objectdictionary.ODVariable:
+    """The object ``index`` of a dictionary as a variable (ConfigError if the EDS has a record/array there)."""
+    obj = od[index]
+    if not isinstance(obj, canopen.objectdictionary.ODVariable):
+        raise ConfigError("eds", f"object 0x{index:04X} is a {type(obj).__name__}, not a variable")
+    return obj
+
+
+def sdo_int(node: canopen.LocalNode | canopen.RemoteNode, index: int) -> int:
+    """The integer value of variable ``index`` through the node's SDO interface (ConfigError if no variable)."""
+    var = node.sdo[index]
+    if not isinstance(var, canopen.sdo.SdoVariable):
+        raise ConfigError("eds", f"object 0x{index:04X} is a {type(var).__name__}, not a variable")
+    return int(var.raw)
