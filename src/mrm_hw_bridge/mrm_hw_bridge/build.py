@@ -1,21 +1,21 @@
-"""Build the bridge core and the emulator from validated node parameters (ROS-free, used by the nodes)."""
+"""Build the CAN bridge core from validated node parameters (ROS-free; the emulator's builder is
+``mrm_sim.module_emulator.build``, which reuses the scenario/rate helpers here)."""
 
 from __future__ import annotations
 
-import math
-from typing import Any, Callable
+from typing import Any
 
-from mrm_common.errors import MrmError, ParameterError
-import numpy as np
 
 from mrm_common.bridge_run import arm_after_commands
-from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, JointLimits, SafetyConfig, SafetySupervisor, limits_from_robot
-from mrm_common.scenario import Scenario, load_scenario
+from mrm_common.errors import MrmError, ParameterError
+from mrm_common.safety import supervisor_for
+from mrm_common.scenario import Scenario, load_scenario, scenario_from_dict
+from mrm_control.wrench_source import make_wrench_source
+from mrm_description.model import RobotModel
+from mrm_description.robot_spec import load_robot
 from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
-from mrm_hw_bridge.emulator.core import ModuleEmulator
-from mrm_hw_bridge.emulator.faults import FaultConfig
-from mrm_hw_bridge.protocol.bus_description import master_protocol, module_protocol
-from mrm_hw_bridge.settings import fault_dict, module_ids
+from mrm_hw_bridge.protocol.bus_description import master_protocol
+from mrm_hw_bridge.settings import module_ids
 
 
 LOCKSTEP_WALL_TIMEOUT_S = 2.0
@@ -32,8 +32,6 @@ def scenario_of(values: dict[str, Any]) -> Scenario:
 
 def with_rate(values: dict[str, Any], scenario: Scenario) -> Scenario:
     """The scenario with ``rate_hz`` (if set) as its control rate, so plant and SYNC agree."""
-    from mrm_common.scenario import scenario_from_dict
-
     rate = values.get("rate_hz") or 0.0
     if not rate or rate == scenario.rate_hz:
         return scenario
@@ -52,24 +50,9 @@ def period_ns(values: dict[str, Any], scenario: Scenario) -> int:
     return int(round(1e9 / rate))
 
 
-def supervisor_for(scenario: Scenario, robot: Any, period: int,
-                   command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S, arm_after: int = 20) -> SafetySupervisor:
-    """The one safety supervisor, configured as for sim_bridge from the scenario and robot."""
-    limits = limits_from_robot(robot, effort_scale=scenario["control"]["effort_limit_scale"])
-    if np.all(np.isinf(limits.position_low)):  # ModuleSpec names them lower/upper
-        lo = np.array([getattr(m, "lower", -math.inf) for m in robot.modules], dtype=float)
-        hi = np.array([getattr(m, "upper", math.inf) for m in robot.modules], dtype=float)
-        limits = JointLimits(limits.effort, limits.velocity, lo, hi, limits.damping)
-    cfg = SafetyConfig(period_ns=period, command_lifetime_s=command_lifetime_s,
-                       force_bound_n=float(scenario["human"]["force_bound_n"]), arm_after_commands=arm_after)
-    return SafetySupervisor(limits, cfg)
-
-
 def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
                 clock=None) -> tuple[Scenario, Any, CanBridgeCore]:
     """(scenario, robot spec, CanBridgeCore) for the can_bridge parameters (scenario default: ``values``')."""
-    from mrm_description.robot_spec import load_robot
-
     sc = with_rate(values, scenario or scenario_of(values))
     robot = load_robot(sc.robot_path)
     T = period_ns(values, sc)
@@ -79,35 +62,8 @@ def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
     codec = master_protocol(robot, ids, force, values.get("protocol", ""), values.get("eds", ""),
                             LOCKSTEP_WALL_TIMEOUT_S if values.get("lockstep") else 0.0)
     sup = supervisor_for(sc, robot, T, values["command_lifetime_s"],
-                         arm_after_commands(values["watchdog_arm_s"], 1e9 / T))
+                         arm_after_commands=arm_after_commands(values["watchdog_arm_s"], 1e9 / T))
     core = CanBridgeCore(cfg, sup, codec=codec, clock=clock)
     if sc["human"]["force_source"] == "estimated":
-        from mrm_control.wrench_source import make_wrench_source
-        from mrm_description.model import RobotModel
-
         core.wrench_source = make_wrench_source(sc, robot, RobotModel(robot))
     return sc, robot, core
-
-
-def make_emulator(values: dict[str, Any], make_plant: Callable[[Scenario], Any],
-                  scenario: Scenario | None = None) -> tuple[Scenario, ModuleEmulator]:
-    """(scenario, ModuleEmulator on ``make_plant(scenario)``) for the module_emulator parameters.
-
-    ``make_plant`` is injected (the module_emulator node passes ``mrm_sim.plant.make_plant``), so this
-    module, which can_bridge imports too, does not depend on the simulator.
-    """
-    from mrm_description.robot_spec import load_robot
-
-    sc = with_rate(values, scenario or scenario_of(values))
-    robot = load_robot(sc.robot_path)
-    T = period_ns(values, sc)
-    ids = module_ids(values, len(robot.modules))
-    rated = [float(m.effort_limit) for m in robot.modules]
-    wall = max(values["command_timeout_s"], LOCKSTEP_WALL_TIMEOUT_S) if values.get("lockstep") else None
-    force = values["force_node_id"] or None
-    emu = ModuleEmulator(make_plant(sc), ids, force, T * 1e-9, rated,
-                         values["command_timeout_s"], values["stale_cycles"], values["heartbeat_period_s"],
-                         FaultConfig.from_dict(fault_dict(values)), wall_timeout_s=wall,
-                         protocol=module_protocol(robot, ids, force, values.get("protocol", ""), values.get("eds", "")))
-    return sc, emu
-

@@ -14,13 +14,18 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+import can
+
+from mrm_common.safety import supervisor_for
 from mrm_common.scenario import Scenario
 from mrm_hw_bridge.bridge.core import BridgeConfig, CanBridgeCore
-from mrm_hw_bridge.build import supervisor_for
 from mrm_hw_bridge.can_plant import CanPlant
-from mrm_hw_bridge.emulator.bus import EmulatorBus, ManualClock, emulator_from_scenario
+from mrm_sim.module_emulator.build import emulator_from_scenario
+from mrm_sim.module_emulator.bus import EmulatorBus, ManualClock
 from mrm_hw_bridge.loop import CanLoop
 from mrm_hw_bridge.protocol.bus_description import master_protocol
+from mrm_hw_bridge.transport import open_bus
+from mrm_tools.lockstep import build
 
 FORCE_ID = 16
 
@@ -47,8 +52,6 @@ def can_components(scenario: Scenario, can_log: str | None = None, transport: st
                    channel: str = "127.0.0.1:47700", protocol: str = "") -> CanRig:
     """The scenario's robot, players and estimator with the plant replaced by the CAN path (enabled);
     ``protocol``: ``mrm``, ``cia402`` or '' (the robot description's)."""
-    from mrm_tools.lockstep import build
-
     robot, sourced, players, estimator = build(scenario)
     n = len(robot.modules)
     T = int(round(1e9 / scenario.rate_hz))
@@ -63,15 +66,12 @@ def can_components(scenario: Scenario, can_log: str | None = None, transport: st
         clock = ManualClock()
         emu = emulator_from_scenario(scenario, ids, FORCE_ID, command_timeout_s=max(0.02, 3 * T * 1e-9),
                                      protocol=protocol)
-        bus = EmulatorBus(emulator=emu, clock=clock, log_path=can_log)
+        bus: can.BusABC = EmulatorBus(emulator=emu, clock=clock, log_path=can_log)
         loop = CanLoop(core, bus, clock)
         truth = emu
     else:
-        import can
 
-        from mrm_hw_bridge.transport import open_bus
-
-        proc = subprocess.Popen([sys.executable, "-m", "mrm_hw_bridge.emulator.run", "--scenario",
+        proc = subprocess.Popen([sys.executable, "-m", "mrm_sim.module_emulator.run", "--scenario",
                                  str(scenario.path), "--rate", str(scenario.rate_hz), "--channel", channel,
                                  "--index", "1", "--size", "2", "--timeout", "5.0"])
         bus = open_bus("mrm_loopback", channel, index=0, size=2)

@@ -72,6 +72,18 @@ class CodecStats:
         return out
 
 
+def frame_rejection(msg: can.Message) -> str | None:
+    """Why no module protocol (mrm or CiA 402, either end) takes ``msg``: ``error_frame``, ``remote``,
+    ``extended`` (29-bit id), or None. The one check every decoder makes first."""
+    if msg.is_error_frame:
+        return "error_frame"
+    if msg.is_remote_frame:
+        return "remote"
+    if msg.is_extended_id:
+        return "extended"
+    return None
+
+
 class ModuleCodec(BridgeProtocol):
     """The ``mrm`` protocol for one bus configuration (both ends; the bridge backend of ``mrm``).
 
@@ -154,14 +166,9 @@ class ModuleCodec(BridgeProtocol):
 
     def decode(self, msg: can.Message, now_s: float | None = None) -> Decoded | None:
         """Decode a received frame, or count why it was rejected and return None."""
-        if msg.is_error_frame:
-            self._reject("error_frame")
-            return None
-        if msg.is_remote_frame:
-            self._reject("remote")
-            return None
-        if msg.is_extended_id:
-            self._reject("extended")
+        unusable = frame_rejection(msg)
+        if unusable is not None:
+            self._reject(unusable)
             return None
         hit = self._by_id.get(msg.arbitration_id)
         if hit is None or hit[0] not in self.accept:
@@ -172,12 +179,18 @@ class ModuleCodec(BridgeProtocol):
         if msg.dlc != tmpl.length or len(msg.data) != tmpl.length:
             self._reject("dlc")
             return None
-        values = tmpl.decode(bytes(msg.data), decode_choices=False, scaling=True)
+        decoded = tmpl.decode(bytes(msg.data), decode_choices=False, scaling=True)
+        if not isinstance(decoded, dict):  # a multiplexed container: none in the mrm DBC
+            self._reject("unknown_id")
+            return None
+        values: dict[str, float] = {}
         for sig in tmpl.signals:
-            v = values[sig.name]
-            if (sig.minimum is not None and v < sig.minimum - 1e-9) or (sig.maximum is not None and v > sig.maximum + 1e-9):
+            v = decoded[sig.name]
+            if not isinstance(v, (int, float)) or (sig.minimum is not None and v < sig.minimum - 1e-9) \
+                    or (sig.maximum is not None and v > sig.maximum + 1e-9):
                 self._reject("out_of_range")
                 return None
+            values[sig.name] = v
         lost = 0
         if kind in COUNTED_KINDS:
             verdict = self._counters.setdefault((kind, node), RollingCounter()).check(int(values["Counter"]))

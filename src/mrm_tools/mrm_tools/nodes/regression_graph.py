@@ -14,6 +14,7 @@ there; tests run under ``scripts/in_netns.sh``).
 
 from __future__ import annotations
 
+from functools import partial
 import struct
 import tempfile
 import time
@@ -31,6 +32,11 @@ from mrm_common.ros.run_params import any_namespace
 from mrm_common.scenario import scenario_from_dict
 from mrm_tools.regression import (DEFAULT_TOLERANCE, RegressionReport, compare_commands, make_cores, mode_notes,
                                   read_recorded_run)
+from mrm_bringup.graph_description import ROLE_ESTIMATOR
+from mrm_common.ros.qos import topic_qos
+from mrm_description.robot_spec import load_robot
+from mrm_tools.graph_procs import LaunchError, ManagedProcess, graph_env
+from mrm_tools.launcher import node_argv
 
 
 def write_node_config(run_info: dict, folder: Path) -> Path:
@@ -60,8 +66,6 @@ def write_node_config(run_info: dict, folder: Path) -> Path:
 
 
 def scenario_robot_modules(scenario) -> list:
-    from mrm_description.robot_spec import load_robot
-
     return list(load_robot(scenario.robot_path).modules)
 
 
@@ -78,7 +82,6 @@ class Driver:
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
 
-        from mrm_common.ros.qos import topic_qos
 
         self.node, self.n = node, n
         self.readers = readers  # joint → how many players read its player_state
@@ -139,9 +142,6 @@ def regress_bag_graph(path: Path | str, *, tolerance: float = DEFAULT_TOLERANCE,
     """
     import rclpy
 
-    from mrm_tools.graph_procs import LaunchError, ManagedProcess, graph_env
-    from mrm_bringup.graph_description import ROLE_ESTIMATOR
-    from mrm_tools.launcher import node_argv
 
     rec = read_recorded_run(path)
     n = max(len(rec.joint_states[0].position), 1)
@@ -185,7 +185,7 @@ def regress_bag_graph(path: Path | str, *, tolerance: float = DEFAULT_TOLERANCE,
                 drv.pub_clock.publish(msg.encode_clock(t))
                 for topic, data in sorted(inputs.get(t, []), key=lambda x: x[0] != T.JOINT_STATES.name):
                     (drv.pub_js if topic == T.JOINT_STATES.name else drv.pub_wr).publish(data)
-                if not drv.spin_until(lambda t=t: all(t in drv.commands[i] for i in drv.commands), cycle_timeout_s):
+                if not drv.spin_until(partial(_all_answered, drv.commands, t), cycle_timeout_s):
                     late = [i for i in drv.commands if t not in drv.commands[i]]
                     raise LockstepTimeout(f"graph regression: no effort_command of joint(s) {late} for t = "
                                           f"{t * 1e-9:.4f} s within {cycle_timeout_s:g} s")
@@ -219,3 +219,8 @@ if __name__ == "__main__":
     import sys
 
     sys.exit(_main(sys.argv[1:]))
+
+
+def _all_answered(commands: dict, stamp_ns: int) -> bool:
+    """Every joint's effort_command for cycle ``stamp_ns`` arrived."""
+    return all(stamp_ns in commands[i] for i in commands)

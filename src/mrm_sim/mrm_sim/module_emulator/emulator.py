@@ -7,12 +7,12 @@ SYNC is answered at once), else when SYNC k+1 arrives (a period whose SYNC was
 lost is stepped then too). Each SYNC ``k`` then samples ``plant.measure(k·T)`` and answers
 with one feedback frame per module and one force frame, the rolling counters
 equal to ``k mod 16``. Physics is the same as sim_bridge's
-(``mrm_sim.plant.make_plant(scenario)``); signals are quantised and clipped as
+(``mrm_sim.scenario_plant.make_plant(scenario)``); signals are quantised and clipped as
 the DBC carries them. Commands are applied from when they arrive until the
 next SYNC steps the plant. The module-side watchdogs (command timeout by wall
 clock, command older than ``stale_cycles`` SYNCs) turn a module's torque off,
 so a dead bridge never leaves the last torque applied. Fault injection:
-:class:`~mrm_hw_bridge.emulator.faults.FaultConfig`.
+:class:`~mrm_sim.module_emulator.faults.FaultConfig`.
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ import numpy as np
 
 from mrm_common import can_scaling as cs
 from mrm_common.errors import ParameterError
-from mrm_hw_bridge.emulator.faults import FaultConfig, FaultInjector
-from mrm_hw_bridge.emulator.module import EmulatedModule, ModuleEvent
+from mrm_sim.module_emulator.faults import FaultConfig, FaultInjector
+from mrm_sim.module_emulator.module import EmulatedModule, ModuleEvent
 from mrm_hw_bridge.protocol.backend import EmulatedProtocol
 from mrm_hw_bridge.protocol.codec import ModuleCodec
 from mrm_hw_bridge.protocol.dbc import COUNTER_MODULO, CYCLE_ECHO_MODULO, ErrorCode, ModuleState
@@ -187,8 +187,8 @@ class ModuleEmulator:
         for node, at in cfg.heartbeat_loss_at_cycle.items():
             if node in self._by_node and (prev is None or prev < at) and at <= k:
                 self._silent_heartbeat.add(node)
-        at = cfg.bus_off_at_cycle
-        if at is not None and (prev is None or prev < at) and at <= k:
+        off_at = cfg.bus_off_at_cycle
+        if off_at is not None and (prev is None or prev < off_at) and off_at <= k:
             return self._enter_bus_off(now_s)
         for m in self.modules:
             m.on_sync(k, now_s)
