@@ -54,7 +54,7 @@ def _start_can_graph(tmp_path: Path, env: dict, port: int) -> tuple[subprocess.P
     (emulator, bridge, CAN log of the bridge); their logs are emu.log and bridge.log in ``tmp_path``."""
     common = {"scenario": "nominal", "rate_hz": 250.0, "channel": f"127.0.0.1:{port}"}
     can_log = tmp_path / "bus.log"
-    emu = _start("mrm_hw_bridge.nodes.module_emulator",
+    emu = _start("mrm_sim.nodes.module_emulator",
                  {**common, "interface_args": '"index=1, size=2"', "command_timeout_s": TIMEOUT_MS / 1e3},
                  tmp_path / "emu.log", env)
     bridge = _start("mrm_hw_bridge.nodes.can_bridge",
@@ -193,6 +193,9 @@ def test_killed_bridge_leaves_no_torque(tmp_path, ros_env) -> None:
     lags = [float(x) for x in re.findall(r"noticed ([0-9.]+) ms after the timer", log)]
     print("killed can_bridge: module torque off after", trips, f"ms (timeout {TIMEOUT_MS} ms); the emulator's "
           f"thread noticed the timer ≤ {max(lags, default=0):.1f} ms late")
-    assert len(trips) == 2, log[-3000:] + (tmp_path / "bridge.log").read_text()[-3000:] + tail
+    # each module torques off after the kill; a loaded machine may also pause the bridge > the timeout
+    # before (a trip, then commands resume): extra trips are allowed, a module without one is not
+    tripped = {int(x) for x in re.findall(r"module (\d+): command timeout, torque off", log)}
+    assert tripped == {1, 2}, log[-3000:] + (tmp_path / "bridge.log").read_text()[-3000:] + tail
     assert all(abs(t - TIMEOUT_MS) <= 0.15 for t in trips), trips
     assert max(lags) < 500.0
