@@ -39,7 +39,7 @@ from mrm_control.critic import CostDesign
 from mrm_control.fuzzy import PolynomialBasis
 from mrm_control.identifier import WindowIdentifier
 from mrm_control.player import LEARNING_PARAMS
-from mrm_control.player_common import (DESIGN_PARAMS, JointInput, LearningPlayer, build_output, check_params,
+from mrm_control.player_common import (design_bandwidth, DESIGN_PARAMS, JointInput, LearningPlayer, build_output, check_params,
                                        critic_state, safe_output, saturate)
 from mrm_control.rule_critic import RuleCritic
 from mrm_control.weights import load_joint_weights, save_joint_weights
@@ -70,7 +70,7 @@ class ActorCriticPlayer(LearningPlayer):
 
     def __init__(self, est: JointEstimate, params: Mapping | None, period_s: float,
                  neighbours: tuple[int, ...] | None = None, weights: list[float] | None = None) -> None:
-        p = check_params(self.name, params, PARAMS)
+        p = design_bandwidth(check_params(self.name, params, PARAMS), period_s)
         self.params = p
         self.est = est
         self.joint_index = est.joint_index

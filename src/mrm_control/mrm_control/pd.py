@@ -13,7 +13,7 @@ from mrm_common.signals import ControlOutput, IntentionSample, JointMeasurement,
 from mrm_control.base import JointPlayer
 from mrm_control.compensator import Compensator, JointEstimate
 from mrm_control.critic import CostDesign
-from mrm_control.player_common import (COMPENSATOR_PARAMS, DESIGN_PARAMS, JointInput, build_output, check_params,
+from mrm_control.player_common import (design_bandwidth, COMPENSATOR_PARAMS, DESIGN_PARAMS, JointInput, build_output, check_params,
                                        safe_output, saturate)
 
 
@@ -26,7 +26,7 @@ class PdPlayer(JointPlayer):
 
     def __init__(self, est: JointEstimate, params: Mapping | None, period_s: float,
                  neighbours: tuple[int, ...] | None = None) -> None:
-        p = check_params(self.name, params, self.PARAMS)
+        p = design_bandwidth(check_params(self.name, params, self.PARAMS), period_s)
         self.params = p
         self.est = est
         self.joint_index = est.joint_index

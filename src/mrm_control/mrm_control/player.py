@@ -35,7 +35,7 @@ from mrm_control.critic import CostDesign
 from mrm_control.fuzzy import N_RULES, FuzzyQuadraticBasis, quadratic_weights
 from mrm_control.identifier import WindowIdentifier
 from mrm_control.mismatch_features import N_MISMATCH, MismatchFeatures
-from mrm_control.player_common import (COMPENSATOR_PARAMS, DESIGN_PARAMS, JointInput, LearningPlayer, build_output,
+from mrm_control.player_common import (design_bandwidth, COMPENSATOR_PARAMS, DESIGN_PARAMS, JointInput, LearningPlayer, build_output,
                                        check_params, critic_state, safe_output, saturate)
 from mrm_control.rule_critic import RuleCritic
 from mrm_control.weights import load_joint_weights, save_joint_weights
@@ -93,7 +93,7 @@ class FuzzyNzsgPlayer(LearningPlayer):
 
     def __init__(self, est: JointEstimate, params: Mapping | None, period_s: float,
                  neighbours: tuple[int, ...] | None = None, weights: list[float] | None = None) -> None:
-        p = check_params(self.name, params, PARAMS)
+        p = design_bandwidth(check_params(self.name, params, PARAMS), period_s)
         self.params = p
         self.est = est
         self.joint_index = est.joint_index

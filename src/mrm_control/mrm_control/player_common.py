@@ -19,8 +19,9 @@ from mrm_control.observer import NominalObserver
 
 #: Parameters shared by every controller (the LQR design of the error loop).
 DESIGN_PARAMS: dict[str, Field] = {
-    "bandwidth_rad_s": Field("float", default=200.0, low=1.0, high=2000.0,
-                             doc="ω_n of the nominal error loop [rad/s]"),
+    "bandwidth_rad_s": Field("float", default=None, nullable=True, low=1.0, high=2000.0,
+                             doc="ω_n of the nominal error loop [rad/s]; default min(200, 0.2/T) "
+                                 "(design_bandwidth: the same delay margin at every control rate)"),
     "damping_ratio": Field("float", default=0.75, low=0.71, high=5.0,
                            doc="ζ of the nominal error loop (> 1/√2 so that Q_v >= 0)"),
 }
@@ -40,6 +41,24 @@ COMPENSATOR_PARAMS: dict[str, Field] = {
     "velocity_observer_hz": Field("float", default=0.0, low=0.0, high=10000.0,
                                   doc="bandwidth of the nominal-model (q, q̇) observer [Hz] (0 = use q, q̇ as measured)"),
 }
+
+
+MAX_BANDWIDTH_RAD_S = 200.0
+"""The nominal error loop's ω_n at 1 kHz and above [rad/s] (the design the critic starts from)."""
+BANDWIDTH_TIMES_PERIOD = 0.2
+"""ω_n·T of the default design: the phase a one-period transport delay plus the zero-order hold
+(≈ 1.5 T) costs at crossover stays ≈ 0.3·(2ζ) rad whatever the rate. Measured (planar2, 500 Hz,
+lockstep with the command applied one period late, as a late command held by the bridge is):
+ω_n = 200 rad/s (ω_n·T = 0.4) gave 1.1 N force RMS against 0.07 N on time; ω_n = 100 rad/s
+(ω_n·T = 0.2) 0.10 N late and 0.07 N on time, tracking 0.94 mrad; at 1 kHz ω_n = 200 (0.2) tolerates a
+late period too (0.08 N)."""
+
+
+def design_bandwidth(params: dict[str, Any], period_s: float) -> dict[str, Any]:
+    """``params`` with ``bandwidth_rad_s`` resolved: as given, else min(200 rad/s, 0.2 / T)."""
+    if params.get("bandwidth_rad_s") is None:
+        params["bandwidth_rad_s"] = min(MAX_BANDWIDTH_RAD_S, BANDWIDTH_TIMES_PERIOD / period_s)
+    return params
 
 
 def check_params(name: str, params: Mapping[str, Any] | None, schema: Mapping[str, Field]) -> dict[str, Any]:
