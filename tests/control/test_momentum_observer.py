@@ -131,3 +131,77 @@ def test_bad_input_holds_and_parameters_are_checked(models) -> None:
             MomentumObserver(m, T, **kwargs)
     with pytest.raises(ParameterError):
         obs.set_offset([0.0])
+
+
+# ---------------------------------------------------------------------------------- τ_s jump correction
+def test_jump_matrix_planar2_is_the_rotor_split(models) -> None:
+    """planar2 (parallel vertical axes; rotor 2 rides on link 1): the rotor spin momenta are
+    σ₁ = I_m γ q̇₁, σ₂ = I_m (q̇₁ + γ q̇₂), i.e. σ = D q̇ with D = I_m [[γ, 0], [1, γ]], and
+    τ_s,i = γ(u_i − f_r,i − σ̇_i). A step Δe of the output torques changes q̈ by M⁻¹Δe only, so
+    Δτ_s = (I − Γ D M⁻¹) Δe — written out by hand, against the observer's [M_aug S]_links M⁻¹."""
+    m = models["planar2"]
+    i_m, g = m.rotor_inertias, m.gear_ratios
+    assert np.allclose(i_m, i_m[0]) and np.allclose(g, g[0])
+    d = i_m[0] * np.array([[g[0], 0.0], [1.0, g[0]]])
+    for q in ([0.0, 1.5], [0.7, -0.4]):
+        q = np.array(q)
+        expected = np.eye(2) - np.diag(g) @ d @ np.linalg.inv(m.mass_matrix(q))
+        assert np.allclose(MomentumObserver(m, T).jump_matrix(q), expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["planar2", "chain3"])
+def test_jump_matrix_matches_the_plant_sensor_torque(models, name) -> None:
+    """B Δe equals the change of the plant model's τ_s (rnea-based, with friction) when only the
+    command changes at a state: forward dynamics under e and e + Δe, sensor_torque of each."""
+    m = models[name]
+    rng = np.random.default_rng(7)
+    q, dq = np.asarray(m.spec.home_q, float) + rng.normal(0, 0.3, m.n), rng.normal(0, 0.5, m.n)
+    u, du, fr = rng.normal(0, 0.05, m.n), rng.normal(0, 0.01, m.n), rng.normal(0, 0.02, m.n)
+    f = np.array([0.5, -1.0, 0.3])
+    tau0 = m.sensor_torque(q, dq, m.forward_dynamics(q, dq, u, f, fr), u, fr)
+    tau1 = m.sensor_torque(q, dq, m.forward_dynamics(q, dq, u + du, f, fr), u + du, fr)
+    b = MomentumObserver(m, T).jump_matrix(q)
+    assert np.allclose(tau1 - tau0, b @ (m.gear_ratios * du), atol=1e-9)
+
+
+def test_jump_correction_removes_the_command_chatter_error(models) -> None:
+    """Plant steps by RK2 (planar2, no friction, exact sensors): a command that
+    changes every period (a PD on a sine plus ±0.2 N·m chatter) and a constant handle force; τ_s(t_k⁻) is
+    read at t_k (delay 0: the observer balances sample j = k − 1 once q_k is in). Without the
+    applied command f̂ carries ½BΔe of every change; with it the error is ≥ 5× smaller."""
+    m = models["planar2"]
+    rng = np.random.default_rng(11)
+    f = np.array([1.0, -0.5, 0.0])
+    q, dq = np.asarray(m.spec.home_q, float), np.zeros(m.n)
+    h = T / 20
+    plain, corrected = MomentumObserver(m, T, delay_cycles=0), MomentumObserver(m, T, delay_cycles=0)
+    err_plain, err_corr = [], []
+    tau_prev = sensor_torque(m, q, dq, np.zeros(m.n), f)
+    e_prev = np.zeros(m.n)
+    for k in range(400):
+        qd = np.asarray(m.spec.home_q, float) + 0.2 * np.sin(2 * math.pi * 1.0 * k * T)
+        e = 40.0 * (qd - q) - 4.0 * dq + rng.normal(0, 0.2, m.n)
+        # τ_s sampled at t_k⁻ (under the previous command e_{k−1}, which is also the applied effort)
+        fp, fc = plain.update(q, dq, tau_prev), corrected.update(q, dq, tau_prev, e_prev)
+        if k > 100:
+            err_plain.append(fp - f)
+            err_corr.append(fc - f)
+        for _ in range(20):                      # RK2 over [t_k, t_k+1) under e (substeps)
+            a1 = m.forward_dynamics(q, dq, e / m.gear_ratios, f)
+            qm, dqm = q + 0.5 * h * dq, dq + 0.5 * h * a1
+            a2 = m.forward_dynamics(qm, dqm, e / m.gear_ratios, f)
+            q, dq = q + h * dqm, dq + h * a2
+        ddq = m.forward_dynamics(q, dq, e / m.gear_ratios, f)
+        tau_prev = m.sensor_torque(q, dq, ddq, e / m.gear_ratios)
+        e_prev = e
+    rms = lambda x: float(np.sqrt(np.mean(np.sum(np.square(x), axis=1))))
+    assert rms(err_corr) * 5.0 < rms(err_plain)
+    assert rms(err_corr) < 0.02
+
+
+def test_applied_effort_bad_input_is_rejected(models) -> None:
+    obs = MomentumObserver(models["planar2"], T)
+    q = np.asarray(models["planar2"].spec.home_q, float)
+    obs.update(q, np.zeros(2), np.zeros(2), np.array([np.nan, 0.0]))
+    obs.update(q, np.zeros(2), np.zeros(2), np.zeros(3))
+    assert obs.rejected_inputs == 2

@@ -117,6 +117,7 @@ class MomentumObserver:
         """Forget the residual, the delay line and the previous sample (the next input restarts)."""
         self._q: deque = deque(maxlen=max(self.delay_cycles, 1) + 2)
         self._tau: deque = deque(maxlen=2)
+        self._eff: deque = deque(maxlen=max(self.delay_cycles, 1) + 1)   # applied efforts e_{k−1}, e_{k−2}, …
         self._p_half: tuple | None = None
         self._r1 = self._r2 = np.zeros(self.n)
         self.residual = np.zeros(self.n)
@@ -139,17 +140,34 @@ class MomentumObserver:
         """(p_L, Cᵀq̇ − g) at one state."""
         return self.link_momentum(q, dq), self.momentum_rate(q, dq)
 
+    def jump_matrix(self, q: np.ndarray) -> np.ndarray:
+        """B(q) = [M_aug S]_links M⁻¹: the jump of τ_s per unit jump of the applied effort γu, (n, n).
+
+        A command change Δe at t_j changes q̈ at once by M⁻¹Δe (M = SᵀM_aug S, joint-output side);
+        q, q̇ and the friction (a function of q̇) are continuous, so τ_s = ṗ_L − Cᵀq̇ + g − Jᵀf jumps
+        by the change of ṗ_L = [M_aug S]_links q̈ + …, i.e. by B Δe (the rest, Γ-weighted, goes into
+        the rotors: B = I − γ[M_aug S]_rotors M⁻¹).
+        """
+        m_aug = pin.crba(self._am, self._ad, self._S @ q)
+        m_aug = np.triu(m_aug) + np.triu(m_aug, 1).T
+        ms = m_aug @ self._S
+        return np.linalg.solve((self._ST @ ms).T, ms[self._link_v].T).T
+
     def solve(self, q: np.ndarray, residual: np.ndarray) -> np.ndarray:
         """f̂ = (J Jᵀ + λ² I)⁻¹ J r [N], (3,)."""
         j = pin.computeFrameJacobian(self._lm, self._ld, q, self._frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
         return np.linalg.solve(j @ j.T + self.lam2 * np.eye(3), j @ residual)
 
     # ------------------------------------------------------------------ step
-    def update(self, q, dq, tau_s) -> np.ndarray:
+    def update(self, q, dq, tau_s, applied_effort=None) -> np.ndarray:
         """One period: returns f̂ [N] in base_link, (3,); holds the last on bad input.
 
         ``dq`` is checked but not used: the momentum comes from the encoder positions (midpoint
         differences), which keeps p and the τ_s samples on one time base (see the module docstring).
+        ``applied_effort``: the joint-output torque γu [N·m] the bridge applied over [t_{k−1}, t_k)
+        (None = unknown: no jump correction). With it, the midpoint balance uses the mean of τ_s over
+        [t_{j−½}, t_{j+½}], τ_s(t_j⁻) + ½ B(q_j)(e_j − e_{j−1}) (:meth:`jump_matrix`): the sample is
+        taken just before the command change at t_j, the second half-period runs under the new command.
         """
         q = np.asarray(q, dtype=float)
         dq = np.asarray(dq, dtype=float)
@@ -159,6 +177,14 @@ class MomentumObserver:
                 np.isfinite(q).all() and np.isfinite(dq).all() and np.isfinite(tau_s).all()):
             self.rejected_inputs += 1
             return self.last.copy()
+        if applied_effort is not None:
+            e = np.asarray(applied_effort, dtype=float)
+            if e.shape != (n,) or not np.isfinite(e).all():
+                self.rejected_inputs += 1
+                return self.last.copy()
+            self._eff.append(e)
+        else:
+            self._eff.clear()
         self._q.append(q)
         self._tau.append(tau_s - self.torque_offset)
         lag = max(self.delay_cycles, 1)          # sample j = k − lag: its τ_s is in, and q_{j+1}
@@ -176,6 +202,8 @@ class MomentumObserver:
         p_plus = self.link_momentum(0.5 * (qj + qp1), v_plus)
         self._p_half = (qj, qp1, p_plus)
         rate = self.momentum_rate(qj, 0.5 * (v_minus + v_plus))
+        if len(self._eff) >= lag + 1:           # e_j = eff[−lag] (over [t_j, t_j+1)), e_{j−1} = eff[−lag−1]
+            tau_j = tau_j + 0.5 * (self.jump_matrix(qj) @ (self._eff[-lag] - self._eff[-lag - 1]))
         w = (p_plus - p_minus) / T - (tau_j + rate)
         r = self.a * self.residual + (1.0 - self.a) * w
         if self.order == 2:                  # a second identical pole: critically damped, lag 2/K

@@ -47,8 +47,12 @@ class WrenchSource(ABC):
     """Turns the bridge's sampled joint state and force reading into the ``wrench`` it publishes."""
 
     @abstractmethod
-    def update(self, joint_state: JointStateSample, wrench: WrenchSample) -> WrenchSample:
-        """This tick's wrench (same stamp as ``joint_state``); never raises on bad numbers."""
+    def update(self, joint_state: JointStateSample, wrench: WrenchSample, applied_effort=None) -> WrenchSample:
+        """This tick's wrench (same stamp as ``joint_state``); never raises on bad numbers.
+
+        ``applied_effort``: the joint-output torques γu [N·m] the bridge applied over the last period
+        [t_{k−1}, t_k) (None if it does not know them); the observer uses them for the τ_s jump.
+        """
 
     def state(self) -> dict[str, str]:
         """Key/values for ``/diagnostics``."""
@@ -61,7 +65,7 @@ class WrenchSource(ABC):
 class SensorWrench(WrenchSource):
     """The handle force sensor's reading, unchanged."""
 
-    def update(self, joint_state: JointStateSample, wrench: WrenchSample) -> WrenchSample:
+    def update(self, joint_state: JointStateSample, wrench: WrenchSample, applied_effort=None) -> WrenchSample:
         return wrench
 
 
@@ -85,18 +89,21 @@ class EstimatedWrench(WrenchSource):
         estimator: a ``MomentumObserver`` or a ``ForceEstimator`` (anything with ``update(q, dq, tau_s)``).
         calibration: a ``TorqueOffsetCalibration`` or None (no start-up calibration).
         dead_band_n: soft dead band on |f̂| [N] (applied here, after the estimator).
+        jump_correction: pass the bridge's applied effort to a ``MomentumObserver`` (the τ_s jump at
+            each command change, :meth:`~mrm_control.momentum_observer.MomentumObserver.jump_matrix`).
 
     Attributes:
         calibration_error: the message of a failed calibration (the offsets stay zero), or None.
     """
 
     def __init__(self, estimator: Any, calibration: TorqueOffsetCalibration | None = None,
-                 dead_band_n: float = 0.0) -> None:
+                 dead_band_n: float = 0.0, jump_correction: bool = True) -> None:
         if not (math.isfinite(dead_band_n) and dead_band_n >= 0.0):
             raise ParameterError("human.force_observer.dead_band_n", f"must be >= 0, got {dead_band_n!r}")
         self.estimator = estimator
         self.calibration = calibration
         self.dead_band_n = float(dead_band_n)
+        self.jump_correction = bool(jump_correction)
         self.offset = np.zeros(int(estimator.model.n))
         self.calibration_error: str | None = None
         self.calibrated = calibration is None
@@ -127,13 +134,17 @@ class EstimatedWrench(WrenchSource):
         self.calibrated = True
         self.estimator.reset()
 
-    def update(self, joint_state: JointStateSample, wrench: WrenchSample) -> WrenchSample:
+    def update(self, joint_state: JointStateSample, wrench: WrenchSample, applied_effort=None) -> WrenchSample:
         self.cycles += 1
         if not self.calibrated:
             self._calibrate(joint_state)
             return WrenchSample(joint_state.stamp_ns, np.zeros(3), True)
         tau = np.asarray(joint_state.effort, dtype=float) - self.offset
-        raw = self.estimator.update(joint_state.position, joint_state.velocity, tau)
+        if isinstance(self.estimator, MomentumObserver):
+            eff = applied_effort if self.jump_correction else None
+            raw = self.estimator.update(joint_state.position, joint_state.velocity, tau, eff)
+        else:
+            raw = self.estimator.update(joint_state.position, joint_state.velocity, tau)
         self.last_raw = raw
         f = soft_dead_band(raw, self.dead_band_n)
         if self.dead_band_n > 0.0 and not f.any():
@@ -145,7 +156,7 @@ class EstimatedWrench(WrenchSource):
         out = {"force_source": "estimated", "force_estimator": type(est).__name__,
                "calibrated": str(self.calibrated), "calibration_error": self.calibration_error or "",
                "torque_offset_nm": " ".join(f"{v:.4f}" for v in self.offset),
-               "dead_band_n": f"{self.dead_band_n:.4f}",
+               "dead_band_n": f"{self.dead_band_n:.4f}", "jump_correction": str(self.jump_correction),
                "dead_band_fraction": f"{self.dead_band_cycles / max(1, self.cycles):.3f}",
                "force_raw_n": " ".join(f"{v:.4f}" for v in self.last_raw),
                "rejected_inputs": str(est.rejected_inputs)}
@@ -186,4 +197,4 @@ def make_wrench_source(scenario, robot_spec, model: Any) -> WrenchSource:
     cal = None
     if n_cal > 0:
         cal = TorqueOffsetCalibration(obs, T, max(20, n_cal + n_cal % 2), [max(v, 1e-4) for v in noise])
-    return EstimatedWrench(est, cal, band)
+    return EstimatedWrench(est, cal, band, bool(fo["jump_correction"]))

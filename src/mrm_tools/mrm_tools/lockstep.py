@@ -64,7 +64,8 @@ class SourcedPlant:
 
     def measure(self, stamp_ns: int):
         js, wr = self.plant.measure(stamp_ns)
-        return js, self.wrench_source.update(js, wr)
+        # the effort the plant applied over the last period (clamped, as the bridge applies it)
+        return js, self.wrench_source.update(js, wr, self.plant.truth.effort)
 
     def __getattr__(self, name: str):
         if name in ("plant", "wrench_source"):

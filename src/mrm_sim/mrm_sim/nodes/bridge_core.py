@@ -137,7 +137,7 @@ class SimBridgeCore(BridgeCycle):
     def _sample(self) -> BridgeSample:
         t = self.stamp(self.k)
         js, wr = self.plant.measure(t)
-        wr = self.wrench_source.update(js, wr)
+        wr = self.wrench_source.update(js, wr, self.plant.truth.effort)   # the effort applied over the last period
         truth = self.plant.truth
         self.last = BridgeSample(self.k, t, js, wr, np.asarray(truth.z_hd, dtype=float),
                                  np.asarray(truth.f, dtype=float))
