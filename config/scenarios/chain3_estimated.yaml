@@ -2,7 +2,6 @@
 name: chain3_estimated
 description: >
   The chain3 robot (base yaw, tilted shoulder, skewed elbow) with the nominal human:
-  force_source: estimated
   the coupling estimate Î_c and the τ_s feed-forward (gravity) matter here.
 robot: ../robots/chain3.yaml
 duration_s: 22.0
@@ -11,6 +10,7 @@ seed: 1
 control:
   rate_hz: 1000.0
 human:
+  force_source: estimated
   damping: [20.0, 20.0, 20.0]
   stiffness: [300.0, 300.0, 300.0]
   handshake:
