@@ -73,3 +73,30 @@ def test_factory_reads_the_delay_and_the_dead_band() -> None:
     assert src.dead_band_n == 0.05 and src.calibration is not None
     sigma = rest_noise_std(src.estimator, robot.home_q, 0.01)   # the documented basis of a dead band
     assert 0.005 < sigma < 0.1
+
+
+@pytest.mark.parametrize("jump", [False, True])
+def test_jump_correction_switch_passes_the_applied_effort(jump: bool) -> None:
+    """``human.force_observer.jump_correction`` decides whether the observer gets the bridge's applied
+    effort: the source's f̂ equals a twin observer fed with (on) or without (off) the same efforts, and
+    the two settings differ once the command changes."""
+    sc = load_scenario("nominal", overrides={**OVER, "human.force_observer.jump_correction": jump})
+    _robot, plant, _players, _est = build(sc)
+    src = plant.wrench_source
+    assert src.jump_correction is jump and src.state()["jump_correction"] == str(jump)
+    obs = src.estimator
+    twin = MomentumObserver(obs.model, obs.period_s, gain_per_s=obs.gain_per_s, delay_cycles=obs.delay_cycles)
+    other = MomentumObserver(obs.model, obs.period_s, gain_per_s=obs.gain_per_s, delay_cycles=obs.delay_cycles)
+    rng = np.random.default_rng(5)
+    q0 = plant.plant.initial_q
+    differ = 0.0
+    for k in range(30):
+        js, wr = plant.plant.measure(k * 1_000_000)
+        eff = plant.plant.truth.effort
+        got = src.update(js, wr, eff).force
+        want = twin.update(js.position, js.velocity, js.effort, eff if jump else None)
+        alt = other.update(js.position, js.velocity, js.effort, None if jump else eff)
+        assert np.allclose(got, want, atol=1e-12)
+        differ = max(differ, float(np.abs(got - alt).max()))
+        plant.plant.step(plant.plant.model.gravity(js.position) - 20.0 * (js.position - q0) + rng.normal(0, 0.2, 2))
+    assert differ > 1e-3
