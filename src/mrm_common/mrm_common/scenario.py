@@ -51,10 +51,9 @@ SCENARIO_SCHEMA: Schema = {
                                  doc="soft dead band on |f̂| [N] (docs/algorithm.md E9: basis and cost)"),
             "calibration_samples": Field("int", default=0, low=0, high=100000,
                                          doc="start-up τ_s offset calibration [periods] (0 = off; robot at rest, no human)"),
-            "jump_correction": Field("bool", default=False,
+            "jump_correction": Field("bool", default=True,
                                      doc="correct the midpoint balance for the τ_s jump at each command change "
-                                         "(from the effort the bridge applied): f̂ is more accurate, the closed "
-                                         "loop rings more (docs/algorithm.md E9)"),
+                                         "(from the effort the bridge applied; docs/algorithm.md E9)"),
         },
         "handshake": {
             "centre": Field("floats", default=None, nullable=True, length=3, low=-5.0, high=5.0,

@@ -97,7 +97,7 @@ class EstimatedWrench(WrenchSource):
     """
 
     def __init__(self, estimator: Any, calibration: TorqueOffsetCalibration | None = None,
-                 dead_band_n: float = 0.0, jump_correction: bool = False) -> None:
+                 dead_band_n: float = 0.0, jump_correction: bool = True) -> None:
         if not (math.isfinite(dead_band_n) and dead_band_n >= 0.0):
             raise ParameterError("human.force_observer.dead_band_n", f"must be >= 0, got {dead_band_n!r}")
         self.estimator = estimator
