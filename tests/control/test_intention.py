@@ -220,3 +220,58 @@ def test_intention_is_clamped_into_the_joint_limits() -> None:
     assert out.position[1] <= hi[1] + 1e-15 and est.counts["joint_limited"] > 0
     with pytest.raises(ParameterError, match="joint_limits"):
         IntentionEstimator(ARM, None, T, joint_limits=([0.0, 0.0], [1.0, -1.0]))
+
+
+# ------------------------------------------------------------------- lead (lead_zero_rad_s, E10)
+def test_lead_adds_the_low_passed_force_times_beta() -> None:
+    """Static arm, constant force: the lead changes nothing but the offset, and by exactly
+    β·(1 − (1 − a)^k) f with β = α_A(1/ω_i − 1/ω_d), a = 1 − e^(−ω_d T) (the weights, which see S of
+    f, z, ż only, are the same with and without it)."""
+    alpha, wi, wd = 0.02, 80.0, 200.0 / 1.5
+    plain = IntentionEstimator(ARM, {"learning_rate": alpha, "pd_zero_rad_s": wd}, T, initial_position=Q0)
+    lead = IntentionEstimator(ARM, {"learning_rate": alpha, "pd_zero_rad_s": wd, "lead_zero_rad_s": wi}, T,
+                              initial_position=Q0)
+    f = np.array([0.7, -0.4, 0.0])
+    beta, a = alpha * (1.0 / wi - 1.0 / wd), 1.0 - math.exp(-wd * T)
+    for k in range(1, 60):
+        js = JointStateSample(k, Q0.copy(), np.zeros(2), np.zeros(2))
+        plain.update(js, WrenchSample(k, f))
+        lead.update(js, WrenchSample(k, f))
+        assert lead.weights == plain.weights
+        expected = beta * (1.0 - (1.0 - a) ** k) * f
+        assert np.allclose(np.array(lead.offset) - np.array(plain.offset), expected, atol=1e-15)
+
+
+def test_lead_moves_the_loop_zero_to_lead_zero() -> None:
+    """The algebra the lead rests on: (α/s + β ω_d/(s + ω_d)) (ω_n² + 2ζω_n s) = α ω_n² (1 + s/ω_i)/s,
+    checked on the imaginary axis (the players' PD turns the offset o into z̈ = (ω_n² + 2ζω_n s) o)."""
+    alpha, wn, zeta, wi = 0.02, 200.0, 0.75, 80.0
+    wd = wn / (2 * zeta)
+    beta = alpha * (1.0 / wi - 1.0 / wd)
+    for w in (1.0, 30.0, 133.0, 700.0):
+        s = 1j * w
+        lhs = (alpha / s + beta * wd / (s + wd)) * (wn**2 + 2 * zeta * wn * s)
+        assert lhs == pytest.approx(alpha * wn**2 * (1 + s / wi) / s, rel=1e-12)
+
+
+def test_lead_must_sit_below_the_pd_zero() -> None:
+    with pytest.raises(ParameterError, match="lead_zero_rad_s"):
+        IntentionEstimator(ARM, {"lead_zero_rad_s": 150.0, "pd_zero_rad_s": 133.3}, T)
+    with pytest.raises(ParameterError, match="lead_zero_rad_s"):
+        IntentionEstimator(ARM, {"lead_zero_rad_s": 50.0}, T)      # ω_d unknown (0)
+
+
+def test_estimated_force_scenarios_get_the_lead() -> None:
+    """make_estimator: ω_d from the players' ω_n/(2ζ); with f̂ the lead at 0.6 ω_d and α_A 0.02, with the
+    handle sensor no lead (the paper's law)."""
+    from mrm_common.scenario import load_scenario
+    from mrm_control.estimator_factory import ESTIMATED_FORCE_LEAD_ZERO_RATIO, make_estimator
+    from mrm_description.robot_spec import load_robot
+
+    over = {"controller.params": {"bandwidth_rad_s": 150.0, "damping_ratio": 0.8}}
+    for source, lead in (("measured", 0.0), ("estimated", ESTIMATED_FORCE_LEAD_ZERO_RATIO * 150.0 / 1.6)):
+        sc = load_scenario("nominal", {**over, "human.force_source": source})
+        est = make_estimator(sc, load_robot(sc.robot_path))
+        assert est.params["pd_zero_rad_s"] == pytest.approx(150.0 / 1.6)
+        assert est.params["lead_zero_rad_s"] == pytest.approx(lead)
+        assert est.params["learning_rate"] == (0.02 if source == "estimated" else PARAMS["learning_rate"].default)

@@ -6,6 +6,7 @@ from typing import Any
 
 from mrm_common.errors import ModelError, ParameterError
 from mrm_control.base import IntentionEstimatorBase
+from mrm_control.factory import controller_params, controller_params_schema
 from mrm_control.ik import DampedLeastSquaresIK, Planar2Link
 from mrm_control.intention import IntentionEstimator, validate_params
 
@@ -15,6 +16,25 @@ PREFIX = "estimator.params."
 #: ``estimator.params`` sets no ``learning_rate``: the estimate's filter delay lowers the force loop's
 #: stability limit (docs/algorithm.md, "Intention estimator", E8).
 ESTIMATED_FORCE_LEARNING_RATE = 0.02
+
+#: With ``human.force_source: estimated`` the force loop's zero is moved from the players' PD zero
+#: ω_d = ω_n/(2ζ) to this fraction of it (``lead_zero_rad_s``; α_A, the integral action, unchanged):
+#: the loop that α_A = 0.02 puts with its crossover on ω_d gets the phase a zero below the crossover
+#: gives. Ratio measured 0.45 / 0.6 / 0.75 / 1 (off) on nominal, stiff_fast and chain3: 0.6 is the best
+#: on all three together (docs/algorithm.md E10).
+ESTIMATED_FORCE_LEAD_ZERO_RATIO = 0.6
+
+
+def pd_zero_rad_s(scenario) -> float:
+    """ω_d = ω_n/(2ζ) [rad/s] of the scenario's players (their ``bandwidth_rad_s``, ``damping_ratio``)."""
+    name = scenario["controller"]["name"]
+    schema = controller_params_schema(name)
+    raw = controller_params(name, scenario["controller"]["params"])
+    if "bandwidth_rad_s" not in schema or "damping_ratio" not in schema:
+        return 0.0
+    wn = float(raw.get("bandwidth_rad_s", schema["bandwidth_rad_s"].default))
+    zeta = float(raw.get("damping_ratio", schema["damping_ratio"].default))
+    return wn / (2.0 * zeta)
 
 
 def make_kinematics(model: Any, params: dict[str, Any]):
@@ -44,8 +64,9 @@ def make_estimator(scenario, robot_spec, model: Any | None = None) -> IntentionE
 
     Args:
         scenario: a validated ``mrm_common.scenario.Scenario`` (uses ``estimator.params``,
-            ``control.rate_hz``, ``initial_q`` and ``human.force_source``: with an estimated force
-            the default α_A is :data:`ESTIMATED_FORCE_LEARNING_RATE`).
+            ``control.rate_hz``, ``initial_q``, the players' ω_n and ζ (``pd_zero_rad_s``) and
+            ``human.force_source``: with an estimated force the defaults are the lead at
+            :data:`ESTIMATED_FORCE_LEAD_ZERO_RATIO` × ω_d and α_A = :data:`ESTIMATED_FORCE_LEARNING_RATE`).
         robot_spec: the module chain (``mrm_description.robot_spec.RobotSpec``).
         model: an existing ``RobotModel`` of that chain (built here if None).
 
@@ -53,8 +74,13 @@ def make_estimator(scenario, robot_spec, model: Any | None = None) -> IntentionE
         ParameterError: a bad ``estimator.params`` key (named with its full dotted path).
     """
     raw = dict(scenario["estimator"]["params"] or {})
-    if scenario["human"]["force_source"] == "estimated" and "learning_rate" not in raw:
-        raw["learning_rate"] = ESTIMATED_FORCE_LEARNING_RATE
+    if "pd_zero_rad_s" not in raw:
+        raw["pd_zero_rad_s"] = pd_zero_rad_s(scenario)
+    if scenario["human"]["force_source"] == "estimated":
+        if "lead_zero_rad_s" not in raw and raw["pd_zero_rad_s"] > 0.0:
+            raw["lead_zero_rad_s"] = ESTIMATED_FORCE_LEAD_ZERO_RATIO * raw["pd_zero_rad_s"]
+        if "learning_rate" not in raw:
+            raw["learning_rate"] = ESTIMATED_FORCE_LEARNING_RATE
     params = validate_params(raw, PREFIX)
     if model is None:
         from mrm_description.model import RobotModel

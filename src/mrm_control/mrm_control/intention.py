@@ -24,6 +24,11 @@ so only the small residual δ is differentiated (the measured motion is not dela
 tracking error a player sees is e = −δ, ė ≈ −δ̇. NaN/inf inputs hold the last good
 estimate and are counted; nothing non-finite is ever published. Defaults and the
 measurements behind them: ``docs/algorithm.md``, "Intention estimator" (E1-E8).
+
+Optional lead (``lead_zero_rad_s`` = ω_i > 0; docs/algorithm.md E10): o = ẑ_Hd − z gets
+β·LP_{ω_d}(f_a), β = α_A(1/ω_i − 1/ω_d), LP a first-order low-pass at the players' PD zero
+ω_d = ω_n/(2ζ). The players turn o into z̈ = (ω_n² + 2ζω_n s)·o, so the force loop's zero moves from
+ω_d to ω_i: (α_A/s + β ω_d/(s + ω_d))·(ω_n² + 2ζω_n s) = α_A ω_n² (1 + s/ω_i)/s.
 """
 
 from __future__ import annotations
@@ -64,6 +69,11 @@ PARAMS: dict[str, Field] = {
                                  doc="δ̇ by backward difference (no lag) or from the filter (lag 2/ω)"),
     "residual_rate_filter_hz": Field("float", default=100.0, low=0.0, high=5000.0,
                                      doc="first-order low-pass on Δδ (0 = off) [Hz]"),
+    "lead_zero_rad_s": Field("float", default=0.0, low=0.0, high=1e4,
+                             doc="ω_i: > 0 adds the lead β·LP_ω_d(f) to the offset, β = α_A(1/ω_i − 1/ω_d), which "
+                                 "moves the force loop's zero from the players' PD zero ω_d to ω_i [rad/s] (0 = off)"),
+    "pd_zero_rad_s": Field("float", default=0.0, low=0.0, high=1e5,
+                           doc="ω_d = ω_n/(2ζ) of the players' PD [rad/s] (make_estimator sets it; the lead needs it)"),
     "ik": Field("str", default="auto", choices=("auto", "analytic", "dls"),
                 doc="ξ⁻¹: closed form (2-joint planar only), damped least squares, or auto"),
     "ik_damping_m": Field("float", default=1e-3, low=0.0, high=1.0, doc="DLS damping λ [m]"),
@@ -126,6 +136,12 @@ class IntentionEstimator(IntentionEstimatorBase):
         self._alpha_t = p["learning_rate"] * self.period_s
         self._decay = max(0.0, 1.0 - p["leakage_per_s"] * self.period_s)
         self._wmax = p["max_offset_m"]
+        wi, wd = p["lead_zero_rad_s"], p["pd_zero_rad_s"]
+        if wi > 0.0 and not wi < wd:
+            raise ParameterError(param_prefix + "lead_zero_rad_s",
+                                 f"must be below pd_zero_rad_s = ω_n/(2ζ) ({wd!r}) for a lead, got {wi!r}")
+        self._lead_gain = p["learning_rate"] * (1.0 / wi - 1.0 / wd) if wi > 0.0 else 0.0
+        self._lead_a = 1.0 - math.exp(-wd * self.period_s) if wi > 0.0 else 0.0
         self._fclip = p["force_clip_n"]
         self._normalised = p["normalised_gradient"]
         self._fixed_axes = None if p["axes"] == "auto" else tuple(_AXIS[c] for c in p["axes"])
@@ -161,6 +177,7 @@ class IntentionEstimator(IntentionEstimatorBase):
         self._z_ref = [0.0, 0.0, 0.0]
         self._q_hat = list(self._last.position.tolist())
         self.offset = [0.0, 0.0, 0.0]
+        self._lead_f = [0.0, 0.0, 0.0]
         self._svf_delta.reset()
         self._svf_rate.reset()
         self._delta_prev: list[float] | None = None
@@ -233,6 +250,9 @@ class IntentionEstimator(IntentionEstimatorBase):
             s, nrm = self.rbf.features(fa, z[a] - self._z_ref[a], zd[a])
             self._features[a] = (s, nrm)
             o = sum(map(mul, w, s))
+            if self._lead_gain:
+                lp = self._lead_f[a] = self._lead_f[a] + self._lead_a * (fa - self._lead_f[a])
+                o += self._lead_gain * lp
             self.offset[a] = o
             zhat[a] = z[a] + o
 
