@@ -102,18 +102,20 @@ def observer_case(robot: str, steps: int) -> dict:
     obs = MomentumObserver(model, 1e-3, delay_cycles=1)
     inputs = _inputs(model, np.asarray(spec.home_q, float), steps, 1e-3)
     tau = np.full(spec.n, 0.1)
+    # the applied efforts (the τ_s jump correction, on by default): a new command every period
+    efforts = np.random.default_rng(0).normal(0.0, 0.5, (len(inputs), spec.n))
     times, cpu = [], []
     clock, cpu_clock = time.perf_counter_ns, time.thread_time_ns
-    for js, _ in inputs:
+    for (js, _), eff in zip(inputs, efforts):
         c0 = cpu_clock()
         t0 = clock()
-        obs.update(js.position, js.velocity, tau)
+        obs.update(js.position, js.velocity, tau, eff)
         times.append(clock() - t0)
         cpu.append(cpu_clock() - c0)
     p50, p99 = _percentiles(times[steps // 10:])
     cpu_p99 = _percentiles(cpu[steps // 10:])[1]
     return {"section": "control", "case": f"momentum observer step ({robot})", "p50_us": p50, "p99_us": p99,
-            "cpu_p99_us": cpu_p99, "note": "r = K(p_L - int(tau_s + C^T qd - g + r)), f = J^-T r"}
+            "cpu_p99_us": cpu_p99, "note": "r = K(p_L - int(tau_s + C^T qd - g + r)), f = J^-T r, with the tau_s jump correction"}
 
 
 def run(quick: bool = False) -> list[dict]:
