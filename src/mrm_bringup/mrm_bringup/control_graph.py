@@ -17,9 +17,15 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from collections.abc import Callable
 from functools import partial
 
 from mrm_bringup.graph_description import COMPOSED_PROCESS, ROLE_BRIDGE, describe_graph
+from mrm_common.errors import MrmError
+from mrm_common.ros.intra_process import load_component
+from mrm_common.ros.node import MrmNode, run_nodes
+from mrm_common.ros.scenario_select import node_scenario
+from mrm_description.robot_spec import load_robot
 
 
 def _factory(path: str):
@@ -41,9 +47,6 @@ def _common_params(argv: list[str]) -> dict:
 
 def _joints_from_params(argv: list[str]) -> int:
     """The robot's module count from the ``--params-file`` scenario (when ``--nodes`` is not given)."""
-    from mrm_common.ros.scenario_select import node_scenario
-    from mrm_description.robot_spec import load_robot
-
     common = _common_params(argv)
     sc = node_scenario(common.get("scenario", "nominal"), common.get("controller", ""), int(common.get("seed", -1)),
                        float(common.get("duration", 0.0)), robot=common.get("robot", ""))
@@ -61,10 +64,6 @@ def parse(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
 
 def main(args: list[str] | None = None) -> None:
     """Entry point (``ros2 run mrm_bringup control_graph``)."""
-    from mrm_common.errors import MrmError
-    from mrm_common.ros.intra_process import load_component
-    from mrm_common.ros.node import run_nodes
-
     argv = list(sys.argv if args is None else args)
     opts, ros_argv = parse(argv)
     try:
@@ -77,7 +76,7 @@ def main(args: list[str] | None = None) -> None:
         print(f"[{COMPOSED_PROCESS}] error: {exc}", file=sys.stderr, flush=True)
         sys.exit(2)
     specs.sort(key=lambda s: s.role != ROLE_BRIDGE)  # the bridge first: it is closed first (torque off)
-    factories = [partial(load_component, _factory(s.factory), s.name) for s in specs]
+    factories: list[Callable[[], MrmNode]] = [partial(load_component, _factory(s.factory), s.name) for s in specs]
     bridge = specs[0] if specs and specs[0].role == ROLE_BRIDGE else None
 
     def stop_when(nodes) -> int | None:
