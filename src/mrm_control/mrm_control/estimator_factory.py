@@ -9,6 +9,7 @@ from mrm_control.base import IntentionEstimatorBase
 from mrm_control.factory import controller_params, controller_params_schema
 from mrm_control.ik import DampedLeastSquaresIK, Planar2Link
 from mrm_control.intention import IntentionEstimator, validate_params
+from mrm_control.player_common import design_bandwidth
 
 PREFIX = "estimator.params."
 
@@ -32,7 +33,7 @@ def pd_zero_rad_s(scenario) -> float:
     raw = controller_params(name, scenario["controller"]["params"])
     if "bandwidth_rad_s" not in schema or "damping_ratio" not in schema:
         return 0.0
-    wn = float(raw.get("bandwidth_rad_s", schema["bandwidth_rad_s"].default))
+    wn = float(design_bandwidth(dict(raw), 1.0 / scenario.rate_hz)["bandwidth_rad_s"])  # the players' own rule
     zeta = float(raw.get("damping_ratio", schema["damping_ratio"].default))
     return wn / (2.0 * zeta)
 
