@@ -195,7 +195,12 @@ def test_killed_bridge_leaves_no_torque(tmp_path, ros_env) -> None:
           f"thread noticed the timer ≤ {max(lags, default=0):.1f} ms late")
     # each module torques off after the kill; a loaded machine may also pause the bridge > the timeout
     # before (a trip, then commands resume): extra trips are allowed, a module without one is not
-    tripped = {int(x) for x in re.findall(r"module (\d+): command timeout, torque off", log)}
-    assert tripped == {1, 2}, log[-3000:] + (tmp_path / "bridge.log").read_text()[-3000:] + tail
-    assert all(abs(t - TIMEOUT_MS) <= 0.15 for t in trips), trips
+    per_module: dict[int, list[float]] = {}
+    for m, t in re.findall(r"module (\d+): command timeout, torque off ([0-9.]+) ms after its last valid command", log):
+        per_module.setdefault(int(m), []).append(float(t))
+    assert set(per_module) == {1, 2}, log[-3000:] + (tmp_path / "bridge.log").read_text()[-3000:] + tail
+    # every module trips exactly the timeout after a last command (the kill), never later than that;
+    # under load a command the loopback bus delivered late can be followed by an earlier extra trip
+    assert all(any(abs(t - TIMEOUT_MS) <= 0.15 for t in ts) for ts in per_module.values()), per_module
+    assert all(t <= TIMEOUT_MS + 0.15 for ts in per_module.values() for t in ts), per_module
     assert max(lags) < 500.0

@@ -215,29 +215,36 @@ class ChannelServer:
         self._srv.listen(64)
         self._threads: list[threading.Thread] = []
         self._conns: list[socket.socket] = []
+        self._lock = threading.Lock()
         self._closing = False
         self.connections = 0
         self._accept = threading.Thread(target=self._accept_loop, name="mrm-channel-accept", daemon=True)
         self._accept.start()
 
     def _accept_loop(self) -> None:
-        while not self._closing:
+        while True:
             try:
                 conn, _ = self._srv.accept()
             except OSError:
-                return
-            creds = conn.getsockopt(socket.SOL_SOCKET, socket.SO_PEERCRED, struct.calcsize("3i"))
-            _pid, uid, _gid = struct.unpack("3i", creds)
-            if uid != os.getuid():
-                self.on_error(f"recording channel: refused a peer of uid {uid}")
-                conn.close()
-                continue
-            conn.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, SOCKET_BUFFER_BYTES)
+                return  # the listening socket was shut down (close)
+            self._handle(conn)
+
+    def _handle(self, conn: socket.socket) -> None:
+        """A new stream: check the peer, then read it on its own thread."""
+        conn.setblocking(True)
+        creds = conn.getsockopt(socket.SOL_SOCKET, socket.SO_PEERCRED, struct.calcsize("3i"))
+        _pid, uid, _gid = struct.unpack("3i", creds)
+        if uid != os.getuid():
+            self.on_error(f"recording channel: refused a peer of uid {uid}")
+            conn.close()
+            return
+        conn.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, SOCKET_BUFFER_BYTES)
+        t = threading.Thread(target=self._read_loop, args=(conn,), name="mrm-channel-read", daemon=True)
+        with self._lock:
             self.connections += 1
             self._conns.append(conn)
-            t = threading.Thread(target=self._read_loop, args=(conn,), name="mrm-channel-read", daemon=True)
             self._threads.append(t)
-            t.start()
+        t.start()
 
     def _read_loop(self, conn: socket.socket) -> None:
         names: dict[int, str] = {}
@@ -261,14 +268,25 @@ class ChannelServer:
             conn.close()
 
     def close(self, timeout_s: float = 5.0) -> None:
-        """Stop accepting; wait for the open streams to end (their writers close them) up to ``timeout_s``."""
+        """Stop accepting (a stream already connected but not yet accepted is still read); wait for the
+        open streams to end (their writers close them) up to ``timeout_s``."""
         self._closing = True
+        self._srv.setblocking(False)
+        while True:
+            try:
+                conn, _ = self._srv.accept()
+            except OSError:
+                break
+            self._handle(conn)
         try:
             self._srv.shutdown(socket.SHUT_RDWR)
         except OSError:
             pass
         self._srv.close()
-        for t in self._threads:
+        self._accept.join(timeout_s)
+        with self._lock:
+            threads = list(self._threads)
+        for t in threads:
             t.join(timeout_s)
         for c in self._conns:  # a writer that never closed: end its stream
             try:
