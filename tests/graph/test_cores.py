@@ -125,3 +125,42 @@ def test_new_run_detected_only_after_consecutive_rejected_ticks():
     assert not d.rejected(5 * T)  # detection resets the count
     d.clear()
     assert not d.rejected(6 * T) and not d.rejected(7 * T)
+
+
+def test_bridge_core_one_period_delay_applies_each_command_a_period_later():
+    """command_delay_periods = 1: the published sample k+1 is the state integrated right after sample k was
+    published, and the command answering sample k drives [t_k+1, t_k+2). Oracle: a second plant of the same
+    scenario stepped by hand with the commands shifted by one period (damping before the first)."""
+    from mrm_common.ros.scenario_select import node_scenario
+    from mrm_common.signals import EffortCommand
+    from mrm_sim.nodes.bridge_core import SimBridgeCore
+    from mrm_sim.scenario_plant import make_plant
+
+    sc = node_scenario("nominal", duration=0.1)
+    T_ = int(round(1e9 / sc.rate_hz))
+    core = SimBridgeCore(sc, arm_after_commands=1, command_delay_periods=1)
+    published = []
+    core.sink = published.append
+    core.begin(0)
+    core.supervisor.set_enable(True, 0)
+    efforts = [0.05 * (k % 3) - 0.02 for k in range(8)]
+    applied = []
+    for k, e in enumerate(efforts):
+        for i in (1, 2):
+            assert core.offer_command(EffortCommand(k * T_, i, e)) is None
+        core.step(True)  # publishes sample k+1 (integrated before command k existed), integrates the next period
+        applied.append(core.last_output.effort.copy())
+    assert [s.k for s in published] == list(range(len(efforts) + 1))
+    assert all(s.stamp_ns == s.k * T_ for s in published)
+    # the period [t_k+1, t_k+2) ran on command k
+    for k in range(len(efforts)):
+        assert np.allclose(applied[k], efforts[k]), (k, applied[k])
+    oracle = make_plant(sc)
+    first = core.supervisor.safe_torque(published[0].joint_state.velocity)  # [t_0, t_1): no command yet
+    oracle.step(first)
+    for k in range(len(efforts) - 1):
+        oracle.step(np.full(2, efforts[k]))
+        js, _ = oracle.measure((k + 2) * T_)
+        assert np.allclose(js.position, published[k + 2].joint_state.position, atol=1e-12), k
+    with pytest.raises(ValueError, match="command_delay_periods"):
+        SimBridgeCore(sc, command_delay_periods=2)

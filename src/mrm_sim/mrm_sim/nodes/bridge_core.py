@@ -54,7 +54,7 @@ class SimBridgeCore(BridgeCycle):
 
     def __init__(self, scenario: Scenario, command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S,
                  damping: float | None = None,
-                 force_trip_cycles: int = 3, arm_after_commands: int = 20) -> None:
+                 force_trip_cycles: int = 3, arm_after_commands: int = 20, command_delay_periods: int = 0) -> None:
         self.scenario = scenario
         self.robot = load_robot(scenario.robot_path)
         self.n = self.robot.n
@@ -66,6 +66,12 @@ class SimBridgeCore(BridgeCycle):
         """What goes out on ``wrench``: the sensor's reading, or f̂ (``human.force_source: estimated``)."""
         self.supervisor = supervisor_for(scenario, self.robot, self.period_ns, command_lifetime_s, damping,
                                          force_trip_cycles, arm_after_commands)
+        if command_delay_periods not in (0, 1):
+            raise ValueError(f"command_delay_periods must be 0 or 1, got {command_delay_periods}")
+        self.delay = command_delay_periods
+        """1: the command answering sample k drives [t_k+1, t_k+2) (the plant integrates right after a
+        publish, as hardware applies a command a period after its sample); 0: it drives [t_k, t_k+1)."""
+        self._ahead: BridgeSample | None = None
         self.origin_ns = 0
         self.k = -1
         self.last: BridgeSample | None = None
@@ -80,12 +86,22 @@ class SimBridgeCore(BridgeCycle):
     def begin(self, origin_ns: int, wait_s: float = 0.0) -> None:
         self.sink(self.start(origin_ns))
         self.mark_published(0)
+        if self.delay:
+            self._ahead = self._integrate(self.stamp(-1))
 
     def step(self, publish: bool, wait_s: float = 0.0) -> None:
-        s = self.advance()
+        if self.delay and self._ahead is not None:
+            # one period of delay: publish the state integrated at the previous tick at once, then
+            # integrate the coming period with the newest command (it answered the previous sample)
+            s = self.last = self._ahead
+            self.k = s.k
+        else:
+            s = self.advance()
         if publish:
             self.sink(s)
             self.mark_published(s.k)
+        if self.delay:
+            self._ahead = self._integrate(self.stamp(self.k - 1))
 
     def offer_command(self, cmd) -> str | None:
         ref = self.stamp(max(self.k, 0))
@@ -116,6 +132,21 @@ class SimBridgeCore(BridgeCycle):
         self.plant.step(out.effort)
         self.k += 1
         return self._sample()
+
+    def _integrate(self, command_cycle_ns: int) -> BridgeSample:
+        """One period delay: [t_k, t_k+T) under the command of the cycle stamped ``command_cycle_ns``
+        (t_k−1), then the sample of t_k+1 (published at the next tick; ``last`` stays sample k)."""
+        assert self.last is not None, "start() first"
+        js = self.last.joint_state
+        self.supervisor.observe_force(self.last.wrench.force)
+        out = self.supervisor.output(command_cycle_ns, js.position, js.velocity)
+        self.last_output = out
+        self.plant.step(out.effort)
+        last, k = self.last, self.k
+        self.k += 1
+        ahead = self._sample()
+        self.last, self.k = last, k
+        return ahead
 
     def mark_published(self, k: int) -> None:
         """Tick k's sample went out (the players can answer it; the lifetime counts published ticks)."""

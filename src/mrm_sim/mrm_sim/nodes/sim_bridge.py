@@ -37,6 +37,11 @@ BRIDGE_FIELDS = {
     **RUN_FIELDS,
     "safe_damping": Field("float", default=0.0, low=0.0, high=1e4,
                           doc="safe-torque damping [N·m·s/rad]; 0 = 5 % of each module's effort limit per rad/s"),
+    "command_delay_periods": Field("int", default=0, low=0, high=1,
+                                   doc="real time: 1 = the command answering sample k drives [t_k+1, t_k+2) "
+                                       "(deterministic, as hardware: the plant is integrated right after a publish); "
+                                       "0 = it drives [t_k, t_k+1) when it arrives within the period, else it is held "
+                                       "(lockstep is always 0)"),
     "force_trip_cycles": Field("int", default=3, low=1, high=100000,
                                doc="ticks with |f| > b_f before the compliant stop"),
 }
@@ -52,7 +57,8 @@ class SimBridge(MrmNode):
         apply_at_runtime(self, BRIDGE_FIELDS, self.p)
         self.scenario = load_node_scenario(p)
         self.core = SimBridgeCore(self.scenario, p["command_lifetime_s"], p["safe_damping"] or None,
-                                  p["force_trip_cycles"], arm_after_commands(p["watchdog_arm_s"], self.scenario.rate_hz))
+                                  p["force_trip_cycles"], arm_after_commands(p["watchdog_arm_s"], self.scenario.rate_hz),
+                                  command_delay_periods=0 if p["lockstep"] else int(p["command_delay_periods"]))
         self.n = self.core.n
         self.names = joint_names(self.n)
         self.lockstep = bool(p["lockstep"])
