@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import Any
 
 from mrm_common.errors import ModelError, ParameterError
-from mrm_control.base import IntentionEstimatorBase
 from mrm_control.factory import controller_params, controller_params_schema
 from mrm_control.ik import DampedLeastSquaresIK, Planar2Link
 from mrm_control.intention import IntentionEstimator, validate_params
@@ -60,7 +59,7 @@ def make_kinematics(model: Any, params: dict[str, Any]):
                                                  tolerance_m=params["ik_tolerance_m"])
 
 
-def make_estimator(scenario, robot_spec, model: Any | None = None) -> IntentionEstimatorBase:
+def make_estimator(scenario, robot_spec, model: Any | None = None) -> IntentionEstimator:
     """The scenario's intention estimator.
 
     Args:

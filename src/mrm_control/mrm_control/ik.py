@@ -40,6 +40,9 @@ class HandleKinematics(Protocol):
     def jacobian(self, q: Sequence[float]) -> list[list[float]]:
         """∂ξ/∂q: 3 rows × n columns [m/rad]."""
 
+    def velocity(self, q: Sequence[float], dq: Sequence[float]) -> list[float]:
+        """ż = J(q) q̇: handle velocity [m/s], 3 values."""
+
     def inverse(self, z: Sequence[float], q_ref: Sequence[float]) -> list[float]:
         """ξ⁻¹(z) on the branch of, and nearest to, ``q_ref`` [rad]."""
 
@@ -186,8 +189,8 @@ class Planar2Link:
             e2 = np.cross(n, e1)
             t2 = math.atan2(float(b @ e2), float(b @ e1))
             # in the (e1, e2) frame θ1(qa) = 0
-            cand = cls(l1, l2, (-qa[0], t2 - qa[1]), p1a, e1, e2, h)
-            err = max(np.linalg.norm(np.asarray(cand.position(q)) - np.asarray(position(q), float))
+            cand = cls(l1, l2, (-qa[0], t2 - qa[1]), p1a.tolist(), e1.tolist(), e2.tolist(), h)
+            err = max(float(np.linalg.norm(np.asarray(cand.position(q.tolist())) - np.asarray(position(q), float)))
                       for q in (np.array([0.0, 0.0]), np.array([1.1, -0.4]), np.array([-2.0, 2.5]), qb))
             if err < best_err:
                 best, best_err = cand, err

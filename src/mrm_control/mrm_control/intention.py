@@ -275,9 +275,9 @@ class IntentionEstimator(IntentionEstimatorBase):
             d_prev = self._delta_prev if self._delta_prev is not None else delta
             inv_t = 1.0 / self.period_s
             raw = [(d - p) * inv_t for d, p in zip(delta, d_prev)]
-            a = self._rate_a
-            if a < 1.0 and self._rate_prev is not None:
-                ddelta = [r + a * (v - r) for r, v in zip(self._rate_prev, raw)]
+            rate_a = self._rate_a
+            if rate_a < 1.0 and self._rate_prev is not None:
+                ddelta = [r + rate_a * (v - r) for r, v in zip(self._rate_prev, raw)]
             else:
                 ddelta = raw
             self._rate_prev = ddelta

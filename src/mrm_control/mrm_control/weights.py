@@ -41,7 +41,7 @@ def save_joint_weights(path: Path | str, joint_index: int, weights: list[float],
     fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp.npz", dir=path.parent)
     os.close(fd)
     try:
-        np.savez(tmp, **arrays)
+        np.savez(tmp, allow_pickle=False, **arrays)   # numeric and str arrays only (read back without pickle)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

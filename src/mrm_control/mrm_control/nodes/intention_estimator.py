@@ -24,6 +24,7 @@ from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_common.schema import Field
+from mrm_common.signals import JointStateSample, WrenchSample
 from mrm_control.nodes.player_core import NewRunDetector
 from mrm_control.estimator_factory import make_estimator
 from mrm_description.robot_spec import load_robot
@@ -48,8 +49,8 @@ class IntentionEstimatorNode(MrmNode):
         self.drops = DropCounter()
         self.new_run = NewRunDetector(self.period_ns)
         self.rate = RateMeter()
-        self._js: dict[int, object] = {}
-        self._wr: dict[int, object] = {}
+        self._js: dict[int, JointStateSample] = {}
+        self._wr: dict[int, WrenchSample] = {}
         self.last_done: int | None = None
         self.last_js: int | None = None
         self.last_wr: int | None = None
