@@ -80,8 +80,8 @@ class ArrayKernel:
         if self._friction is None:
             fr, D = np.zeros(self.n), (np.zeros(self.n) if slope else None)
         elif slope:
-            fr, D = friction_and_slope(self._friction._rows, self._friction.exact, q.tolist(), dq.tolist())
-            fr, D = np.array(fr), np.array(D)
+            fr_list, D_list = friction_and_slope(self._friction._rows, self._friction.exact, q.tolist(), dq.tolist())
+            fr, D = np.array(fr_list), np.array(D_list)
         else:
             fr, D = self.friction(q, dq), None
         dz = J @ dq

@@ -107,7 +107,8 @@ class Plant:
         self.friction = FrictionModel(self._friction_true, width)                     # motor side
         self._friction_out = FrictionModel([p.scaled(g) for p, g in zip(self._friction_true, self.gamma)], width)
         self._inv_v_diverged = 1.0 / (50.0 * spec.velocity_limits)
-        self._zt0, self._ztable = 0, []
+        self._zt0 = 0
+        self._ztable: list[list[float]] | list[np.ndarray] = []   # z_Hd rows: float lists (n ≤ 3) or arrays
         self._setup_hot_path()
         self.initial_q = spec.home_q.copy() if initial_q is None else self._check_q(initial_q, "initial_q")
         self._seed = int(seed)
@@ -147,7 +148,7 @@ class Plant:
         self._k = 0
         self._q, self._dq = q, np.zeros(self.n) if dq0 is None else self._check_q(dq0, "dq0")
         self._u, self._gu = np.zeros(self.n), np.zeros(self.n)
-        self._lists = None
+        self._lists: tuple[list[float], list[float], list[float]] | None = None   # (q, q̇, γu) of the float kernel
         ss = np.random.SeedSequence(self._seed).spawn(2)
         s = self.spec.modules
         self.joint_sensors = JointSensors(
@@ -210,8 +211,9 @@ class Plant:
         self._floats = self.n <= FLOAT_KERNEL_MAX_JOINTS
         hu = self.human
         kernel_cls = FloatKernel if self._floats else ArrayKernel
-        self._kernel = kernel_cls(self.model, self._friction_out if self.friction_on else None,
-                                  None if hu is None else hu.stiffness, None if hu is None else hu.damping)
+        self._kernel: FloatKernel | ArrayKernel = kernel_cls(
+            self.model, self._friction_out if self.friction_on else None,
+            None if hu is None else hu.stiffness, None if hu is None else hu.damping)
         self._period = integrators.period_function(self.integrator, self.n, self._floats,
                                                    getattr(self._kernel, "inverse", None))
         m = self.model
@@ -238,12 +240,14 @@ class Plant:
         q, dq, gu = self._q, self._dq, self._gu
         self._zs = zs = self._z_hd_period(self._k)   # the stage grid of the coming period
         z_hd = zs[0]
-        if self._floats:
+        kernel = self._kernel
+        self._gu_end: list[float] | np.ndarray
+        if isinstance(kernel, FloatKernel):   # ⇔ self._floats
             lists = self._lists or (q.tolist(), dq.tolist(), gu.tolist())
-            M, a, self._D_end, fr, net, f, z, dz, z_hd = self._kernel.truth_terms(q, dq, gu, z_hd, self._imex, lists)
+            M, a, self._D_end, fr, net, f, z, dz, z_hd = kernel.truth_terms(q, dq, gu, z_hd, self._imex, lists)
             self._gu_end = lists[2]
         else:
-            M, a, self._D_end, fr, net, f, z, dz, z_hd = self._kernel.truth_terms(q, dq, gu, z_hd, self._imex)
+            M, a, self._D_end, fr, net, f, z, dz, z_hd = kernel.truth_terms(q, dq, gu, z_hd, self._imex)
             self._gu_end = gu
         self._lists = None
         self._M_end, self._a_end = M, a
@@ -280,19 +284,20 @@ class Plant:
         self._u, self._gu = gu / self.gamma, gu
         start = (self._M_end, self._D_end, self._start_terms)
         zs = self._zs
+        kernel = self._kernel
         # first stage: the state is the one the truth was evaluated at; only the command changed
-        if self._floats:
+        if isinstance(kernel, FloatKernel):   # ⇔ self._floats
             gul = gu.tolist()
             du = solve_small(self._M_end, [x - y for x, y in zip(gul, self._gu_end)])
             a1 = [a + d for a, d in zip(self._a_end, du)]
-            ql, vl = self._period(self._kernel.accel, self._q.tolist(), self._dq.tolist(), gul, a1, self.h,
+            ql, vl = self._period(kernel.accel, self._q.tolist(), self._dq.tolist(), gul, a1, self.h,
                                   self.substeps, zs, start)
             ok = math.isfinite(sum(ql)) and sum([(v * r) ** 2 for v, r in zip(vl, self._inv_v_list)]) <= 1.0
             q, dq = np.array(ql), np.array(vl)
             self._lists = (ql, vl, gul)
         else:
-            a1 = self._a_end + self._kernel.solve(self._M_end, gu - self._gu_end)
-            q, dq = self._period(self._kernel.accel, self._q, self._dq, gu, a1, self.h,
+            a1 = self._a_end + kernel.solve(self._M_end, gu - self._gu_end)
+            q, dq = self._period(kernel.accel, self._q, self._dq, gu, a1, self.h,
                                  self.substeps, zs, start)
             d = dq * self._inv_v_diverged
             ok = d @ d <= 1.0 and math.isfinite(q @ q)

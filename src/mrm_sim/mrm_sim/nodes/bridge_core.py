@@ -56,6 +56,7 @@ class SimBridgeCore(BridgeCycle):
                  damping: float | None = None,
                  force_trip_cycles: int = 3, arm_after_commands: int = 20) -> None:
         self.scenario = scenario
+        self.n_cycles = scenario.n_cycles
         self.robot = load_robot(scenario.robot_path)
         self.n = self.robot.n
         self.period_ns = int(round(1e9 / scenario.rate_hz))
@@ -90,10 +91,6 @@ class SimBridgeCore(BridgeCycle):
     def offer_command(self, cmd) -> str | None:
         ref = self.stamp(max(self.k, 0))
         return self.supervisor.offer_command(cmd.joint_index, cmd.effort, cmd.stamp_ns, ref)
-
-    @property
-    def n_cycles(self) -> int:
-        return self.scenario.n_cycles
 
     def stamp(self, k: int) -> int:
         """t_k [ns]."""
