@@ -15,6 +15,7 @@ import can
 
 from mrm_common.signals import EffortCommand, JointStateSample, WrenchSample
 from mrm_hw_bridge.bridge.core import CanBridgeCore
+from mrm_hw_bridge.protocol.backend import FrameIO
 
 Controller = Callable[[JointStateSample, WrenchSample], list[EffortCommand]]
 
@@ -34,12 +35,13 @@ class CanLoop:
 
     Args:
         core: the bridge core.
-        bus: a python-can bus (``EmulatorBus``, udp_multicast, ...).
+        bus: a python-can bus (``EmulatorBus``, udp_multicast, ...) or anything with its ``send`` and
+            ``recv`` (:class:`~mrm_hw_bridge.protocol.backend.FrameIO`; a ``state`` is read if it has one).
         clock: settable clock of the bus (``ManualClock``) for simulated time, or None for wall time.
         feedback_timeout_s: wall-clock wait for a cycle's feedback (real buses only).
     """
 
-    def __init__(self, core: CanBridgeCore, bus: can.BusABC, clock=None, feedback_timeout_s: float = 0.5) -> None:
+    def __init__(self, core: CanBridgeCore, bus: FrameIO, clock=None, feedback_timeout_s: float = 0.5) -> None:
         self.core, self.bus, self.clock = core, bus, clock
         core.clock = self._now
         self.feedback_timeout_s = feedback_timeout_s

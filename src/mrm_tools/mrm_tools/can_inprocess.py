@@ -66,7 +66,7 @@ def can_components(scenario: Scenario, can_log: str | None = None, transport: st
         clock = ManualClock()
         emu = emulator_from_scenario(scenario, ids, FORCE_ID, command_timeout_s=max(0.02, 3 * T * 1e-9),
                                      protocol=protocol)
-        bus: can.BusABC = EmulatorBus(emulator=emu, clock=clock, log_path=can_log)
+        bus: can.BusABC | _LoggedBus = EmulatorBus(emulator=emu, clock=clock, log_path=can_log)
         loop = CanLoop(core, bus, clock)
         truth = emu
     else:
@@ -96,15 +96,15 @@ def can_components(scenario: Scenario, can_log: str | None = None, transport: st
 class _LoggedBus:
     """Wraps a bus and writes every frame sent and received to a python-can logger."""
 
-    def __init__(self, bus, logger) -> None:
+    def __init__(self, bus: can.BusABC, logger: can.Listener) -> None:
         self._bus, self._log = bus, logger
 
-    def send(self, msg, timeout=None):
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
         self._bus.send(msg, timeout)
         msg.timestamp = time.time()
         self._log(msg)
 
-    def recv(self, timeout=None):
+    def recv(self, timeout: float | None = None) -> can.Message | None:
         m = self._bus.recv(timeout)
         if m is not None:
             self._log(m)

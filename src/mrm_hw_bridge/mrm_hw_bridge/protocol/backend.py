@@ -32,7 +32,7 @@ PROTOCOL_NAMES = ("mrm", "cia402")
 
 
 class FrameIO(Protocol):
-    """What a start-up needs of a bus: python-can's ``send`` and ``recv``."""
+    """What a start-up (and ``mrm_hw_bridge.loop.CanLoop``) needs of a bus: python-can's ``send`` and ``recv``."""
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None: ...
 

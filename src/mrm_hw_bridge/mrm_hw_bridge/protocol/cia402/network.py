@@ -86,7 +86,9 @@ class LockstepNetwork(canopen.Network):
             elif left <= 0:
                 return False
 
-    def send_periodic(self, can_id: int, data: bytes, period: float, remote: bool = False) -> _NoTask:
+    # canopen annotates the concrete threaded PeriodicMessageTask; callers only use stop()/update(), as _NoTask has
+    def send_periodic(  # type: ignore[override]
+            self, can_id: int, data: bytes, period: float, remote: bool = False) -> _NoTask:
         return _NoTask()
 
     def check(self) -> None:
