@@ -22,13 +22,13 @@ import struct
 import sys
 import zlib
 from array import array
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import (Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex, Schema,
-                          Statistics, SummaryOffset)
+from mcap.records import (Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, McapRecord, Metadata, MetadataIndex,
+                          Schema, Statistics, SummaryOffset)
 
 MAGIC = b"\x89MCAP0\r\n"
 _MESSAGE_HEADER = struct.Struct("<BQHIQQ")  # opcode, length, channel_id, sequence, log_time, publish_time
@@ -184,7 +184,7 @@ class McapFileWriter:
             attachment_count=0, metadata_count=len(self.metadata_indexes), chunk_count=len(self.chunk_indexes),
             message_start_time=self.start_time, message_end_time=self.end_time,
             channel_message_counts={k: v for k, v in self.channel_counts.items() if v})
-        groups = [(Opcode.SCHEMA, list(self.schemas.values())), (Opcode.CHANNEL, list(self.channels.values())),
+        groups: list[tuple[Opcode, Sequence[McapRecord]]] = [(Opcode.SCHEMA, list(self.schemas.values())), (Opcode.CHANNEL, list(self.channels.values())),
                   (Opcode.STATISTICS, [statistics]), (Opcode.CHUNK_INDEX, self.chunk_indexes),
                   (Opcode.METADATA_INDEX, self.metadata_indexes)]
         for opcode, records in groups:

@@ -63,7 +63,10 @@ class ViewServer:
         caps = [foxglove.Capability.Time]
         try:
             self.server = foxglove.start_server(name="mrm view", host=host, port=port, context=self.context,
-                                                capabilities=caps, server_listener=self,
+                                                capabilities=caps,
+                                                # foxglove's stub makes ServerListener a Protocol of every callback;
+                                                # this listener implements the two it uses (a partial one works)
+                                                server_listener=self,  # type: ignore[arg-type]
                                                 playback_time_range=playback_range_ns)
         except Exception as exc:   # the SDK raises its own error type for a busy port
             raise MrmError(f"mrm view: cannot serve on {host}:{port}: {exc}") from exc
