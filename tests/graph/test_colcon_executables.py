@@ -39,7 +39,8 @@ def test_colcon_install_has_every_contract_executable(workspace):
     for launch_file in ("mrm.launch.py", "can_hardware.launch.py", "can_bench.launch.py"):
         assert (workspace / "install" / "mrm_bringup" / "share" / "mrm_bringup" / "launch" / launch_file).is_file()
     urdf = workspace / "install" / "mrm_description" / "share" / "mrm_description" / "urdf"
-    assert sorted(p.name for p in urdf.glob("*.urdf")) == ["chain3.urdf", "chain7.urdf", "planar2.urdf"]
+    robots = sorted(f"{p.stem}.urdf" for p in (REPO / "config" / "robots").glob("*.yaml"))  # one per robot file
+    assert "planar2.urdf" in robots and sorted(p.name for p in urdf.glob("*.urdf")) == robots
     config = workspace / "install" / "mrm_common" / "share" / "mrm_common" / "config"
     for rel in ("robots/planar2.yaml", "scenarios/nominal.yaml", "params/mrm.yaml", "can/mrm_modules.dbc",
                 "fastdds_localhost.xml"):
