@@ -87,21 +87,16 @@ class Recorder(MrmNode):
         self.writer = BagWriter(Path(p["out"]), [topic_spec(t) for t in self.topics], threaded=p["threaded"])
         self.counts = {t.name: 0 for t in self.topics}
         self._closed = False
-        write = self.writer.write
-        counts = self.counts
-        clock = self.sim_clock if p["lockstep"] else time.time_ns
         self._sim_ns = 0
         self._subs: dict = {}
+        self._lock = threading.Lock()  # DDS callbacks and the channel's reader threads both record
         self.lockstep = bool(p["lockstep"])
         self.channel = self._open_channel()
         for info in self.topics:
             if info.name in self.channel_topics:
                 continue  # arrives over the recording channel, never from DDS
             def on_raw(data: bytes, name: str = info.name) -> None:
-                if name == T.CLOCK.name:
-                    self.on_clock(data)
-                write(name, clock(), data)
-                counts[name] += 1
+                self._record(name, time.time_ns(), data)
             qos = qos_profile(replace(info.qos, depth=max(info.qos.depth, p["queue_depth"])))
             self._subs[info.name] = self.create_subscription(msg_class(info.msgtype), info.name,
                                                              self.guard(on_raw), qos, raw=True)
@@ -115,22 +110,26 @@ class Recorder(MrmNode):
         self.channel_topics = channel_topics(os.environ.get(ENV_TOPICS)) & known if name else frozenset()
         self.announced: dict[str, int] = {}
         self.channel_errors: list[str] = []
-        self._lock = threading.Lock()
         if not name:
             return None
         return ChannelServer(name, self.on_channel_message, self.on_channel_announce, self.on_channel_error)
 
-    def on_channel_message(self, topic: str, log_ns: int, data: bytes) -> None:
-        """A message from the recording channel (reader thread): logged at its publish time in real
-        time, at the run's clock in lockstep (as the DDS path)."""
-        if topic not in self.counts:
-            self.on_channel_error(f"recording channel: message on {topic}, not a topic of this bag")
-            return
+    def _record(self, topic: str, wall_ns: int, data: bytes) -> None:
+        """One message into the bag (from DDS or a channel reader thread): logged at ``wall_ns`` in real
+        time; in lockstep at the run's own clock (the newest ``/clock`` received, 0 before the first), as
+        rosbag2 records with ``use_sim_time``: the bag then spans the run's duration, not the wall time it took."""
         with self._lock:
             if topic == T.CLOCK.name:
                 self.on_clock(data)
-            self.writer.write(topic, self._sim_ns if self.lockstep else log_ns, data)
+            self.writer.write(topic, self._sim_ns if self.lockstep else wall_ns, data)
             self.counts[topic] += 1
+
+    def on_channel_message(self, topic: str, log_ns: int, data: bytes) -> None:
+        """A message from the recording channel (reader thread), logged at its publish time in real time."""
+        if topic not in self.counts:
+            self.on_channel_error(f"recording channel: message on {topic}, not a topic of this bag")
+            return
+        self._record(topic, log_ns, data)
 
     def on_channel_announce(self, topic: str) -> None:
         with self._lock:
@@ -139,11 +138,6 @@ class Recorder(MrmNode):
     def on_channel_error(self, text: str) -> None:
         self.channel_errors.append(text)
         self.get_logger().error(text)
-
-    def sim_clock(self) -> int:
-        """Lockstep: the run's own clock (newest ``/clock`` received, 0 before the first), as rosbag2
-        records with ``use_sim_time``: the bag then spans the run's duration, not the wall time it took."""
-        return self._sim_ns
 
     def on_clock(self, data: bytes) -> None:
         sec, nsec = struct.unpack_from("<iI", data, 4)  # rosgraph_msgs/Clock: CDR header, then builtin Time

@@ -117,43 +117,40 @@ class SimBridgeCore(BridgeCycle):
         self.origin_ns = int(origin_ns)
         self.supervisor.set_origin(self.origin_ns)
         self.k = 0
-        return self._sample()
+        self.last = self._sample_at(0)
+        return self.last
 
     def advance(self) -> BridgeSample:
         """Apply the supervised commands over [t_k, t_k+T), then sample t_{k+1}."""
-        assert self.last is not None, "start() first"
-        js = self.last.joint_state
-        self.supervisor.observe_force(self.last.wrench.force)
-        out = self.supervisor.output(self.stamp(self.k), js.position, js.velocity)
-        self.last_output = out
-        self.plant.step(out.effort)
+        self._apply(self.stamp(self.k))
         self.k += 1
-        return self._sample()
+        self.last = self._sample_at(self.k)
+        return self.last
 
     def _integrate(self, command_cycle_ns: int) -> BridgeSample:
         """One period delay: [t_k, t_k+T) under the command of the cycle stamped ``command_cycle_ns``
         (t_k−1), then the sample of t_k+1 (published at the next tick; ``last`` stays sample k)."""
+        self._apply(command_cycle_ns)
+        return self._sample_at(self.k + 1)
+
+    def _apply(self, command_cycle_ns: int) -> None:
+        """The supervised torque of the command stamped ``command_cycle_ns``, integrated over one period
+        from the state of ``last``."""
         assert self.last is not None, "start() first"
         js = self.last.joint_state
         self.supervisor.observe_force(self.last.wrench.force)
         out = self.supervisor.output(command_cycle_ns, js.position, js.velocity)
         self.last_output = out
         self.plant.step(out.effort)
-        last, k = self.last, self.k
-        self.k += 1
-        ahead = self._sample()
-        self.last, self.k = last, k
-        return ahead
 
     def mark_published(self, k: int) -> None:
         """Tick k's sample went out (the players can answer it; the lifetime counts published ticks)."""
         self.supervisor.note_published(self.stamp(k))
 
-    def _sample(self) -> BridgeSample:
-        t = self.stamp(self.k)
+    def _sample_at(self, k: int) -> BridgeSample:
+        """The sample of tick k: the plant's sensors now (its state is t_k's), stamped t_k."""
+        t = self.stamp(k)
         js, wr = self.plant.measure(t)
         wr = self.wrench_source.update(js, wr, self.plant.truth.effort)   # the effort applied over the last period
         truth = self.plant.truth
-        self.last = BridgeSample(self.k, t, js, wr, np.asarray(truth.z_hd, dtype=float),
-                                 np.asarray(truth.f, dtype=float))
-        return self.last
+        return BridgeSample(k, t, js, wr, np.asarray(truth.z_hd, dtype=float), np.asarray(truth.f, dtype=float))
