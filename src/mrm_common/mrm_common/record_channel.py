@@ -64,6 +64,17 @@ def _address(name: str) -> str:
     return "\0" + name
 
 
+def announce_frame(topic_id: int, topic: str) -> bytes:
+    """The frame that names ``topic_id`` on a stream."""
+    raw = topic.encode()
+    return _ANN.pack(len(raw) + 4, ANNOUNCE, topic_id) + raw
+
+
+def message_header(topic_id: int, log_time_ns: int, cdr_len: int) -> bytes:
+    """The header of a message frame; its ``cdr_len`` bytes of CDR follow."""
+    return _MSG.pack(cdr_len + 10, topic_id, log_time_ns)
+
+
 def channel_topics(value: str | None) -> frozenset[str]:
     """Parse ``MRM_RECORD_CHANNEL_TOPICS`` (empty → none)."""
     return frozenset(t for t in (value or "").split(",") if t)
@@ -130,10 +141,9 @@ class ChannelWriter:
             tid = len(self._ids)
             if tid >= ANNOUNCE:
                 raise ChannelError("too many topics on one recording channel")
-            raw = topic.encode()
             with self._lock:
                 self._ids[topic] = tid
-                self._buf += _ANN.pack(len(raw) + 4, ANNOUNCE, tid) + raw
+                self._buf += announce_frame(tid, topic)
         return tid
 
     def add(self, topic_id: int, log_time_ns: int, cdr: bytes) -> None:
@@ -142,7 +152,7 @@ class ChannelWriter:
             if len(self._buf) > self.max_pending_bytes or self.broken is not None:
                 self.dropped += 1
                 return
-            self._buf += _MSG.pack(len(cdr) + 10, topic_id, log_time_ns)
+            self._buf += message_header(topic_id, log_time_ns, len(cdr))
             self._buf += cdr
             self.sent_messages += 1
 
@@ -337,9 +347,8 @@ def encode_frames(items: Iterable[tuple[str, int, bytes]]) -> bytes:
     for topic, log_ns, cdr in items:
         if topic not in ids:
             ids[topic] = len(ids)
-            raw = topic.encode()
-            out += _ANN.pack(len(raw) + 4, ANNOUNCE, ids[topic]) + raw
-        out += _MSG.pack(len(cdr) + 10, ids[topic], log_ns) + cdr
+            out += announce_frame(ids[topic], topic)
+        out += message_header(ids[topic], log_ns, len(cdr)) + cdr
     return bytes(out)
 
 
