@@ -11,18 +11,18 @@ from collections.abc import Callable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from mrm_common.ros.qos import topic_qos
 from rclpy.node import Node
 from std_msgs.msg import Bool, String
 
 from mrm_common import topics as T
-from mrm_common.ros.qos import topic_qos
 
 
 class OperatorNode(Node):
     """Publishes run_info / enable / estop (transient-local) and watches /diagnostics."""
 
-    def __init__(self, name: str = "mrm_launcher", namespace: str = T.NAMESPACE) -> None:
-        super().__init__(name, namespace=T.normalize_namespace(namespace))
+    def __init__(self, name: str = "mrm_launcher", namespace: str = T.NAMESPACE, **node_kwargs) -> None:
+        super().__init__(name, namespace=T.normalize_namespace(namespace), **node_kwargs)
         self.pub_run_info = self.create_publisher(String, T.RUN_INFO.relative, topic_qos(T.RUN_INFO))
         self.pub_enable = self.create_publisher(Bool, T.ENABLE.relative, topic_qos(T.ENABLE))
         self.pub_estop = self.create_publisher(Bool, T.ESTOP.relative, topic_qos(T.ESTOP))
@@ -85,9 +85,13 @@ class OperatorNode(Node):
         return missing
 
     def graph_ready(self, nodes: list[str], min_subscribers: dict[str, int], min_publishers: dict[str, int]) -> list[str]:
-        """What is still missing (empty list = ready): node names, subscriber and publisher counts."""
+        """What is still missing (empty list = ready): node names, subscriber and publisher counts.
+
+        A node counts as up when the ROS graph lists its name or its status arrived on /diagnostics:
+        the names travel on their own topic (``ros_discovery_info``), and a CI run once saw none of
+        them for 60 s while every endpoint count had matched."""
         missing = []
-        have = set(self.get_node_names())
+        have = set(self.get_node_names()) | set(self.diagnostics)
         missing += [f"node {n}" for n in nodes if n not in have]
         for topic, k in min_subscribers.items():
             c = self.count_subscribers(topic)

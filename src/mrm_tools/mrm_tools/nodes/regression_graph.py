@@ -14,29 +14,42 @@ there; tests run under ``scripts/in_netns.sh``).
 
 from __future__ import annotations
 
-from functools import partial
+import os
 import struct
 import tempfile
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
+import rclpy
 import yaml
-
-from mrm_bringup.graph_description import ROLE_CONTROLLER, describe_graph
-from mrm_common import messages as msg
-from mrm_common import topics as T
+from geometry_msgs.msg import WrenchStamped
+from mrm_bringup.graph_description import ROLE_CONTROLLER, ROLE_ESTIMATOR, describe_graph
 from mrm_common.bag import iter_raw
 from mrm_common.errors import LockstepTimeout
+from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import any_namespace
 from mrm_common.scenario import scenario_from_dict
-from mrm_tools.regression import (DEFAULT_TOLERANCE, RegressionReport, compare_commands, make_cores, mode_notes,
-                                  read_recorded_run)
-from mrm_bringup.graph_description import ROLE_ESTIMATOR
-from mrm_common.ros.qos import topic_qos
 from mrm_description.robot_spec import load_robot
+from rclpy.executors import SingleThreadedExecutor
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from mrm_common import messages as msg
+from mrm_common import topics as T
 from mrm_tools.graph_procs import LaunchError, ManagedProcess, graph_env
 from mrm_tools.launcher import node_argv
+from mrm_tools.operator_node import OperatorNode
+from mrm_tools.regression import (
+    DEFAULT_TOLERANCE,
+    RegressionReport,
+    compare_commands,
+    make_cores,
+    mode_notes,
+    read_recorded_run,
+)
 
 
 def write_node_config(run_info: dict, folder: Path) -> Path:
@@ -78,18 +91,12 @@ class Driver:
     """The replaying side: publishes the bag's inputs cycle by cycle and collects the commands."""
 
     def __init__(self, node, n: int, readers: dict[int, int]) -> None:
-        from geometry_msgs.msg import WrenchStamped
-        from rosgraph_msgs.msg import Clock
-        from sensor_msgs.msg import JointState
-
-
         self.node, self.n = node, n
+        self.executor = SingleThreadedExecutor(context=node.context)
         self.readers = readers  # joint → how many players read its player_state
         self.pub_js = node.create_publisher(JointState, T.JOINT_STATES.relative, topic_qos(T.JOINT_STATES))
         self.pub_wr = node.create_publisher(WrenchStamped, T.WRENCH.relative, topic_qos(T.WRENCH))
         self.pub_clock = node.create_publisher(Clock, T.CLOCK.relative, topic_qos(T.CLOCK))
-        from trajectory_msgs.msg import JointTrajectory
-
         self.commands: dict[int, dict[int, float]] = {i: {} for i in range(1, n + 1)}
         self.intention: dict[int, list[float]] = {}
         node.create_subscription(JointTrajectory, T.INTENTION.relative, self._on_intention, topic_qos(T.INTENTION),
@@ -121,13 +128,11 @@ class Driver:
         return missing
 
     def spin_until(self, done: Callable[[], bool], timeout_s: float) -> bool:
-        import rclpy
-
         deadline = time.monotonic() + timeout_s
         while not done():
             if time.monotonic() > deadline:
                 return False
-            rclpy.spin_once(self.node, timeout_sec=0.005)
+            rclpy.spin_once(self.node, executor=self.executor, timeout_sec=0.005)
         return True
 
 
@@ -140,9 +145,6 @@ def regress_bag_graph(path: Path | str, *, tolerance: float = DEFAULT_TOLERANCE,
         LockstepTimeout: a cycle's commands did not all arrive within ``cycle_timeout_s``.
         LaunchError: the nodes did not start or connect within ``ready_timeout_s``.
     """
-    import rclpy
-
-
     rec = read_recorded_run(path)
     n = max(len(rec.joint_states[0].position), 1)
     inputs: dict[int, list[tuple[str, bytes]]] = {}
@@ -152,30 +154,37 @@ def regress_bag_graph(path: Path | str, *, tolerance: float = DEFAULT_TOLERANCE,
         folder = Path(tmp)
         params = write_node_config(rec.run_info, folder)
         env = graph_env()
-        desc = describe_graph(n, lockstep=True, record=False).only((ROLE_ESTIMATOR, ROLE_CONTROLLER))
+        _est, players = make_cores(scenario_from_dict(rec.run_info["scenario"]), None)
+        neighbours = {p.joint_index: tuple(p.neighbours) for p in players}
+        desc = describe_graph(n, lockstep=True, record=False, neighbours=neighbours).only(
+            (ROLE_ESTIMATOR, ROLE_CONTROLLER))
         procs = [ManagedProcess(nd.name, node_argv(nd.executable, nd.name, params, [], nd), env, folder / "logs", None)
                  for nd in desc.nodes]
-        import os
-
-        for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE",
-                  "FASTDDS_DEFAULT_PROFILES_FILE"):
-            if k in env:
-                os.environ[k] = env[k]
-        own = not rclpy.ok()
-        if own:
-            rclpy.init()
-        node = rclpy.create_node("mrm_regression_driver", namespace=T.NAMESPACE)
+        domain = int(env["ROS_DOMAIN_ID"])
+        # the driver's own context on the nodes' domain and profile (never a context some caller left open)
+        profile_env = {k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE",
+                                           "FASTDDS_DEFAULT_PROFILES_FILE") if k in env}
+        os.environ.update(profile_env)
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=domain)
+        node = OperatorNode("mrm_regression_driver", context=context)
         t0 = time.monotonic()
         try:
             for p in procs:
                 p.start()
-            _est, players = make_cores(scenario_from_dict(rec.run_info["scenario"]), None)
             readers = {i: sum(1 for p in players if i in p.neighbours) for i in range(1, n + 1)}
             drv = Driver(node, n, readers)
+            # publisher-side matches as the nodes report them: a writer delivers only to readers it has matched
+            want = {**desc.dds_subscribers(), T.INTENTION.name: desc.dds_subscribers().get(T.INTENTION.name, 0) + 1,
+                    **{T.EFFORT_COMMAND.for_joint(i).name: 1 for i in range(1, n + 1)}}
             dead = lambda: [p.name for p in procs if p.poll() is not None]  # noqa: E731
-            if not drv.spin_until(lambda: not drv.matched() or bool(dead()), ready_timeout_s) or dead():
+
+            def not_ready() -> list[str]:
+                return drv.matched() or node.matches_missing(desc.names, want, t0)
+
+            if not drv.spin_until(lambda: not not_ready() or bool(dead()), ready_timeout_s) or dead():
                 logs = "; ".join(f"{p.name}: {' | '.join(p.lines[-3:])}" for p in procs if p.poll() is not None)
-                raise LaunchError(f"graph regression: nodes not ready ({'; '.join(drv.matched())}) {logs}")
+                raise LaunchError(f"graph regression: nodes not ready ({'; '.join(not_ready())}) {logs}")
             drv.spin_until(lambda: False, 0.3)
             log(f"graph regression: {n + 1} nodes up in {time.monotonic() - t0:.1f} s; driving "
                 f"{len(rec.joint_states)} cycles")
@@ -196,8 +205,7 @@ def regress_bag_graph(path: Path | str, *, tolerance: float = DEFAULT_TOLERANCE,
             node.destroy_node()
             for p in procs:
                 p.stop(3.0)
-            if own:
-                rclpy.try_shutdown()
+            rclpy.try_shutdown(context=context)
     joints, notes = compare_commands(rec, drv.commands)
     diffs = [max(abs(a - b) for a, b in zip(q, rec.intention[t])) for t, q in drv.intention.items()
              if t in rec.intention and len(q)]
