@@ -27,6 +27,7 @@ class FakeTimer:
 class FakeNode:
     def __init__(self):
         self.dds: list[str] = []
+        self.dds_callbacks: list = []
         self.timers: list[FakeTimer] = []
 
     def resolve_topic_name(self, t):
@@ -34,6 +35,7 @@ class FakeNode:
 
     def dds_subscription(self, msg_type, topic, cb, qos, raw=False, **kw):
         self.dds.append(topic)
+        self.dds_callbacks.append(cb)
         return object()
 
     def create_timer(self, period, cb):
@@ -73,6 +75,22 @@ def test_routing_local_vs_dds_and_counts():
     m.exit()
     assert got == [b"x"]
     assert pub.count == 1 and pub.pub.sent == [b"x"]  # DDS has a subscriber: published there too
+
+
+def test_raw_readers_of_an_outside_topic_share_one_dds_subscription():
+    from rclpy.qos import QoSProfile
+
+    m, node = build()
+    a, b, obj = [], [], []
+    reliable, other = QoSProfile(depth=10), QoSProfile(depth=1)
+    m.add_subscription(node, None, "/js", a.append, reliable, True, {})
+    m.add_subscription(node, None, "/js", b.append, QoSProfile(depth=10), True, {})  # equal QoS, new object
+    m.add_subscription(node, None, "/js", obj.append, reliable, False, {})  # wants message objects: its own
+    m.add_subscription(node, None, "/js", obj.append, other, True, {})  # other QoS: its own
+    m.finalize(node)
+    assert node.dds == ["/js", "/js", "/js"]
+    node.dds_callbacks[0](b"sample")
+    assert a == [b"sample"] and b == [b"sample"] and obj == []  # one take, both readers, in order
 
 
 def test_no_dds_publish_without_subscriber():

@@ -10,8 +10,10 @@ composed process (:func:`activate`, then the nodes, then :meth:`IntraProcess.fin
   publishes, or a message object) directly to its callback. Such a subscription therefore
   takes data only from its own process — e.g. a composed bridge takes ``effort_command`` only
   from its in-process controllers, never from another process on the network;
-* every subscription to a topic with no in-process publisher (``enable``, ``estop``) is a
-  normal DDS subscription, created at :meth:`~IntraProcess.finalize`;
+* every subscription to a topic with no in-process publisher (``enable``, ``estop``; with the
+  plant in its own process also ``joint_states`` and ``wrench``) is a DDS subscription, created
+  at :meth:`~IntraProcess.finalize`; the process' raw readers of one topic share one DDS
+  subscription (:class:`SharedTake`: one take and one copy per message, not one per node);
 * a publisher also publishes on DDS whenever DDS has a subscriber (recorder, observers):
   with none, the DDS write is skipped (it is the largest cost left per message). Its writer
   history is deep (:data:`mrm_common.ros.qos.WRITER_HISTORY_DEPTH`): a reader that lags (the
@@ -141,6 +143,21 @@ class LocalSubscription:
         return local + (self.dds.get_publisher_count() if self.dds is not None else 0)
 
 
+class SharedTake:
+    """The callback of a DDS subscription that several nodes of the process read: the message is
+    taken (and its CDR bytes copied out) once and handed to each reader in turn, in the order they
+    subscribed. Bytes are immutable: no reader can change what the next one sees. Each reader is a
+    node's guarded callback (:meth:`MrmNode.guard`), so one reader's error stops only its node."""
+
+    def __init__(self, readers: list[Callable]) -> None:
+        self.readers = readers
+        self.dds: Any = None
+
+    def __call__(self, data: bytes) -> None:
+        for reader in self.readers:
+            reader(data)
+
+
 class IntraProcess:
     """The hand-over of one composed process (see module docstring)."""
 
@@ -155,6 +172,8 @@ class IntraProcess:
         self.finalized = False
         self.delivered = 0
         self._wake: Timer | None = None
+        self.dds_shared: dict[tuple, SharedTake] = {}
+        """One DDS subscription per (topic, type, QoS) for the process' raw readers of an outside topic."""
 
     # ---------------------------------------------------------------- building
     def add_publisher(self, pub, msg_type, tap=None) -> CountingPublisher:
@@ -174,9 +193,21 @@ class IntraProcess:
     def _connect(self, sub: LocalSubscription) -> None:
         if self.publishers.get(sub.topic_name):
             self.local.setdefault(sub.topic_name, []).append(sub)
-        else:
-            sub.dds = sub.node.dds_subscription(sub.msg_type, sub.topic_name, sub.callback, sub.qos, raw=sub.raw,
-                                                **sub.kwargs)
+            return
+        key = (sub.topic_name, sub.msg_type, _qos_key(sub.qos))
+        shared = self.dds_shared.get(key) if sub.raw and not sub.kwargs else None
+        if shared is not None:  # one DDS take per message for every raw reader of the process
+            shared.readers.append(sub.callback)
+            sub.dds = shared.dds
+            return
+        if sub.raw and not sub.kwargs:
+            shared = SharedTake([sub.callback])
+            shared.dds = sub.node.dds_subscription(sub.msg_type, sub.topic_name, shared, sub.qos, raw=True)
+            self.dds_shared[key] = shared
+            sub.dds = shared.dds
+            return
+        sub.dds = sub.node.dds_subscription(sub.msg_type, sub.topic_name, sub.callback, sub.qos, raw=sub.raw,
+                                            **sub.kwargs)
 
     def finalize(self, wake_node) -> None:
         """Every node is built: connect each subscription in-process or on DDS; ``wake_node`` hosts the
@@ -287,3 +318,11 @@ def _is_transient_local(pub) -> bool:
     """True when ``pub`` offers transient-local durability (robot_description, run_info, estop, enable)."""
     qos = getattr(pub, "qos_profile", None)
     return qos is not None and qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+
+
+def _qos_key(qos) -> tuple:
+    """A hashable identity of a QoS profile (rclpy's QoSProfile defines equality, not hashing)."""
+    if not hasattr(qos, "reliability"):
+        return (qos,)
+    return (qos.history, qos.depth, qos.reliability, qos.durability, qos.deadline.nanoseconds,
+            qos.lifespan.nanoseconds, qos.liveliness, qos.liveliness_lease_duration.nanoseconds)

@@ -162,7 +162,7 @@ def regress_bag_graph(path: Path | str, *, tolerance: float = DEFAULT_TOLERANCE,
                  for nd in desc.nodes]
         domain = int(env["ROS_DOMAIN_ID"])
         # the driver's own context on the nodes' domain and profile (never a context some caller left open)
-        profile_env = {k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE",
+        profile_env: dict[str, str] = {k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE",
                                            "FASTDDS_DEFAULT_PROFILES_FILE") if k in env}
         os.environ.update(profile_env)
         context = rclpy.Context()
