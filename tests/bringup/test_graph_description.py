@@ -72,7 +72,8 @@ def test_dds_subscribers_per_process_and_composed():
     assert not describe_graph(n, record=False, composed=True, lockstep=True).dds_subscribers().get(T.JOINT_STATES.name)
     # real time, composed: the sim bridge's outputs cross to the controllers' process over DDS
     rt = describe_graph(n, composed=True).dds_subscribers()
-    assert rt[T.JOINT_STATES.name] == n + 2 and rt[T.EFFORT_COMMAND.for_joint(1).name] == 2
+    # the n players and the estimator share the control process' one subscription; the recorder has its own
+    assert rt[T.JOINT_STATES.name] == 2 and rt[T.EFFORT_COMMAND.for_joint(1).name] == 2
     assert rt[T.PLAYER_STATE.for_joint(2).name] == 1  # neighbours in-process: only the recorder
 
 

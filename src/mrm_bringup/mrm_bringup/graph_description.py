@@ -135,17 +135,23 @@ class GraphDescription:
 
     def dds_subscribers(self) -> dict[str, int]:
         """Per topic, how many subscriptions exist on DDS (composed: an in-process subscriber of a
-        topic published in the same process has none)."""
+        topic published in the same process has none, and the composed nodes that read a topic from
+        outside share one: :class:`mrm_common.ros.intra_process.SharedTake` — every graph node reads raw)."""
         intra = self.intra_process_topics()
         group = {nd.name for nd in self.composed_nodes}
         channel = set(self.channel_topics)
         out: dict[str, int] = {}
+        shared: set[str] = set()
         for nd in self.nodes:
             for t in nd.subscribes:
                 if t in intra and nd.name in group:
                     continue
                 if t in channel and nd.role == ROLE_RECORDER:
                     continue
+                if nd.name in group:
+                    if t in shared:
+                        continue
+                    shared.add(t)
                 out[t] = out.get(t, 0) + 1
         return out
 
