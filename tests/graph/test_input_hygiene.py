@@ -60,6 +60,40 @@ def test_joint_states_decoder():
     assert wire.joint_state_in(js()[:-5], 2) == (None, "malformed")
 
 
+@pytest.mark.parametrize("frame", ["", "b", "base", "base_link", "a_frame_of_odd_len"])
+@pytest.mark.parametrize("n", [1, 2, 3, 7, 12])
+def test_joint_states_fast_path_matches_rclpy(frame, n):
+    """Every header length (the doubles' alignment shifts with it) and robot size: rclpy's own decoding."""
+    from rclpy.serialization import deserialize_message
+
+    names = [f"joint_{i}" for i in range(1, n + 1)]
+    msg = JointState(header=Header(stamp=to_time(STAMP), frame_id=frame), name=names,
+                     position=[0.1 * i for i in range(n)], velocity=[-0.2 * i for i in range(n)],
+                     effort=[1e3 * i for i in range(n)])
+    data = serialize_message(msg)
+    s, why = wire.joint_state_in(data, n)
+    ref = deserialize_message(data, JointState)
+    assert why == "" and s.stamp_ns == STAMP
+    assert s.position.tolist() == list(ref.position) and s.velocity.tolist() == list(ref.velocity)
+    assert s.effort.tolist() == list(ref.effort)
+    swapped = serialize_message(JointState(header=msg.header, name=names[::-1], position=list(msg.position),
+                                           velocity=list(msg.velocity), effort=list(msg.effort)))
+    if n > 1:
+        assert wire.joint_state_in(swapped, n) == (None, "wrong_joint")
+
+
+def test_joint_states_decoded_once_per_message_object():
+    """The readers of one composed process get the same sample for the same bytes object; it is read-only."""
+    data = js()
+    a, _ = wire.joint_state_in(data, 2)
+    b, _ = wire.joint_state_in(data, 2)
+    c, _ = wire.joint_state_in(bytes(bytearray(data)), 2)  # equal bytes, another object: decoded again
+    assert a is b and c is not a and c.position.tolist() == a.position.tolist()
+    with pytest.raises(ValueError):
+        a.position[0] = 1.0
+    assert wire.joint_state_in(data, 3) == (None, "wrong_length")  # another robot size: not the cached answer
+
+
 def test_wrench_decoder():
     s, why = wire.wrench_in(wrench())
     assert why == "" and s.force.tolist() == [1.0, -2.0, 3.0] and s.stamp_ns == STAMP

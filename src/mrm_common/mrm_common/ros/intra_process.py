@@ -149,13 +149,27 @@ class SharedTake:
     subscribed. Bytes are immutable: no reader can change what the next one sees. Each reader is a
     node's guarded callback (:meth:`MrmNode.guard`), so one reader's error stops only its node."""
 
-    def __init__(self, readers: list[Callable]) -> None:
+    def __init__(self, readers: list[Callable], manager: "IntraProcess | None" = None) -> None:
         self.readers = readers
+        self.manager = manager
         self.dds: Any = None
 
     def __call__(self, data: bytes) -> None:
-        for reader in self.readers:
-            reader(data)
+        m = self.manager
+        if m is None:
+            for reader in self.readers:
+                reader(data)
+            return
+        # one callback for all readers: what they publish is handed over (and sent to the
+        # recorder) once, after every reader has the message
+        m.enter()
+        try:
+            for reader in self.readers:
+                reader(data)
+        finally:
+            m.exit()
+            if m.depth == 0:
+                record_link.flush()
 
 
 class IntraProcess:
@@ -201,7 +215,7 @@ class IntraProcess:
             sub.dds = shared.dds
             return
         if sub.raw and not sub.kwargs:
-            shared = SharedTake([sub.callback])
+            shared = SharedTake([sub.callback], self)
             shared.dds = sub.node.dds_subscription(sub.msg_type, sub.topic_name, shared, sub.qos, raw=True)
             self.dds_shared[key] = shared
             sub.dds = shared.dds

@@ -20,13 +20,14 @@ class PlayerScheduler:
     Args:
         neighbours: the joints whose player_state the player reads.
         lockstep: wait for exact k−1 inputs (True) or use the newest (False).
-        keep: how many stamps of each input to keep.
+        keep: how many stamps of each input to keep (default: 64 in lockstep, where a tick waits for
+            exact stamps; 4 in real time, where only the newest inputs older than the tick count).
     """
 
-    def __init__(self, neighbours: tuple[int, ...], lockstep: bool, keep: int = 64) -> None:
+    def __init__(self, neighbours: tuple[int, ...], lockstep: bool, keep: int | None = None) -> None:
         self.neighbours = tuple(neighbours)
         self.lockstep = lockstep
-        self.keep = keep
+        self.keep = keep if keep is not None else (64 if lockstep else 4)
         self.prev_stamp: int | None = None
         self._meas: dict[int, JointMeasurement] = {}
         self._intent: dict[int, IntentionSample] = {}
