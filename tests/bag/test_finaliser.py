@@ -58,3 +58,43 @@ def test_signal_during_write_is_deferred(writer):
         restore_signal_handlers(previous)
     assert [m.log_time_ns for m in read_bag(writer.path)] == [7]
     assert read_metadata_file(writer.path)["message_count"] == 1
+
+
+@pytest.mark.parametrize("where", ["between write_many items", "in flush"])
+def test_signal_while_the_lock_is_held_between_records_is_deferred(writer, where):
+    """The handler closes the bag, which takes the writer's lock: a signal landing while the main thread
+    holds the lock outside a record (between the items of write_many, in flush) must wait, not deadlock.
+    (It did: a SIGTERM test hung 30 s under load.) The handler is called where the signal would land."""
+    closed = []
+    previous = install_signal_finaliser(writer, exit_after=False, on_close=closed.append)
+    handler = signal.getsignal(signal.SIGTERM)
+    try:
+        if where == "in flush":
+            real = writer._mcap.close_chunk
+            fired = []
+
+            def close_chunk():
+                if not fired:
+                    fired.append(1)
+                    handler(signal.SIGTERM, None)  # the lock is held here
+                return real()
+
+            writer._mcap.close_chunk = close_chunk
+            writer.write("/x", 1, encode_bool(True))
+            writer.flush()
+        else:
+            real_one = writer._write_one
+            calls = []
+
+            def write_one(*args):
+                real_one(*args)
+                calls.append(1)
+                if len(calls) == 1:
+                    handler(signal.SIGTERM, None)  # after the first record, the lock still held
+
+            writer._write_one = write_one
+            writer.write_many(3, [("/x", encode_bool(True)), ("/x", encode_bool(False))])
+        assert closed == [signal.SIGTERM]  # handled at the end of the call, bag closed
+    finally:
+        restore_signal_handlers(previous)
+    assert read_metadata_file(writer.path)["message_count"] == (1 if where == "in flush" else 2)

@@ -127,6 +127,35 @@ def test_new_run_detected_only_after_consecutive_rejected_ticks():
     assert not d.rejected(6 * T) and not d.rejected(7 * T)
 
 
+@pytest.mark.parametrize("delay", [0, 1])
+def test_bridge_core_holds_a_command_the_lifetime_past_its_own_period(delay):
+    """With or without the one-period delay, a command drives its own period and is then held for
+    exactly the lifetime (published periods) before the joint is damped: the delay moves the period a
+    command is for, never its life."""
+    from mrm_common.ros.scenario_select import node_scenario
+    from mrm_common.signals import EffortCommand
+    from mrm_sim.nodes.bridge_core import SimBridgeCore
+
+    sc = node_scenario("nominal", duration=0.1)
+    T_ = int(round(1e9 / sc.rate_hz))
+    life = 3
+    core = SimBridgeCore(sc, command_lifetime_s=life * T_ * 1e-9, arm_after_commands=1,
+                         command_delay_periods=delay)
+    core.sink = lambda s: None
+    core.begin(0)
+    core.supervisor.set_enable(True, 0)
+    for i in (1, 2):
+        assert core.offer_command(EffortCommand(0, i, 0.01)) is None
+    driven = 0
+    for _ in range(life + 4):
+        core.step(True)
+        if core.last_output.modes == [MODE_COMMAND] * 2 and np.allclose(core.last_output.effort, 0.01):
+            driven += 1
+        elif driven:
+            break
+    assert driven == 1 + life and core.supervisor.stale_joints == [1, 2]
+
+
 def test_bridge_core_one_period_delay_applies_each_command_a_period_later():
     """command_delay_periods = 1: the published sample k+1 is the state integrated right after sample k was
     published, and the command answering sample k drives [t_k+1, t_k+2). Oracle: a second plant of the same

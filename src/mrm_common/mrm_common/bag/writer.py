@@ -8,7 +8,8 @@ import queue
 import shutil
 import threading
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
@@ -140,7 +141,7 @@ class BagWriter:
             raise BagError(f"topic {spec.name} is registered twice")
         msgtype = normalise_msgtype(spec.msgtype)
         profiles = [qos_profile(spec.qos, spec.depth)]
-        with self._lock:
+        with self._section():
             if self.error is not None:
                 raise self.error
             try:
@@ -188,7 +189,7 @@ class BagWriter:
         if self._queue is not None:
             self._queue.put((channel, log_time_ns, cdr, publish))
             return
-        with self._lock:
+        with self._section():
             self._write_one(channel, log_time_ns, cdr, publish)
         if self.pending_signal is not None:
             self._on_pending_signal()
@@ -218,14 +219,13 @@ class BagWriter:
             for channel, cdr in items:
                 self._queue.put((channel, t, cdr, t))
             return
-        with self._lock:
+        with self._section():
             for channel, cdr in items:
                 self._write_one(channel, t, cdr, t)
         if self.pending_signal is not None:
             self._on_pending_signal()
 
     def _write_one(self, channel: _Channel, log_time_ns: int, cdr: bytes, publish: int) -> None:
-        self._busy = True
         try:
             channel.count += 1
             if self._mcap.add_message(channel.id, log_time_ns, publish, channel.count, cdr):
@@ -235,8 +235,20 @@ class BagWriter:
                 self._commit()
         except OSError as exc:
             self._fail(exc)
+
+    @contextmanager
+    def _section(self) -> Iterator[None]:
+        """The lock, held by the calling (main) thread and marked :attr:`busy` from before it is taken
+        until after it is released: a signal landing anywhere in between is deferred to the end
+        (its handler closes the bag, which takes the lock: inside the section that would deadlock)."""
+        outer = not self._busy
+        self._busy = True
+        try:
+            with self._lock:
+                yield
         finally:
-            self._busy = False
+            if outer:
+                self._busy = False
 
     def _commit(self) -> None:
         """Right after a chunk went to the file: remember the offset and what it holds."""
@@ -256,13 +268,15 @@ class BagWriter:
         """Close the current chunk now so everything written so far survives a SIGKILL."""
         if self._queue is not None:
             return
-        with self._lock:
+        with self._section():
             if self.error is None and not self._closed:
                 try:
                     self._mcap.close_chunk()
                     self._commit()
                 except OSError as exc:
                     self._fail(exc)
+        if self.pending_signal is not None:
+            self._on_pending_signal()
 
     def _drain(self) -> None:
         assert self._queue is not None
@@ -298,21 +312,25 @@ class BagWriter:
         """
         if self._closed:
             return
-        if self._thread is not None and self._queue is not None:
-            self._queue.put(None)
-            self._thread.join()
-        with self._lock:
-            if self._closed:
-                return
-            self._closed = True
-            self._busy = True
-            try:
-                if self.error is None:
-                    self._finish_complete()
-                else:
-                    self._finish_broken()
-            finally:
-                self._file.close()
+        outer = not self._busy
+        self._busy = True   # a signal while the queue drains or the summary is written waits for the end
+        try:
+            if self._thread is not None and self._queue is not None:
+                self._queue.put(None)
+                self._thread.join()
+            with self._section():
+                if self._closed:
+                    return
+                self._closed = True
+                try:
+                    if self.error is None:
+                        self._finish_complete()
+                    else:
+                        self._finish_broken()
+                finally:
+                    self._file.close()
+        finally:
+            if outer:
                 self._busy = False
         if self.pending_signal is not None:
             self._on_pending_signal()

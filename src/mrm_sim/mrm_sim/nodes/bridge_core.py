@@ -100,9 +100,12 @@ class SimBridgeCore(BridgeCycle):
             s = self.advance()
         if publish:
             self.sink(s)
-            self.mark_published(s.k)
         if self.delay:
+            # before tick k counts as published: the command of sample k−1 applies over [t_k, t_k+1),
+            # its own period, with the whole lifetime past it (as a command in time without the delay)
             self._ahead = self._integrate(self.stamp(self.k - 1))
+        if publish:
+            self.mark_published(s.k)
 
     def offer_command(self, cmd) -> str | None:
         ref = self.stamp(max(self.k, 0))

@@ -37,7 +37,7 @@ BRIDGE_FIELDS = {
     **RUN_FIELDS,
     "safe_damping": Field("float", default=0.0, low=0.0, high=1e4,
                           doc="safe-torque damping [N·m·s/rad]; 0 = 5 % of each module's effort limit per rad/s"),
-    "command_delay_periods": Field("int", default=0, low=0, high=1,
+    "command_delay_periods": Field("int", default=1, low=0, high=1,
                                    doc="real time: 1 = the command answering sample k drives [t_k+1, t_k+2) "
                                        "(deterministic, as hardware: the plant is integrated right after a publish); "
                                        "0 = it drives [t_k, t_k+1) when it arrives within the period, else it is held "
