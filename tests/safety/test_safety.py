@@ -281,6 +281,35 @@ def test_watchdog_latches_only_once_armed_by_enough_commands():
     assert s.output(8 * T, [0, 0], [0, 0]).modes == [MODE_DAMPING] * 2  # latched until enable
 
 
+def test_watchdog_armed_is_reported_per_joint():
+    s = make(arm_after_commands=3)
+    s.set_enable(True, 0)
+    assert s.status()["watchdog_armed"] == ""
+    for k in range(3):
+        assert s.offer_command(1, 1.0, k * T, k * T) is None
+    assert s.status()["watchdog_armed"] == "1"
+    s.set_enable(True, 3 * T)  # a new run counts again
+    assert s.status()["watchdog_armed"] == ""
+
+
+def test_a_dead_controller_is_reported_in_the_compliant_stop_too():
+    """The compliant stop already damps every joint; a controller that dies then is still latched and
+    reported stale (and stays damped: the torque is the same)."""
+    s = make(force_trip_cycles=1, command_lifetime_s=T * 1e-9)
+    s.set_enable(True, 0)
+    for k in range(3):
+        feed(s, k, [1.0, 1.0])
+        s.output(k * T, [0, 0], [0, 0])
+    s.observe_force([0.0, 3.0, 0.0])
+    assert s.state == COMPLIANT_STOP
+    for k in range(3, 6):  # joint 2 dies; joint 1 goes on
+        assert s.offer_command(1, 1.0, k * T, k * T) is None
+        out = s.output(k * T, [0, 0], [0.2, 0.2])
+        assert out.modes == [MODE_DAMPING] * 2
+    assert s.stale_joints == [2] and s.counters.stale_events == 1 and s.level() == 2
+    np.testing.assert_allclose(out.effort, [-0.3, -0.3])
+
+
 def test_supervisor_for_a_scenario_is_the_one_every_bridge_uses():
     """supervisor_for (mrm_common.safety): the robot file's limits × effort_limit_scale, b_f from the
     scenario; sim_bridge's core and can_bridge's builder both take theirs from it."""

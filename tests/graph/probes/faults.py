@@ -38,7 +38,10 @@ with session(scenario, duration=120.0) as g:
     op.enable(True)
     d = wait_diag(op, "sim_bridge", lambda d: d[3].get("modes") == "command,command", 10.0, after=t_clean)
     out["clean_before_kill"] = d is not None and d[3].get("stale_joints") == ""
-    op.spin_for(1.0)  # past the watchdog's arming time after enable (watchdog_arm_s = 0.5 s)
+    # the watchdog arms after a count of accepted commands (watchdog_arm_s at the rate): on a loaded
+    # machine that takes longer than its nominal 0.5 s — wait for the bridge to say so
+    d = wait_diag(op, "sim_bridge", lambda d: d[3].get("watchdog_armed") == "1,2", 20.0, after=t_clean)
+    out["armed_before_kill"] = d is not None
 
     # 1. kill joint_2_controller (SIGKILL: a crash, no goodbye)
     victim = g.graph.procs["joint_2_controller"]
@@ -113,6 +116,9 @@ with session(scenario, duration=120.0) as g:
     d = wait_diag(op, "sim_bridge", lambda d: d[3].get("modes") == "command,command"
                   and int(d[3].get("cycle", -1)) > 50, 15.0, after=t_go)
     out["new_run_commands_applied"] = d is not None
+    last = op.diagnostics.get("sim_bridge")
+    out["new_run_last_status"] = {k: last[3].get(k) for k in ("supervisor_state", "modes", "cycle", "stale_joints",
+                                                             "force_trips", "missed_cycles")} if last else None
     d = wait_diag(op, "joint_1_controller", lambda d: int(d[3].get("new_runs", 0)) >= 1, 5.0, after=t_go)
     out["player_saw_new_run"] = d is not None
 result(out)

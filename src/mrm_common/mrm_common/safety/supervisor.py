@@ -202,14 +202,15 @@ class SafetySupervisor:
         if oldest_ns is None:
             oldest_ns = self.oldest_within_lifetime(cycle_ns)
         for i, slot in enumerate(self._slots):
-            if self.state == COMPLIANT_STOP:
-                out[i], modes[i], reasons[i] = damp[i], MODE_DAMPING, COMPLIANT_STOP
-                continue
             stale = slot.stamp_ns is not None and slot.stamp_ns < oldest_ns
             if stale and not slot.stale_latched and slot.accepted >= self.config.arm_after_commands:
+                # latched and reported in the compliant stop too: a dead controller is news either way
                 slot.stale_latched = True
                 self.counters.stale_events += 1
                 self.stale_at_ns[i + 1] = int(cycle_ns)
+            if self.state == COMPLIANT_STOP:
+                out[i], modes[i], reasons[i] = damp[i], MODE_DAMPING, COMPLIANT_STOP
+                continue
             if stale and not slot.stale_latched:
                 out[i], modes[i], reasons[i] = damp[i], MODE_DAMPING, "stale_unarmed"
                 slot.hold = 0
@@ -269,6 +270,8 @@ class SafetySupervisor:
             "estop_latched": str(self.estop_latched).lower(),
             "modes": ",".join(self.last_modes),
             "stale_joints": ",".join(map(str, self.stale_joints)),
+            "watchdog_armed": ",".join(str(i + 1) for i, sl in enumerate(self._slots)
+                                       if sl.accepted >= self.config.arm_after_commands),
             "stale_events": str(self.counters.stale_events),
             "command_lifetime_s": f"{self.config.command_lifetime_s:g}",
             "held_cycles": str(self.held_cycles),
