@@ -58,9 +58,9 @@ def test_restarted_bridge_runs_again_after_estop_cleared_and_enable(faults):
     status = faults["new_run_last_status"] or {}
     if not faults["new_run_commands_applied"] and status.get("supervisor_state") == "compliant_stop" \
             and int(status.get("force_trips") or 0) >= 1:
-        # seen in 3 of 10 runs here, with either command delay. Not yet explained; a guess to check: the
-        # players keep the weights they learned while joint 2 was dead and damped, and the new run's
-        # start pushes past b_f on a loaded machine (issues 9 / 10)
+        # seen in 3 of 10 runs here, with either command delay. Not explained: the players keep the
+        # weights they learned while joint 2 was dead, but resetting them at the new run (an experiment)
+        # still tripped in 1 of 15 runs (issue 9)
         pytest.xfail(f"the restarted run tripped the force monitor on this loaded machine: {status}")
     assert faults["new_run_commands_applied"], status
 
