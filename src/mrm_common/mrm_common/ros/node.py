@@ -24,7 +24,6 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
-from rclpy.task import Future
 
 from mrm_common.errors import MrmError
 from mrm_common.ros import intra_process, record_link
@@ -105,7 +104,6 @@ class MrmNode(Node):
             self.exit_code = code
             if reason:
                 (self.get_logger().error if code else self.get_logger().info)(reason)
-            _SPIN.wake()
 
     def log_at(self, level: str, text: str) -> None:
         """Log ``text`` at ``info``, ``warn`` or ``error`` (for ROS-free cores that report through a callback;
@@ -210,9 +208,7 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
             executor.add_node(node)
         stopped: int | None = None
         while rclpy.ok() and (stopped := stop_when(nodes)) is None:
-            # the executor runs its events back to back (spin_once returned to Python after each:
-            # ≈ 16 µs more CPU per event here) until a stop request or the 0.1 s check
-            executor.spin_until_future_complete(_SPIN.arm(), timeout_sec=0.1)
+            executor.spin_once(timeout_sec=0.1)
         code = stopped or 0
     except (KeyboardInterrupt, ExternalShutdownException):
         code = stop_when(nodes) or 0
@@ -235,25 +231,6 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
             intra_process.deactivate()
         rclpy.try_shutdown()
     return code
-
-
-class _SpinWake:
-    """The future the spin loop waits on: a stop request completes it, so the loop re-checks at once."""
-
-    def __init__(self) -> None:
-        self.future: Future | None = None
-
-    def arm(self) -> Future:
-        if self.future is None or self.future.done():
-            self.future = Future()
-        return self.future
-
-    def wake(self) -> None:
-        if self.future is not None and not self.future.done():
-            self.future.set_result(True)
-
-
-_SPIN = _SpinWake()
 
 
 def _first_stop(nodes: list[MrmNode]) -> int | None:
