@@ -9,13 +9,14 @@ input hygiene of :mod:`mrm_common.ros.convert` and returns ``(sample, "")`` or
 
 from __future__ import annotations
 
+import functools
 import math
 import struct
 from collections.abc import Sequence
 
 import numpy as np
 
-from mrm_common.messages import BASE_FRAME, intention_to_cdr, joint_names, player_state_to_cdr
+from mrm_common.messages import BASE_FRAME, intention_to_cdr, joint_names, joint_state_to_cdr, player_state_to_cdr
 from mrm_common.ros.cdr_layout import FixedLayout
 from mrm_common.signals import EffortCommand, IntentionSample, JointStateSample, PlayerState, WrenchSample
 
@@ -128,24 +129,15 @@ def decode_wrench_stamped(data: bytes) -> tuple[int, str, tuple[float, float, fl
     return r.time_ns(), r.string(), r.f64x3(), r.f64x3()
 
 
-def _names_cdr(n: int) -> bytes:
-    """The CDR of the sequence ``joint_1..n`` (it starts 4-aligned; no padding inside but after each string)."""
-    out = bytearray(_U32.pack(n))
-    for name in joint_names(n):
-        raw = name.encode() + b"\0"
-        out += _U32.pack(len(raw)) + raw
-        out += b"\0" * (-len(out) & 3)
-    return bytes(out)
-
-
-_NAMES_CDR: dict[int, bytes] = {}
 _last_joint_state: list = [None, 0, (None, MALFORMED)]
 
 
 def joint_state_in(data: bytes, n: int) -> tuple[JointStateSample | None, str]:
     """``joint_states`` of an n-joint robot (names ``joint_1..n`` in order, n values each, finite).
 
-    The same ``bytes`` object decoded again (the readers of one composed process share one take)
+    As the bridges publish it (contract names, empty frame_id): read through a
+    :class:`~mrm_common.ros.cdr_layout.FixedLayout`; anything else through the full decoder. The
+    same ``bytes`` object decoded again (the readers of one composed process share one take)
     returns the same sample; its arrays are read-only for that reason."""
     last = _last_joint_state
     if data is last[0] and n == last[1]:
@@ -159,19 +151,17 @@ def joint_state_in(data: bytes, n: int) -> tuple[JointStateSample | None, str]:
 
 
 def _joint_state_in(data: bytes, n: int) -> tuple[JointStateSample | None, str]:
-    try:
-        r = _Reader(data)
-        stamp, _frame = r.time_ns(), r.string()
-        r.o += -(r.o - 4) & 3
-        expected = _NAMES_CDR.get(n) or _NAMES_CDR.setdefault(n, _names_cdr(n))
-        if data[r.o:r.o + len(expected)] == expected:   # the contract's names: compared as bytes
-            r.o += len(expected)
-        elif r.strings() != joint_names(n):
-            r.o, names = 4, decode_joint_state(data)[2]
+    x = _joint_state_layout(n).doubles(data)
+    if x is not None:
+        q, v, e = x[:n], x[n:2 * n], x[2 * n:]
+        stamp = FixedLayout.stamp_ns(data)
+    else:
+        try:
+            stamp, _f, names, q, v, e = decode_joint_state(data)
+        except Malformed:
+            return None, MALFORMED
+        if names != joint_names(n):
             return None, WRONG_LENGTH if len(names) != n else WRONG_JOINT
-        q, v, e = r.f64s(), r.f64s(), r.f64s()
-    except Malformed:
-        return None, MALFORMED
     if not (len(q) == len(v) == len(e) == n):
         return None, WRONG_LENGTH
     if not _finite(q, v, e):
@@ -192,25 +182,24 @@ def wrench_in(data: bytes) -> tuple[WrenchSample | None, str]:
     return WrenchSample(stamp, np.array(force)), ""
 
 
-_INTENTION_LAYOUTS: dict[int, FixedLayout] = {}
-_PLAYER_STATE_LAYOUTS: dict[int, FixedLayout] = {}
+@functools.cache
+def _joint_state_layout(n: int) -> FixedLayout:
+    def encode(x):
+        return joint_state_to_cdr(JointStateSample(0, np.array(x[:n]), np.array(x[n:2 * n]), np.array(x[2 * n:])))
+    return FixedLayout(encode, 3 * n)
 
 
+@functools.cache
 def _intention_layout(n: int) -> FixedLayout:
-    lay = _INTENTION_LAYOUTS.get(n)
-    if lay is None:
-        def encode(x):
-            return intention_to_cdr(IntentionSample(0, np.array(x[:n]), np.array(x[n:2 * n]), np.array(x[2 * n:]),
-                                                    np.zeros(3)))
-        lay = _INTENTION_LAYOUTS[n] = FixedLayout(encode, 3 * n)
-    return lay
+    def encode(x):
+        return intention_to_cdr(IntentionSample(0, np.array(x[:n]), np.array(x[n:2 * n]), np.array(x[2 * n:]),
+                                                np.zeros(3)))
+    return FixedLayout(encode, 3 * n)
 
 
+@functools.cache
 def _player_state_layout(j: int) -> FixedLayout:
-    lay = _PLAYER_STATE_LAYOUTS.get(j)
-    if lay is None:
-        lay = _PLAYER_STATE_LAYOUTS[j] = FixedLayout(lambda x: player_state_to_cdr(PlayerState(0, j, *x)), 4)
-    return lay
+    return FixedLayout(lambda x: player_state_to_cdr(PlayerState(0, j, *x)), 4)
 
 
 def intention_in(data: bytes, n: int) -> tuple[IntentionSample | None, str]:
