@@ -11,11 +11,11 @@ from collections.abc import Callable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from mrm_common.ros.qos import topic_qos
 from rclpy.node import Node
 from std_msgs.msg import Bool, String
 
 from mrm_common import topics as T
+from mrm_common.ros.qos import topic_qos
 
 
 class OperatorNode(Node):

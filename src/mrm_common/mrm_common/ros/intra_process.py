@@ -149,17 +149,13 @@ class SharedTake:
     subscribed. Bytes are immutable: no reader can change what the next one sees. Each reader is a
     node's guarded callback (:meth:`MrmNode.guard`), so one reader's error stops only its node."""
 
-    def __init__(self, readers: list[Callable], manager: "IntraProcess | None" = None) -> None:
-        self.readers = readers
+    def __init__(self, manager: "IntraProcess") -> None:
+        self.readers: list[Callable] = []
         self.manager = manager
         self.dds: Any = None
 
     def __call__(self, data: bytes) -> None:
         m = self.manager
-        if m is None:
-            for reader in self.readers:
-                reader(data)
-            return
         # one callback for all readers: what they publish is handed over (and sent to the
         # recorder) once, after every reader has the message
         m.enter()
@@ -208,20 +204,18 @@ class IntraProcess:
         if self.publishers.get(sub.topic_name):
             self.local.setdefault(sub.topic_name, []).append(sub)
             return
+        if not sub.raw or sub.kwargs:
+            sub.dds = sub.node.dds_subscription(sub.msg_type, sub.topic_name, sub.callback, sub.qos, raw=sub.raw,
+                                                **sub.kwargs)
+            return
+        # one DDS take per message for every raw reader of the process
         key = (sub.topic_name, sub.msg_type, _qos_key(sub.qos))
-        shared = self.dds_shared.get(key) if sub.raw and not sub.kwargs else None
-        if shared is not None:  # one DDS take per message for every raw reader of the process
-            shared.readers.append(sub.callback)
-            sub.dds = shared.dds
-            return
-        if sub.raw and not sub.kwargs:
-            shared = SharedTake([sub.callback], self)
+        shared = self.dds_shared.get(key)
+        if shared is None:
+            shared = self.dds_shared[key] = SharedTake(self)
             shared.dds = sub.node.dds_subscription(sub.msg_type, sub.topic_name, shared, sub.qos, raw=True)
-            self.dds_shared[key] = shared
-            sub.dds = shared.dds
-            return
-        sub.dds = sub.node.dds_subscription(sub.msg_type, sub.topic_name, sub.callback, sub.qos, raw=sub.raw,
-                                            **sub.kwargs)
+        shared.readers.append(sub.callback)
+        sub.dds = shared.dds
 
     def finalize(self, wake_node) -> None:
         """Every node is built: connect each subscription in-process or on DDS; ``wake_node`` hosts the

@@ -25,32 +25,25 @@ from pathlib import Path
 import rclpy
 import yaml
 from geometry_msgs.msg import WrenchStamped
+from rclpy.executors import SingleThreadedExecutor
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
 from mrm_bringup.graph_description import ROLE_CONTROLLER, ROLE_ESTIMATOR, describe_graph
+from mrm_common import messages as msg
+from mrm_common import topics as T
 from mrm_common.bag import iter_raw
 from mrm_common.errors import LockstepTimeout
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import any_namespace
 from mrm_common.scenario import scenario_from_dict
 from mrm_description.robot_spec import load_robot
-from rclpy.executors import SingleThreadedExecutor
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import JointTrajectory
-
-from mrm_common import messages as msg
-from mrm_common import topics as T
 from mrm_tools.graph_procs import LaunchError, ManagedProcess, graph_env
 from mrm_tools.launcher import node_argv
 from mrm_tools.operator_node import OperatorNode
-from mrm_tools.regression import (
-    DEFAULT_TOLERANCE,
-    RegressionReport,
-    compare_commands,
-    make_cores,
-    mode_notes,
-    read_recorded_run,
-)
-
+from mrm_tools.regression import (DEFAULT_TOLERANCE, RegressionReport, compare_commands, make_cores, mode_notes,
+                                  read_recorded_run)
 
 def write_node_config(run_info: dict, folder: Path) -> Path:
     """Scenario YAML (robot path absolute) + weights file + params YAML for the nodes; returns the params file."""
@@ -175,8 +168,9 @@ def regress_bag_graph(path: Path | str, *, tolerance: float = DEFAULT_TOLERANCE,
             readers = {i: sum(1 for p in players if i in p.neighbours) for i in range(1, n + 1)}
             drv = Driver(node, n, readers)
             # publisher-side matches as the nodes report them: a writer delivers only to readers it has matched
-            want = {**desc.dds_subscribers(), T.INTENTION.name: desc.dds_subscribers().get(T.INTENTION.name, 0) + 1,
-                    **{T.EFFORT_COMMAND.for_joint(i).name: 1 for i in range(1, n + 1)}}
+            want = desc.dds_subscribers()
+            want[T.INTENTION.name] = want.get(T.INTENTION.name, 0) + 1  # the driver reads it too
+            want.update({T.EFFORT_COMMAND.for_joint(i).name: 1 for i in range(1, n + 1)})
             dead = lambda: [p.name for p in procs if p.poll() is not None]  # noqa: E731
 
             def not_ready() -> list[str]:
