@@ -20,7 +20,8 @@
     eds: ""                    # cia402: the drives' EDS ("" = the description's can.eds)
     feedback_deadline: 0.5
     feedback_loss_cycles: 10
-    command_lifetime_s: 0.01   # [s] a late command is held (counted) this long at most
+    command_lifetime_s: 0.01   # [s] a late command is held (counted) this long at most, then damping until a fresh one
+    watchdog_s: 0.1            # [s] a joint without a fresh command this long is latched in damping (stale) until enable
     lockstep_timeout_s: 10.0
     lockstep_feedback_wait_s: 0.0   # 0 = lockstep_timeout_s; > 0 (e.g. 0.2) when frames may be lost (faults)
     can_log: ""

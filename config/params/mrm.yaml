@@ -16,11 +16,12 @@
 /**/sim_bridge:
   ros__parameters:
     lockstep_timeout_s: 10.0   # lockstep: longest wait for a cycle's commands [s]; then the run stops
-    command_lifetime_s: 0.01   # [s] a late command is held (counted) this long at most, then damping + report
+    command_lifetime_s: 0.01   # [s] a late command is held (counted) this long at most, then damping until a fresh one
+    watchdog_s: 0.1            # [s] a joint without a fresh command this long is latched in damping (stale) until enable
     safe_damping: 0.0          # safe-torque damping [N.m.s/rad]; 0 = 5 % of the effort limit per rad/s
     command_delay_periods: 1   # real time: 1 = the command of sample k always drives [t_k+1, t_k+2) (as hardware); 0 = [t_k, t_k+1) if in time (else held)
     force_trip_cycles: 3       # ticks with |f| > b_f before the compliant stop
-    watchdog_arm_s: 0.5        # [s] of commands per joint after enable before an expired command latches damping
+    watchdog_arm_s: 0.5        # [s] of commands per joint after enable before the watchdog may latch
     exit_when_done: true       # stop after the scenario's duration
     stats_file: ""             # timing statistics (JSON) at exit, '' = none
 

@@ -69,6 +69,27 @@ def test_realtime_uses_newest_older_inputs_without_waiting():
     assert i.stamp_ns == 3 * T and nb[2].stamp_ns == 4 * T  # strictly older than t_5
 
 
+def test_realtime_tick_older_than_the_bound_is_skipped_and_counted():
+    """Real time: a tick older than the bound (the command lifetime) when its turn comes is skipped
+    (its answer would be refused) and counted; one within the bound is answered however late."""
+    late_ns = 2 * T
+    s = PlayerScheduler((), lockstep=False)
+    skipped = []
+    for k in (1, 2, 3, 4):
+        s.add_measurement(meas(k))
+    got = [m.stamp_ns for m, _, _ in s.ready(now_ns=4 * T - 1, late_ns=late_ns, on_late=lambda: skipped.append(1))]
+    assert got == [2 * T, 3 * T, 4 * T] and len(skipped) == 1  # t_1 is nearly 3 periods old; t_2 under 2
+    s.add_measurement(meas(5))
+    assert [m.stamp_ns for m, _, _ in s.ready(now_ns=8 * T, late_ns=late_ns)] == []  # 3 periods old: skipped
+    for k in (6, 7):
+        s.add_measurement(meas(k))
+    lockstep_off = [m.stamp_ns for m, _, _ in s.ready(now_ns=99 * T, late_ns=None)]
+    assert lockstep_off == [6 * T, 7 * T]  # no bound: nothing is late
+    ls = PlayerScheduler((), lockstep=True)
+    ls.add_measurement(meas(0))
+    assert len(list(ls.ready(now_ns=99 * T, late_ns=late_ns))) == 1  # lockstep is never late
+
+
 def test_latency_tracker_completes_a_cycle_when_every_player_answered():
     lat = LatencyStats(2)
     lat.published(0, 1_000)
@@ -110,7 +131,8 @@ def test_bridge_core_lifetime_counts_only_published_ticks():
         core.step(True)
         assert core.last_output.modes == [MODE_COMMAND] * 2, core.k
     core.step(True)
-    assert core.last_output.modes == [MODE_DAMPING] * 2 and sup.stale_joints == [1, 2]
+    assert core.last_output.modes == [MODE_DAMPING] * 2 and core.last_output.reasons == ["expired"] * 2
+    assert sup.stale_joints == []  # damped, not latched: the watchdog (100 ms) has not passed
     assert np.all(np.abs(core.last_output.effort) <= sup.limits.effort)
 
 
@@ -153,7 +175,7 @@ def test_bridge_core_holds_a_command_the_lifetime_past_its_own_period(delay):
             driven += 1
         elif driven:
             break
-    assert driven == 1 + life and core.supervisor.stale_joints == [1, 2]
+    assert driven == 1 + life and core.last_output.reasons == ["expired"] * 2
 
 
 def test_bridge_core_one_period_delay_applies_each_command_a_period_later():

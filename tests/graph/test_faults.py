@@ -23,9 +23,9 @@ def test_killed_controller_detected_past_the_command_lifetime_with_damping_and_e
     assert faults["stale_detected"]
     assert faults["joint_2_stale_at_ns"] > faults["last_command_stamp_ns"]
     # cycles the bridge published (the controller could have answered) without an answer from joint 2:
-    # the command is held for the lifetime (whole periods), stale at the next published cycle
-    life = int(round(RUN_FIELDS["command_lifetime_s"].default / faults["period_s"] + 1e-9))
-    assert life >= 1 and faults["missed_cycles_at_detection"] == life + 1
+    # held for the lifetime, then damped; stale (latched, reported) at the published cycle after the watchdog
+    watchdog = int(round(RUN_FIELDS["watchdog_s"].default / faults["period_s"] + 1e-9))
+    assert watchdog >= 1 and faults["missed_cycles_at_detection"] == watchdog + 1
     assert faults["detect_level"] == 2 and "stale" in faults["detect_message"]
     assert faults["modes_after_kill"].split(",")[1] == "damping"
 

@@ -16,10 +16,10 @@ T = 1_000_000  # 1 kHz
 class FakeCycle(BridgeCycle):
     """A plant-free cycle: records what the runtime asked for."""
 
-    def __init__(self, n_cycles: int = 100, lifetime_s: float = 0.005) -> None:
+    def __init__(self, n_cycles: int = 100, lifetime_s: float = 0.005, watchdog_s: float = 0.015) -> None:
         lim = JointLimits(np.full(2, 5.0), np.full(2, 3.0), np.full(2, -2.0), np.full(2, 2.0), np.full(2, 1.0))
         self.supervisor = SafetySupervisor(lim, SafetyConfig(period_ns=T, command_lifetime_s=lifetime_s,
-                                                             arm_after_commands=1))
+                                                             watchdog_s=watchdog_s, arm_after_commands=1))
         self.period_ns, self.n_cycles = T, n_cycles
         self.k = -1
         self.published: list[int] = []
@@ -61,7 +61,7 @@ class Clock:
 
 
 def make(lockstep: bool, **over):
-    cyc = FakeCycle(**{k: over.pop(k) for k in ("n_cycles", "lifetime_s") if k in over})
+    cyc = FakeCycle(**{k: over.pop(k) for k in ("n_cycles", "lifetime_s", "watchdog_s") if k in over})
     params = validate(over, RUN_FIELDS)
     ends, logs = [], []
     clock = Clock()
@@ -134,7 +134,7 @@ def test_lockstep_timeout_stops_with_error_and_torque_off():
 
 
 def test_real_time_late_command_held_within_lifetime_missed_ticks_stepped_unpublished():
-    run, cyc, clock, ends, _ = make(False, lifetime_s=0.003, n_cycles=1000)
+    run, cyc, clock, ends, _ = make(False, lifetime_s=0.003, watchdog_s=0.008, n_cycles=1000)
     run.on_estop(False)
     run.on_enable(True, 1)
     assert not run.started  # cycle 0 = the next timer tick
@@ -158,15 +158,20 @@ def test_real_time_late_command_held_within_lifetime_missed_ticks_stepped_unpubl
     run.on_timer()
     assert run.missed == 4 and cyc.published[-1] == cyc.k == 10 and 9 not in cyc.published
     assert run.sup.stale_joints == []  # skipped ticks never shorten a command's life
-    # joint 2 dies: held for the lifetime (3 published cycles), then damped and reported
-    modes = []
-    for _ in range(5):
+    # joint 2 dies: held for the lifetime (3 published cycles), then damped (expired); latched and
+    # reported once its newest command is older than the watchdog (8 published cycles)
+    modes, reasons = [], []
+    for _ in range(9):
         answer(run, cyc, (1,))
         clock.ns += T
         run.on_timer()
         modes.append(cyc.outputs[-1].modes[1])
-    assert modes[:3] == [MODE_COMMAND] * 3 and modes[3] == MODE_DAMPING and run.sup.stale_joints == [2]
-    assert run.values()["joint_2_stale_after_published_cycles"] == "4"
+        reasons.append(cyc.outputs[-1].reasons[1])
+        if len(modes) == 5:
+            assert run.sup.stale_joints == []  # expired, not (yet) a dead controller
+    assert modes[:3] == [MODE_COMMAND] * 3 and modes[3:] == [MODE_DAMPING] * 6
+    assert reasons[3:8] == ["expired"] * 5 and reasons[8] == "stale" and run.sup.stale_joints == [2]
+    assert run.values()["joint_2_stale_after_published_cycles"] == "9"
     assert not ends
 
 

@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 
 from mrm_common.errors import ConfigError, SafetyError
 from mrm_common.safety import (
-    COMPLIANT_STOP, DISABLED, ENABLED, ESTOP, MODE_COMMAND, MODE_DAMPING, MODE_OFF,
-    JointLimits, SafetyConfig, SafetySupervisor,
+    COMPLIANT_STOP, DEFAULT_COMMAND_LIFETIME_S, DEFAULT_WATCHDOG_S, DISABLED, ENABLED, ESTOP, MODE_COMMAND,
+    MODE_DAMPING, MODE_OFF, JointLimits, SafetyConfig, SafetySupervisor,
 )
 
 T = 2_000_000  # 500 Hz
@@ -22,6 +22,8 @@ def make(n: int = 2, **cfg) -> SafetySupervisor:
     lim = JointLimits(effort=np.full(n, 5.0), velocity=np.full(n, 3.0), position_low=np.full(n, -2.0),
                       position_high=np.full(n, 2.0), damping=np.full(n, 1.5))
     cfg.setdefault("arm_after_commands", 1)
+    # the watchdog at the lifetime (latch at expiry) unless a test sets it: the latch tests below
+    cfg.setdefault("watchdog_s", cfg.get("command_lifetime_s", DEFAULT_COMMAND_LIFETIME_S))
     return SafetySupervisor(lim, SafetyConfig(period_ns=T, force_bound_n=cfg.pop("force_bound_n", 2.6), **cfg))
 
 
@@ -102,6 +104,48 @@ def test_stale_past_the_lifetime_damped_and_latched_until_enable():
     feed(s, k + 2, [1.0, 2.0])
     out = s.output((k + 2) * T, [0, 0], [0, 0])
     assert out.modes == [MODE_COMMAND] * 2 and out.effort[1] == 2.0 and s.level() == 0
+
+
+def test_expired_command_damps_until_a_fresh_one_and_only_the_watchdog_latches():
+    """Lifetime < watchdog: past the lifetime the joint is damped (``expired``, counted, not latched)
+    and its next fresh command is applied at once; a joint silent past the watchdog is latched."""
+    WD = 10  # periods
+    s = make(command_lifetime_s=LIFE * T * 1e-9, watchdog_s=WD * T * 1e-9)
+    s.set_enable(True, 0)
+    feed(s, 0, [1.0, 1.0])
+    s.output(0, [0, 0], [0, 0])
+    reasons = []
+    for k in range(1, WD + 2):  # joint 2 silent after its command of cycle 0
+        assert s.offer_command(1, 1.0, k * T, k * T) is None
+        reasons.append(s.output(k * T, [0, 0], [1.0, 1.0]).reasons[1])
+        if k == LIFE + 3:  # a stalled controller: damped a few cycles, its fresh command back at once
+            assert s.stale_joints == [] and s.level() == 1
+    assert reasons[:LIFE] == ["held"] * LIFE  # ages 1..LIFE periods
+    assert reasons[LIFE:WD] == ["expired"] * (WD - LIFE)  # ages LIFE+1..WD
+    assert reasons[WD] == "stale" and s.stale_joints == [2] and s.stale_at_ns[2] == (WD + 1) * T
+    assert s.counters.expired[2] == WD - LIFE and s.status()["joint_2_expired_cycles"] == str(WD - LIFE)
+    assert s.counters.stale_events == 1 and s.level() == 2
+    # the stalled-then-back case: a second supervisor, joint 2 answers again before the watchdog
+    s = make(command_lifetime_s=LIFE * T * 1e-9, watchdog_s=WD * T * 1e-9)
+    s.set_enable(True, 0)
+    feed(s, 0, [1.0, 1.0])
+    for k in range(1, LIFE + 3):
+        assert s.offer_command(1, 1.0, k * T, k * T) is None
+        out = s.output(k * T, [0, 0], [1.0, 1.0])
+    assert out.reasons[1] == "expired" and out.effort[1] == pytest.approx(-1.5)
+    k = LIFE + 3
+    feed(s, k, [1.0, 2.0])
+    out = s.output(k * T, [0, 0], [1.0, 1.0])
+    assert out.modes == [MODE_COMMAND] * 2 and out.effort[1] == 2.0 and s.stale_joints == [] and s.level() == 0
+
+
+def test_default_watchdog_is_longer_than_the_lifetime_and_checked():
+    assert DEFAULT_WATCHDOG_S > DEFAULT_COMMAND_LIFETIME_S
+    assert SafetyConfig(period_ns=T).watchdog_periods == round(DEFAULT_WATCHDOG_S * 1e9 / T)
+    with pytest.raises(ConfigError, match="watchdog_s"):
+        SafetyConfig(period_ns=T, command_lifetime_s=0.02, watchdog_s=0.01)
+    with pytest.raises(ConfigError, match="watchdog_s"):
+        SafetyConfig(period_ns=T, watchdog_s=math.inf)
 
 
 def test_zero_lifetime_is_the_one_cycle_deadline():
@@ -271,7 +315,7 @@ def test_watchdog_latches_only_once_armed_by_enough_commands():
     s.set_enable(True, 0)
     feed(s, 0, [1.0, 1.0])
     out = s.output(2 * T, [0, 0], [1.0, 1.0])  # both stale after one command: damping, not latched
-    assert out.modes == [MODE_DAMPING] * 2 and out.reasons == ["stale_unarmed"] * 2 and s.stale_joints == []
+    assert out.modes == [MODE_DAMPING] * 2 and out.reasons == ["expired"] * 2 and s.stale_joints == []
     for k in (3, 4, 5):
         feed(s, k, [1.0, 1.0])
         assert s.output(k * T, [0, 0], [0, 0]).modes == [MODE_COMMAND] * 2  # resumes by itself

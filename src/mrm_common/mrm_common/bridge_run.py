@@ -18,8 +18,9 @@ Lifecycle:
   nearest grid point to the wall clock (robust to jitter); ticks the bridge itself missed are
   stepped unpublished (the plant keeps wall time; counted as ``missed_cycles``).
 * **hold.** A command late for its cycle is held by the supervisor for up to
-  ``command_lifetime_s`` (counted: ``held_cycles``); only past the lifetime the joint is damped
-  and reported (:mod:`mrm_common.safety`).
+  ``command_lifetime_s`` (counted: ``held_cycles``); past the lifetime the joint is damped until a
+  fresh command comes (``expired_cycles``); a joint without one for ``watchdog_s`` is latched in
+  damping until the next enable and reported stale (:mod:`mrm_common.safety`).
 * **finish.** After the scenario's cycles the run is complete; with ``exit_when_done`` the
   node stops (exit code 0).
 """
@@ -34,7 +35,7 @@ from dataclasses import dataclass
 
 from mrm_common.errors import SafetyError
 from mrm_common.run_timing import LatencyStats, TickMonitor
-from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, SafetySupervisor
+from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, DEFAULT_WATCHDOG_S, SafetySupervisor
 from mrm_common.schema import Field
 from mrm_common.signals import EffortCommand
 
@@ -49,11 +50,15 @@ RUN_FIELDS: dict[str, Field] = {
                                 runtime=True),
     "command_lifetime_s": Field("float", default=DEFAULT_COMMAND_LIFETIME_S, low=0.0, high=1.0,
                                 doc="a command late for its cycle is held this long at most, then the joint is "
-                                    "damped and reported [s] (default: half the module-side command timeout; "
-                                    "0 = no hold)"),
+                                    "damped until a fresh command comes [s] (default: half the module-side "
+                                    "command timeout; 0 = no hold)"),
+    "watchdog_s": Field("float", default=DEFAULT_WATCHDOG_S, low=0.0, high=60.0,
+                        doc="a joint without a fresh command this long is latched in damping until the next "
+                            "enable and reported stale [s, >= command_lifetime_s] (default: EtherCAT's 100 ms "
+                            "process-data watchdog)"),
     "watchdog_arm_s": Field("float", default=0.5, low=0.0, high=60.0,
-                            doc="time a joint delivers commands after enable before a stale command latches "
-                                "it in damping [s] (start-up transient: damping, not latched)"),
+                            doc="time a joint delivers commands after enable before the watchdog may latch it "
+                                "[s] (start-up transient: damping, not latched)"),
     "exit_when_done": Field("bool", default=True, doc="stop the node after the scenario's duration", runtime=True),
     "stats_file": Field("str", default="", doc="write timing statistics (JSON) here at exit ('' = none)",
                         runtime=True),
@@ -163,7 +168,8 @@ class BridgeRun:
         self.latency = LatencyStats(self.sup.limits.n)
         self.ticks = TickMonitor()
         self.published = 0
-        self.published_stamps: deque[int] = deque(maxlen=self.sup.config.lifetime_periods + 8)
+        cfg = self.sup.config
+        self.published_stamps: deque[int] = deque(maxlen=max(cfg.lifetime_periods, cfg.watchdog_periods) + 8)
         self.stale_published: dict[int, int] = {}
         """Per joint whose command went stale: published cycles after its last command at detection."""
 
@@ -368,6 +374,7 @@ class BridgeRun:
                "held_cycles_per_joint": {str(j): int(c.held[j]) for j in range(1, self.sup.limits.n + 1)},
                "longest_hold_cycles": int(max(c.longest_hold.values(), default=0)),
                "command_lifetime_s": self.sup.config.command_lifetime_s,
+               "expired_cycles": int(sum(c.expired.values())), "watchdog_s": self.sup.config.watchdog_s,
                "stale_events": c.stale_events, "supervisor_state": self.sup.state,
                **self.ticks.summary(), **self.latency.summary()}
         if self.t_start is not None:

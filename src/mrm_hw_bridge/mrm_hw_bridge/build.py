@@ -62,7 +62,8 @@ def make_bridge(values: dict[str, Any], scenario: Scenario | None = None,
     codec = master_protocol(robot, ids, force, values.get("protocol", ""), values.get("eds", ""),
                             LOCKSTEP_WALL_TIMEOUT_S if values.get("lockstep") else 0.0)
     sup = supervisor_for(sc, robot, T, values["command_lifetime_s"],
-                         arm_after_commands=arm_after_commands(values["watchdog_arm_s"], 1e9 / T))
+                         arm_after_commands=arm_after_commands(values["watchdog_arm_s"], 1e9 / T),
+                         watchdog_s=values["watchdog_s"])
     core = CanBridgeCore(cfg, sup, codec=codec, clock=clock)
     if sc["human"]["force_source"] == "estimated":
         core.wrench_source = make_wrench_source(sc, robot, RobotModel(robot))

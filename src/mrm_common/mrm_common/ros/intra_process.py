@@ -22,8 +22,9 @@ composed process (:func:`activate`, then the nodes, then :meth:`IntraProcess.fin
 Hand-over is a trampoline, never a recursive call: ``publish`` only queues; the queue is
 drained after the outermost callback returns (:meth:`MrmNode.guard` calls :meth:`exit`), so a
 lockstep cycle (bridge publishes → players → command → bridge steps → publishes …) runs as a
-flat loop. A drain longer than ``budget_s`` yields to the executor (a timer resumes
-it), so timers, ``estop`` and diagnostics keep being served while a lockstep run goes flat out.
+flat loop. A drain that used about ``budget_s`` of its thread's CPU (not of the wall clock: a
+preempted drain kept nobody waiting) yields to the executor (a timer resumes it), so timers,
+``estop`` and diagnostics keep being served while a lockstep run goes flat out.
 
 Every publisher counts what it published (:class:`CountingPublisher`, also outside a composed
 process): the launcher compares the counts with the bag (no message lost).
@@ -47,8 +48,10 @@ if TYPE_CHECKING:
 from mrm_common.ros import record_link
 
 DRAIN_BUDGET_S = 0.005
-"""Longest drain before yielding to the executor [s]: far below any control period's slack in
-real time (a 1 kHz cycle's whole hand-over takes ≈ 0.1 ms), a few lockstep cycles per slice."""
+"""CPU a drain may use before yielding to the executor [s of thread CPU; between one and two
+budgets, as the clock is read only once the wall clock passed one]: far above a real-time
+cycle's hand-over (≈ 0.1 ms at 1 kHz, so a real-time drain never yields, however the machine
+preempts it), a few lockstep cycles per slice."""
 
 WAKE_DELAY_S = 1e-5
 """A drain that yielded resumes after the executor served what is pending, at the earliest after this [s]."""
@@ -181,6 +184,8 @@ class IntraProcess:
         self.draining = False
         self.finalized = False
         self.delivered = 0
+        self.yields = 0
+        """Drains that used their CPU budget and yielded to the executor (lockstep runs flat out)."""
         self._wake: Timer | None = None
         self.dds_shared: dict[tuple, SharedTake] = {}
         """One DDS subscription per (topic, type, QoS) for the process' raw readers of an outside topic."""
@@ -262,7 +267,9 @@ class IntraProcess:
         if self.draining:
             return
         self.draining = True
-        deadline = time.perf_counter() + self.budget_s
+        budget = self.budget_s
+        deadline = time.perf_counter() + budget
+        cpu_mark = -1.0
         q = self.queue
         try:
             while q:
@@ -270,8 +277,18 @@ class IntraProcess:
                 self.delivered += 1
                 sub.callback(_convert(msg, sub))
                 if q and time.perf_counter() > deadline:
-                    self._kick()  # at least one message per drain: progress even on a stalled machine
-                    break
+                    # the budget is this thread's CPU, not the wall clock: a drain the machine
+                    # preempted has not kept the executor busy, and yielding then only lets the
+                    # bridge's timer run ahead of the players' answers (read only past the wall
+                    # deadline: a thread CPU clock read is a system call, ≈ 1.6 µs here)
+                    cpu = time.thread_time()
+                    if cpu_mark >= 0.0 and cpu - cpu_mark >= budget:
+                        self.yields += 1
+                        self._kick()  # at least one message per drain: progress even on a stalled machine
+                        break
+                    if cpu_mark < 0.0:
+                        cpu_mark = cpu
+                    deadline = time.perf_counter() + budget
         finally:
             self.draining = False
 

@@ -17,11 +17,13 @@ and within ``±limits.effort``. Rules, in priority order:
    period starting at cycle stamp t_c is the joint's newest command; if that one is
    older than t_c (the command for t_c is late or lost) it is *held* (zero-order hold,
    counted per joint: ``held_cycles``, the longest hold) for up to ``command_lifetime_s``.
-   Only a command older than the lifetime is *stale*: the joint gets the safe torque, and
-   once its controller has delivered ``arm_after_commands`` commands since the last
-   enable this latches it in damping until the next ``enable = true`` (a killed
+   A command older than the lifetime has *expired*: the joint gets the safe torque
+   (``expired``, counted) until a fresh command comes: a stalled controller costs a
+   brief damping, not a stop. A joint whose newest command is older than ``watchdog_s``
+   is *stale*: once its controller has delivered ``arm_after_commands`` commands since
+   the last enable this latches it in damping until the next ``enable = true`` (a killed
    controller is detected; a restarted one resumes only after enable). Before that,
-   during the start-up transient, the damping is not latched. No command yet: damping.
+   during the start-up transient, nothing latches. No command yet: damping.
 5. **velocity limit**: ``|q̇| > limits.velocity`` → safe torque on that joint.
 6. **position limit**: outside ``[position_low, position_high]`` the part of the
    command that drives further out is removed and damping added.
@@ -43,13 +45,13 @@ The package, one concept a module (every name is importable from ``mrm_common.sa
 """
 
 from mrm_common.safety.command_lifetime import CommandLifetime, CommandSlot
-from mrm_common.safety.config import DEFAULT_COMMAND_LIFETIME_S, SafetyConfig
+from mrm_common.safety.config import DEFAULT_COMMAND_LIFETIME_S, DEFAULT_WATCHDOG_S, SafetyConfig
 from mrm_common.safety.limits import JointLimits, limits_from_robot
 from mrm_common.safety.supervisor import (
     COMPLIANT_STOP, DISABLED, ENABLED, ESTOP, MODE_COMMAND, MODE_DAMPING, MODE_OFF, SafetyCounters, SafetyOutput,
     SafetySupervisor, supervisor_for,
 )
 
-__all__ = ["COMPLIANT_STOP", "DEFAULT_COMMAND_LIFETIME_S", "DISABLED", "ENABLED", "ESTOP", "MODE_COMMAND",
+__all__ = ["COMPLIANT_STOP", "DEFAULT_COMMAND_LIFETIME_S", "DEFAULT_WATCHDOG_S", "DISABLED", "ENABLED", "ESTOP", "MODE_COMMAND",
            "MODE_DAMPING", "MODE_OFF", "CommandLifetime", "CommandSlot", "JointLimits", "SafetyConfig",
            "SafetyCounters", "SafetyOutput", "SafetySupervisor", "limits_from_robot", "supervisor_for"]

@@ -3,7 +3,8 @@
 A late command is not a fault. The torque for the period starting at cycle stamp t_c is the
 joint's newest accepted command; if that one is older than t_c it is *held* (zero-order hold,
 counted per joint, with the longest run of held cycles) while it is not older than the lifetime;
-an older one is *stale*, which the supervisor turns into damping (:mod:`.supervisor`).
+an older one has *expired* (the supervisor damps the joint until a fresh command comes), and one
+older than the watchdog is *stale* (the supervisor latches the joint in damping, :mod:`.supervisor`).
 
 Commands are accepted only when finite and stamped on the tick grid (``origin + k·T``), not in the
 future, newer than the joint's last one and not older than the lifetime; rejected ones are counted
@@ -61,7 +62,7 @@ class CommandLifetime:
         self.slots = [CommandSlot() for _ in range(n)]
         self.origin_ns = int(origin_ns)
         self.rejected, self.held, self.longest_hold = rejected, held, longest_hold
-        self._published: deque[int] = deque(maxlen=config.lifetime_periods + 2)
+        self._published: deque[int] = deque(maxlen=max(config.lifetime_periods, config.watchdog_periods) + 2)
 
     def set_origin(self, origin_ns: int) -> None:
         """Stamp of tick 0 (forgets the published cycles of a previous run)."""
@@ -81,10 +82,18 @@ class CommandLifetime:
     def oldest_within_lifetime(self, ref_ns: int) -> int:
         """The oldest command stamp still within the lifetime at cycle ``ref_ns``: ``ref − lifetime``, or,
         once cycles are noted, the stamp ``lifetime_periods`` published cycles before the newest."""
+        return self._oldest(ref_ns, self.config.lifetime_ns, self.config.lifetime_periods)
+
+    def oldest_within_watchdog(self, ref_ns: int) -> int:
+        """The oldest command stamp not yet stale at cycle ``ref_ns`` (as :meth:`oldest_within_lifetime`,
+        with the watchdog for the lifetime)."""
+        return self._oldest(ref_ns, self.config.watchdog_ns, self.config.watchdog_periods)
+
+    def _oldest(self, ref_ns: int, span_ns: int, span_periods: int) -> int:
         pub = self._published
         if not pub:
-            return ref_ns - self.config.lifetime_ns
-        m = self.config.lifetime_periods + 1
+            return ref_ns - span_ns
+        m = span_periods + 1
         return pub[-m] if len(pub) >= m else pub[0]
 
     def offer(self, joint_index: int, effort: float, stamp_ns: int, now_ns: int,

@@ -16,7 +16,7 @@ import numpy as np
 
 from mrm_common.errors import SafetyError
 from mrm_common.safety.command_lifetime import CommandLifetime
-from mrm_common.safety.config import DEFAULT_COMMAND_LIFETIME_S, SafetyConfig
+from mrm_common.safety.config import DEFAULT_COMMAND_LIFETIME_S, DEFAULT_WATCHDOG_S, SafetyConfig
 from mrm_common.safety.limits import JointLimits, limits_from_robot
 from mrm_common.scenario import Scenario
 
@@ -52,6 +52,8 @@ class SafetyCounters:
     """Per joint (1-based): cycles its command was held (late for its cycle, within the lifetime)."""
     longest_hold: Counter = field(default_factory=Counter)
     """Per joint: the longest run of consecutive held cycles."""
+    expired: Counter = field(default_factory=Counter)
+    """Per joint: cycles it was damped because its newest command was past the lifetime (not latched)."""
     stale_events: int = 0
     clipped: int = 0
     force_trips: int = 0
@@ -201,8 +203,10 @@ class SafetySupervisor:
         modes, reasons = [MODE_COMMAND] * n, [""] * n
         if oldest_ns is None:
             oldest_ns = self.oldest_within_lifetime(cycle_ns)
+        dead_before = self.commands.oldest_within_watchdog(cycle_ns)
         for i, slot in enumerate(self._slots):
-            stale = slot.stamp_ns is not None and slot.stamp_ns < oldest_ns
+            expired = slot.stamp_ns is not None and slot.stamp_ns < oldest_ns
+            stale = slot.stamp_ns is not None and slot.stamp_ns < dead_before
             if stale and not slot.stale_latched and slot.accepted >= self.config.arm_after_commands:
                 # latched and reported in the compliant stop too: a dead controller is news either way
                 slot.stale_latched = True
@@ -211,8 +215,9 @@ class SafetySupervisor:
             if self.state == COMPLIANT_STOP:
                 out[i], modes[i], reasons[i] = damp[i], MODE_DAMPING, COMPLIANT_STOP
                 continue
-            if stale and not slot.stale_latched:
-                out[i], modes[i], reasons[i] = damp[i], MODE_DAMPING, "stale_unarmed"
+            if expired and not slot.stale_latched:  # late past the lifetime: damped until a fresh command
+                out[i], modes[i], reasons[i] = damp[i], MODE_DAMPING, "expired"
+                self.counters.expired[i + 1] += 1
                 slot.hold = 0
                 continue
             if slot.stale_latched or slot.stamp_ns is None:
@@ -274,6 +279,8 @@ class SafetySupervisor:
                                        if sl.accepted >= self.config.arm_after_commands),
             "stale_events": str(self.counters.stale_events),
             "command_lifetime_s": f"{self.config.command_lifetime_s:g}",
+            "watchdog_s": f"{self.config.watchdog_s:g}",
+            "expired_cycles": str(sum(self.counters.expired.values())),
             "held_cycles": str(self.held_cycles),
             "longest_hold_cycles": str(max(self.counters.longest_hold.values(), default=0)),
             "clipped_commands": str(self.counters.clipped),
@@ -284,6 +291,7 @@ class SafetySupervisor:
             kv[f"rejected_{reason}"] = str(count)
         for j in range(1, self.limits.n + 1):
             kv[f"joint_{j}_held_cycles"] = str(self.counters.held[j])
+            kv[f"joint_{j}_expired_cycles"] = str(self.counters.expired[j])
         for j, t in sorted(self.stale_at_ns.items()):
             kv[f"joint_{j}_stale_at_ns"] = str(t)
         if self.estop_at_ns is not None:
@@ -295,12 +303,13 @@ class SafetySupervisor:
 
 def supervisor_for(scenario: Scenario, robot, period_ns: int, command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S,
                    damping: float | None = None, force_trip_cycles: int = 3,
-                   arm_after_commands: int = 20) -> SafetySupervisor:
+                   arm_after_commands: int = 20, watchdog_s: float = DEFAULT_WATCHDOG_S) -> SafetySupervisor:
     """The safety supervisor of every bridge for a scenario's robot: the robot's limits (effort ×
     ``control.effort_limit_scale``), b_f = ``human.force_bound_n``, period T = ``period_ns`` [ns], the
-    command lifetime [s] and the watchdog's arming count (damping None = the modules' safe damping)."""
+    command lifetime and the watchdog [s] and the watchdog's arming count (damping None = the modules'
+    safe damping)."""
     limits = limits_from_robot(robot, damping=damping, effort_scale=scenario["control"]["effort_limit_scale"])
-    cfg = SafetyConfig(period_ns=period_ns, command_lifetime_s=command_lifetime_s,
+    cfg = SafetyConfig(period_ns=period_ns, command_lifetime_s=command_lifetime_s, watchdog_s=watchdog_s,
                        force_bound_n=float(scenario["human"]["force_bound_n"]), force_trip_cycles=force_trip_cycles,
                        arm_after_commands=arm_after_commands)
     return SafetySupervisor(limits, cfg)

@@ -19,13 +19,14 @@ from mrm_common import topics as T
 from mrm_common import messages as M
 from mrm_common.messages import joint_names
 from mrm_common.ros import convert, wire
+from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S
 from mrm_common.ros.diagnostics import OK, Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_common.schema import Field
 from mrm_common.signals import JointStateSample, WrenchSample
-from mrm_control.nodes.player_core import NewRunDetector
+from mrm_control.nodes.player_core import NewRunDetector, skip_late
 from mrm_control.estimator_factory import make_estimator
 from mrm_description.robot_spec import load_robot
 
@@ -35,16 +36,17 @@ class IntentionEstimatorNode(MrmNode):
 
     def __init__(self) -> None:
         super().__init__("intention_estimator")
-        p = declare_common(self, {"late_after_periods": Field(
-            "float", default=2.0, low=0.1, high=1000.0,
-            doc="real time: samples older than this many periods when complete are skipped (late)")})
+        p = declare_common(self, {"late_after_s": Field(
+            "float", default=DEFAULT_COMMAND_LIFETIME_S, low=0.0, high=10.0,
+            doc="real time: a sample older than this [s] when complete is skipped (late): the "
+                "bridge's command lifetime (default: its default), past which no answer is applied")})
         sc = load_node_scenario(p)
 
         robot = load_robot(sc.robot_path)
         self.n = robot.n
         self.names = joint_names(self.n)
         self.period_ns = int(round(1e9 / sc.rate_hz))
-        self.late_ns = None if p["lockstep"] else p["late_after_periods"] * self.period_ns
+        self.late_ns = None if p["lockstep"] else p["late_after_s"] * 1e9
         self.estimator = make_estimator(sc, robot)
         self.drops = DropCounter()
         self.new_run = NewRunDetector(self.period_ns)
@@ -99,7 +101,7 @@ class IntentionEstimatorNode(MrmNode):
             for old in [t for t in self._wr if t < stamp]:
                 del self._wr[old]
                 self.drops.drop(T.WRENCH.name, "unpaired")
-            if self.late_ns is not None and time.time_ns() - stamp > self.late_ns:
+            if skip_late(stamp, time.time_ns(), self.late_ns):
                 self.drops.drop(T.JOINT_STATES.name, "late")
                 continue
             s = self.estimator.update(js, wr)

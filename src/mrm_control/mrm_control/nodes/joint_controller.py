@@ -27,6 +27,7 @@ from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.params import declare_fields
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
+from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S
 from mrm_common.schema import Field
 from mrm_common.signals import JointMeasurement
 from mrm_control.nodes.player_core import NewRunDetector, PlayerScheduler
@@ -35,9 +36,10 @@ from mrm_description.robot_spec import load_robot
 
 CONTROLLER_FIELDS = {
     "joint_index": Field("int", default=1, low=1, high=64, doc="i: the joint this player drives (1-based)"),
-    "late_after_periods": Field("float", default=2.0, low=0.1, high=1000.0,
-                                doc="real time: joint_states older than this many periods on arrival are "
-                                    "skipped (counted as late) so a player that fell behind catches up"),
+    "late_after_s": Field("float", default=DEFAULT_COMMAND_LIFETIME_S, low=0.0, high=10.0,
+                          doc="real time: joint_states older than this [s] on arrival are skipped (counted as "
+                              "late) so a player that fell behind catches up: the bridge's command lifetime "
+                              "(default: its default), past which the bridge refuses the answer"),
 }
 
 
@@ -141,11 +143,8 @@ class JointController(MrmNode):
 
     # ---------------------------------------------------------------- the tick
     def compute(self) -> None:
-        late_ns = None if self.p["lockstep"] else self.p["late_after_periods"] * self.period_ns
-        for meas, intent, states in self.sched.ready():
-            if late_ns is not None and time.time_ns() - meas.stamp_ns > late_ns:
-                self.drops.drop(T.JOINT_STATES.name, "late")
-                continue
+        late_ns = None if self.p["lockstep"] else self.p["late_after_s"] * 1e9
+        for meas, intent, states in self.sched.ready(time.time_ns(), late_ns, self._late):
             out = self.player.update(meas, intent, states)
             self.pub_cmd.publish(M.effort_command_to_cdr(out.command, self.signer.credential(out.command)))
             self.pub_state.publish(M.player_state_to_cdr(out.player_state))
@@ -153,6 +152,9 @@ class JointController(MrmNode):
                 self.pub_critic.publish(M.critic_to_cdr(out.critic))
             self.rate.tick()
             self.status_counts[out.status] = self.status_counts.get(out.status, 0) + 1
+
+    def _late(self) -> None:
+        self.drops.drop(T.JOINT_STATES.name, "late")
 
     def collect(self) -> tuple[int, str, dict[str, str]]:
         kv = {"joint_index": str(self.i), "controller": self.scenario["controller"]["name"],

@@ -5,13 +5,25 @@ Lockstep: tick k needs ``joint_states``(k), ``intention``(k−1) and every neigh
 uses no intention and no neighbour states (as the in-process run at k = 0). Real time: a
 tick is computed as soon as ``joint_states``(k) arrives, with the newest intention and
 neighbour states older than t_k (missing ones are simply absent).
+
+Real time, a player (or the estimator) that fell behind catches up (:func:`skip_late`): a tick
+older than the lateness bound is skipped. The bound is the bridge's command lifetime: within
+it an answer is still applied (held), and a late answer is always a better torque than the even
+older command the bridge would hold instead; past it the bridge refuses the answer (``stale``),
+so computing it is wasted time a player that fell behind does not have.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 from mrm_common.signals import IntentionSample, JointMeasurement, PlayerState
+
+
+def skip_late(stamp_ns: int, now_ns: int, late_ns: float | None) -> bool:
+    """True when the tick stamped ``stamp_ns`` is to be skipped at ``now_ns`` [ns, the run clock]:
+    it is older than ``late_ns`` [ns] (None: never late, lockstep)."""
+    return late_ns is not None and now_ns - stamp_ns > late_ns
 
 
 class PlayerScheduler:
@@ -51,8 +63,13 @@ class PlayerScheduler:
         while len(buf) > self.keep:
             del buf[min(buf)]
 
-    def ready(self) -> Iterator[tuple[JointMeasurement, IntentionSample | None, dict[int, PlayerState]]]:
-        """Yield every tick that can be computed now, oldest first (each exactly once)."""
+    def ready(self, now_ns: int = 0, late_ns: float | None = None, on_late: Callable[[], None] | None = None,
+              ) -> Iterator[tuple[JointMeasurement, IntentionSample | None, dict[int, PlayerState]]]:
+        """Yield every tick that can be computed now, oldest first (each exactly once).
+
+        Real time with ``late_ns``: a tick older than ``late_ns`` at ``now_ns`` [ns] is skipped
+        (``on_late`` is called for it), see :func:`skip_late`.
+        """
         while self._meas:
             stamp = min(self._meas)
             if self.prev_stamp is not None and stamp <= self.prev_stamp:
@@ -66,6 +83,10 @@ class PlayerScheduler:
                 got = self._inputs_newest(stamp)
             m = self._meas.pop(stamp)
             self.prev_stamp = stamp
+            if not self.lockstep and skip_late(stamp, now_ns, late_ns):
+                if on_late is not None:
+                    on_late()
+                continue
             yield m, got[0], got[1]
 
     def _inputs_lockstep(self):

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mrm_common.bridge_run import BridgeCycle
-from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, SafetyOutput, supervisor_for
+from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, DEFAULT_WATCHDOG_S, SafetyOutput, supervisor_for
 from mrm_common.scenario import Scenario
 from mrm_common.signals import JointStateSample, WrenchSample
 from mrm_control.wrench_source import make_wrench_source
@@ -48,13 +48,16 @@ class SimBridgeCore(BridgeCycle):
 
     Args:
         scenario: the validated scenario.
-        command_lifetime_s, damping, force_trip_cycles, arm_after_commands: supervisor settings
-            (damping None = module default).
+        command_lifetime_s, damping, force_trip_cycles, arm_after_commands, watchdog_s: supervisor
+            settings (damping None = module default).
+        command_delay_periods: 0 = a cycle's command drives the period after its own sample; 1 = the
+            period after the next (real time: the sample goes out at its tick, as hardware does).
     """
 
     def __init__(self, scenario: Scenario, command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S,
                  damping: float | None = None,
-                 force_trip_cycles: int = 3, arm_after_commands: int = 20, command_delay_periods: int = 0) -> None:
+                 force_trip_cycles: int = 3, arm_after_commands: int = 20, command_delay_periods: int = 0,
+                 watchdog_s: float = DEFAULT_WATCHDOG_S) -> None:
         self.scenario = scenario
         self.n_cycles = scenario.n_cycles
         self.robot = load_robot(scenario.robot_path)
@@ -66,7 +69,7 @@ class SimBridgeCore(BridgeCycle):
         self.wrench_source = make_wrench_source(scenario, self.robot, RobotModel(self.robot))
         """What goes out on ``wrench``: the sensor's reading, or f̂ (``human.force_source: estimated``)."""
         self.supervisor = supervisor_for(scenario, self.robot, self.period_ns, command_lifetime_s, damping,
-                                         force_trip_cycles, arm_after_commands)
+                                         force_trip_cycles, arm_after_commands, watchdog_s)
         if command_delay_periods not in (0, 1):
             raise ValueError(f"command_delay_periods must be 0 or 1, got {command_delay_periods}")
         self.delay = command_delay_periods

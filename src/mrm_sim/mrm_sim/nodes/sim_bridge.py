@@ -58,7 +58,8 @@ class SimBridge(MrmNode):
         self.scenario = load_node_scenario(p)
         self.core = SimBridgeCore(self.scenario, p["command_lifetime_s"], p["safe_damping"] or None,
                                   p["force_trip_cycles"], arm_after_commands(p["watchdog_arm_s"], self.scenario.rate_hz),
-                                  command_delay_periods=0 if p["lockstep"] else int(p["command_delay_periods"]))
+                                  command_delay_periods=0 if p["lockstep"] else int(p["command_delay_periods"]),
+                                  watchdog_s=p["watchdog_s"])
         self.n = self.core.n
         self.names = joint_names(self.n)
         self.lockstep = bool(p["lockstep"])
