@@ -21,6 +21,7 @@
     safe_damping: 0.0          # safe-torque damping [N.m.s/rad]; 0 = 5 % of the effort limit per rad/s
     command_delay_periods: 1   # real time: 1 = the command of sample k always drives [t_k+1, t_k+2) (as hardware); 0 = [t_k, t_k+1) if in time (else held)
     force_trip_cycles: 3       # ticks with |f| > b_f before the compliant stop
+    late_ticks: slip           # real time, ticks the emulator itself was late for: slip (emulated time slips) | catch_up (stepped unpublished)
     watchdog_arm_s: 0.5        # [s] of commands per joint after enable before the watchdog may latch
     exit_when_done: true       # stop after the scenario's duration
     stats_file: ""             # timing statistics (JSON) at exit, '' = none

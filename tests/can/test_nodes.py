@@ -6,6 +6,7 @@ SIGKILL of can_bridge the emulated modules go torque-off within their command ti
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import signal
@@ -37,18 +38,6 @@ def _start(module: str, params: dict, log: Path, env: dict) -> subprocess.Popen:
     return p
 
 
-def _wait_for_graph(node, rclpy, topics, seconds: float = 45.0, logs: tuple[Path, ...] = ()) -> None:
-    """Until the emulator has its bus open (its publisher exists) and the bridge listens to enable."""
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        if node.count_publishers(topics.HUMAN_INTENTION_TRUE.name) >= 1 and \
-                node.count_subscribers(topics.ENABLE.name) >= 1 and node.count_publishers(topics.JOINT_STATES.name) >= 1:
-            return
-        rclpy.spin_once(node, timeout_sec=0.05)
-    raise AssertionError("the CAN nodes did not come up:\n" + "\n".join(
-        p.read_text()[-1500:] for p in logs if p.is_file()))
-
-
 def _start_can_graph(tmp_path: Path, env: dict, port: int) -> tuple[subprocess.Popen, subprocess.Popen, Path]:
     """module_emulator + can_bridge (250 Hz, nominal) on the 127.0.0.1 UDP CAN bus at ``port``:
     (emulator, bridge, CAN log of the bridge); their logs are emu.log and bridge.log in ``tmp_path``."""
@@ -63,28 +52,18 @@ def _start_can_graph(tmp_path: Path, env: dict, port: int) -> tuple[subprocess.P
     return emu, bridge, can_log
 
 
-def _stand_in_players(node, effort) -> tuple[list, object]:
-    """Players of joints 1, 2 on ``node``: each joint_states is answered with ``effort(msg, i)`` [N·m]
-    for i = 0, 1. Returns (the joint_states received, the enable publisher)."""
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Bool
-
-    from mrm_common import topics
-    from mrm_common.ros.qos import topic_qos
-
-    cmd_pubs = [node.create_publisher(JointState, topics.EFFORT_COMMAND.for_joint(i).name, 10) for i in (1, 2)]
-    enable = node.create_publisher(Bool, topics.ENABLE.name, topic_qos(topics.ENABLE))
-    got = []
-
-    def on_js(m):
-        got.append(m)
-        for i in range(2):
-            c = JointState()
-            c.header.stamp, c.name, c.effort = m.header.stamp, [f"joint_{i + 1}"], [effort(m, i)]
-            cmd_pubs[i].publish(c)
-
-    node.create_subscription(JointState, topics.JOINT_STATES.name, on_js, 10)
-    return got, enable
+def _stand_ins(tmp_path: Path, env: dict, bridge: subprocess.Popen, mode: str) -> dict:
+    """Stand-in players (``stand_in_probe.py``, their own process): enable, ``mode`` = ``estop`` also
+    estops, then they SIGKILL the bridge. Returns their RESULT."""
+    probe = subprocess.run([PY, str(Path(__file__).with_name("stand_in_probe.py")), str(bridge.pid), mode,
+                            str(tmp_path / "emu.log"), str(tmp_path / "bridge.log")],
+                           env=env, capture_output=True, text=True, timeout=150)
+    line = next((x for x in probe.stdout.splitlines() if x.startswith("RESULT ")), None)
+    assert line is not None, f"stand-in players: exit {probe.returncode}\n{probe.stdout[-2000:]}\n{probe.stderr[-3000:]}"
+    out = json.loads(line[7:])
+    assert out["graph_up"], "the CAN nodes did not come up:\n" + out.get("logs", "")
+    bridge.wait(10)
+    return out
 
 
 @pytest.fixture(autouse=True)
@@ -103,44 +82,11 @@ def _no_leftovers():
 
 
 def test_graph_estop_and_killed_bridge(tmp_path, ros_env) -> None:
-    import rclpy
-    from rclpy.node import Node
-    from std_msgs.msg import Bool
-
-    from mrm_common import topics
-    from mrm_common.ros.qos import topic_qos
-
     emu, bridge, can_log = _start_can_graph(tmp_path, ros_env, 47000 + (os.getpid() % 500) * 4)
-    rclpy.init()
-    node = Node("can_test_player")
-    try:
-        got, enable = _stand_in_players(node, lambda m, i: 0.5 - m.velocity[i])
-        estop = node.create_publisher(Bool, topics.ESTOP.name, topic_qos(topics.ESTOP))
-
-        def spin(seconds: float) -> None:
-            end = time.monotonic() + seconds
-            while time.monotonic() < end:
-                rclpy.spin_once(node, timeout_sec=0.01)
-
-        _wait_for_graph(node, rclpy, topics, logs=(tmp_path / "emu.log", tmp_path / "bridge.log"))
-        enable.publish(Bool(data=True))  # latched: the bridge starts the run when it sees it
-        deadline = time.monotonic() + 30
-        while len(got) < 20 and time.monotonic() < deadline:
-            spin(0.2)
-        assert len(got) >= 20, (tmp_path / "bridge.log").read_text()[-2000:]
-        spin(1.5)
-        n_before = len(got)
-        estop.publish(Bool(data=True))
-        estop_wall = time.time()
-        spin(0.5)
-        assert len(got) > n_before
-        os.kill(bridge.pid, signal.SIGKILL)  # the bridge dies without a word
-        bridge.wait(10)
-        spin(0.2)
-        enable.publish(Bool(data=False))
-    finally:
-        node.destroy_node()
-        rclpy.shutdown()
+    r = _stand_ins(tmp_path, ros_env, bridge, "estop")
+    assert r["joint_states_before"] >= 20, (tmp_path / "bridge.log").read_text()[-2000:]
+    assert r["joint_states_after_estop"] > 0
+    estop_wall = r["estop_wall"]
     # estop: the bridge sends torque-off frames when it gets the estop; every later frame is off
     frames = [f for f in can.LogReader(str(can_log)) if 0x200 < f.arbitration_id < 0x280]
     enabled_before = [f for f in frames if f.timestamp < estop_wall and f.data[2] & 1]
@@ -158,31 +104,9 @@ def test_graph_estop_and_killed_bridge(tmp_path, ros_env) -> None:
 
 
 def test_killed_bridge_leaves_no_torque(tmp_path, ros_env) -> None:
-    import rclpy
-    from rclpy.node import Node
-    from std_msgs.msg import Bool
-
-    from mrm_common import topics
-
     emu, bridge, can_log = _start_can_graph(tmp_path, ros_env, 47000 + (os.getpid() % 500) * 4 + 2)
-    rclpy.init()
-    node = Node("can_test_player2")
-    try:
-        got, enable = _stand_in_players(node, lambda m, i: 0.3)
-        _wait_for_graph(node, rclpy, topics, logs=(tmp_path / "emu.log", tmp_path / "bridge.log"))
-        enable.publish(Bool(data=True))
-        deadline = time.monotonic() + 30
-        while len(got) < 20 and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        end = time.monotonic() + 1.5
-        while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.01)
-        os.kill(bridge.pid, signal.SIGKILL)
-        bridge.wait(10)
-        time.sleep(0.5)
-    finally:
-        node.destroy_node()
-        rclpy.shutdown()
+    _stand_ins(tmp_path, ros_env, bridge, "timeout")
+    time.sleep(0.5)
     emu.send_signal(signal.SIGINT)
     emu.wait(10)
     log = (tmp_path / "emu.log").read_text()

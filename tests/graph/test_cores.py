@@ -215,3 +215,39 @@ def test_bridge_core_one_period_delay_applies_each_command_a_period_later():
         assert np.allclose(js.position, published[k + 2].joint_state.position, atol=1e-12), k
     with pytest.raises(ValueError, match="command_delay_periods"):
         SimBridgeCore(sc, command_delay_periods=2)
+
+
+def test_sim_bridge_core_slip_integrates_nothing_for_the_late_ticks_and_restamps():
+    """Oracle: a second core of the same scenario that never slips. After a slip of 7 periods the slipping
+    core's samples are the other's, sample for sample, stamped 7 periods later (delay 1: the sample
+    integrated ahead is restamped too)."""
+    from mrm_common.ros.scenario_select import node_scenario
+    from mrm_common.signals import EffortCommand
+    from mrm_sim.nodes.bridge_core import SimBridgeCore
+
+    sc = node_scenario("nominal", duration=0.1)
+    T_ = int(round(1e9 / sc.rate_hz))
+    cores, seen = [], []
+    for _ in range(2):
+        core = SimBridgeCore(sc, arm_after_commands=1, command_delay_periods=1)
+        got = []
+        core.sink = got.append
+        core.begin(0)
+        core.supervisor.set_enable(True, 0)
+        cores.append(core)
+        seen.append(got)
+    assert cores[0].slips and not SimBridgeCore(sc, catch_up=True).slips
+    for k in range(6):
+        for c in cores:
+            for i in (1, 2):
+                assert c.offer_command(EffortCommand(c.stamp(c.k), i, 0.02 * (i + k))) is None
+        if k == 3:
+            cores[1].slip(7)
+        for c in cores:
+            c.step(True)
+    a, b = seen
+    assert [s.k for s in a] == [s.k for s in b] == list(range(7))
+    for sa, sb in zip(a, b):
+        np.testing.assert_array_equal(sa.joint_state.position, sb.joint_state.position)
+        shift = 7 * T_ if sa.k >= 4 else 0
+        assert sb.stamp_ns == sa.stamp_ns + shift == sb.joint_state.stamp_ns == sb.wrench.stamp_ns

@@ -61,7 +61,7 @@ class Clock:
 
 
 def make(lockstep: bool, **over):
-    cyc = FakeCycle(**{k: over.pop(k) for k in ("n_cycles", "lifetime_s", "watchdog_s") if k in over})
+    cyc = over.pop("cycle_cls", FakeCycle)(**{k: over.pop(k) for k in ("n_cycles", "lifetime_s", "watchdog_s") if k in over})
     params = validate(over, RUN_FIELDS)
     ends, logs = [], []
     clock = Clock()
@@ -180,3 +180,42 @@ def test_run_fields_have_ranges_and_the_default_lifetime():
     assert f.default == pytest.approx(0.01) and f.low == 0.0 and f.high == 1.0
     with pytest.raises(Exception, match="command_lifetime_s"):
         validate({"command_lifetime_s": -1.0}, RUN_FIELDS)
+
+
+class SlippingCycle(FakeCycle):
+    """An emulator's cycle: its own late ticks slip the grid (see BridgeCycle.slip)."""
+
+    slips = True
+
+    def slip(self, periods: int) -> None:
+        self.origin_ns += periods * T
+
+
+def test_an_emulator_late_for_its_ticks_slips_instead_of_stepping_them_unpublished():
+    """Real time, emulator: after a stall of the bridge itself nothing is integrated for the ticks it was
+    late for; the next sample is stamped at the tick due, on the same grid, and the players' answers to
+    the sample before the stall are still applied (held), never expired."""
+    run, cyc, clock, ends, _ = make(False, lifetime_s=0.003, watchdog_s=0.008, n_cycles=1000,
+                                    cycle_cls=SlippingCycle)
+    run.on_estop(False)
+    run.on_enable(True, 1)
+    run.on_timer()
+    origin = cyc.origin_ns
+    for _ in range(3):
+        answer(run, cyc)
+        clock.ns += T
+        run.on_timer()
+    answer(run, cyc)  # the players answered sample 3
+    clock.ns += 6 * T + T // 3  # the bridge stalls: due is tick 9
+    run.on_timer()
+    assert cyc.k == 4 and len(cyc.outputs) == 4  # one step, not six
+    assert cyc.origin_ns + cyc.k * T == origin + 9 * T  # the sample is stamped at the tick due
+    assert (cyc.origin_ns - origin) % T == 0  # on the same grid: commands in flight stay valid
+    assert run.missed == 0 and run.stats()["slipped_cycles"] == 5 and run.values()["slipped_cycles"] == "5"
+    assert cyc.outputs[-1].modes == [MODE_COMMAND] * 2  # the answer to sample 3 drove the step
+    for _ in range(3):
+        answer(run, cyc)
+        clock.ns += T
+        run.on_timer()
+    assert cyc.k == 7 and run.stats()["slipped_cycles"] == 5 and not ends
+    assert run.sup.counters.expired[1] == run.sup.counters.expired[2] == 0

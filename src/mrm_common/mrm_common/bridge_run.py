@@ -15,8 +15,13 @@ Lifecycle:
   than ``lockstep_timeout_s`` stops the run with an error (exit code 3, torque off).
 * **real time.** A timer calls :meth:`BridgeRun.on_timer` at the control rate; cycle 0 is the
   first timer tick after the enable (the grid follows the timer's phase). The tick due is the
-  nearest grid point to the wall clock (robust to jitter); ticks the bridge itself missed are
-  stepped unpublished (the plant keeps wall time; counted as ``missed_cycles``).
+  nearest grid point to the wall clock (robust to jitter). Ticks the bridge itself missed: on
+  hardware (CAN) time went on, so they are stepped unpublished (counted as ``missed_cycles``);
+  an emulator (:attr:`BridgeCycle.slips`) *slips* instead: nothing is integrated for them, the
+  next sample is stamped at the tick due (counted as ``slipped_cycles``; the emulated time falls
+  behind the wall clock, ``real_time_factor`` < 1), as a simulator under load runs slower than real
+  time. The emulated robot and human never move without their controllers because the machine
+  emulating them stalled — that would be a stall of the emulation, not of the control.
 * **hold.** A command late for its cycle is held by the supervisor for up to
   ``command_lifetime_s`` (counted: ``held_cycles``); past the lifetime the joint is damped until a
   fresh command comes (``expired_cycles``); a joint without one for ``watchdog_s`` is latched in
@@ -85,6 +90,9 @@ class BridgeCycle(ABC):
     period_ns: int
     n_cycles: int
     origin_ns: int = 0
+    slips: bool = False
+    """True: an emulator, whose own late ticks slip its emulated time (:meth:`slip`); False: hardware,
+    whose missed ticks are stepped unpublished (time went on for the robot)."""
 
     @property
     @abstractmethod
@@ -101,6 +109,11 @@ class BridgeCycle(ABC):
 
         A published cycle is noted in the supervisor (``note_published``): the command lifetime
         counts published cycles only."""
+
+    def slip(self, periods: int) -> None:
+        """Emulators (:attr:`slips`): the next sample is for the tick ``periods`` after the one due
+        (the tick grid's origin moves by whole periods; nothing is integrated for them)."""
+        raise NotImplementedError(f"{type(self).__name__} cannot slip (hardware: time goes on)")
 
     @abstractmethod
     def offer_command(self, cmd: EffortCommand) -> str | None:
@@ -313,7 +326,11 @@ class BridgeRun:
         due = (self.clock_ns() - origin + self.T // 2) // self.T  # nearest tick: robust to jitter
         if due <= self.cycle.cycle:
             return
-        while self.cycle.cycle < due - 1 and not self.finished():
+        late = due - 1 - self.cycle.cycle
+        if late > 0 and self.cycle.slips:
+            self.cycle.slip(late)  # an emulator late for its own ticks: the emulated time slips
+            self.ticks.slipped(self.cycle.cycle, late)
+        while self.cycle.cycle < due - 1 and not self.cycle.slips and not self.finished():
             self.cycle.step(False, 0.0)  # a tick the bridge missed: stepped, nothing published
             self._stepped()
             self.ticks.missed(self.cycle.cycle)
@@ -357,6 +374,8 @@ class BridgeRun:
         kv = {"mode": "lockstep" if self.lockstep else "realtime", "cycle": str(self.cycle.cycle),
               "cycles_total": str(self.cycle.n_cycles), "started": str(self.started).lower(),
               "missed_cycles": str(self.missed), **self.sup.status(), **self.latency.values()}
+        if self.cycle.slips and not self.lockstep:
+            kv["slipped_cycles"] = str(self.ticks.slipped_count)
         for j, count in self.stale_published.items():
             kv[f"joint_{j}_stale_after_published_cycles"] = str(count)
         if self.sup.estop_at_ns is not None and self.sup.torque_off_at_ns is not None:
@@ -378,7 +397,10 @@ class BridgeRun:
                "stale_events": c.stale_events, "supervisor_state": self.sup.state,
                **self.ticks.summary(), **self.latency.summary()}
         if self.t_start is not None:
-            out["wall_s"] = self.monotonic() - self.t_start
+            out["wall_s"] = wall = self.monotonic() - self.t_start
+            if wall > 0 and self.cycle.cycle > 0:
+                # emulated seconds per wall second (1 unless the emulator slipped)
+                out["real_time_factor"] = self.cycle.cycle * self.T * 1e-9 / wall
         if self.end is not None:
             out["end"] = {"code": self.end.code, "message": self.end.message}
         return out

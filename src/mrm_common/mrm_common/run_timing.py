@@ -73,6 +73,8 @@ class TickMonitor:
     def __init__(self, keep: int = 500) -> None:
         self.missed_count = 0
         self.missed_at: list[int] = []
+        self.slipped_count = 0
+        self.slipped_at: list[int] = []
         self.keep = keep
         self._last = 0
         self.worst_busy = (0, -1)  # [ns], tick
@@ -105,7 +107,13 @@ class TickMonitor:
         if len(self.missed_at) < self.keep:
             self.missed_at.append(k)
 
+    def slipped(self, k: int, periods: int) -> None:
+        """An emulator slipped ``periods`` ticks after cycle ``k`` (its own lateness: not integrated)."""
+        self.slipped_count += periods
+        if len(self.slipped_at) < self.keep:
+            self.slipped_at.append(k)
+
     def summary(self) -> dict:
-        return {"missed_at": self.missed_at, "worst_tick_busy_us": self.worst_busy[0] * 1e-3,
+        return {"missed_at": self.missed_at, "slipped_cycles": self.slipped_count, "slipped_at": self.slipped_at, "worst_tick_busy_us": self.worst_busy[0] * 1e-3,
                 "worst_tick_busy_at": self.worst_busy[1], "worst_tick_gap_us": self.worst_gap[0] * 1e-3,
                 "worst_tick_gap_at": self.worst_gap[1], "worst_gc_pause_ms": self.gc_worst_ms}

@@ -5,8 +5,9 @@ commands stamped t_k are then applied over [t_k, t_k+T). :meth:`SimBridgeCore.ad
 does that step and samples t_{k+1}: the supervisor chooses the torque for the period
 starting at t_k from the newest commands (an older one than t_k's is held within the
 command lifetime), the plant integrates it over the period, and the new sample is returned. In lockstep the node
-calls ``advance`` once every command for t_k arrived, in real time once per timer tick
-(several times after a missed tick, so plant time keeps up with wall time).
+calls ``advance`` once every command for t_k arrived, in real time once per timer tick. The
+emulator *slips* (:meth:`SimBridgeCore.slip`) when it was itself late for ticks, unless
+``catch_up``: the plant is not integrated for them, the next sample is stamped at the tick due.
 
 The lifetime counts only published ticks: a tick the bridge itself missed (nothing was
 published, no player could answer it) never shortens a command's life; ``lifetime_periods + 1``
@@ -15,7 +16,7 @@ published ticks without an answer make it stale.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -52,12 +53,14 @@ class SimBridgeCore(BridgeCycle):
             settings (damping None = module default).
         command_delay_periods: 0 = a cycle's command drives the period after its own sample; 1 = the
             period after the next (real time: the sample goes out at its tick, as hardware does).
+        catch_up: real time, ticks the bridge itself missed: True = stepped unpublished (the plant
+            keeps wall time, as hardware would); False (default) = the emulated time slips.
     """
 
     def __init__(self, scenario: Scenario, command_lifetime_s: float = DEFAULT_COMMAND_LIFETIME_S,
                  damping: float | None = None,
                  force_trip_cycles: int = 3, arm_after_commands: int = 20, command_delay_periods: int = 0,
-                 watchdog_s: float = DEFAULT_WATCHDOG_S) -> None:
+                 watchdog_s: float = DEFAULT_WATCHDOG_S, catch_up: bool = False) -> None:
         self.scenario = scenario
         self.n_cycles = scenario.n_cycles
         self.robot = load_robot(scenario.robot_path)
@@ -76,6 +79,7 @@ class SimBridgeCore(BridgeCycle):
         """1: the command answering sample k drives [t_k+1, t_k+2) (the plant integrates right after a
         publish, as hardware applies a command a period after its sample); 0: it drives [t_k, t_k+1)."""
         self._ahead: BridgeSample | None = None
+        self.slips = not catch_up
         self.origin_ns = 0
         self.k = -1
         self.last: BridgeSample | None = None
@@ -109,6 +113,16 @@ class SimBridgeCore(BridgeCycle):
             self._ahead = self._integrate(self.stamp(self.k - 1))
         if publish:
             self.mark_published(s.k)
+
+    def slip(self, periods: int) -> None:
+        """The next sample is for the tick ``periods`` after the one due: the grid's origin moves by
+        whole periods (commands stay on the grid); the sample integrated ahead is restamped."""
+        self.origin_ns += int(periods) * self.period_ns
+        s = self._ahead
+        if s is not None:
+            t = self.stamp(s.k)
+            self._ahead = replace(s, stamp_ns=t, joint_state=replace(s.joint_state, stamp_ns=t),
+                                  wrench=replace(s.wrench, stamp_ns=t))
 
     def offer_command(self, cmd) -> str | None:
         ref = self.stamp(max(self.k, 0))

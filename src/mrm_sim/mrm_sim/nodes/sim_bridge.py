@@ -44,6 +44,11 @@ BRIDGE_FIELDS = {
                                        "(lockstep is always 0)"),
     "force_trip_cycles": Field("int", default=3, low=1, high=100000,
                                doc="ticks with |f| > b_f before the compliant stop"),
+    "late_ticks": Field("str", default="slip", choices=("slip", "catch_up"),
+                        doc="real time, ticks the bridge itself was late for: slip = the emulated time slips "
+                            "(nothing integrated for them; slipped_cycles, real_time_factor < 1), as a simulator "
+                            "under load; catch_up = stepped unpublished so the plant keeps wall time (as "
+                            "hardware, where the robot moves on while the bridge stalls; missed_cycles)"),
 }
 
 
@@ -59,7 +64,7 @@ class SimBridge(MrmNode):
         self.core = SimBridgeCore(self.scenario, p["command_lifetime_s"], p["safe_damping"] or None,
                                   p["force_trip_cycles"], arm_after_commands(p["watchdog_arm_s"], self.scenario.rate_hz),
                                   command_delay_periods=0 if p["lockstep"] else int(p["command_delay_periods"]),
-                                  watchdog_s=p["watchdog_s"])
+                                  watchdog_s=p["watchdog_s"], catch_up=p["late_ticks"] == "catch_up")
         self.n = self.core.n
         self.names = joint_names(self.n)
         self.lockstep = bool(p["lockstep"])

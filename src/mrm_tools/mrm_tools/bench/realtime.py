@@ -51,6 +51,8 @@ def row(case: str, r: dict) -> dict:
     out = {"section": "realtime", "case": case, "deployment": "composed" if spec["composed"] else "per-process",
            "load": f"{spec['hogs']} hog{'s' * (spec['hogs'] != 1)}{' + observer' if spec['observer'] else ''}",
            "missed_%": 100.0 * int(b.get("missed_cycles", 0)) / cycles,
+           "slipped_%": 100.0 * int(b.get("slipped_cycles", 0)) / cycles,
+           "rtf": b.get("real_time_factor", float("nan")),
            "held_%": 100.0 * int(b.get("held_cycles", 0)) / cycles,
            "expired_%": 100.0 * int(b.get("expired_cycles", 0)) / cycles,
            "p50_us": b.get("latency_p50_us", float("nan")), "p99_us": b.get("latency_p99_us", float("nan")),
@@ -65,8 +67,9 @@ def row(case: str, r: dict) -> dict:
            "force_le_0.1N_%": 100.0 * m.get("force_comfort_fraction", float("nan"))}
     for node, pct in sorted(r.get("callback_cpu_percent", {}).items()):
         out[f"cb_{node.replace('_controller', '').replace('intention_', '')}_%"] = pct
-    ok = out["safety_stops"] == 0 and out["bag_lost"] == 0 and out["missed_%"] + out["held_%"] + out["expired_%"] < 0.5
-    out["note"] = ("PASS" if ok else "FAIL") + " (0 safety stops, 0 lost, missed+held+expired < 0.5 %)"
+    late = out["missed_%"] + out["slipped_%"] + out["held_%"] + out["expired_%"]
+    ok = out["safety_stops"] == 0 and out["bag_lost"] == 0 and late < 0.5
+    out["note"] = ("PASS" if ok else "FAIL") + " (0 safety stops, 0 lost, missed+slipped+held+expired < 0.5 %)"
     return out
 
 
