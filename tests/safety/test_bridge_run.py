@@ -213,9 +213,33 @@ def test_an_emulator_late_for_its_ticks_slips_instead_of_stepping_them_unpublish
     assert (cyc.origin_ns - origin) % T == 0  # on the same grid: commands in flight stay valid
     assert run.missed == 0 and run.stats()["slipped_cycles"] == 5 and run.values()["slipped_cycles"] == "5"
     assert cyc.outputs[-1].modes == [MODE_COMMAND] * 2  # the answer to sample 3 drove the step
+    done = run.latency.complete_cycles
     for _ in range(3):
         answer(run, cyc)
         clock.ns += T
         run.on_timer()
     assert cyc.k == 7 and run.stats()["slipped_cycles"] == 5 and not ends
+    # latency is keyed by stamp: each answer after the slip completes its own cycle
+    assert run.latency.complete_cycles == done + 3
     assert run.sup.counters.expired[1] == run.sup.counters.expired[2] == 0
+
+
+def test_latency_of_a_sample_answered_after_the_emulator_slipped_counts_for_that_sample():
+    """Cycles are keyed by stamp: an answer to the sample published before a slip, arriving after it,
+    completes that sample's latency (origin + k·T no longer names it)."""
+    run, cyc, clock, ends, _ = make(False, n_cycles=1000, cycle_cls=SlippingCycle)
+    run.on_estop(False)
+    run.on_enable(True, 1)
+    run.on_timer()
+    for _ in range(3):
+        answer(run, cyc)
+        clock.ns += T
+        run.on_timer()
+    before = cyc.origin_ns + cyc.k * T  # sample 3, published, not yet answered
+    done = run.latency.complete_cycles
+    clock.ns += 6 * T + T // 3
+    run.on_timer()  # stall: slipped, sample 4 published at the tick due
+    assert run.stats()["slipped_cycles"] == 5
+    for j in (1, 2):
+        assert run.on_command(EffortCommand(before, j, 1.0)) is None
+    assert run.latency.complete_cycles == done + 1 and run.latency.missing(before) == []

@@ -253,9 +253,10 @@ class BridgeRun:
         reason = self.cycle.offer_command(cmd)
         if reason is not None:
             return reason
-        k = (cmd.stamp_ns - self.cycle.origin_ns) // self.T
         t = time.perf_counter_ns() if received_ns is None else received_ns
-        if self.latency.command(k, cmd.joint_index, t) and k == self.cycle.cycle:
+        # cycles are keyed by stamp: after an emulator's slip, cycle k is no longer origin + k·T
+        now = self.cycle_stamp(self.cycle.cycle)
+        if self.latency.command(cmd.stamp_ns, cmd.joint_index, t) and cmd.stamp_ns == now:
             if self.lockstep:
                 self._step_lockstep()
             else:
@@ -281,7 +282,7 @@ class BridgeRun:
     def _published(self) -> None:
         self.published += 1
         self.published_stamps.append(self.cycle_stamp(self.cycle.cycle))
-        self.latency.published(self.cycle.cycle, time.perf_counter_ns())
+        self.latency.published(self.cycle_stamp(self.cycle.cycle), time.perf_counter_ns())
         self.wait_since = self.monotonic()
         if self.estop_wall is not None and self.estop_reaction_wall_s is None and self.sup.torque_off_at_ns is not None:
             self.estop_reaction_wall_s = self.monotonic() - self.estop_wall
@@ -345,7 +346,7 @@ class BridgeRun:
             return
         waited = self.monotonic() - self.wait_since
         if waited > self.p["lockstep_timeout_s"]:
-            late = self.latency.missing(self.cycle.cycle)
+            late = self.latency.missing(self.cycle_stamp(self.cycle.cycle))
             self.stop_with_error(f"lockstep timeout: no command for cycle {self.cycle.cycle} from "
                                  f"{', '.join(f'joint_{j}' for j in late)} after {waited:.2f} s")
 

@@ -9,7 +9,11 @@ import numpy as np
 
 
 class LatencyStats:
-    """Tracks per-cycle publish times and command receipts (perf_counter ns) for n players."""
+    """Tracks per-cycle publish times and command receipts (perf_counter ns) for n players.
+
+    A cycle is keyed by its sample's stamp [ns] (what a command carries): the stamp of cycle k is
+    not ``origin + k·T`` once an emulator slipped (:mod:`mrm_common.bridge_run`). The newest
+    ``keep`` published cycles are tracked."""
 
     def __init__(self, n: int, keep: int = 64) -> None:
         self.n = n
@@ -22,15 +26,16 @@ class LatencyStats:
         self.complete_cycles = 0
 
     def published(self, k: int, t_ns: int) -> None:
+        """Cycle ``k`` (its stamp) was published at ``t_ns``."""
         self._pub[k] = t_ns
         self._got[k] = set()
-        old = k - self.keep
-        if old in self._pub:
+        while len(self._pub) > self.keep:  # dicts keep insertion order: the oldest first
+            old = next(iter(self._pub))
             del self._pub[old]
             self._got.pop(old, None)
 
     def command(self, k: int, joint: int, t_ns: int) -> bool:
-        """Record a command; True when it completed cycle k (all n players answered)."""
+        """Record a command for cycle ``k`` (its stamp); True when it completed the cycle (all n players answered)."""
         got = self._got.get(k)
         if got is None or joint in got:
             return False
