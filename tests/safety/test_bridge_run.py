@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mrm_common.bridge_run import RUN_FIELDS, BridgeCycle, BridgeRun
+from mrm_common.bridge_cycle import BridgeCycle
+from mrm_common.bridge_run import RUN_FIELDS, BridgeRun
 from mrm_common.safety import MODE_COMMAND, MODE_DAMPING, MODE_OFF, JointLimits, SafetyConfig, SafetySupervisor
 from mrm_common.schema import validate
 from mrm_common.signals import EffortCommand

@@ -34,13 +34,13 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from mrm_common.bridge_cycle import BridgeCycle
 from mrm_common.errors import SafetyError
 from mrm_common.run_timing import LatencyStats, TickMonitor
-from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, DEFAULT_WATCHDOG_S, SafetySupervisor
+from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, DEFAULT_WATCHDOG_S
 from mrm_common.schema import Field
 from mrm_common.signals import EffortCommand
 
@@ -74,66 +74,6 @@ RUN_FIELDS: dict[str, Field] = {
 def arm_after_commands(watchdog_arm_s: float, rate_hz: float) -> int:
     """Commands per joint after an enable before the watchdog latches (``watchdog_arm_s`` at the rate)."""
     return max(1, int(round(watchdog_arm_s * rate_hz)))
-
-
-class BridgeCycle(ABC):
-    """One bridge's cycle (sim: plant + human; CAN: the bus). Publishing goes to the node's sink.
-
-    Attributes:
-        supervisor: the one safety supervisor of the bridge.
-        period_ns: control period T [ns].
-        n_cycles: cycles of the run.
-        origin_ns: stamp of cycle 0 [ns] (set by :meth:`begin`).
-    """
-
-    supervisor: SafetySupervisor
-    period_ns: int
-    n_cycles: int
-    origin_ns: int = 0
-    slips: bool = False
-    """True: an emulator, whose own late ticks slip its emulated time (:meth:`slip`); False: hardware,
-    whose missed ticks are stepped unpublished (time went on for the robot)."""
-
-    @property
-    @abstractmethod
-    def cycle(self) -> int:
-        """The current cycle k (its sample is the newest; −1 before the start)."""
-
-    @abstractmethod
-    def begin(self, origin_ns: int, wait_s: float) -> None:
-        """Cycle 0 at ``origin_ns``: sample (waiting at most ``wait_s`` for it) and publish it."""
-
-    @abstractmethod
-    def step(self, publish: bool, wait_s: float) -> None:
-        """Apply cycle k's supervised commands, then sample k+1 and publish it (unless the tick was missed).
-
-        A published cycle is noted in the supervisor (``note_published``): the command lifetime
-        counts published cycles only."""
-
-    def slip(self, periods: int) -> None:
-        """Emulators (:attr:`slips`): the next sample is for the tick ``periods`` after the one due
-        (the tick grid's origin moves by whole periods; nothing is integrated for them)."""
-        raise NotImplementedError(f"{type(self).__name__} cannot slip (hardware: time goes on)")
-
-    @abstractmethod
-    def offer_command(self, cmd: EffortCommand) -> str | None:
-        """A player's command: None if accepted, else the reason it was refused."""
-
-    def enable_refusal(self) -> str | None:
-        """Why an enable must be refused now (CAN: the bus is off), or None."""
-        return None
-
-    def enabled(self, value: bool) -> None:
-        """The supervisor took ``enable = value`` (CAN: an enable clears the module latches)."""
-
-    def commands_ready(self) -> None:
-        """Every joint's command for the current cycle is in (real time: CAN sends its frames now)."""
-
-    def torque_off(self) -> None:
-        """Actuators off at once (estop, error stop)."""
-
-    def close(self) -> None:
-        """The run ended: last frames out (CAN: torque off)."""
 
 
 @dataclass

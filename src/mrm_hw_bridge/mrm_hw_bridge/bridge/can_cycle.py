@@ -1,4 +1,4 @@
-"""CanCycle: can_bridge's :class:`~mrm_common.bridge_run.BridgeCycle` on a python-can bus (ROS-free).
+"""CanCycle: can_bridge's :class:`~mrm_common.bridge_cycle.BridgeCycle` on a python-can bus (ROS-free).
 
 One cycle k: drain what arrived, send SYNC(k), wait for the modules' feedback (at most
 ``wait_s``; in lockstep with a burst limit, see :data:`LOCKSTEP_BURST_S`), sample and hand the
@@ -16,7 +16,7 @@ from collections.abc import Callable
 
 import can
 
-from mrm_common.bridge_run import BridgeCycle
+from mrm_common.bridge_cycle import BridgeCycle
 from mrm_common.signals import EffortCommand, JointStateSample, WrenchSample
 from mrm_hw_bridge.transport import TxStats, send_frame
 from mrm_hw_bridge.bridge.core import CanBridgeCore

@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from mrm_common.bridge_run import BridgeCycle
+from mrm_common.bridge_cycle import BridgeCycle
 from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, DEFAULT_WATCHDOG_S, SafetyOutput, supervisor_for
 from mrm_common.scenario import Scenario
 from mrm_common.signals import JointStateSample, WrenchSample
@@ -43,7 +43,7 @@ class BridgeSample:
 
 
 class SimBridgeCore(BridgeCycle):
-    """Plant, human and supervisor of one run (the sim bridge's :class:`~mrm_common.bridge_run.BridgeCycle`).
+    """Plant, human and supervisor of one run (the sim bridge's :class:`~mrm_common.bridge_cycle.BridgeCycle`).
 
     ``sink(sample)`` publishes a sample (the node sets it; default: nothing).
 
