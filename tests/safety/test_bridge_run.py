@@ -244,3 +244,20 @@ def test_latency_of_a_sample_answered_after_the_emulator_slipped_counts_for_that
     for j in (1, 2):
         assert run.on_command(EffortCommand(before, j, 1.0)) is None
     assert run.latency.complete_cycles == done + 1 and run.latency.missing(before) == []
+
+
+def test_run_complete_log_names_slipped_cycles_and_the_emulation_speed():
+    run, cyc, clock, ends, logs = make(False, n_cycles=8, cycle_cls=SlippingCycle)
+    run.on_estop(False)
+    run.on_enable(True, 1)
+    run.on_timer()
+    clock.ns += 4 * T  # a stall at once: 3 ticks slipped
+    answer(run, cyc)
+    run.on_timer()
+    while not ends:
+        answer(run, cyc)
+        clock.ns += T
+        run.on_timer()
+    done = [text for _, text in logs if text.startswith("run complete")]
+    assert len(done) == 1 and "3 slipped (emulation at" in done[0] and "expired" in done[0], done
+    assert ends[0].code == 0

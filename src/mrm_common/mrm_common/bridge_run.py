@@ -233,8 +233,14 @@ class BridgeRun:
             if not self.done:
                 self.done = True
                 self.cycle.close()
-                self.log("info", f"run complete: {self.cycle.n_cycles} cycles, {self.missed} missed, "
-                                 f"{self.sup.held_cycles} held")
+                slipped = ""
+                if self.ticks.slipped_count and self.t_start is not None:
+                    wall = self.monotonic() - self.t_start
+                    rtf = self.cycle.cycle * self.T * 1e-9 / wall if wall > 0 else float("nan")
+                    slipped = f"{self.ticks.slipped_count} slipped (emulation at {rtf:.2f}× real time), "
+                expired = sum(self.sup.counters.expired.values())
+                self.log("info", f"run complete: {self.cycle.n_cycles} cycles, {self.missed} missed, {slipped}"
+                                 f"{self.sup.held_cycles} held, {expired} expired")
                 if self.p["exit_when_done"]:
                     self._end(RunEnd(0, ""))
             return True
