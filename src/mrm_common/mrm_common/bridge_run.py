@@ -234,9 +234,8 @@ class BridgeRun:
                 self.done = True
                 self.cycle.close()
                 slipped = ""
-                if self.ticks.slipped_count and self.t_start is not None:
-                    wall = self.monotonic() - self.t_start
-                    rtf = self.cycle.cycle * self.T * 1e-9 / wall if wall > 0 else float("nan")
+                rtf = self.real_time_factor()
+                if self.ticks.slipped_count and rtf is not None:
                     slipped = f"{self.ticks.slipped_count} slipped (emulation at {rtf:.2f}× real time), "
                 expired = sum(self.sup.counters.expired.values())
                 self.log("info", f"run complete: {self.cycle.n_cycles} cycles, {self.missed} missed, {slipped}"
@@ -332,6 +331,14 @@ class BridgeRun:
                 kv["estop_reaction_wall_s"] = f"{self.estop_reaction_wall_s:.6f}"
         return kv
 
+    def real_time_factor(self) -> float | None:
+        """Emulated seconds per wall second since the start (1 unless the emulator slipped), or None
+        before the first cycle."""
+        if self.t_start is None or self.cycle.cycle <= 0:
+            return None
+        wall = self.monotonic() - self.t_start
+        return self.cycle.cycle * self.T * 1e-9 / wall if wall > 0 else None
+
     def stats(self) -> dict:
         """Run statistics (the bridge's ``stats_file``; run_info/metrics take the held cycles from here)."""
         c = self.sup.counters
@@ -344,10 +351,10 @@ class BridgeRun:
                "stale_events": c.stale_events, "supervisor_state": self.sup.state,
                **self.ticks.summary(), **self.latency.summary()}
         if self.t_start is not None:
-            out["wall_s"] = wall = self.monotonic() - self.t_start
-            if wall > 0 and self.cycle.cycle > 0:
-                # emulated seconds per wall second (1 unless the emulator slipped)
-                out["real_time_factor"] = self.cycle.cycle * self.T * 1e-9 / wall
+            out["wall_s"] = self.monotonic() - self.t_start
+            rtf = self.real_time_factor()
+            if rtf is not None:
+                out["real_time_factor"] = rtf
         if self.end is not None:
             out["end"] = {"code": self.end.code, "message": self.end.message}
         return out

@@ -119,6 +119,7 @@ class TickMonitor:
             self.slipped_at.append(k)
 
     def summary(self) -> dict:
-        return {"missed_at": self.missed_at, "slipped_cycles": self.slipped_count, "slipped_at": self.slipped_at, "worst_tick_busy_us": self.worst_busy[0] * 1e-3,
+        return {"missed_at": self.missed_at, "slipped_cycles": self.slipped_count, "slipped_at": self.slipped_at,
+                "worst_tick_busy_us": self.worst_busy[0] * 1e-3,
                 "worst_tick_busy_at": self.worst_busy[1], "worst_tick_gap_us": self.worst_gap[0] * 1e-3,
                 "worst_tick_gap_at": self.worst_gap[1], "worst_gc_pause_ms": self.gc_worst_ms}

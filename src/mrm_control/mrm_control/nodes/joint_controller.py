@@ -66,6 +66,8 @@ class JointController(MrmNode):
         self.player = make_player(sc, robot, i)
         self.period_ns = int(round(1e9 / sc.rate_hz))
         self.sched = PlayerScheduler(tuple(self.player.neighbours), bool(p["lockstep"]))
+        self.late_ns = None if p["lockstep"] else p["late_after_s"] * 1e9
+        """Real time: a joint_states older than this [ns] when its turn comes is skipped (None: lockstep)."""
         self.new_run = NewRunDetector(self.period_ns)
         self.new_runs = 0
         self.drops = DropCounter()
@@ -143,8 +145,7 @@ class JointController(MrmNode):
 
     # ---------------------------------------------------------------- the tick
     def compute(self) -> None:
-        late_ns = None if self.p["lockstep"] else self.p["late_after_s"] * 1e9
-        for meas, intent, states in self.sched.ready(time.time_ns(), late_ns, self._late):
+        for meas, intent, states in self.sched.ready(time.time_ns(), self.late_ns, self._late):
             out = self.player.update(meas, intent, states)
             self.pub_cmd.publish(M.effort_command_to_cdr(out.command, self.signer.credential(out.command)))
             self.pub_state.publish(M.player_state_to_cdr(out.player_state))

@@ -11,7 +11,7 @@ emulator *slips* (:meth:`SimBridgeCore.slip`) when it was itself late for ticks,
 
 The lifetime counts only published ticks: a tick the bridge itself missed (nothing was
 published, no player could answer it) never shortens a command's life; ``lifetime_periods + 1``
-published ticks without an answer make it stale.
+published ticks without an answer make it expired (damped), ``watchdog_periods + 1`` stale (latched).
 """
 
 from __future__ import annotations
