@@ -50,6 +50,14 @@ with session(scenario, duration=120.0) as g:
     victim.wait(5.0)
     d = wait_diag(op, "sim_bridge", lambda d: "2" in d[3].get("stale_joints", "").split(","), 5.0, after=t_kill)
     out["stale_detected"] = d is not None
+    if d is None:  # say what the bridge reported instead (a CI run once saw no stale joint within 5 s)
+        last = op.diagnostics.get("sim_bridge")
+        out["no_detection"] = None if last is None else {
+            "age_s": round(time.monotonic() - last[0], 3), "since_kill_s": round(last[0] - t_kill, 3),
+            "level": last[1], "message": last[2],
+            **{k: last[3].get(k) for k in ("cycle", "supervisor_state", "modes", "stale_joints", "watchdog_armed",
+                                           "expired_cycles", "joint_2_expired_cycles", "slipped_cycles",
+                                           "missed_cycles", "rejected_stale")}}
     if d is not None:
         kv = d[3]
         stale_at = int(kv["joint_2_stale_at_ns"])
