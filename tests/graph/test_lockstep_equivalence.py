@@ -56,7 +56,8 @@ def test_mrm_launch_lockstep_equals_in_process(tmp_path, deployment):
         for name in ("sim_bridge", "joint_1_controller", "joint_2_controller", "intention_estimator", "recorder"):
             assert f"[{name}]" in cp.stdout  # logs prefixed by node name
     info = json.loads((out / "launch.json").read_text())
-    assert all(code == 0 for code in info["exit_codes"].values()), info["exit_codes"]
+    # a process killed at the end (-9) dumped its stack first: the log's tail says where it hung
+    assert all(code == 0 for code in info["exit_codes"].values()), (info["exit_codes"], cp.stdout[-6000:])
     worst = compare(out / "bag", in_process_commands("nominal", 0.5), 2, 500)
     assert worst <= 1e-9
 

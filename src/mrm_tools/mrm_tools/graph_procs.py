@@ -22,6 +22,11 @@ from typing import TextIO
 from mrm_common.errors import MrmError
 from mrm_common.scenario import config_dir
 
+STACK_DUMP_SIGNAL = signal.SIGUSR1
+"""Asks an mrm node for the stack of its threads (faulthandler; the node keeps running)."""
+STACK_DUMP_WAIT_S = 1.0
+"""How long the launcher waits for that dump before the SIGKILL [s]."""
+
 NETNS_SCRIPT = 'ip link set lo up && (ip route add 224.0.0.0/4 dev lo 2>/dev/null || true); exec "$@"'
 EXECUTABLES = {"sim_bridge": ("mrm_sim", "sim_bridge", "mrm_sim.nodes.sim_bridge"),
                "joint_controller": ("mrm_control", "joint_controller", "mrm_control.nodes.joint_controller"),
@@ -226,13 +231,23 @@ class ManagedProcess:
         return code
 
     def stop(self, timeout: float = 5.0, interrupted: bool = False) -> int | None:
-        """SIGINT (unless ``interrupted`` already), then SIGTERM, then SIGKILL, ``timeout`` s apart."""
+        """SIGINT (unless ``interrupted`` already), then SIGTERM, then SIGKILL, ``timeout`` s apart.
+
+        Before the SIGKILL the process is sent :data:`STACK_DUMP_SIGNAL`: an mrm node answers it with
+        the Python stack of every thread on its output (:func:`mrm_common.ros.node.run_nodes`), so a
+        hung shutdown says where it hung in the node's log."""
         sigs = (signal.SIGTERM, signal.SIGKILL) if interrupted else (signal.SIGINT, signal.SIGTERM, signal.SIGKILL)
         if interrupted and self.wait(timeout) is not None:
             return self.poll()
         for sig in sigs:
             if self.poll() is not None:
                 break
+            if sig == signal.SIGKILL:
+                self.signal(STACK_DUMP_SIGNAL)
+                if self.wait(STACK_DUMP_WAIT_S) is not None:
+                    break
+                print(f"[launcher] {self.name} did not stop on SIGINT and SIGTERM ({timeout:g} s each): killed "
+                      f"(its stack at that moment is in its log above)", file=self.echo or sys.stderr, flush=True)
             self.signal(sig)
             if self.wait(timeout) is not None:
                 break

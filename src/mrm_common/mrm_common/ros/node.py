@@ -9,9 +9,11 @@ exit code 1 instead. A node ends its own run with :meth:`MrmNode.request_stop`.
 
 from __future__ import annotations
 
+import faulthandler
 import functools
 import gc
 import os
+import signal
 import sys
 import json
 import time
@@ -192,6 +194,8 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
     its reliable DDS subscribers acknowledged everything it published (up to 1 s), its publish counts
     are written (:func:`write_publish_counts`) and the nodes are closed in start order (bridge first)."""
     rclpy.init(args=args if args is not None else sys.argv)
+    if hasattr(signal, "SIGUSR1"):  # `kill -USR1 <pid>`: every thread's stack on stderr (the launcher asks before a SIGKILL)
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
     nodes: list[MrmNode] = []
     code = 0
     ipc = intra_process.activate() if composed else None
