@@ -35,12 +35,15 @@ class FakeCycle(BridgeCycle):
         self.origin_ns = origin_ns
         self.supervisor.set_origin(origin_ns)
         self.k = 0
+        self.last_stamp = origin_ns
         self.published.append(0)
         self.supervisor.note_published(origin_ns)
 
     def step(self, publish: bool, wait_s: float) -> None:
-        self.outputs.append(self.supervisor.output(self.origin_ns + self.k * T, [0, 0], [0.5, 0.5]))
+        # the commands answering sample k, by the stamp it went out with (a slip moves the origin after it)
+        self.outputs.append(self.supervisor.output(self.last_stamp, [0, 0], [0.5, 0.5]))
         self.k += 1
+        self.last_stamp = self.origin_ns + self.k * T
         if publish:
             self.published.append(self.k)
             self.supervisor.note_published(self.origin_ns + self.k * T)
@@ -73,7 +76,7 @@ def make(lockstep: bool, **over):
 
 def answer(run: BridgeRun, cyc: FakeCycle, joints=(1, 2), effort: float = 1.0) -> None:
     for j in joints:
-        assert run.on_command(EffortCommand(cyc.origin_ns + cyc.k * T, j, effort)) is None
+        assert run.on_command(EffortCommand(cyc.last_stamp, j, effort)) is None
 
 
 def test_enable_held_until_estop_known_then_lockstep_steps_on_complete_commands():
@@ -261,3 +264,94 @@ def test_run_complete_log_names_slipped_cycles_and_the_emulation_speed():
     done = [text for _, text in logs if text.startswith("run complete")]
     assert len(done) == 1 and "3 slipped (emulation at" in done[0] and "expired" in done[0], done
     assert ends[0].code == 0
+
+
+def make_waiting(wait_s: float = 0.004, **over):
+    """A real-time emulator run whose BridgeRun waits up to ``wait_s`` for late answers."""
+    cyc = SlippingCycle(**{k: over.pop(k) for k in ("n_cycles", "lifetime_s", "watchdog_s") if k in over})
+    params = validate(over, RUN_FIELDS)
+    ends, logs = [], []
+    clock = Clock()
+    run = BridgeRun(cyc, False, params, ends.append, lambda lvl, text: logs.append((lvl, text)),
+                    clock_ns=lambda: clock.ns, monotonic=clock.mono, command_wait_s=wait_s)
+    run.on_estop(False)
+    run.on_enable(True, 1)
+    run.on_timer()
+    for _ in range(3):  # three cycles answered in time
+        answer(run, cyc)
+        clock.ns += T
+        run.on_timer()
+    return run, cyc, clock, ends, logs
+
+
+def test_an_emulator_waits_for_a_late_answer_and_slips_instead_of_holding():
+    run, cyc, clock, ends, logs = make_waiting(n_cycles=1000, lifetime_s=0.003, watchdog_s=0.008)
+    origin, k = cyc.origin_ns, cyc.k
+    answer(run, cyc, (1,))  # joint 2 is slow for sample k
+    clock.ns += T
+    run.on_timer()
+    assert cyc.k == k and run.command_wait.waiting  # the tick is due: it waits, nothing stepped
+    clock.ns += 2 * T + T // 2  # 2.5 periods later the answer comes: the step happens at once
+    answer(run, cyc, (2,))
+    assert cyc.k == k + 1 and not run.command_wait.waiting
+    assert cyc.outputs[-1].modes == [MODE_COMMAND] * 2 and cyc.outputs[-1].reasons[1] != "held"
+    assert run.sup.held_cycles == 0 and run.stats()["waited_cycles"] == 1
+    assert run.stats()["slipped_cycles"] == 3  # due is tick k + 4 on the old grid: 3 periods slipped
+    assert cyc.origin_ns + cyc.k * T == origin + (k + 4) * T and (cyc.origin_ns - origin) % T == 0
+    assert run.values()["waited_cycles"] == "1"
+
+
+def test_the_wait_ends_at_command_wait_s_and_the_late_command_is_then_held():
+    run, cyc, clock, ends, logs = make_waiting(wait_s=0.004, n_cycles=1000, lifetime_s=0.003, watchdog_s=0.008)
+    k = cyc.k
+    answer(run, cyc, (1,))
+    for _ in range(4):  # 4 timer ticks: still within the 4 ms wait
+        clock.ns += T
+        run.on_timer()
+        assert cyc.k == k
+    clock.ns += T
+    run.on_timer()  # 5 ms: the wait is over, the step holds joint 2's previous command
+    assert cyc.k == k + 1 and cyc.outputs[-1].reasons[1] == "held"
+    assert run.command_wait.timeouts == 1 and run.sup.held_cycles == 1
+
+
+def test_a_silent_controller_is_not_waited_for_and_goes_stale_as_on_hardware():
+    """Only joints still answering are awaited: a dead joint_2 costs at most the lifetime's worth of
+    waits, then the run goes on at full speed and latches it stale at the same published-cycle count."""
+    run, cyc, clock, ends, logs = make_waiting(wait_s=0.004, n_cycles=1000, lifetime_s=0.003, watchdog_s=0.008)
+    reasons, waits = [], []
+    for _ in range(12):
+        answer(run, cyc, (1,))
+        k, before = cyc.k, run.command_wait.waited_cycles
+        while cyc.k == k:  # timer ticks until the cycle is stepped (waited for, or not)
+            clock.ns += T
+            run.on_timer()
+        assert cyc.k == k + 1
+        reasons.append(cyc.outputs[-1].reasons[1])
+        waits.append(run.command_wait.waited_cycles - before)
+    assert reasons[:3] == ["held"] * 3 and reasons[3:8] == ["expired"] * 5 and reasons[8] == "stale"
+    assert waits[:3] == [1] * 3 and waits[3:] == [0] * 9  # waited while within the lifetime, then not
+    assert run.sup.stale_joints == [2]
+
+
+def test_hardware_and_lockstep_never_wait():
+    run, cyc, clock, ends, _ = make(False, n_cycles=1000)  # FakeCycle: hardware (no slips)
+    assert not run.command_wait.enabled
+    run2 = BridgeRun(SlippingCycle(), True, validate({}, RUN_FIELDS), lambda e: None, lambda a, b: None,
+                     command_wait_s=0.01)
+    assert not run2.command_wait.enabled
+
+
+def test_run_complete_log_names_the_waits():
+    run, cyc, clock, ends, logs = make_waiting(n_cycles=8)
+    answer(run, cyc, (1,))
+    clock.ns += T
+    run.on_timer()
+    clock.ns += T // 4
+    answer(run, cyc, (2,))
+    while not ends:
+        answer(run, cyc)
+        clock.ns += T
+        run.on_timer()
+    line = [text for lvl, text in logs if text.startswith("run complete")][0]
+    assert "1 waited for late commands" in line and "0 held" in line

@@ -22,6 +22,10 @@ Lifecycle:
   behind the wall clock, ``real_time_factor`` < 1), as a simulator under load runs slower than real
   time. The emulated robot and human never move without their controllers because the machine
   emulating them stalled — that would be a stall of the emulation, not of the control.
+* **wait (emulators).** An emulator whose controllers have not answered its newest sample when the
+  next tick is due waits for them up to ``command_wait_s`` (:mod:`mrm_common.command_wait`): its
+  time slips instead of the command being held (counted: ``waited_cycles``; on hardware each would
+  have been a held command). Only joints still answering are waited for.
 * **hold.** A command late for its cycle is held by the supervisor for up to
   ``command_lifetime_s`` (counted: ``held_cycles``); past the lifetime the joint is damped until a
   fresh command comes (``expired_cycles``); a joint without one for ``watchdog_s`` is latched in
@@ -38,6 +42,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from mrm_common.bridge_cycle import BridgeCycle
+from mrm_common.command_wait import CommandWait
 from mrm_common.errors import SafetyError
 from mrm_common.run_timing import LatencyStats, TickMonitor
 from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, DEFAULT_WATCHDOG_S
@@ -96,12 +101,14 @@ class BridgeRun:
         wait_s: ``wait_s(lockstep)`` how long a cycle may wait for its sample [s] (CAN feedback; sim 0).
         clock_ns: the node's clock [ns] (real time: the grid origin).
         monotonic: wall clock [s] for timeouts.
+        command_wait_s: real time, an emulator (``cycle.slips``): the longest wait for the answers to
+            the newest sample at a due tick [s] (0 = hold at once, as hardware; ignored otherwise).
     """
 
     def __init__(self, cycle: BridgeCycle, lockstep: bool, params: dict, on_end: Callable[[RunEnd], None],
                  log: Callable[[str, str], None], wait_s: Callable[[], float] = lambda: 0.0,
                  clock_ns: Callable[[], int] = time.monotonic_ns,
-                 monotonic: Callable[[], float] = time.monotonic) -> None:
+                 monotonic: Callable[[], float] = time.monotonic, command_wait_s: float = 0.0) -> None:
         self.cycle = cycle
         self.sup = cycle.supervisor
         self.lockstep = bool(lockstep)
@@ -125,6 +132,7 @@ class BridgeRun:
         self.published_stamps: deque[int] = deque(maxlen=max(cfg.lifetime_periods, cfg.watchdog_periods) + 8)
         self.stale_published: dict[int, int] = {}
         """Per joint whose command went stale: published cycles after its last command at detection."""
+        self.command_wait = CommandWait(command_wait_s if cycle.slips and not self.lockstep else 0.0)
 
     # ---------------------------------------------------------------- operator
     def on_enable(self, value: bool, estop_publishers: int) -> None:
@@ -201,6 +209,8 @@ class BridgeRun:
                 self._step_lockstep()
             else:
                 self.cycle.commands_ready()
+                if self.command_wait.waiting:
+                    self.on_timer()  # the tick waited for these answers: step now
         return None
 
     # ---------------------------------------------------------------- cycles
@@ -237,6 +247,10 @@ class BridgeRun:
                 rtf = self.real_time_factor()
                 if self.ticks.slipped_count and rtf is not None:
                     slipped = f"{self.ticks.slipped_count} slipped (emulation at {rtf:.2f}× real time), "
+                w = self.command_wait
+                if w.waited_cycles:
+                    slipped += (f"{w.waited_cycles} waited for late commands (longest {w.worst_s * 1e3:.1f} ms; "
+                                f"on hardware: held), ")
                 expired = sum(self.sup.counters.expired.values())
                 self.log("info", f"run complete: {self.cycle.n_cycles} cycles, {self.missed} missed, {slipped}"
                                  f"{self.sup.held_cycles} held, {expired} expired")
@@ -272,6 +286,8 @@ class BridgeRun:
         due = (self.clock_ns() - origin + self.T // 2) // self.T  # nearest tick: robust to jitter
         if due <= self.cycle.cycle:
             return
+        if self.command_wait.enabled and self.command_wait.hold_tick(self.monotonic(), self._awaited()):
+            return  # an emulator waits for its answering controllers (its time slips meanwhile)
         late = due - 1 - self.cycle.cycle
         if late > 0 and self.cycle.slips:
             self.cycle.slip(late)  # an emulator late for its own ticks: the emulated time slips
@@ -284,6 +300,18 @@ class BridgeRun:
             self.cycle.step(True, self.wait_s())
             self._stepped()
             self._published()
+
+    def _awaited(self) -> list[int]:
+        """Joints without a command for the newest sample that are still answering (their newest
+        command within the lifetime): the ones an emulator waits for."""
+        stamp = self.cycle_stamp(self.cycle.cycle)
+        oldest = self.sup.oldest_within_lifetime(stamp)
+        out = []
+        for j in self.latency.missing(stamp):
+            last = self.sup.last_command_stamp(j)
+            if last is not None and last >= oldest:
+                out.append(j)
+        return out
 
     def check_timeout(self, missing: Callable[[], list[int]] | None = None) -> None:
         """Lockstep: stop the run with an error when a cycle's commands are overdue."""
@@ -319,7 +347,8 @@ class BridgeRun:
         """Key values for /diagnostics: mode, cycle, missed and held cycles, latency, supervisor status."""
         kv = {"mode": "lockstep" if self.lockstep else "realtime", "cycle": str(self.cycle.cycle),
               "cycles_total": str(self.cycle.n_cycles), "started": str(self.started).lower(),
-              "missed_cycles": str(self.missed), **self.sup.status(), **self.latency.values()}
+              "missed_cycles": str(self.missed), **self.sup.status(), **self.latency.values(),
+              **self.command_wait.values()}
         if self.cycle.slips and not self.lockstep:
             kv["slipped_cycles"] = str(self.ticks.slipped_count)
         for j, count in self.stale_published.items():
@@ -349,7 +378,7 @@ class BridgeRun:
                "command_lifetime_s": self.sup.config.command_lifetime_s,
                "expired_cycles": int(sum(c.expired.values())), "watchdog_s": self.sup.config.watchdog_s,
                "stale_events": c.stale_events, "supervisor_state": self.sup.state,
-               **self.ticks.summary(), **self.latency.summary()}
+               **self.ticks.summary(), **self.latency.summary(), **self.command_wait.summary()}
         if self.t_start is not None:
             out["wall_s"] = self.monotonic() - self.t_start
             rtf = self.real_time_factor()

@@ -20,6 +20,7 @@ from mrm_description.robot_spec import load_robot
 from mrm_tools.graph_procs import LaunchError
 from mrm_tools.launcher import plan_scenario
 from mrm_tools.operator_node import OperatorNode
+from mrm_tools.run_guard import RunGuard
 from mrm_tools.run_info import make_run_info, run_info_yaml
 
 RECORDER_MUST_MATCH = ("mrm.joint_states", "mrm.wrench", "mrm.human.intention_true", "mrm.human.force_true")
@@ -91,13 +92,15 @@ def run_can_plan(plan, params: dict) -> int:
         op.estop(False)
         op.enable(True)
         bridge = graph.procs[graph.bridge_process]
-        guard_s = None if plan.lockstep else sc["duration_s"] + 30.0
+        guard = None if plan.lockstep else RunGuard()
         t_run = time.monotonic()
         while not stop["sig"] and bridge.poll() is None:
             op.spin_for(0.2)
             graph.sample_cpu()
-            if guard_s is not None and time.monotonic() - t_run > guard_s:
-                print("[mrm can-bench] can_bridge did not finish in time: stopping", flush=True)
+            d = op.diagnostics.get(BRIDGE)
+            why = guard.check(d[3] if d else None) if guard is not None else None
+            if why:
+                print(f"[mrm can-bench] {why}: stopping", flush=True)
                 break
             others = {k: p.poll() for k, p in graph.procs.items() if k != graph.bridge_process and p.poll() is not None}
             if others:

@@ -19,6 +19,7 @@ from mrm_control.factory import make_players
 from mrm_description.robot_spec import load_robot
 from mrm_tools.run_info import make_run_info
 from mrm_tools.run_info import run_info_yaml
+from mrm_tools.run_guard import RunGuard
 
 
 class GraphSession:
@@ -148,13 +149,16 @@ def run_plan(plan: LaunchPlan) -> int:
             cpu0 = g.cpu_snapshot()  # CPU per process from here on is the run's (start-up excluded)
             g.enable()
             bridge = g.graph.procs[g.graph.bridge_process]
-            guard_s = None if plan.lockstep else g.scenario["duration_s"] + 30.0
+            guard = None if plan.lockstep else RunGuard()
+            bridge_name = g.graph.desc.bridge_node.name
             t_run = time.monotonic()
             while not g.stop_requested and bridge.poll() is None:
                 g.operator.spin_for(0.2)
                 g.graph.sample_cpu()
-                if guard_s is not None and time.monotonic() - t_run > guard_s:
-                    print("[mrm launch] the bridge did not finish in time: stopping", flush=True)
+                d = g.operator.diagnostics.get(bridge_name)
+                why = guard.check(d[3] if d else None) if guard is not None else None
+                if why:
+                    print(f"[mrm launch] {why}: stopping", flush=True)
                     break
                 others = {k: c for k, c in g.dead().items() if k != g.graph.bridge_process}
                 if others:

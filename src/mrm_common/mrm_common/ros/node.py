@@ -9,6 +9,7 @@ exit code 1 instead. A node ends its own run with :meth:`MrmNode.request_stop`.
 
 from __future__ import annotations
 
+import cProfile
 import faulthandler
 import functools
 import gc
@@ -31,6 +32,10 @@ from mrm_common.errors import MrmError
 from mrm_common.ros import intra_process, record_link
 from mrm_common.ros.qos import writer_qos
 from mrm_common.topics import NAMESPACE
+
+PROFILE_DIR_ENV = "MRM_PROFILE_DIR"
+"""Set to a folder: every mrm process profiles its spin with cProfile into ``<folder>/<process>.prof``
+(``python -m pstats``; for tuning: cProfile roughly doubles the callbacks' cost)."""
 
 
 def make_executor(kind: str | None = None):
@@ -211,8 +216,13 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
         for node in nodes:
             executor.add_node(node)
         stopped: int | None = None
-        while rclpy.ok() and (stopped := stop_when(nodes)) is None:
-            executor.spin_once(timeout_sec=0.1)
+        profiler = _profiler()
+        try:
+            while rclpy.ok() and (stopped := stop_when(nodes)) is None:
+                executor.spin_once(timeout_sec=0.1)
+        finally:
+            if profiler is not None:
+                _dump_profile(profiler, name if composed or not nodes else nodes[0].get_name())
         code = stopped or 0
     except (KeyboardInterrupt, ExternalShutdownException):
         code = stop_when(nodes) or 0
@@ -235,6 +245,25 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
             intra_process.deactivate()
         rclpy.try_shutdown()
     return code
+
+
+def _profiler() -> cProfile.Profile | None:
+    """With ``MRM_PROFILE_DIR`` set: a running cProfile of the spin (what the callbacks cost, per function)."""
+    if not os.environ.get(PROFILE_DIR_ENV):
+        return None
+    prof = cProfile.Profile()
+    prof.enable()
+    return prof
+
+
+def _dump_profile(prof: cProfile.Profile, process: str) -> None:
+    prof.disable()
+    folder = Path(os.environ[PROFILE_DIR_ENV])
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        prof.dump_stats(str(folder / f"{process}.prof"))
+    except OSError as exc:
+        print(f"[{process}] could not write the profile: {exc}", file=sys.stderr, flush=True)
 
 
 def _first_stop(nodes: list[MrmNode]) -> int | None:

@@ -101,6 +101,7 @@ class SimBridgeCore(BridgeCycle):
         if self.delay and self._ahead is not None:
             # one period of delay: publish the state integrated at the previous tick at once, then
             # integrate the coming period with the newest command (it answered the previous sample)
+            answered = self.last.stamp_ns if self.last is not None else self.stamp(self.k)
             s = self.last = self._ahead
             self.k = s.k
         else:
@@ -109,8 +110,9 @@ class SimBridgeCore(BridgeCycle):
             self.sink(s)
         if self.delay:
             # before tick k counts as published: the command of sample k−1 applies over [t_k, t_k+1),
-            # its own period, with the whole lifetime past it (as a command in time without the delay)
-            self._ahead = self._integrate(self.stamp(self.k - 1))
+            # its own period, with the whole lifetime past it (as a command in time without the delay);
+            # sample k−1 by the stamp it went out with (after a slip the grid's origin moved)
+            self._ahead = self._integrate(answered)
         if publish:
             self.mark_published(s.k)
 
@@ -142,7 +144,8 @@ class SimBridgeCore(BridgeCycle):
 
     def advance(self) -> BridgeSample:
         """Apply the supervised commands over [t_k, t_k+T), then sample t_{k+1}."""
-        self._apply(self.stamp(self.k))
+        assert self.last is not None, "start() first"
+        self._apply(self.last.stamp_ns)  # the commands answering sample k, by the stamp it went out with
         self.k += 1
         self.last = self._sample_at(self.k)
         return self.last

@@ -53,6 +53,7 @@ def row(case: str, r: dict) -> dict:
            "missed_%": 100.0 * int(b.get("missed_cycles", 0)) / cycles,
            "slipped_%": 100.0 * int(b.get("slipped_cycles", 0)) / cycles,
            "rtf": b.get("real_time_factor", float("nan")),
+           "waited_%": 100.0 * int(b.get("waited_cycles", 0)) / cycles,
            "held_%": 100.0 * int(b.get("held_cycles", 0)) / cycles,
            "expired_%": 100.0 * int(b.get("expired_cycles", 0)) / cycles,
            "p50_us": b.get("latency_p50_us", float("nan")), "p99_us": b.get("latency_p99_us", float("nan")),
@@ -67,9 +68,10 @@ def row(case: str, r: dict) -> dict:
            "force_le_0.1N_%": 100.0 * m.get("force_comfort_fraction", float("nan"))}
     for node, pct in sorted(r.get("callback_cpu_percent", {}).items()):
         out[f"cb_{node.replace('_controller', '').replace('intention_', '')}_%"] = pct
-    late = out["missed_%"] + out["slipped_%"] + out["held_%"] + out["expired_%"]
+    # real time holds when nothing was late: no tick missed, slipped or waited for, no command held or expired
+    late = out["missed_%"] + out["slipped_%"] + out["waited_%"] + out["held_%"] + out["expired_%"]
     ok = out["safety_stops"] == 0 and out["bag_lost"] == 0 and late < 0.5
-    out["note"] = ("PASS" if ok else "FAIL") + " (0 safety stops, 0 lost, missed+slipped+held+expired < 0.5 %)"
+    out["note"] = ("PASS" if ok else "FAIL") + " (0 safety stops, 0 lost, missed+slipped+waited+held+expired < 0.5 %)"
     return out
 
 
