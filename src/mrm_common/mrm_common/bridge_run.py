@@ -41,6 +41,7 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from mrm_common import bridge_figures
 from mrm_common.bridge_cycle import BridgeCycle
 from mrm_common.command_wait import CommandWait
 from mrm_common.errors import SafetyError
@@ -243,17 +244,7 @@ class BridgeRun:
             if not self.done:
                 self.done = True
                 self.cycle.close()
-                slipped = ""
-                rtf = self.real_time_factor()
-                if self.ticks.slipped_count and rtf is not None:
-                    slipped = f"{self.ticks.slipped_count} slipped (emulation at {rtf:.2f}× real time), "
-                w = self.command_wait
-                if w.waited_cycles:
-                    slipped += (f"{w.waited_cycles} waited for late commands (longest {w.worst_s * 1e3:.1f} ms; "
-                                f"on hardware: held), ")
-                expired = sum(self.sup.counters.expired.values())
-                self.log("info", f"run complete: {self.cycle.n_cycles} cycles, {self.missed} missed, {slipped}"
-                                 f"{self.sup.held_cycles} held, {expired} expired")
+                self.log("info", bridge_figures.completion_line(self))
                 if self.p["exit_when_done"]:
                     self._end(RunEnd(0, ""))
             return True
@@ -344,46 +335,13 @@ class BridgeRun:
         return self.ticks.missed_count
 
     def values(self) -> dict[str, str]:
-        """Key values for /diagnostics: mode, cycle, missed and held cycles, latency, supervisor status."""
-        kv = {"mode": "lockstep" if self.lockstep else "realtime", "cycle": str(self.cycle.cycle),
-              "cycles_total": str(self.cycle.n_cycles), "started": str(self.started).lower(),
-              "missed_cycles": str(self.missed), **self.sup.status(), **self.latency.values(),
-              **self.command_wait.values()}
-        if self.cycle.slips and not self.lockstep:
-            kv["slipped_cycles"] = str(self.ticks.slipped_count)
-        for j, count in self.stale_published.items():
-            kv[f"joint_{j}_stale_after_published_cycles"] = str(count)
-        if self.sup.estop_at_ns is not None and self.sup.torque_off_at_ns is not None:
-            # estop_at = newest published tick at receipt, torque_off_at = the cycle the zero torque starts
-            kv["estop_to_torque_off_s"] = f"{(self.sup.torque_off_at_ns - self.sup.estop_at_ns) * 1e-9:.6f}"
-            if self.estop_reaction_wall_s is not None:
-                kv["estop_reaction_wall_s"] = f"{self.estop_reaction_wall_s:.6f}"
-        return kv
+        """Key values for /diagnostics (:func:`mrm_common.bridge_figures.run_values`)."""
+        return bridge_figures.run_values(self)
 
     def real_time_factor(self) -> float | None:
-        """Emulated seconds per wall second since the start (1 unless the emulator slipped), or None
-        before the first cycle."""
-        if self.t_start is None or self.cycle.cycle <= 0:
-            return None
-        wall = self.monotonic() - self.t_start
-        return self.cycle.cycle * self.T * 1e-9 / wall if wall > 0 else None
+        """Emulated seconds per wall second since the start (:func:`mrm_common.bridge_figures.real_time_factor`)."""
+        return bridge_figures.real_time_factor(self)
 
     def stats(self) -> dict:
-        """Run statistics (the bridge's ``stats_file``; run_info/metrics take the held cycles from here)."""
-        c = self.sup.counters
-        out = {"rate_hz": 1e9 / self.T, "cycles": self.cycle.cycle + 1, "published_cycles": self.published,
-               "missed_cycles": self.missed, "held_cycles": self.sup.held_cycles,
-               "held_cycles_per_joint": {str(j): int(c.held[j]) for j in range(1, self.sup.limits.n + 1)},
-               "longest_hold_cycles": int(max(c.longest_hold.values(), default=0)),
-               "command_lifetime_s": self.sup.config.command_lifetime_s,
-               "expired_cycles": int(sum(c.expired.values())), "watchdog_s": self.sup.config.watchdog_s,
-               "stale_events": c.stale_events, "supervisor_state": self.sup.state,
-               **self.ticks.summary(), **self.latency.summary(), **self.command_wait.summary()}
-        if self.t_start is not None:
-            out["wall_s"] = self.monotonic() - self.t_start
-            rtf = self.real_time_factor()
-            if rtf is not None:
-                out["real_time_factor"] = rtf
-        if self.end is not None:
-            out["end"] = {"code": self.end.code, "message": self.end.message}
-        return out
+        """Run statistics, the bridge's ``stats_file`` (:func:`mrm_common.bridge_figures.run_stats`)."""
+        return bridge_figures.run_stats(self)
