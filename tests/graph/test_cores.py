@@ -147,6 +147,11 @@ def test_new_run_detected_only_after_consecutive_rejected_ticks():
     assert not d.rejected(5 * T)  # detection resets the count
     d.clear()
     assert not d.rejected(6 * T) and not d.rejected(7 * T)
+    # an emulator that slipped: whole periods apart still make a run; off the grid or back in time does not
+    d.clear()
+    assert not d.rejected(10 * T) and not d.rejected(13 * T) and d.rejected(15 * T)
+    assert not d.rejected(20 * T) and not d.rejected(20 * T + T // 2) and not d.rejected(21 * T + T // 2 - 7)
+    assert not d.rejected(30 * T) and not d.rejected(29 * T) and not d.rejected(30 * T)
 
 
 @pytest.mark.parametrize("delay", [0, 1])

@@ -102,8 +102,11 @@ class MrmNode(Node):
             left = deadline - time.monotonic()
             if left <= 0:
                 break
-            if p.count and p.get_subscription_count():
-                p.wait_for_all_acked(left)
+            try:
+                if p.count and p.get_subscription_count():
+                    p.wait_for_all_acked(left)
+            except Exception:  # noqa: BLE001 - the context went (a SIGINT meanwhile): nothing more to wait for
+                return
 
     def request_stop(self, code: int = 0, reason: str = "") -> None:
         """End :func:`run_node`'s spin loop with this exit code (first request wins)."""

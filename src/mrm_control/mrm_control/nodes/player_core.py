@@ -117,8 +117,9 @@ class PlayerScheduler:
 
 class NewRunDetector:
     """Recognises a bridge that started a new run (restarted: new stamp origin, or stamps from 0
-    again): ``needed`` consecutive rejected ``joint_states`` stamps, each exactly one period after
-    the previous. A single stale or off-grid message never qualifies.
+    again): ``needed`` consecutive rejected ``joint_states`` stamps, each a whole number of periods
+    after the previous (one, or more where an emulator slipped or waited). A single stale or
+    off-grid message never qualifies.
     """
 
     def __init__(self, period_ns: int, needed: int = 3) -> None:
@@ -129,7 +130,8 @@ class NewRunDetector:
 
     def rejected(self, stamp_ns: int) -> bool:
         """Note a rejected stamp; True when it completes a new run's sequence."""
-        if self._last is not None and stamp_ns - self._last == self.period_ns:
+        step = stamp_ns - self._last if self._last is not None else 0
+        if step > 0 and step % self.period_ns == 0:
             self._count += 1
         else:
             self._count = 1
