@@ -4,8 +4,13 @@ Its own process, normal scheduling (never SCHED_FIFO), niced: it cannot take a c
 loop. Subscriptions are raw (no message conversion) and best-effort, depth 1, for the cyclic
 topics, so a slow view never makes a reliable writer in the loop wait for acknowledgements
 (DDS sends to best-effort readers without any); the latched topics (robot_description,
-run_info, enable, estop) are reliable transient-local as published. Decimation to the
-display rate happens on arrival, before any decoding.
+run_info, enable, estop) are reliable transient-local as published.
+
+The cyclic topics are **polled**, not spun: their subscriptions belong to a second node that no
+executor serves, and a timer at :data:`POLL_TIMES_DISPLAY` × the display rate takes the newest
+sample of each (DDS keeps only that one). A spun subscription costs the view a Python callback per
+message — at 1 kHz on a busy 2-core machine more CPU than a niced process gets, so it fell behind
+and showed ≈ 10 Hz; polled, the view's cost follows the display rate, not the control rate.
 """
 
 from __future__ import annotations
@@ -31,6 +36,10 @@ NOT_SHOWN = (T.CLOCK, T.INTENTION_CARTESIAN, T.HUMAN_FORCE_TRUE)
 """Not subscribed: every message the view takes costs it a callback (≈10-30 µs at 1 kHz per topic)."""
 SHOWN_PER_JOINT = (T.EFFORT_COMMAND, T.CRITIC)
 """Per-joint topics the view shows; subscribed once robot_description tells the number of joints."""
+POLL_TIMES_DISPLAY = 2.0
+"""Polls per display period (two: a sample per display window even when the two clocks drift)."""
+MAX_TAKES_PER_POLL = 64
+"""At most this many samples taken from one subscription per poll (contract QoS keeps up to 10)."""
 
 
 def _msg_class(msgtype: str):
@@ -47,9 +56,13 @@ class ViewNode(MrmNode):
         self.server = server
         self.received = 0
         self.n_subscribed = 0
+        self.polled = MrmNode("mrm_view_polled")  # never added to an executor: its subscriptions are polled
+        self.poll_subs: list = []
         for t in T.GLOBAL_TOPICS:
             if t not in NOT_SHOWN:
                 self._subscribe(t)
+        rate = server.rate.window_ns and 1e9 / server.rate.window_ns
+        self.create_timer(1.0 / (POLL_TIMES_DISPLAY * (rate or 100.0)), self.guard(self.poll))
         self.diag = Diagnostics(self, self.collect, 1.0)
         self.get_logger().info(f"serving ws://127.0.0.1:{server.port} (display rate {server.rate.window_ns and 1e9 / server.rate.window_ns:g} Hz)")
 
@@ -61,9 +74,30 @@ class ViewNode(MrmNode):
             "frames_3d": str(self.server.frames)}
 
     def _subscribe(self, t: T.TopicInfo) -> None:
-        qos = topic_qos(t) if t.name in LATCHED or VIEW_QOS == "contract" else BEST_EFFORT
-        self.create_subscription(_msg_class(t.msgtype), t.name, self.guard(self._receiver(t.name, t.msgtype)), qos,
-                                 raw=True)
+        cls = _msg_class(t.msgtype)
+        if t.name in LATCHED:  # rare and must not be missed: served by the executor
+            self.create_subscription(cls, t.name, self.guard(self._receiver(t.name, t.msgtype)), topic_qos(t),
+                                     raw=True)
+            return
+        qos = topic_qos(t) if VIEW_QOS == "contract" else BEST_EFFORT
+        sub = self.polled.create_subscription(cls, t.name, lambda _m: None, qos, raw=True)
+        self.poll_subs.append((t.name, t.msgtype, sub))
+
+    def poll(self) -> None:
+        """Take the newest sample of every polled topic and show it."""
+        for topic, msgtype, sub in list(self.poll_subs):
+            newest = None
+            with sub.handle:
+                for _ in range(MAX_TAKES_PER_POLL):
+                    got = sub.handle.take_message(sub.msg_type, True)
+                    if got is None:
+                        break
+                    newest = got[0]
+            if newest is not None:
+                self.on_message(topic, msgtype, newest)
+
+    def close(self) -> None:
+        self.polled.destroy_node()
 
     def _receiver(self, topic: str, msgtype: str):
         # one positional parameter only: a callback that can take two gets (message, message_info)

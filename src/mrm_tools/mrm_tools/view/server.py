@@ -162,6 +162,9 @@ class ViewServer:
         if channel.topic in (T.ROBOT_DESCRIPTION.name, T.RUN_INFO.name, ROBOT):
             self._resend.add(channel.topic)   # sent from the feeding thread (never log inside this callback)
 
+    def on_unsubscribe(self, client, channel) -> None:
+        """Nothing to undo (the SDK calls it on every unsubscribe)."""
+
     def on_playback_control_request(self, request):
         return self.playback.on_playback_control_request(request) if self.playback is not None else None
 

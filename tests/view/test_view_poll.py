@@ -1,0 +1,24 @@
+"""The live view polls the cyclic topics at twice the display rate (its cost follows the display, not the
+control rate) and still gets every latched message from the executor."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "graph"))
+from graph_support import PYTHON, probe_result, run_in_private_netns  # noqa: E402
+
+pytestmark = [pytest.mark.ros]
+PROBE = Path(__file__).parent / "probes" / "view_poll.py"
+
+
+def test_the_view_takes_joint_states_at_the_poll_rate_not_the_publish_rate():
+    r = probe_result(run_in_private_netns([PYTHON, str(PROBE)], timeout=120))
+    assert r["published_hz"] > 300, r  # the source really ran fast (the test means something)
+    fed = r["fed_hz"].get("/mrm/joint_states", 0.0)
+    # polled at 2 × 30 Hz: at most one sample per poll (a spun subscription took every one: ≈ published_hz)
+    assert 20.0 <= fed <= 2.0 * r["display_hz"] * 1.25, r
+    assert r["fed"].get("/mrm/robot_description") == 1, r  # latched: from the executor, exactly once
