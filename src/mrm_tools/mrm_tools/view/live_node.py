@@ -58,6 +58,7 @@ class ViewNode(MrmNode):
         self.n_subscribed = 0
         self.polled = MrmNode("mrm_view_polled")  # never added to an executor: its subscriptions are polled
         self.poll_subs: list = []
+        self.polls = 0
         for t in T.GLOBAL_TOPICS:
             if t not in NOT_SHOWN:
                 self._subscribe(t)
@@ -70,7 +71,7 @@ class ViewNode(MrmNode):
         """The view's own numbers: messages received, shown (passed the display rate), skipped; 3D frames."""
         r = self.server.rate
         return OK, f"serving ws://127.0.0.1:{self.server.port}", {
-            "received": str(self.received), "shown": str(r.passed), "skipped": str(r.skipped),
+            "received": str(self.received), "shown": str(r.passed), "skipped": str(r.skipped), "polls": str(self.polls),
             "frames_3d": str(self.server.frames)}
 
     def _subscribe(self, t: T.TopicInfo) -> None:
@@ -85,6 +86,7 @@ class ViewNode(MrmNode):
 
     def poll(self) -> None:
         """Take the newest sample of every polled topic and show it."""
+        self.polls += 1
         for topic, msgtype, sub in list(self.poll_subs):
             newest = None
             with sub.handle:
