@@ -1,5 +1,5 @@
 """The live view polls the cyclic topics at twice the display rate (its cost follows the display, not the
-control rate) and still gets every latched message from the executor."""
+control rate) and still gets every latched message from the executor; display rate 0 spins them."""
 
 from __future__ import annotations
 
@@ -22,3 +22,10 @@ def test_the_view_takes_joint_states_at_the_poll_rate_not_the_publish_rate():
     # polled at 2 × 30 Hz: at most one sample per poll (a spun subscription took every one: ≈ published_hz)
     assert 20.0 <= fed <= 2.0 * r["display_hz"] * 1.25, r
     assert r["fed"].get("/mrm/robot_description") == 1, r  # latched: from the executor, exactly once
+
+
+def test_display_rate_zero_still_shows_every_message():
+    """``--rate 0`` means every message: then the cyclic topics are spun, not polled (a poll keeps the newest only)."""
+    r = probe_result(run_in_private_netns([PYTHON, str(PROBE), "0"], timeout=120))
+    fed = r["fed_hz"].get("/mrm/joint_states", 0.0)
+    assert fed >= 0.5 * r["published_hz"] and fed > 4.0 * 60.0, r  # polled it would be at most a few × 60 Hz

@@ -211,7 +211,7 @@ class BridgeRun:
             else:
                 self.cycle.commands_ready()
                 if self.command_wait.waiting:
-                    self.on_timer()  # the tick waited for these answers: step now
+                    self._on_timer()  # the tick waited for these answers: step now (not a timer tick)
         return None
 
     # ---------------------------------------------------------------- cycles

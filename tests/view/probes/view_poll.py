@@ -5,6 +5,7 @@ A stand-in server counts what the view feeds it. Prints RESULT with per-topic fe
 from __future__ import annotations
 
 import json
+import sys
 import time
 from collections import Counter
 
@@ -17,7 +18,7 @@ from mrm_common.ros.node import make_executor
 from mrm_tools.view.display import DisplayRate
 from mrm_tools.view.live_node import ViewNode
 
-DISPLAY_HZ = 30.0
+DISPLAY_HZ = float(sys.argv[1]) if len(sys.argv) > 1 else 30.0
 SECONDS = 3.0
 
 

@@ -208,6 +208,10 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
     code = 0
     ipc = intra_process.activate() if composed else None
     stop_when = stop_when or _first_stop
+
+    def process() -> str:  # logs, counts and profile name the process (composed) or its one node
+        return name if composed or not nodes else nodes[0].get_name()
+
     try:
         for factory in factories:
             nodes.append(factory())
@@ -225,20 +229,19 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
                 executor.spin_once(timeout_sec=0.1)
         finally:
             if profiler is not None:
-                _dump_profile(profiler, name if composed or not nodes else nodes[0].get_name())
+                _dump_profile(profiler, process())
         code = stopped or 0
     except (KeyboardInterrupt, ExternalShutdownException):
         code = stop_when(nodes) or 0
     except MrmError as exc:
-        who = name if composed or not nodes else nodes[0].get_name()
-        print(f"[{who}] error: {exc}", file=sys.stderr, flush=True)
+        print(f"[{process()}] error: {exc}", file=sys.stderr, flush=True)
         code = 2
     finally:
         for node in nodes:
             if rclpy.ok():
                 node.wait_acknowledged()
         record_link.close()  # the backlog to the recorder before the counts that it is compared with
-        write_publish_counts(nodes, name if composed or not nodes else nodes[0].get_name())
+        write_publish_counts(nodes, process())
         for node in nodes:
             try:
                 node.close()

@@ -101,7 +101,8 @@ class SimBridgeCore(BridgeCycle):
         if self.delay and self._ahead is not None:
             # one period of delay: publish the state integrated at the previous tick at once, then
             # integrate the coming period with the newest command (it answered the previous sample)
-            answered = self.last.stamp_ns if self.last is not None else self.stamp(self.k)
+            assert self.last is not None, "begin() first"
+            answered = self.last.stamp_ns
             s = self.last = self._ahead
             self.k = s.k
         else:

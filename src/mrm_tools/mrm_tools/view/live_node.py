@@ -56,16 +56,18 @@ class ViewNode(MrmNode):
         self.server = server
         self.received = 0
         self.n_subscribed = 0
-        self.polled = MrmNode("mrm_view_polled")  # never added to an executor: its subscriptions are polled
+        rate = server.rate.window_ns and 1e9 / server.rate.window_ns
+        # display rate 0 = every message: then the cyclic topics are spun too (polling keeps the newest only)
+        self.polled = MrmNode("mrm_view_polled") if rate else None  # never added to an executor
         self.poll_subs: list = []
         self.polls = 0
         for t in T.GLOBAL_TOPICS:
             if t not in NOT_SHOWN:
                 self._subscribe(t)
-        rate = server.rate.window_ns and 1e9 / server.rate.window_ns
-        self.create_timer(1.0 / (POLL_TIMES_DISPLAY * (rate or 100.0)), self.guard(self.poll))
+        if rate:
+            self.create_timer(1.0 / (POLL_TIMES_DISPLAY * rate), self.guard(self.poll))
         self.diag = Diagnostics(self, self.collect, 1.0)
-        self.get_logger().info(f"serving ws://127.0.0.1:{server.port} (display rate {server.rate.window_ns and 1e9 / server.rate.window_ns:g} Hz)")
+        self.get_logger().info(f"serving ws://127.0.0.1:{server.port} (display rate {rate:g} Hz)")
 
     def collect(self) -> tuple[int, str, dict[str, str]]:
         """The view's own numbers: messages received, shown (passed the display rate), skipped; 3D frames."""
@@ -76,11 +78,10 @@ class ViewNode(MrmNode):
 
     def _subscribe(self, t: T.TopicInfo) -> None:
         cls = _msg_class(t.msgtype)
-        if t.name in LATCHED:  # rare and must not be missed: served by the executor
-            self.create_subscription(cls, t.name, self.guard(self._receiver(t.name, t.msgtype)), topic_qos(t),
-                                     raw=True)
+        qos = topic_qos(t) if t.name in LATCHED or VIEW_QOS == "contract" else BEST_EFFORT
+        if t.name in LATCHED or self.polled is None:  # latched: rare and must not be missed; or every message
+            self.create_subscription(cls, t.name, self.guard(self._receiver(t.name, t.msgtype)), qos, raw=True)
             return
-        qos = topic_qos(t) if VIEW_QOS == "contract" else BEST_EFFORT
         sub = self.polled.create_subscription(cls, t.name, lambda _m: None, qos, raw=True)
         self.poll_subs.append((t.name, t.msgtype, sub))
 
@@ -99,7 +100,8 @@ class ViewNode(MrmNode):
                 self.on_message(topic, msgtype, newest)
 
     def close(self) -> None:
-        self.polled.destroy_node()
+        if self.polled is not None:
+            self.polled.destroy_node()
 
     def _receiver(self, topic: str, msgtype: str):
         # one positional parameter only: a callback that can take two gets (message, message_info)
