@@ -36,7 +36,7 @@ def test_rogue_commands_are_refused_reported_and_change_nothing(tmp_path):
     out = tmp_path / "run"
     cp = run_in_private_netns([PYTHON, str(PROBES / "rogue.py"), "nominal", str(out), str(DURATION)], timeout=200)
     r = probe_result(cp)
-    assert r["bridge_exit"] == 0, cp.stdout[-3000:]
+    assert r["bridge_exit"] == 0, (r["bridge"] and r["bridge"]["message"], r.get("nodes"), r.get("logs"))
     assert r["seen_before_enable"], "the bridge's graph watch never listed the rogue"
     sent = int(re.search(r"sent=(\d+)", r["rogue_output"][0]).group(1))
     b = r["bridge"]

@@ -20,7 +20,7 @@ def test_killed_controller_detected_past_the_command_lifetime_with_damping_and_e
     from mrm_common.bridge_run import RUN_FIELDS
 
     assert faults["running_ok"] and faults["clean_before_kill"] and faults["armed_before_kill"]
-    assert faults["stale_detected"], faults
+    assert faults["stale_detected"], faults.get("no_detection")
     assert faults["joint_2_stale_at_ns"] > faults["last_command_stamp_ns"]
     # cycles the bridge published (the controller could have answered) without an answer from joint 2:
     # held for the lifetime, then damped; stale (latched, reported) at the published cycle after the watchdog

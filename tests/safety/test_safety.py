@@ -177,10 +177,11 @@ def test_estop_torque_off_next_tick_latched_and_refuses_enable():
     with pytest.raises(SafetyError):
         s.set_enable(True, 3 * T)
     assert s.counters.refused_enables == 1 and s.state == ESTOP
+    assert s.counters.enables == 1 and s.status()["enables"] == "1"  # the refused one is not counted
     s.set_estop(False, 4 * T)
     assert s.state == DISABLED  # clearing the latch does not re-enable
     s.set_enable(True, 4 * T)
-    assert s.state == ENABLED
+    assert s.state == ENABLED and s.counters.enables == 2
 
 
 def test_force_monitor_compliant_stop_after_trip_cycles():

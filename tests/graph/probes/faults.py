@@ -33,14 +33,24 @@ with session(scenario, duration=120.0) as g:
     d = wait_diag(op, "sim_bridge", lambda d: d[3].get("modes") == "command,command", 10.0)
     out["running_ok"] = d is not None and d[1] == 0
     op.spin_for(1.0)
-    # a loaded CI machine may have latched a stale joint already: start the fault from a clean state
+    # a loaded CI machine may have latched a stale joint already: start the fault from a clean state.
+    # Only a status that counts this enable proves it: one received later may still predate it (a CI
+    # run and a loaded run here saw "armed" from before the enable; the enable, applied after the kill,
+    # restarted the arming count, and the dead joint never armed)
+    enables = int((op.diagnostics.get("sim_bridge") or (0, 0, "", {}))[3].get("enables", 0))
     t_clean = time.monotonic()
     op.enable(True)
-    d = wait_diag(op, "sim_bridge", lambda d: d[3].get("modes") == "command,command", 10.0, after=t_clean)
+
+    def this_enable(d) -> bool:
+        return int(d[3].get("enables", 0)) > enables
+
+    d = wait_diag(op, "sim_bridge", lambda d: this_enable(d) and d[3].get("modes") == "command,command", 10.0,
+                  after=t_clean)
     out["clean_before_kill"] = d is not None and d[3].get("stale_joints") == ""
     # the watchdog arms after a count of accepted commands (watchdog_arm_s at the rate): on a loaded
     # machine that takes longer than its nominal 0.5 s — wait for the bridge to say so
-    d = wait_diag(op, "sim_bridge", lambda d: d[3].get("watchdog_armed") == "1,2", 20.0, after=t_clean)
+    d = wait_diag(op, "sim_bridge", lambda d: this_enable(d) and d[3].get("watchdog_armed") == "1,2", 20.0,
+                  after=t_clean)
     out["armed_before_kill"] = d is not None
 
     # 1. kill joint_2_controller (SIGKILL: a crash, no goodbye)
@@ -57,7 +67,7 @@ with session(scenario, duration=120.0) as g:
             "level": last[1], "message": last[2],
             **{k: last[3].get(k) for k in ("cycle", "supervisor_state", "modes", "stale_joints", "watchdog_armed",
                                            "expired_cycles", "joint_2_expired_cycles", "slipped_cycles",
-                                           "missed_cycles", "rejected_stale")}}
+                                           "missed_cycles", "rejected_stale", "enables")}}
     if d is not None:
         kv = d[3]
         stale_at = int(kv["joint_2_stale_at_ns"])

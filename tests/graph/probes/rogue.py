@@ -8,7 +8,7 @@ import sys
 import time
 from pathlib import Path
 
-from probe_util import result, session, wait_diag
+from probe_util import result, session, tail_logs, wait_diag
 
 scenario, out, duration = sys.argv[1], sys.argv[2], float(sys.argv[3])
 res: dict = {}
@@ -30,4 +30,8 @@ with session(scenario, lockstep=True, record=True, duration=duration, out=out, r
     rogue.terminate()
     res["rogue_output"] = rogue.communicate(timeout=10)[0].strip().splitlines()[-1:]
     res["bridge"] = {"level": last[1], "message": last[2], "values": last[3]} if last else None
+    if res["bridge_exit"] != 0:  # say where the run stopped: every node's last status and log tail
+        res["nodes"] = {k: {"message": v[2], **{f: v[3].get(f) for f in ("cycles", "rate_hz", "dropped_total")}}
+                        for k, v in g.op.diagnostics.items() if k != "sim_bridge"}
+        res["logs"] = tail_logs(Path(out), 12)
 result(res)

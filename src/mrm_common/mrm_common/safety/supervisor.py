@@ -58,6 +58,8 @@ class SafetyCounters:
     clipped: int = 0
     force_trips: int = 0
     refused_enables: int = 0
+    enables: int = 0
+    """Enables applied (each clears the stale latches and restarts the watchdog's arming count)."""
 
 
 class SafetySupervisor:
@@ -117,6 +119,7 @@ class SafetySupervisor:
             self.counters.refused_enables += 1
             raise SafetyError("enable refused: estop is latched (publish estop=false first)")
         self.state = ENABLED
+        self.counters.enables += 1
         self._force_over = 0
         self.commands.new_run()
         self.stale_at_ns.clear()
@@ -286,6 +289,7 @@ class SafetySupervisor:
             "clipped_commands": str(self.counters.clipped),
             "force_trips": str(self.counters.force_trips),
             "refused_enables": str(self.counters.refused_enables),
+            "enables": str(self.counters.enables),
         }
         for reason, count in sorted(self.counters.rejected.items()):
             kv[f"rejected_{reason}"] = str(count)
