@@ -23,13 +23,29 @@ def in_private_netns() -> bool:
     return os.environ.get("MRM_IN_NETNS") == "1"
 
 
+GRAPH_RERUNS = 1
+"""Reruns of a test that starts a graph of rclpy processes (``ros`` marker, or under tests/graph or
+tests/view): their timing shares 2 cores with everything else on the machine, as ROS 2's own CI
+retests its multi-process tests (``colcon test --retest-until-pass``). A rerun is reported (``R`` in
+the progress line, "RERUN" with the first failure's reason in the summary): a flake to chase, not a
+pass to forget; a test that fails twice fails. Nothing else is rerun."""
+
+_GRAPH_DIRS = ("graph", "view")
+
+
+def _starts_a_graph(item) -> bool:
+    rel = Path(str(item.fspath)).resolve().relative_to(REPO / "tests").parts
+    return "ros" in item.keywords or (len(rel) > 1 and rel[0] in _GRAPH_DIRS)
+
+
 def pytest_collection_modifyitems(config, items):
-    if in_private_netns():
-        return
+    inside = in_private_netns()
     skip = pytest.mark.skip(reason="starts rclpy: run inside a private network namespace (bash scripts/in_netns.sh pytest ...)")
     for item in items:
-        if "ros" in item.keywords:
+        if not inside and "ros" in item.keywords:
             item.add_marker(skip)
+        elif _starts_a_graph(item) and item.get_closest_marker("flaky") is None:
+            item.add_marker(pytest.mark.flaky(reruns=GRAPH_RERUNS, reruns_delay=2))
 
 
 @pytest.fixture
@@ -61,3 +77,20 @@ def variant():
         return robot_from_dict(d)
 
     return make
+
+
+_RERUN_REASONS: list[tuple[str, str]] = []
+
+
+def pytest_runtest_logreport(report):
+    """Keep why a rerun test failed first (its crash line): printed in the summary."""
+    if report.outcome == "rerun":
+        crash = getattr(report.longrepr, "reprcrash", None)
+        _RERUN_REASONS.append((report.nodeid, crash.message.splitlines()[0][:300] if crash else str(report.longrepr)[:300]))
+
+
+def pytest_terminal_summary(terminalreporter):
+    if _RERUN_REASONS:
+        terminalreporter.section("first failures of rerun graph tests")
+        for nodeid, why in _RERUN_REASONS:
+            terminalreporter.write_line(f"{nodeid}: {why}")

@@ -69,3 +69,19 @@ def run_probe(name: str, *args: str, timeout: float = 120.0) -> dict:
     """Run ``probes/<name>.py ARGS`` in a private namespace and return its RESULT."""
     cp = run_in_private_netns([PYTHON, str(PROBES / f"{name}.py"), *args], timeout=timeout)
     return probe_result(cp)
+
+
+_SHARED: dict[tuple, dict] = {}
+
+
+def shared_probe(request, name: str, *args: str, timeout: float = 120.0) -> dict:
+    """:func:`run_probe`, run once for all the tests that read it (a module's checks of one run).
+
+    One run per attempt: a test rerun after a failure (tests/conftest.py ``GRAPH_RERUNS``) gets a
+    fresh run, shared with the other reruns; a module-scoped fixture would hand it the failed run's
+    result again.
+    """
+    key = (name, args, getattr(request.node, "execution_count", 1))
+    if key not in _SHARED:
+        _SHARED[key] = run_probe(name, *args, timeout=timeout)
+    return _SHARED[key]

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import pytest
 
-from graph_support import HERE, run_probe
+from graph_support import HERE, run_probe, shared_probe
 
 SCENARIO = str(HERE / "data" / "graph200.yaml")
 
 
-@pytest.fixture(scope="module")
-def faults():
-    r = run_probe("faults", SCENARIO, timeout=180)
+@pytest.fixture
+def faults(request):
+    r = shared_probe(request, "faults", SCENARIO, timeout=180)
     print("fault timings:", {k: v for k, v in r.items() if k.endswith("_s") or "cycles" in k})
     return r
 

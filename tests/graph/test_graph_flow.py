@@ -8,7 +8,7 @@ import re
 import pytest
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
-from graph_support import HERE, run_probe
+from graph_support import HERE, shared_probe
 
 SCENARIO = str(HERE / "data" / "graph200.yaml")
 CYCLIC = ("joint_states", "wrench", "intention", "intention_cartesian", "human/intention_true",
@@ -21,9 +21,9 @@ PUBLISHER = {"/mrm/joint_states": "sim_bridge", "/mrm/wrench": "sim_bridge", "/m
              "/mrm/enable": "mrm_launcher", "/mrm/estop": "mrm_launcher"}
 
 
-@pytest.fixture(scope="module")
-def flow():
-    return run_probe("flow", SCENARIO, "2.0", timeout=150)
+@pytest.fixture
+def flow(request):
+    return shared_probe(request, "flow", SCENARIO, "2.0", timeout=150)
 
 
 @pytest.mark.xfail(reason="issue 9 open: the real-time graph does not hold its rate on 2 cores (an observer saw "

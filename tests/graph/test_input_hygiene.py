@@ -16,7 +16,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from graph_support import HERE, run_probe
+from graph_support import HERE, shared_probe
 from mrm_common.ros import wire
 from mrm_common.ros.convert import to_time
 
@@ -131,9 +131,9 @@ def test_effort_command_decoder():
 
 
 # ------------------------------------------------------------------ the running graph
-@pytest.fixture(scope="module")
-def injected():
-    return run_probe("hygiene", str(HERE / "data" / "graph200.yaml"), timeout=150)
+@pytest.fixture
+def injected(request):
+    return shared_probe(request, "hygiene", str(HERE / "data" / "graph200.yaml"), timeout=150)
 
 
 KINDS = ("not_finite", "wrong_length", "wrong_joint", "stale")

@@ -8,7 +8,7 @@ import sys
 import pytest
 from rcl_interfaces.msg import ParameterType
 
-from graph_support import run_probe
+from graph_support import shared_probe
 from mrm_common.ros.params import allowed_text, descriptor
 from mrm_common.ros.run_params import COMMON_FIELDS
 from mrm_common.schema import Field
@@ -56,9 +56,9 @@ def test_controller_parameters_have_ranges():
                 assert d.floating_point_range or d.integer_range, name
 
 
-@pytest.fixture(scope="module")
-def bad():
-    return run_probe("bad_params", timeout=120)
+@pytest.fixture
+def bad(request):
+    return shared_probe(request, "bad_params", timeout=120)
 
 
 @pytest.mark.parametrize("case,words", [
