@@ -22,7 +22,7 @@
     command_delay_periods: 1   # real time: 1 = the command of sample k always drives [t_k+1, t_k+2) (as hardware); 0 = [t_k, t_k+1) if in time (else held)
     force_trip_cycles: 3       # ticks with |f| > b_f before the compliant stop
     late_ticks: slip           # real time, ticks the emulator itself was late for: slip (emulated time slips) | catch_up (stepped unpublished)
-    command_wait_s: 0.01       # [s] real time, slip: a due tick waits this long for late answers (emulated time slips; on hardware: held); 0 = hold at once
+    command_wait_s: 0.1        # [s] real time, slip: a due tick waits this long for late answers (the watchdog; emulated time slips; on hardware: held); 0 = hold at once
     watchdog_arm_s: 0.5        # [s] of commands per joint after enable before the watchdog may latch
     exit_when_done: true       # stop after the scenario's duration
     stats_file: ""             # timing statistics (JSON) at exit, '' = none

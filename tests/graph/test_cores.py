@@ -69,9 +69,105 @@ def test_realtime_uses_newest_older_inputs_without_waiting():
     assert i.stamp_ns == 3 * T and nb[2].stamp_ns == 4 * T  # strictly older than t_5
 
 
+def test_realtime_waits_for_the_previous_ticks_intention_and_states_while_they_are_coming():
+    """Real time: tick k waits for intention(k−1) and the neighbours' state(k−1) (the lockstep inputs)
+    while their streams are alive; it then uses the newest older than t_k, as without the wait."""
+    span = 10 * T
+    s = PlayerScheduler((2,), lockstep=False, alive_ticks=10)
+    s.add_measurement(meas(0))
+    assert len(list(s.ready(0, span))) == 1  # the first tick never waits
+    s.add_intention(intent(0))
+    s.add_state(state(2, 0))
+    s.add_measurement(meas(1))
+    assert [m.stamp_ns for m, _, _ in s.ready(T, span)] == [T]  # its inputs (of tick 0) are in
+    s.add_measurement(meas(2))
+    assert list(s.ready(2 * T, span)) == [] and s.waited_ticks == 1  # intention(1), state(1) not yet
+    s.add_state(state(2, 1))
+    assert list(s.ready(2 * T, span)) == [] and s.waited_ticks == 1  # still intention(1); counted once
+    s.add_intention(intent(1))
+    (m, i, nb), = list(s.ready(2 * T, span))
+    assert (m.stamp_ns, i.stamp_ns, nb[2].stamp_ns) == (2 * T, T, T) and s.wait_ended_by_newer == 0
+
+
+def test_realtime_input_wait_ends_with_a_newer_sample_or_for_a_dead_input_and_a_late_tick_waits_if_newest():
+    span = 3 * T  # the lateness bound [ns]; alive_ticks 3: an input 3 ticks old is not waited for
+    s = PlayerScheduler((), lockstep=False, alive_ticks=3)
+    s.add_measurement(meas(0))
+    s.add_intention(intent(0))
+    s.add_measurement(meas(1))
+    assert [m.stamp_ns for m, _, _ in s.ready(T, span)] == [0, T]
+    s.add_measurement(meas(2))
+    assert list(s.ready(2 * T, span)) == []  # intention(1) is coming (intention(0) is 2 ticks old)
+    s.add_measurement(meas(3))  # a newer sample: tick 2 goes (a period late) with intention(0); 3 waits
+    assert [(m.stamp_ns, i.stamp_ns) for m, i, _ in s.ready(3 * T, span)] == [(2 * T, 0)]
+    s.add_measurement(meas(4))  # tick 3 goes; for tick 4 intention(0) is 4 ticks old: dead, no wait
+    assert [m.stamp_ns for m, _, _ in s.ready(4 * T, span)] == [3 * T, 4 * T]
+    assert (s.waited_ticks, s.wait_ended_by_newer) == (2, 2)
+    s.add_intention(intent(3))
+    s.add_measurement(meas(5))
+    assert list(s.ready(5 * T, span)) == []  # intention(4) is coming again
+    late = []
+    assert list(s.ready(9 * T, span, lambda: late.append(1))) == [] and late == []  # late, but the newest: waits on
+    s.add_intention(intent(4))
+    assert [m.stamp_ns for m, _, _ in s.ready(9 * T, span, lambda: late.append(1))] == [5 * T] and late == []
+    for k in (6, 7, 8):  # fell behind: a late tick with two newer ones in is skipped (counted), with one not
+        s.add_measurement(meas(k))
+    assert [m.stamp_ns for m, _, _ in s.ready(12 * T, span, lambda: late.append(1))] == [7 * T, 8 * T]
+    assert late == [1]  # tick 8: intention(4) is now 3 ticks old (5, 6, 7 since): not waited for
+
+
+def test_realtime_input_wait_counts_ticks_not_ns_when_the_emulator_slips():
+    """An emulator that waited spaces its stamps several periods apart: the previous tick's inputs
+    are then older than the lateness bound in ns but one tick old, and are still waited for."""
+    s = PlayerScheduler((2,), lockstep=False, alive_ticks=10)
+    for k in (0, 15, 30):  # 15 periods between samples (slipped)
+        s.add_measurement(meas(k))
+        assert len(list(s.ready(k * T, 10 * T))) == 1
+        if k < 30:
+            s.add_intention(intent(k))
+            s.add_state(state(2, k))
+    s.add_measurement(meas(45))
+    s.add_state(state(2, 30))
+    assert list(s.ready(45 * T, 10 * T)) == []  # intention(30) not in yet: waits though 15 periods passed
+    s.add_intention(intent(30))
+    assert len(list(s.ready(45 * T, 10 * T))) == 1
+
+
+def test_realtime_waits_for_a_stream_not_heard_from_only_during_the_first_alive_ticks():
+    s = PlayerScheduler((2,), lockstep=False, alive_ticks=3)
+    s.add_measurement(meas(0))
+    assert len(list(s.ready(0, 10 * T))) == 1
+    s.add_measurement(meas(1))
+    s.add_state(state(2, 0))
+    assert list(s.ready(T, 10 * T)) == []  # no intention ever: the estimator may be starting
+    s.add_measurement(meas(2))  # a newer sample releases tick 1; tick 2 waits too (2 ticks seen)
+    s.add_state(state(2, 1))
+    assert [m.stamp_ns for m, _, _ in s.ready(2 * T, 10 * T)] == [T]
+    s.add_measurement(meas(3))
+    s.add_state(state(2, 2))
+    assert [m.stamp_ns for m, _, _ in s.ready(3 * T, 10 * T)] == [2 * T, 3 * T]  # 3 ticks, none yet: not coming
+
+
+def test_realtime_never_waits_without_a_bound_or_with_its_inputs_in():
+    s = PlayerScheduler((2,), lockstep=False)
+    for k in range(5):
+        s.add_measurement(meas(k))
+        assert len(list(s.ready(k * T, None))) == 1  # no alive_ticks: as before (nothing waited for)
+        if k == 0:
+            s.add_intention(intent(0))
+    c = PlayerScheduler((2,), lockstep=False, alive_ticks=10)
+    for k in range(5):  # inputs always in before the next sample (the composed process): never waits
+        c.add_measurement(meas(k))
+        assert len(list(c.ready(k * T, 10 * T))) == 1
+        c.add_intention(intent(k))
+        c.add_state(state(2, k))
+    assert c.waited_ticks == 0
+
+
 def test_realtime_tick_older_than_the_bound_is_skipped_and_counted():
     """Real time: a tick older than the bound (the command lifetime) when its turn comes is skipped
-    (its answer would be refused) and counted; one within the bound is answered however late."""
+    (its answer would be refused) and counted if a newer one is in; one within the bound, or the
+    newest (an emulator waiting for it publishes no newer one), is answered however late."""
     late_ns = 2 * T
     s = PlayerScheduler((), lockstep=False)
     skipped = []
@@ -80,7 +176,7 @@ def test_realtime_tick_older_than_the_bound_is_skipped_and_counted():
     got = [m.stamp_ns for m, _, _ in s.ready(now_ns=4 * T - 1, late_ns=late_ns, on_late=lambda: skipped.append(1))]
     assert got == [2 * T, 3 * T, 4 * T] and len(skipped) == 1  # t_1 is nearly 3 periods old; t_2 under 2
     s.add_measurement(meas(5))
-    assert [m.stamp_ns for m, _, _ in s.ready(now_ns=8 * T, late_ns=late_ns)] == []  # 3 periods old: skipped
+    assert [m.stamp_ns for m, _, _ in s.ready(now_ns=8 * T, late_ns=late_ns)] == [5 * T]  # late, but the newest
     for k in (6, 7):
         s.add_measurement(meas(k))
     lockstep_off = [m.stamp_ns for m, _, _ in s.ready(now_ns=99 * T, late_ns=None)]

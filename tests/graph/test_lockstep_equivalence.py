@@ -73,3 +73,24 @@ def test_three_module_chain_runs_as_graph_with_three_controllers(tmp_path):
     sc = node_scenario("chain3", duration=0.2)
     worst = compare(out / "bag", in_process_commands("chain3", 0.2), 3, sc.n_cycles)
     assert worst <= 1e-9
+
+
+@pytest.mark.parametrize("deployment", ["--per-process", "--composed"])
+def test_real_time_emulated_run_keeps_the_cycle_order_exactly(tmp_path, deployment):
+    """Real time (1 kHz, emulated): the players wait for the previous tick's q̂ and neighbour states and
+    the emulator for their answers (its time slipping), so every command is the one the cycle order
+    gives — a fresh open-loop replay of the bag (mrm_tools.regression) reproduces each to 1e-9, on
+    whatever the machine does meanwhile (before the waits, separate processes on a loaded machine used
+    q̂ 2-4 ticks old on ~15 % of the cycles and the loop rang up to a compliant stop)."""
+    from mrm_tools.regression import regress_bag
+
+    out = tmp_path / "run"
+    cp = run_in_private_netns([MRM, "launch", "nominal", "--duration", "1.0", "--out", str(out), deployment],
+                              timeout=150)
+    assert cp.returncode == 0, cp.stdout[-4000:] + cp.stderr[-4000:]
+    r = regress_bag(out / "bag")
+    assert r.mode == "graph-realtime" and r.cycles == 1000
+    assert r.intention_max_abs_diff_rad <= 1e-9, r.intention_max_abs_diff_rad
+    for j in r.joints:
+        assert j.compared == 1000 and j.missing_in_bag == 0, vars(j)
+        assert j.max_abs_diff_nm <= 1e-9, (vars(j), cp.stdout[-3000:])

@@ -38,7 +38,7 @@ class IntentionEstimatorNode(MrmNode):
         super().__init__("intention_estimator")
         p = declare_common(self, {"late_after_s": Field(
             "float", default=DEFAULT_COMMAND_LIFETIME_S, low=0.0, high=10.0,
-            doc="real time: a sample older than this [s] when complete is skipped (late): the "
+            doc="real time: a sample older than this [s] when complete is skipped (late) if newer ones are in: the "
                 "bridge's command lifetime (default: its default), past which no answer is applied")})
         sc = load_node_scenario(p)
 
@@ -101,7 +101,7 @@ class IntentionEstimatorNode(MrmNode):
             for old in [t for t in self._wr if t < stamp]:
                 del self._wr[old]
                 self.drops.drop(T.WRENCH.name, "unpaired")
-            if skip_late(stamp, time.time_ns(), self.late_ns):
+            if skip_late(stamp, time.time_ns(), self.late_ns, sum(1 for t in self._js if t > stamp)):
                 self.drops.drop(T.JOINT_STATES.name, "late")
                 continue
             s = self.estimator.update(js, wr)

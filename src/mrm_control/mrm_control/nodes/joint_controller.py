@@ -10,6 +10,7 @@ wrong joint or stale are dropped and counted (``/diagnostics``).
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -37,8 +38,8 @@ from mrm_description.robot_spec import load_robot
 CONTROLLER_FIELDS = {
     "joint_index": Field("int", default=1, low=1, high=64, doc="i: the joint this player drives (1-based)"),
     "late_after_s": Field("float", default=DEFAULT_COMMAND_LIFETIME_S, low=0.0, high=10.0,
-                          doc="real time: joint_states older than this [s] on arrival are skipped (counted as "
-                              "late) so a player that fell behind catches up: the bridge's command lifetime "
+                          doc="real time: joint_states older than this [s] when their turn comes are skipped (counted "
+                              "as late) if newer ones are in, so a player that fell behind catches up: the bridge's command lifetime "
                               "(default: its default), past which the bridge refuses the answer"),
 }
 
@@ -65,9 +66,11 @@ class JointController(MrmNode):
         self.scenario = sc
         self.player = make_player(sc, robot, i)
         self.period_ns = int(round(1e9 / sc.rate_hz))
-        self.sched = PlayerScheduler(tuple(self.player.neighbours), bool(p["lockstep"]))
         self.late_ns = None if p["lockstep"] else p["late_after_s"] * 1e9
         """Real time: a joint_states older than this [ns] when its turn comes is skipped (None: lockstep)."""
+        self.alive_ticks = max(1, math.ceil(p["late_after_s"] * sc.rate_hz - 1e-9))
+        """Real time: an input whose newest sample is this many ticks old is not waited for (the bound in periods)."""
+        self.sched = self._scheduler()
         self.new_run = NewRunDetector(self.period_ns)
         self.new_runs = 0
         self.drops = DropCounter()
@@ -91,6 +94,9 @@ class JointController(MrmNode):
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
         self.get_logger().info(f"player {i}/{self.n}: {name}, neighbours {list(self.player.neighbours)}, "
                                f"{'lockstep' if p['lockstep'] else 'real time'}")
+
+    def _scheduler(self) -> PlayerScheduler:
+        return PlayerScheduler(tuple(self.player.neighbours), bool(self.p["lockstep"]), alive_ticks=self.alive_ticks)
 
     # ---------------------------------------------------------------- inputs
     def _stale(self, stamp: int, last: int | None) -> bool:
@@ -121,7 +127,7 @@ class JointController(MrmNode):
         self.get_logger().warn(f"joint_states restarted at stamp {stamp_ns} (new run): player reset")
         self.last_js_stamp = self.last_intent_stamp = None
         self.last_state_stamp = {}
-        self.sched = PlayerScheduler(tuple(self.player.neighbours), bool(self.p["lockstep"]))
+        self.sched = self._scheduler()
         self.player.reset()
         self.new_runs += 1
 
@@ -160,6 +166,7 @@ class JointController(MrmNode):
     def collect(self) -> tuple[int, str, dict[str, str]]:
         kv = {"joint_index": str(self.i), "controller": self.scenario["controller"]["name"],
               "rate_hz": f"{self.rate.rate_hz():.1f}", "cycles": str(self.rate.count), "new_runs": str(self.new_runs),
+              "input_waits": str(self.sched.waited_ticks), "input_waits_ended_by_newer": str(self.sched.wait_ended_by_newer),
               **{f"status_{k}": str(v) for k, v in sorted(self.status_counts.items())}, **self.drops.values()}
         if self.status_counts.get("fallback"):
             return WARN, "divergence guard tripped (fallback policy)", kv

@@ -3,11 +3,19 @@
 Lockstep: tick k needs ``joint_states``(k), ``intention``(k−1) and every neighbour's
 ``player_state``(k−1), where k−1 is the previous tick this player computed; its first tick
 uses no intention and no neighbour states (as the in-process run at k = 0). Real time: a
-tick is computed as soon as ``joint_states``(k) arrives, with the newest intention and
-neighbour states older than t_k (missing ones are simply absent).
+tick is computed with the newest intention and neighbour states older than t_k (missing ones
+are simply absent) once those of the previous tick are in, or are not coming: a *bounded
+wait* (:meth:`PlayerScheduler.awaits_inputs`). It ends when they arrive, when a newer
+``joint_states`` arrives (the tick is then a period late), or at once for an input whose
+newest sample is more ticks old than the lateness bound in periods (its node is dead or that
+far behind; one never heard from is waited for during the first that many ticks). Why:
+the intention loop (force → q̂ → players → force) is delay-sensitive — a q̂ a few periods
+late made it ring up to a compliant stop (separate processes on a loaded machine: q̂
+reached the players 4 ms late at 1 kHz); waiting keeps the lockstep's delays, and the
+emulator's command wait (:mod:`mrm_common.command_wait`) then slows the run instead.
 
 Real time, a player (or the estimator) that fell behind catches up (:func:`skip_late`): a tick
-older than the lateness bound is skipped. The bound is the bridge's command lifetime: within
+older than the lateness bound is skipped when newer ones are in (:data:`CATCH_UP_NEWER`). The bound is the bridge's command lifetime: within
 it an answer is still applied (held), and a late answer is always a better torque than the even
 older command the bridge would hold instead; past it the bridge refuses the answer (``stale``),
 so computing it is wasted time a player that fell behind does not have.
@@ -15,15 +23,28 @@ so computing it is wasted time a player that fell behind does not have.
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable, Iterator
 
 from mrm_common.signals import IntentionSample, JointMeasurement, PlayerState
 
 
-def skip_late(stamp_ns: int, now_ns: int, late_ns: float | None) -> bool:
+CATCH_UP_NEWER = 2
+"""A late tick is skipped only with at least this many newer ones in (:func:`skip_late`)."""
+
+
+def skip_late(stamp_ns: int, now_ns: int, late_ns: float | None, newer: int = CATCH_UP_NEWER) -> bool:
     """True when the tick stamped ``stamp_ns`` is to be skipped at ``now_ns`` [ns, the run clock]:
-    it is older than ``late_ns`` [ns] (None: never late, lockstep)."""
-    return late_ns is not None and now_ns - stamp_ns > late_ns
+    it is older than ``late_ns`` [ns] (None: never late, lockstep) and ``newer`` ticks are in, at
+    least :data:`CATCH_UP_NEWER`.
+
+    On hardware a tick that late always has that many (one is published every period, ≈ lifetime /
+    period of them by then): the node catches up. An emulator that waits for the answers (its time
+    slipping, :mod:`mrm_common.command_wait`) cannot be two ticks ahead of a node it waits for — its
+    next sample needs this node's answer, or a player's answer that needs this estimate — so there
+    the late tick is taken, however late, and the run keeps the cycle order exactly.
+    """
+    return newer >= CATCH_UP_NEWER and late_ns is not None and now_ns - stamp_ns > late_ns
 
 
 class PlayerScheduler:
@@ -36,11 +57,22 @@ class PlayerScheduler:
             exact stamps; 4 in real time, where only the newest inputs older than the tick count).
     """
 
-    def __init__(self, neighbours: tuple[int, ...], lockstep: bool, keep: int | None = None) -> None:
+    def __init__(self, neighbours: tuple[int, ...], lockstep: bool, keep: int | None = None,
+                 alive_ticks: int | None = None) -> None:
         self.neighbours = tuple(neighbours)
         self.lockstep = lockstep
         self.keep = keep if keep is not None else (64 if lockstep else 4)
+        self.alive_ticks = alive_ticks
+        """Real time: an input is waited for while its newest sample is at most this many ticks old
+        (None: never wait). Counted in ticks, not in ns: an emulator that waits or slips spaces its
+        stamps several periods apart, and the inputs of the previous tick are then 'old' in ns."""
+        self._ticks: deque[int] = deque(maxlen=max(1, alive_ticks or 1))
         self.prev_stamp: int | None = None
+        self.waited_ticks = 0
+        """Real time: ticks that waited for the previous tick's intention or neighbour states."""
+        self.wait_ended_by_newer = 0
+        """Real time: of those, ticks released by a newer joint_states before their inputs came."""
+        self._waiting: int | None = None
         self._meas: dict[int, JointMeasurement] = {}
         self._intent: dict[int, IntentionSample] = {}
         self._states: dict[int, dict[int, PlayerState]] = {j: {} for j in self.neighbours}
@@ -75,19 +107,54 @@ class PlayerScheduler:
             if self.prev_stamp is not None and stamp <= self.prev_stamp:
                 del self._meas[stamp]
                 continue
+            late = False
             if self.lockstep:
                 got = self._inputs_lockstep()
                 if got is None:
                     return
             else:
+                late = skip_late(stamp, now_ns, late_ns, sum(1 for t in self._meas if t > stamp))
+                if not late and self.awaits_inputs(stamp):
+                    if self._waiting != stamp:
+                        self._waiting = stamp
+                        self.waited_ticks += 1
+                    return
+                if self._waiting == stamp and self._has_newer(stamp):
+                    self.wait_ended_by_newer += 1
                 got = self._inputs_newest(stamp)
             m = self._meas.pop(stamp)
             self.prev_stamp = stamp
-            if not self.lockstep and skip_late(stamp, now_ns, late_ns):
+            self._ticks.append(stamp)
+            if late:
                 if on_late is not None:
                     on_late()
                 continue
             yield m, got[0], got[1]
+
+    def awaits_inputs(self, stamp: int) -> bool:
+        """Real time: tick ``stamp`` still waits for an intention or a neighbour state of the previous
+        tick (``prev_stamp``): one of them has no sample at or after it yet, and its newest sample is
+        at most ``alive_ticks`` ticks old (it is coming). One never received is waited for during the
+        first ``alive_ticks`` ticks only (the estimator or a neighbour may start later than the bridge).
+        Never for the first tick, without ``alive_ticks``, or once a newer ``joint_states`` is in."""
+        prev = self.prev_stamp
+        if prev is None or self.alive_ticks is None or self._has_newer(stamp):
+            return False
+        oldest_alive = self._ticks[0]  # the tick alive_ticks before this one (or the oldest seen)
+        young = len(self._ticks) < self.alive_ticks  # a stream not heard from yet may still be starting
+        for buf in (self._intent, *self._states.values()):
+            newest = max(buf, default=None)
+            if newest is None:
+                if young:
+                    return True
+                continue
+            # past the previous tick already (at or after it: in, or that one was skipped), or dead
+            if prev > newest >= oldest_alive:
+                return True
+        return False
+
+    def _has_newer(self, stamp: int) -> bool:
+        return any(t > stamp for t in self._meas)
 
     def _inputs_lockstep(self):
         prev = self.prev_stamp

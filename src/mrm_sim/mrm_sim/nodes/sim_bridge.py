@@ -30,7 +30,7 @@ from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.params import apply_at_runtime
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
-from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S
+from mrm_common.safety import DEFAULT_WATCHDOG_S
 from mrm_common.schema import Field
 from mrm_sim.nodes.bridge_core import SimBridgeCore
 
@@ -50,11 +50,13 @@ BRIDGE_FIELDS = {
                             "(nothing integrated for them; slipped_cycles, real_time_factor < 1), as a simulator "
                             "under load; catch_up = stepped unpublished so the plant keeps wall time (as "
                             "hardware, where the robot moves on while the bridge stalls; missed_cycles)"),
-    "command_wait_s": Field("float", default=DEFAULT_COMMAND_LIFETIME_S, low=0.0, high=1.0,
+    "command_wait_s": Field("float", default=DEFAULT_WATCHDOG_S, low=0.0, high=1.0,
                             doc="real time with late_ticks = slip: at a due tick whose answers (from joints still "
                                 "answering) are not all in, the emulation waits up to this long for them, its "
                                 "time slipping (waited_cycles; on hardware each a held command) [s] (default: the "
-                                "default command lifetime, the longest a late command is held; 0 = hold at once)"),
+                                "default watchdog, the longest silence the safety layer tolerates: a process of "
+                                "the graph paused that long, e.g. by the kernel's real-time throttling, is waited "
+                                "for; 0 = hold at once)"),
 }
 
 
