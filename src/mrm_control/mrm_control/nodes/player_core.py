@@ -24,7 +24,7 @@ so computing it is wasted time a player that fell behind does not have.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 
 from mrm_common.signals import IntentionSample, JointMeasurement, PlayerState
 
@@ -142,8 +142,9 @@ class PlayerScheduler:
             return False
         oldest_alive = self._ticks[0]  # the tick alive_ticks before this one (or the oldest seen)
         young = len(self._ticks) < self.alive_ticks  # a stream not heard from yet may still be starting
-        for buf in (self._intent, *self._states.values()):
-            newest = max(buf, default=None)
+        streams: list[Iterable[int]] = [self._intent.keys(), *(b.keys() for b in self._states.values())]
+        for stamps in streams:
+            newest = max(stamps, default=None)
             if newest is None:
                 if young:
                     return True
