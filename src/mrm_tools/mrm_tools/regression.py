@@ -10,8 +10,9 @@ the order of the cycle (contract: "The cycle")::
 
 and compares every ``γ_i·u_i(k)`` with the recorded ``joint_<i>/effort_command`` at
 t_k (and q̂(k) with the recorded ``intention``). A lockstep bag (``mrm sim``, or
-``mrm launch --lockstep``) must reproduce to round-off; a real-time graph bag need not
-(a late message there changes what a player saw).
+``mrm launch --lockstep``) must reproduce to round-off, and so does an emulated real-time
+run whose emulator waited for every answer (docs/graph.md); a hardware bag need not (a late
+message there changes what a player saw).
 """
 
 from __future__ import annotations
@@ -211,8 +212,10 @@ def regress_bag(path: Path | str, tolerance: float = DEFAULT_TOLERANCE) -> Regre
 def mode_notes(info: dict) -> list[str]:
     """Caveats that follow from how the bag was recorded."""
     if "realtime" in str(info.get("mode", "")):
-        return ["real-time graph bag: a player may have seen other inputs than the cycle order gives "
-                "(late or missing messages), so differences are expected; regress lockstep bags"]
+        return ["real-time graph bag: an emulated run (sim_bridge waiting for late answers) keeps the cycle "
+                "order and reproduces unless a node paused longer than command_wait_s (then held cycles: see "
+                "the run's stats); on hardware (can_bridge) a late or missing message changes what a player "
+                "saw, so differences are expected there"]
     return []
 
 
