@@ -40,3 +40,37 @@ def test_can_bench_graph_records_bag_and_can_log(tmp_path) -> None:
                            str(out / "can.log")], capture_output=True, text=True, timeout=60)
     assert play.returncode == 0, play.stderr[-2000:]
     assert (out / "metrics.json").is_file()
+
+
+def _commands(bag: Path) -> dict[tuple[int, int], float]:
+    import numpy as np
+
+    from mrm_common.bag import read_series
+
+    series = read_series(bag)
+    out: dict[tuple[int, int], float] = {}
+    for i in (1, 2):
+        s = series[f"/mrm/joint_{i}/effort_command"]
+        effort = np.asarray(s.fields["effort"], dtype=float).reshape(len(s), -1)[:, 0]
+        out.update({(i, int(t)): float(e) for t, e in zip(s.stamp_ns, effort)})
+    return out
+
+
+def test_can_bench_cia402_graph_equals_the_in_process_bench(tmp_path) -> None:
+    """The CiA 402 profile as a graph (bridge, emulated drives, players, estimator as processes over the
+    loopback bus) in lockstep: every command equals the in-process CiA 402 bench's (same scenario, seed)."""
+    mrm = Path(sys.executable).parent / "mrm"
+    port = 45000 + (os.getpid() % 300) * 4 + 2
+    runs = {}
+    for mode in ("graph", "in-process"):
+        out = tmp_path / mode
+        cmd = [str(mrm), "can-bench", "nominal", "--protocol", "cia402", "--duration", "0.3", "--out", str(out)]
+        cmd += ["--port", str(port)] if mode == "graph" else ["--in-process"]
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
+        assert r.returncode == 0, (mode, r.stdout[-3000:] + r.stderr[-2000:])
+        runs[mode] = _commands(out / "bag")
+    graph, ref = runs["graph"], runs["in-process"]
+    assert len(graph) == len(ref) == 600
+    assert set(graph) == set(ref)
+    worst = max(abs(graph[k] - ref[k]) for k in ref)
+    assert worst <= 1e-9, worst
