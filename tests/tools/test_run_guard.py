@@ -41,3 +41,32 @@ def test_no_diagnostics_at_all_or_garbage_counts_as_no_progress():
     c.t += 1.5
     why = g.check({})
     assert why is not None and "before its first cycle" in why
+
+
+def test_watch_run_ends_with_the_bridge_a_dead_node_a_stall_or_an_interrupt():
+    from mrm_tools.run_guard import watch_run
+
+    said: list[str] = []
+    t = [0.0]
+    steps = []
+
+    def step():
+        steps.append(1)
+        t[0] += 1.0
+
+    # the bridge finishes after 3 steps: 0, and nothing said
+    assert watch_run(step, lambda: len(steps) >= 3, lambda: {"cycle": str(len(steps))}, dict, lambda: False,
+                     RunGuard(10.0, now=lambda: t[0]), "x", said.append) == 0 and len(steps) == 3 and said == []
+    # another process died: 1, named
+    steps.clear()
+    assert watch_run(step, lambda: False, lambda: None, lambda: {"joint_2_controller": -9} if steps else {},
+                     lambda: False, None, "x", said.append) == 1
+    assert "joint_2_controller" in said[-1] and said[-1].startswith("[x] node(s) stopped unexpectedly")
+    # the bridge stalls at one cycle: the guard gives up (0: the bridge's own code counts)
+    steps.clear()
+    assert watch_run(step, lambda: False, lambda: {"cycle": "7"}, dict, lambda: False,
+                     RunGuard(5.0, now=lambda: t[0]), "x", said.append) == 0
+    assert "no progress for 5 s (at cycle 7)" in said[-1] and 5 <= len(steps) <= 7
+    # interrupted before anything: no step
+    steps.clear()
+    assert watch_run(step, lambda: False, lambda: None, dict, lambda: True, None, "x", said.append) == 0 and not steps

@@ -20,7 +20,7 @@ from mrm_description.robot_spec import load_robot
 from mrm_tools.graph_procs import LaunchError
 from mrm_tools.launcher import plan_scenario
 from mrm_tools.operator_node import OperatorNode
-from mrm_tools.run_guard import RunGuard
+from mrm_tools.run_guard import RunGuard, watch_run
 from mrm_tools.run_info import make_run_info, run_info_yaml
 
 RECORDER_MUST_MATCH = ("mrm.joint_states", "mrm.wrench", "mrm.human.intention_true", "mrm.human.force_true")
@@ -92,21 +92,20 @@ def run_can_plan(plan, params: dict) -> int:
         op.estop(False)
         op.enable(True)
         bridge = graph.procs[graph.bridge_process]
-        guard = None if plan.lockstep else RunGuard()
         t_run = time.monotonic()
-        while not stop["sig"] and bridge.poll() is None:
+
+        def step() -> None:
             op.spin_for(0.2)
             graph.sample_cpu()
+
+        def values():
             d = op.diagnostics.get(BRIDGE)
-            why = guard.check(d[3] if d else None) if guard is not None else None
-            if why:
-                print(f"[mrm can-bench] {why}: stopping", flush=True)
-                break
-            others = {k: p.poll() for k, p in graph.procs.items() if k != graph.bridge_process and p.poll() is not None}
-            if others:
-                print(f"[mrm can-bench] node(s) stopped unexpectedly: {others}; stopping the run", flush=True)
-                code = 1
-                break
+            return d[3] if d else None
+
+        code = watch_run(step, lambda: bridge.poll() is not None, values,
+                         lambda: {k: p.poll() for k, p in graph.procs.items()
+                                  if k != graph.bridge_process and p.poll() is not None},
+                         lambda: bool(stop["sig"]), None if plan.lockstep else RunGuard(), "mrm can-bench")
         summary["run_s"] = time.monotonic() - t_run
         if bridge.poll() is not None:
             code = code or bridge.poll() or 0

@@ -19,7 +19,7 @@ from mrm_control.factory import make_players
 from mrm_description.robot_spec import load_robot
 from mrm_tools.run_info import make_run_info
 from mrm_tools.run_info import run_info_yaml
-from mrm_tools.run_guard import RunGuard
+from mrm_tools.run_guard import RunGuard, watch_run
 
 
 class GraphSession:
@@ -149,22 +149,20 @@ def run_plan(plan: LaunchPlan) -> int:
             cpu0 = g.cpu_snapshot()  # CPU per process from here on is the run's (start-up excluded)
             g.enable()
             bridge = g.graph.procs[g.graph.bridge_process]
-            guard = None if plan.lockstep else RunGuard()
             bridge_name = g.graph.desc.bridge_node.name
             t_run = time.monotonic()
-            while not g.stop_requested and bridge.poll() is None:
+
+            def step() -> None:
                 g.operator.spin_for(0.2)
                 g.graph.sample_cpu()
+
+            def values():
                 d = g.operator.diagnostics.get(bridge_name)
-                why = guard.check(d[3] if d else None) if guard is not None else None
-                if why:
-                    print(f"[mrm launch] {why}: stopping", flush=True)
-                    break
-                others = {k: c for k, c in g.dead().items() if k != g.graph.bridge_process}
-                if others:
-                    print(f"[mrm launch] node(s) stopped unexpectedly: {others}; stopping the run", flush=True)
-                    code = 1
-                    break
+                return d[3] if d else None
+
+            code = watch_run(step, lambda: bridge.poll() is not None, values,
+                             lambda: {k: c for k, c in g.dead().items() if k != g.graph.bridge_process},
+                             lambda: g.stop_requested, None if plan.lockstep else RunGuard(), "mrm launch")
             g.summary["run_s"] = time.monotonic() - t_run
             g.graph.sample_cpu()
             g.summary["cpu_run_s"] = {k: g.graph.cpu[k] - c for k, c in cpu0.items() if k in g.graph.cpu}

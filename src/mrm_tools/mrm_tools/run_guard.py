@@ -46,3 +46,30 @@ class RunGuard:
             at = "before its first cycle" if self.cycle is None else f"at cycle {self.cycle}"
             return f"the bridge made no progress for {self.stall_s:g} s ({at})"
         return None
+
+
+def watch_run(step: Callable[[], None], bridge_done: Callable[[], bool],
+              bridge_values: Callable[[], Mapping[str, str] | None], others_dead: Callable[[], Mapping[str, object]],
+              interrupted: Callable[[], bool], guard: RunGuard | None, tag: str,
+              say: Callable[[str], None] = lambda s: print(s, flush=True)) -> int:
+    """A launcher's wait for its run (``mrm launch``, ``mrm can-bench``): ``step()`` (spin, sample) until the
+    bridge is done or the launcher is interrupted; gives up when ``guard`` says the bridge stalled
+    (exit code 0: the bridge's own code counts) or another process of the graph died (1).
+
+    Args:
+        bridge_values: the bridge's newest ``/diagnostics`` values (None: none yet).
+        others_dead: the graph's other processes that have exited → their exit codes.
+        guard: the progress watch (None in lockstep, where the bridge's own timeout ends a stuck run).
+        tag: the launcher's log prefix.
+    """
+    while not interrupted() and not bridge_done():
+        step()
+        why = guard.check(bridge_values()) if guard is not None else None
+        if why:
+            say(f"[{tag}] {why}: stopping")
+            return 0
+        others = others_dead()
+        if others:
+            say(f"[{tag}] node(s) stopped unexpectedly: {dict(others)}; stopping the run")
+            return 1
+    return 0
