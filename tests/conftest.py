@@ -79,18 +79,25 @@ def variant():
     return make
 
 
-_RERUN_REASONS: list[tuple[str, str]] = []
+_RERUN_REASONS: list[tuple[str, str, str]] = []
+RERUN_REPORT_LINES = 120
+"""Lines of a rerun test's first failure kept for the summary (its assertion message carries the graph's
+log tail: where a process hung, which input a node lacked)."""
 
 
 def pytest_runtest_logreport(report):
-    """Keep why a rerun test failed first (its crash line): printed in the summary."""
+    """Keep why a rerun test failed first (its crash line and the end of its report): printed in the summary."""
     if report.outcome == "rerun":
         crash = getattr(report.longrepr, "reprcrash", None)
-        _RERUN_REASONS.append((report.nodeid, crash.message.splitlines()[0][:300] if crash else str(report.longrepr)[:300]))
+        line = crash.message.splitlines()[0][:300] if crash else str(report.longrepr)[:300]
+        tail = "\n".join(str(report.longreprtext).splitlines()[-RERUN_REPORT_LINES:])
+        _RERUN_REASONS.append((report.nodeid, line, tail))
 
 
 def pytest_terminal_summary(terminalreporter):
     if _RERUN_REASONS:
         terminalreporter.section("first failures of rerun graph tests")
-        for nodeid, why in _RERUN_REASONS:
+        for nodeid, why, tail in _RERUN_REASONS:
             terminalreporter.write_line(f"{nodeid}: {why}")
+            for text in tail.splitlines():
+                terminalreporter.write_line(f"    {text}")

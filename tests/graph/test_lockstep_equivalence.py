@@ -57,7 +57,7 @@ def test_mrm_launch_lockstep_equals_in_process(tmp_path, deployment):
             assert f"[{name}]" in cp.stdout  # logs prefixed by node name
     info = json.loads((out / "launch.json").read_text())
     # a process killed at the end (-9) dumped its stack first: the log's tail says where it hung
-    assert all(code == 0 for code in info["exit_codes"].values()), (info["exit_codes"], cp.stdout[-6000:])
+    assert all(code == 0 for code in info["exit_codes"].values()), f"{info['exit_codes']}\n{cp.stdout[-6000:]}"
     worst = compare(out / "bag", in_process_commands("nominal", 0.5), 2, 500)
     assert worst <= 1e-9
 

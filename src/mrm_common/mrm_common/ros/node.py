@@ -206,6 +206,7 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
         faulthandler.register(signal.SIGUSR1, all_threads=True)
     nodes: list[MrmNode] = []
     code = 0
+    executor = None
     ipc = intra_process.activate() if composed else None
     stop_when = stop_when or _first_stop
 
@@ -242,6 +243,8 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
                 node.wait_acknowledged()
         record_link.close()  # the backlog to the recorder before the counts that it is compared with
         write_publish_counts(nodes, process())
+        if executor is not None:
+            _release(executor, nodes)
         for node in nodes:
             try:
                 node.close()
@@ -251,6 +254,22 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
             intra_process.deactivate()
         rclpy.try_shutdown()
     return code
+
+
+def _release(executor, nodes: list[MrmNode]) -> None:
+    """Take the nodes out of the executor and shut it down before they are destroyed (as the rclpy
+    examples do): destroying entities an executor still holds is where rclpy shutdowns have hung
+    (ros2/rclpy#456, ros2/launch#124); a process killed at the end of a CI run had not stopped on
+    SIGINT or SIGTERM. Failures here (the context already gone) change nothing and are ignored."""
+    for node in nodes:
+        try:
+            executor.remove_node(node)
+        except Exception:  # noqa: BLE001 - best effort at shutdown
+            pass
+    try:
+        executor.shutdown(timeout_sec=1.0)
+    except Exception:  # noqa: BLE001 - best effort at shutdown
+        pass
 
 
 def _profiler() -> cProfile.Profile | None:
