@@ -99,8 +99,9 @@ class PlayerScheduler:
               ) -> Iterator[tuple[JointMeasurement, IntentionSample | None, dict[int, PlayerState]]]:
         """Yield every tick that can be computed now, oldest first (each exactly once).
 
-        Real time with ``late_ns``: a tick older than ``late_ns`` at ``now_ns`` [ns] is skipped
-        (``on_late`` is called for it), see :func:`skip_late`.
+        Real time with ``late_ns``: a tick older than ``late_ns`` at ``now_ns`` [ns] with newer ones in is
+        skipped (``on_late`` is called for it), see :func:`skip_late`; a tick whose previous tick's inputs
+        are still coming is held back (:meth:`awaits_inputs`).
         """
         while self._meas:
             stamp = min(self._meas)
