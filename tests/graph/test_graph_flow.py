@@ -38,10 +38,9 @@ def test_every_cyclic_topic_flows_at_the_control_rate(flow):
         assert 0.5 * rate <= flow["rates"][topic] <= 1.1 * rate, (topic, flow["rates"][topic])
 
 
-@pytest.mark.xfail(reason="issue 9 open: the real-time graph does not hold its rate on 2 cores (an observer saw "
-                          "16 Hz of 200 Hz in a clean-clone CI run; passed on an idle run); rate measured, not enforced",
-                   strict=False)
 def test_diagnostics_from_every_node_and_latched_topics_received(flow):
+    # on wall-clock timers, so the emulation's speed does not matter (was xfail with the cyclic rates; it
+    # passed in every clean-clone CI of session 7)
     n_nodes = 3 + flow["n"]  # bridge, estimator, recorder, controllers (all at 10 Hz in the probe)
     assert flow["rates"]["/diagnostics"] >= 0.5 * 10 * n_nodes
     for topic in ("/mrm/robot_description", "/mrm/run_info", "/mrm/enable", "/mrm/estop"):
