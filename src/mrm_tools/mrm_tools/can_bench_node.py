@@ -98,13 +98,8 @@ def run_can_plan(plan, params: dict) -> int:
             op.spin_for(0.2)
             graph.sample_cpu()
 
-        def values():
-            d = op.diagnostics.get(BRIDGE)
-            return d[3] if d else None
-
-        code = watch_run(step, lambda: bridge.poll() is not None, values,
-                         lambda: {k: p.poll() for k, p in graph.procs.items()
-                                  if k != graph.bridge_process and p.poll() is not None},
+        code = watch_run(step, lambda: bridge.poll() is not None, lambda: op.latest_values(BRIDGE),
+                         lambda: graph.ended(but=(graph.bridge_process,)),
                          lambda: bool(stop["sig"]), None if plan.lockstep else RunGuard(), "mrm can-bench")
         summary["run_s"] = time.monotonic() - t_run
         if bridge.poll() is not None:

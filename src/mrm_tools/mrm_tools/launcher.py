@@ -196,6 +196,11 @@ class Graph:
         for name in self.specs:  # the description's order: the recorder first, so it misses nothing
             self.start(name)
 
+    def ended(self, but: tuple[str, ...] = ()) -> dict[str, int]:
+        """Exit codes of the graph's processes that have ended (those named in ``but`` left out)."""
+        codes = {k: p.poll() for k, p in self.procs.items() if k not in but}
+        return {k: c for k, c in codes.items() if c is not None}
+
     def sample_cpu(self) -> None:
         for name, p in self.procs.items():
             if p.poll() is None:

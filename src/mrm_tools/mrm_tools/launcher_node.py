@@ -106,8 +106,7 @@ class GraphSession:
 
     def dead(self) -> dict[str, int]:
         """Exit codes of the graph's processes that have ended."""
-        codes = {k: p.poll() for k, p in self.graph.procs.items()}
-        return {k: c for k, c in codes.items() if c is not None}
+        return self.graph.ended()
 
     def enable(self) -> None:
         self.operator.estop(False)
@@ -156,12 +155,8 @@ def run_plan(plan: LaunchPlan) -> int:
                 g.operator.spin_for(0.2)
                 g.graph.sample_cpu()
 
-            def values():
-                d = g.operator.diagnostics.get(bridge_name)
-                return d[3] if d else None
-
-            code = watch_run(step, lambda: bridge.poll() is not None, values,
-                             lambda: {k: c for k, c in g.dead().items() if k != g.graph.bridge_process},
+            code = watch_run(step, lambda: bridge.poll() is not None, lambda: g.operator.latest_values(bridge_name),
+                             lambda: g.graph.ended(but=(g.graph.bridge_process,)),
                              lambda: g.stop_requested, None if plan.lockstep else RunGuard(), "mrm launch")
             g.summary["run_s"] = time.monotonic() - t_run
             g.graph.sample_cpu()

@@ -38,6 +38,11 @@ class OperatorNode(Node):
             self.diagnostics[st.name] = (now, level, st.message, values)
             self.diag_log.append((now, st.name, level, st.message, values))
 
+    def latest_values(self, name: str) -> dict[str, str] | None:
+        """The key values of the newest ``/diagnostics`` status of ``name`` (None: none received yet)."""
+        d = self.diagnostics.get(name)
+        return d[3] if d else None
+
     def publish_run_info(self, text: str) -> None:
         self.pub_run_info.publish(String(data=text))
 
