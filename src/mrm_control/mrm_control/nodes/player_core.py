@@ -114,13 +114,14 @@ class PlayerScheduler:
                 if got is None:
                     return
             else:
-                late = skip_late(stamp, now_ns, late_ns, sum(1 for t in self._meas if t > stamp))
-                if not late and self.awaits_inputs(stamp):
+                newer = sum(1 for t in self._meas if t > stamp)
+                late = skip_late(stamp, now_ns, late_ns, newer)
+                if not late and not newer and self.awaits_inputs(stamp):
                     if self._waiting != stamp:
                         self._waiting = stamp
                         self.waited_ticks += 1
                     return
-                if self._waiting == stamp and self._has_newer(stamp):
+                if self._waiting == stamp and newer:
                     self.wait_ended_by_newer += 1
                 got = self._inputs_newest(stamp)
             m = self._meas.pop(stamp)
