@@ -14,16 +14,24 @@ def test_cia402_commands_equal_mrm_within_quantisation() -> None:
     from mrm_tools.can_inprocess import can_components
     from mrm_tools.lockstep import run_scenario
 
-    sc = load_scenario("nominal", {"duration_s": 0.4, "settle_s": 0.1})
-    runs = {}
-    for protocol in ("mrm", "cia402"):
-        rig = can_components(sc, protocol=protocol)
-        try:
-            runs[protocol] = run_scenario(sc, components=rig.components)
-            unit = rig.core.codec.scaling[1].nm_per_permille if protocol == "cia402" else None
-        finally:
-            rig.close()
-        assert rig.components[1].incomplete == 0
+    def both(sc):
+        runs, unit = {}, None
+        for protocol in ("mrm", "cia402"):
+            rig = can_components(sc, protocol=protocol)
+            try:
+                runs[protocol] = run_scenario(sc, components=rig.components)
+                if protocol == "cia402":
+                    unit = rig.core.codec.scaling[1].nm_per_permille
+            finally:
+                rig.close()
+            assert rig.components[1].incomplete == 0
+        return runs, unit
+
+    # the command path on the plain reference: with the lead of docs/algorithm.md D10 the reference
+    # carries Δt·q̂̈, which passes the estimator's reaction to the two position encodings (≈ 5e-7 rad
+    # apart) into the commands within a few cycles, before any command quantum shows
+    runs, unit = both(load_scenario("nominal", {"duration_s": 0.4, "settle_s": 0.1,
+                                                "controller.params.intention_extrapolation": False}))
     a, b = runs["mrm"].series.effort, runs["cia402"].series.effort
     d = np.abs(a - b)
     # until the loop's discontinuities (friction compensation switching at a different cycle) amplify
@@ -32,6 +40,8 @@ def test_cia402_commands_equal_mrm_within_quantisation() -> None:
     print(f"max |Δu| first 20 cycles {early:.2e} N·m (‰ = {unit * 1e3:.1f} mN·m), whole run {d.max():.3f} N·m, "
           f"RMS {np.sqrt((d ** 2).mean()):.3f} N·m over {len(d)} cycles")
     assert early < unit
+    # the run metrics agree with the defaults (lead on)
+    runs, _ = both(load_scenario("nominal", {"duration_s": 0.4, "settle_s": 0.1}))
     ma, mb = runs["mrm"].metrics, runs["cia402"].metrics
     np.testing.assert_allclose(mb["track_rms_mrad"], ma["track_rms_mrad"], rtol=0.05, atol=0.02)
     assert abs(mb["force_rms_n"] - ma["force_rms_n"]) <= 0.1 * ma["force_rms_n"] + 0.005

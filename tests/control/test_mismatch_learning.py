@@ -15,6 +15,7 @@ from mrm_control.mismatch_features import MISMATCH_LABELS
 from mrm_control.player import FuzzyNzsgPlayer
 
 T = 1e-3
+T_NS = 1_000_000                   # T [ns] (the stamps)
 G_INV = 1.2e-5 * 100.0            # I_m γ [kg·m²]
 F_EST = (0.012, 0.03, 0.04, 20.0)  # f̂_b, f̂_c, f̂_s, f̂_τ (the model)
 TRUE_SCALE = 1.5                   # the plant's friction is 50 % above the model
@@ -44,13 +45,13 @@ def run_joint(params: dict, seconds: float) -> tuple[FuzzyNzsgPlayer, list[float
     w = math.pi
     ad = 0.0
     for k in range(int(seconds / T)):
-        out = p.update(JointMeasurement(k, q, dq, 0.0), prev, {})
+        out = p.update(JointMeasurement(k * T_NS, q, dq, 0.0), prev, {})
         errors.append(out.extras["e"])
         fr = fb * dq + (fs * math.exp(-ft * dq * dq) + fc) * math.tanh(dq / 1e-3)
         bias.append((out.extras["bias"], (out.extras["u1"] - fr) / G_INV - ad))
         t = k * T
         ad = -0.1 * w * w * math.sin(w * t)
-        prev = IntentionSample(k, np.array([0.1 * math.sin(w * t)]), np.array([0.1 * w * math.cos(w * t)]),
+        prev = IntentionSample(k * T_NS, np.array([0.1 * math.sin(w * t)]), np.array([0.1 * w * math.cos(w * t)]),
                                np.array([-0.1 * w * w * math.sin(w * t)]), np.zeros(3))
         u = out.motor_torque
         for _ in range(4):

@@ -99,7 +99,7 @@ class ActorCriticPlayer(LearningPlayer):
             self.identifier.theta = [float(w) for w in weights[6:6 + n_id]]
         self.guard = self._make_guard(p, self.optimum * 2)
         self.guard.check_weights(self.actor, 1)
-        self.inputs = JointInput(est.joint_index, 0.0, period_s)
+        self.inputs = JointInput(est.joint_index, 0.0, period_s, p["intention_extrapolation"])
         self._acc_alpha = _lowpass_alpha(p["acceleration_filter_hz"], period_s)
         self._acc_f: float | None = None
         self._labels = (("critic", 3), ("actor", 3), ("identifier", n_id))

@@ -82,6 +82,21 @@ def controller_params(name: str, params: dict | None) -> dict:
     return {k: v for k, v in (params or {}).items() if k in own or k not in known}
 
 
+def scenario_controller_params(scenario: Scenario) -> dict:
+    """The scenario's controller parameters (:func:`controller_params`) with the scenario-dependent defaults.
+
+    With ``human.force_source: estimated`` the intention is tracked as published
+    (``intention_extrapolation`` false unless given): the extrapolation adds Δt·q̂̇ to q_d, and with an
+    estimated force q̂̇ carries f̂'s noise straight through (the residual form, docs/algorithm.md E5),
+    so the robot moves with it (docs/algorithm.md D10: nominal 0.149 → 0.19 N force RMS with it on).
+    """
+    ctrl = scenario["controller"]
+    params = controller_params(ctrl["name"], ctrl["params"])
+    if scenario["human"]["force_source"] == "estimated":
+        params.setdefault("intention_extrapolation", False)
+    return params
+
+
 def coupling_estimates(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """D (n×n) and Θ (n×n×n) of eq. (4) at posture q, from the Pinocchio model of ``robot``."""
     n = robot.n
@@ -140,7 +155,7 @@ def make_player(scenario: Scenario, robot, joint_index: int, estimate: JointEsti
     ctrl = scenario["controller"]
     cls = controller_class(ctrl["name"])
     est = estimate or joint_estimates(scenario, robot)[joint_index - 1]
-    player = cls(est, controller_params(ctrl["name"], ctrl["params"]), scenario.period_s)
+    player = cls(est, scenario_controller_params(scenario), scenario.period_s)
     wf = ctrl.get("weights_file")
     if wf and hasattr(player, "critic"):
         path = Path(wf)

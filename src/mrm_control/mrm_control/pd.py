@@ -41,7 +41,8 @@ class PdPlayer(JointPlayer):
                                         p["tau_s_filter_hz"], p["coupling_compensation"],
                                        p["acceleration_filter_hz"], p["friction_velocity_filter_hz"])
                             if self.with_compensator else None)
-        self.inputs = JointInput(est.joint_index, p.get("velocity_observer_hz", 0.0), period_s)
+        self.inputs = JointInput(est.joint_index, p.get("velocity_observer_hz", 0.0), period_s,
+                                 p["intention_extrapolation"])
 
     def reset(self) -> None:
         self.inputs.reset()

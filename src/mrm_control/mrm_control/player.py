@@ -36,7 +36,7 @@ from mrm_control.fuzzy import N_RULES, FuzzyQuadraticBasis, quadratic_weights
 from mrm_control.identifier import WindowIdentifier
 from mrm_control.mismatch_features import N_MISMATCH, MismatchFeatures
 from mrm_control.player_common import (design_bandwidth, COMPENSATOR_PARAMS, DESIGN_PARAMS, JointInput, LearningPlayer, build_output,
-                                       check_params, critic_state, safe_output, saturate)
+                                       check_params, critic_state, lead_reference, safe_output, saturate)
 from mrm_control.rule_critic import RuleCritic
 from mrm_control.weights import load_joint_weights, save_joint_weights
 
@@ -125,7 +125,7 @@ class FuzzyNzsgPlayer(LearningPlayer):
                                        p["acceleration_filter_hz"], p["friction_velocity_filter_hz"])
         self.guard = self._make_guard(p, self.optimum)
         self.guard.check_weights(self.critic.w, N_RULES)
-        self.inputs = JointInput(est.joint_index, p["velocity_observer_hz"], period_s)
+        self.inputs = JointInput(est.joint_index, p["velocity_observer_hz"], period_s, p["intention_extrapolation"])
         self.features = MismatchFeatures(est, p["friction_sign_velocity_rad_s"])
         self.identifier = self._make_identifier(p, d, period_s, self.features.reference_acceleration)
         if theta is not None:
@@ -211,12 +211,18 @@ class FuzzyNzsgPlayer(LearningPlayer):
             cost_nb = 0.0
             prev = self._prev_intention
             if neighbour_states and prev is not None:  # the intention the neighbours used at k−1 (NaN: none yet)
-                prev_q, prev_v = prev.position.tolist(), prev.velocity.tolist()
+                prev_q, prev_v, prev_a = prev.position.tolist(), prev.velocity.tolist(), prev.acceleration.tolist()
+            desired = self.inputs.desired
             for j, st in neighbour_states.items():
                 slot = self._slot.get(j)
                 if slot is None:
                     continue
-                qj, vj = (prev_q[j - 1], prev_v[j - 1]) if prev is not None else (math.nan, math.nan)
+                qj = vj = math.nan
+                if prev is not None:
+                    qj, vj = prev_q[j - 1], prev_v[j - 1]
+                    if desired.extrapolate:  # the reference the neighbour tracked at its stamp (D10)
+                        qj, vj, _ = lead_reference(qj, vj, prev_a[j - 1], st.stamp_ns - prev.stamp_ns,
+                                                   desired.max_lead_ns)
                 aj = self._g_of[j] * st.u2
                 ej, dej = st.position - qj, st.velocity - vj
                 if not (math.isfinite(ej) and math.isfinite(dej) and math.isfinite(aj)):

@@ -24,6 +24,10 @@ DESIGN_PARAMS: dict[str, Field] = {
                                  "(design_bandwidth: the same delay margin at every control rate)"),
     "damping_ratio": Field("float", default=0.75, low=0.71, high=5.0,
                            doc="ζ of the nominal error loop (> 1/√2 so that Q_v >= 0)"),
+    "intention_extrapolation": Field("bool", default=True,
+                                     doc="track the intention at the measurement's time t_k (q̂ of t_k−1 "
+                                         "extrapolated by q̂̇, q̂̈; docs/algorithm.md D10); false: q̂ as "
+                                         "published (one period late). Default false with an estimated force"),
 }
 
 #: Parameters of the eq. (24) compensator.
@@ -70,19 +74,44 @@ def check_params(name: str, params: Mapping[str, Any] | None, schema: Mapping[st
     return validate(dict(params or {}), schema, err=err)
 
 
+MAX_LEAD_PERIODS = 2
+"""The intention is extrapolated at most this many periods: the contract's order gives the players
+the intention of tick k−1 at tick k (one period), plus one period of slack for a tick computed with
+an older one; a staler intention is the scheduler's business (docs/graph.md), not extrapolated further."""
+
+
+def lead_reference(q: float, v: float, a: float, lead_ns: int, max_lead_ns: int) -> tuple[float, float, float]:
+    """(q, q̇, q̈) of a reference sample carried ``lead_ns`` ahead by its Taylor expansion,
+    the lead clamped to [0, ``max_lead_ns``] (:class:`DesiredTrajectory`, docs/algorithm.md D10)."""
+    lead = min(lead_ns, max_lead_ns)
+    if lead <= 0:
+        return q, v, a
+    dt = 1e-9 * lead
+    return q + dt * (v + 0.5 * dt * a), v + dt * a, a
+
+
 class DesiredTrajectory:
-    """q_d, q̇_d, q̈_d of one joint from the intention of the previous cycle (hold before the first)."""
+    """q_d, q̇_d, q̈_d of one joint at the measurement's time t_k (hold before the first intention).
 
-    __slots__ = ("index", "hold")
+    The intention answering sample k−1 is stamped t_k−1; the player acts at t_k. With ``extrapolate``
+    the reference is its Taylor expansion to t_k, q_d = q̂ + Δt q̂̇ + ½Δt² q̂̈, q̇_d = q̂̇ + Δt q̂̈, q̈_d = q̂̈,
+    Δt = t_k − t_q̂ clamped to [0, ``max_lead_s``] (docs/algorithm.md D10); without, q̂ as published.
+    """
 
-    def __init__(self, joint_index: int) -> None:
+    __slots__ = ("index", "hold", "extrapolate", "max_lead_ns")
+
+    def __init__(self, joint_index: int, extrapolate: bool = False, max_lead_s: float = 0.0) -> None:
         self.index = joint_index - 1
         self.hold: float | None = None
+        self.extrapolate = bool(extrapolate)
+        self.max_lead_ns = int(round(max_lead_s * 1e9))
 
     def reset(self) -> None:
         self.hold = None
 
-    def __call__(self, intention: IntentionSample | None, position: float) -> tuple[float, float, float]:
+    def __call__(self, intention: IntentionSample | None, position: float,
+                 stamp_ns: int | None = None) -> tuple[float, float, float]:
+        """(q_d [rad], q̇_d [rad/s], q̈_d [rad/s²]) for the measurement stamped ``stamp_ns``."""
         if self.hold is None:
             self.hold = position
         if intention is None:
@@ -94,6 +123,8 @@ class DesiredTrajectory:
         if not (math.isfinite(qd) and math.isfinite(vd) and math.isfinite(ad)):
             return self.hold, 0.0, 0.0
         self.hold = qd
+        if self.extrapolate and stamp_ns is not None:
+            return lead_reference(qd, vd, ad, stamp_ns - intention.stamp_ns, self.max_lead_ns)
         return qd, vd, ad
 
 
@@ -104,12 +135,13 @@ class JointInput:
         joint_index: i, 1-based.
         observer_hz: bandwidth of the :class:`NominalObserver` [Hz] (<= 0: q, q̇ used as measured).
         period_s: control period T [s].
+        extrapolate: evaluate the intention at the measurement's time (:class:`DesiredTrajectory`).
     """
 
     __slots__ = ("desired", "observer", "last_tau")
 
-    def __init__(self, joint_index: int, observer_hz: float, period_s: float) -> None:
-        self.desired = DesiredTrajectory(joint_index)
+    def __init__(self, joint_index: int, observer_hz: float, period_s: float, extrapolate: bool = False) -> None:
+        self.desired = DesiredTrajectory(joint_index, extrapolate, MAX_LEAD_PERIODS * period_s)
         self.observer = NominalObserver(observer_hz, period_s) if observer_hz > 0 else None
         self.last_tau = 0.0
 
@@ -133,7 +165,7 @@ class JointInput:
             self.last_tau = tau
         else:
             tau = self.last_tau
-        qd, vd, ad = self.desired(intention, q)
+        qd, vd, ad = self.desired(intention, q, m.stamp_ns)
         if self.observer is not None:
             q, dq = self.observer.correct(q, dq)
         return q, dq, tau, qd, vd, ad

@@ -33,7 +33,7 @@ from mrm_common.signals import JointMeasurement, JointStateSample, WrenchSample
 from mrm_control.actor_critic import ActorCriticPlayer
 from mrm_control.base import JointPlayer
 from mrm_control.estimator_factory import make_estimator
-from mrm_control.factory import CONTROLLER_CLASSES, controller_params, joint_estimates, make_player
+from mrm_control.factory import CONTROLLER_CLASSES, joint_estimates, make_player, scenario_controller_params
 from mrm_control.player import FuzzyNzsgPlayer
 from mrm_description.robot_spec import load_robot
 
@@ -152,7 +152,7 @@ def make_cores(scenario: Scenario, initial_weights: dict | None):
             cls = CONTROLLER_CLASSES[ctrl["name"]]
             if not (isinstance(cls, type) and issubclass(cls, (FuzzyNzsgPlayer, ActorCriticPlayer))):
                 raise ConfigError("initial_weights", f"controller {ctrl['name']!r} has no critic weights to set")
-            players.append(cls(est, controller_params(ctrl["name"], ctrl["params"]), scenario.period_s,
+            players.append(cls(est, scenario_controller_params(scenario), scenario.period_s,
                                weights=[float(x) for x in w]))
         else:
             players.append(make_player(scenario, robot, i, est))

@@ -62,6 +62,12 @@ class SafetyCounters:
     """Enables applied (each clears the stale latches and restarts the watchdog's arming count)."""
 
 
+def _floats(x, n: int) -> list[float]:
+    """``x`` as n Python floats; n NaN if it does not hold n numbers."""
+    a = np.asarray(x, dtype=float).reshape(-1)
+    return a.tolist() if a.size == n else [math.nan] * n
+
+
 class SafetySupervisor:
     """Watchdog and limiter between commands and actuators (see module docstring).
 
@@ -86,6 +92,13 @@ class SafetySupervisor:
         self.torque_off_at_ns: int | None = None
         self.stale_at_ns: dict[int, int] = {}
         self.last_modes: list[str] = [MODE_OFF] * limits.n
+        # the limits as Python floats: the tick works on n floats, where numpy's per-call overhead
+        # (errstate, where, clip on 2-7 elements) cost ≈ 4× the tick itself (docs/benchmarks.md, session 8)
+        self._effort = [float(x) for x in limits.effort]
+        self._velocity = [float(x) for x in limits.velocity]
+        self._low = [float(x) for x in limits.position_low]
+        self._high = [float(x) for x in limits.position_high]
+        self._damping = [float(x) for x in limits.damping]
 
     @property
     def origin_ns(self) -> int:
@@ -158,9 +171,8 @@ class SafetySupervisor:
 
     def observe_force(self, force: np.ndarray) -> None:
         """Force monitor for b_f: call once per tick with the human force [N] (base_link)."""
-        f = np.asarray(force, dtype=float).reshape(-1)
-        with np.errstate(over="ignore"):
-            norm = float(np.linalg.norm(f)) if f.size and np.all(np.isfinite(f)) else math.inf
+        f = np.asarray(force, dtype=float).reshape(-1).tolist()
+        norm = math.hypot(*f) if f and all(map(math.isfinite, f)) else math.inf
         if norm > self.config.force_bound_n:
             self._force_over += 1
         else:
@@ -175,10 +187,15 @@ class SafetySupervisor:
         v = np.asarray(velocity, dtype=float).reshape(-1)
         if v.size != self.limits.n:
             return np.zeros(self.limits.n)
-        with np.errstate(invalid="ignore", over="ignore"):
-            tau = -self.limits.damping * v
-        tau = np.where(np.isfinite(tau), tau, 0.0)
-        return np.clip(tau, -self.limits.effort, self.limits.effort)
+        return np.array(self._damp(v.tolist()))
+
+    def _damp(self, v: list[float]) -> list[float]:
+        """:meth:`safe_torque` on n Python floats."""
+        out = []
+        for vi, d, lim in zip(v, self._damping, self._effort):
+            tau = -d * vi
+            out.append(min(max(tau, -lim), lim) if math.isfinite(tau) else 0.0)
+        return out
 
     def output(self, cycle_ns: int, position: np.ndarray, velocity: np.ndarray,
                oldest_ns: int | None = None) -> SafetyOutput:
@@ -189,20 +206,15 @@ class SafetySupervisor:
         (``oldest_ns``, default :meth:`oldest_within_lifetime`).
         """
         n = self.limits.n
-        lim = self.limits
-        q = np.asarray(position, dtype=float).reshape(-1)
-        if q.size != n:
-            q = np.full(n, np.nan)
-        v = np.asarray(velocity, dtype=float).reshape(-1)
-        if v.size != n:
-            v = np.full(n, np.nan)
-        damp = self.safe_torque(v)
+        q = _floats(position, n)
+        v = _floats(velocity, n)
+        damp = self._damp(v)
         if self.state in (DISABLED, ESTOP):
             if self.state == ESTOP and self.torque_off_at_ns is None:
                 self.torque_off_at_ns = int(cycle_ns)
             self.last_modes = [MODE_OFF] * n
             return SafetyOutput(np.zeros(n), list(self.last_modes), [self.state] * n, self.state)
-        out = np.zeros(n)
+        out = [0.0] * n
         modes, reasons = [MODE_COMMAND] * n, [""] * n
         if oldest_ns is None:
             oldest_ns = self.oldest_within_lifetime(cycle_ns)
@@ -230,23 +242,22 @@ class SafetySupervisor:
                 continue
             if self.commands.count_hold(i, cycle_ns):  # late for its cycle, within the lifetime: held
                 reasons[i] = "held"
-            if not math.isfinite(v[i]) or abs(v[i]) > lim.velocity[i]:
+            if not math.isfinite(v[i]) or abs(v[i]) > self._velocity[i]:
                 out[i], modes[i], reasons[i] = damp[i], MODE_DAMPING, "velocity_limit"
                 continue
             e = slot.effort
             if math.isfinite(q[i]):
-                if q[i] > lim.position_high[i] and e > 0:
+                if q[i] > self._high[i] and e > 0:
                     e, reasons[i] = 0.0 + min(damp[i], 0.0), "position_limit"
-                elif q[i] < lim.position_low[i] and e < 0:
+                elif q[i] < self._low[i] and e < 0:
                     e, reasons[i] = 0.0 + max(damp[i], 0.0), "position_limit"
-            if abs(e) > lim.effort[i]:
+            if abs(e) > self._effort[i]:
                 self.counters.clipped += 1
                 reasons[i] = reasons[i] or "torque_limit"
             out[i] = e
-        out = np.where(np.isfinite(out), out, 0.0)
-        out = np.clip(out, -lim.effort, lim.effort)
+        effort = [min(max(e, -lim), lim) if math.isfinite(e) else 0.0 for e, lim in zip(out, self._effort)]
         self.last_modes = modes
-        return SafetyOutput(out, modes, reasons, self.state)
+        return SafetyOutput(np.array(effort), modes, reasons, self.state)
 
     def last_command_stamp(self, joint_index: int) -> int | None:
         """Stamp of the newest accepted command of a joint (1-based) [ns], or None."""

@@ -32,7 +32,7 @@ from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S
 from mrm_common.schema import Field
 from mrm_common.signals import JointMeasurement
 from mrm_control.nodes.player_core import NewRunDetector, PlayerScheduler
-from mrm_control.factory import controller_params, controller_params_schema, make_player
+from mrm_control.factory import controller_params_schema, make_player, scenario_controller_params
 from mrm_description.robot_spec import load_robot
 
 CONTROLLER_FIELDS = {
@@ -59,7 +59,7 @@ class JointController(MrmNode):
         if i > self.n:
             raise ParameterError("joint_index", f"must be in [1, {self.n}] for robot {robot.name!r}, got {i}")
         name = sc["controller"]["name"]
-        own = controller_params(name, sc["controller"]["params"])
+        own = scenario_controller_params(sc)  # with the scenario-dependent defaults (the force source)
         values = declare_fields(self, controller_params_schema(name), prefix="controller.", defaults=own)
         values = {k: v for k, v in values.items() if v is not None}
         sc = load_node_scenario(p, {"controller.params": {**own, **values}})

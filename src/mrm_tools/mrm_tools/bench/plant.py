@@ -16,7 +16,9 @@ import time
 
 import numpy as np
 
+from mrm_common.safety import SafetyConfig, SafetySupervisor, limits_from_robot
 from mrm_common.scenario import load_scenario
+from mrm_description.robot_spec import load_robot
 from mrm_sim.scenario_plant import make_plant
 
 CASES = (("planar2", "rk4", 2), ("planar2", "imex", 1), ("chain3", "rk4", 2), ("chain3", "imex", 1),
@@ -60,10 +62,42 @@ def plant_case(robot: str, integrator: str, substeps: int, steps: int, with_meas
     return rows if with_measure else rows[:1]
 
 
+def supervisor_case(robot: str, steps: int) -> dict:
+    """Time one bridge tick of the safety supervisor (every joint's command offered, the force
+    observed, the output): the per-tick work of ``sim_bridge`` and ``can_bridge`` besides plant and I/O."""
+    sc = load_scenario("nominal", {"robot": f"../robots/{robot}.yaml"})
+    spec = load_robot(sc.robot_path)
+    period = int(round(1e9 / sc.rate_hz))
+    sup = SafetySupervisor(limits_from_robot(spec), SafetyConfig(period_ns=period))
+    sup.set_enable(True, 0)
+    n = spec.n
+    q, v, f = np.full(n, 0.1), np.full(n, 0.2), np.array([0.01, 0.02, 0.0])
+    clock, cpu_clock = time.perf_counter_ns, time.thread_time_ns
+    wall, cpu = [], []
+    for k in range(steps):
+        t = k * period
+        c0, t0 = cpu_clock(), clock()
+        for j in range(1, n + 1):
+            sup.offer_command(j, 0.01 * j, t, t)
+        sup.note_published(t)
+        sup.observe_force(f)
+        sup.output(t, q, v)
+        wall.append(clock() - t0)
+        cpu.append(cpu_clock() - c0)
+    skip = steps // 10
+    p50, p99 = _pct(wall[skip:])
+    c50, c99 = _pct(cpu[skip:])
+    return {"section": "plant", "case": f"{robot} safety supervisor tick", "p50_us": p50, "p99_us": p99,
+            "cpu_p50_us": c50, "cpu_p99_us": c99,
+            "note": f"{n} commands offered + force + output (plain floats since session 8)"}
+
+
 def run(quick: bool = False) -> list[dict]:
     """All plant cases (``quick``: fewer steps)."""
     steps = 400 if quick else 3000
     rows: list[dict] = []
     for robot, integrator, substeps in CASES:
         rows.extend(plant_case(robot, integrator, substeps, steps, with_measure=integrator == "imex"))
+        if integrator == "imex":
+            rows.append(supervisor_case(robot, steps))
     return rows
