@@ -95,13 +95,14 @@ def test_a_reference_one_period_late_is_tracked_without_the_lag():
     assert rms[True] < 0.1 * rms[False], rms
 
 
-@pytest.mark.parametrize("source, expected", [("measured", True), ("estimated", False)])
-def test_the_default_follows_the_force_source(source, expected):
+@pytest.mark.parametrize("source, lockstep, expected", [("measured", True, True), ("estimated", True, False),
+                                                       ("measured", False, False), ("estimated", False, False)])
+def test_the_default_follows_the_force_source_and_the_mode(source, lockstep, expected):
     class Sc(dict):
         pass
 
     sc = Sc(controller={"name": "fuzzy_nzsg", "params": {}}, human={"force_source": source})
-    assert scenario_controller_params(sc).get("intention_extrapolation", True) is expected
+    assert scenario_controller_params(sc, lockstep).get("intention_extrapolation", True) is expected
     # a value the scenario gives wins
     sc["controller"]["params"] = {"intention_extrapolation": True}
-    assert scenario_controller_params(sc)["intention_extrapolation"] is True
+    assert scenario_controller_params(sc, lockstep)["intention_extrapolation"] is True

@@ -82,17 +82,20 @@ def controller_params(name: str, params: dict | None) -> dict:
     return {k: v for k, v in (params or {}).items() if k in own or k not in known}
 
 
-def scenario_controller_params(scenario: Scenario) -> dict:
-    """The scenario's controller parameters (:func:`controller_params`) with the scenario-dependent defaults.
+def scenario_controller_params(scenario: Scenario, lockstep: bool = True) -> dict:
+    """The scenario's controller parameters (:func:`controller_params`) with the run-dependent defaults.
 
-    With ``human.force_source: estimated`` the intention is tracked as published
-    (``intention_extrapolation`` false unless given): the extrapolation adds Δt·q̂̇ to q_d, and with an
-    estimated force q̂̇ carries f̂'s noise straight through (the residual form, docs/algorithm.md E5),
-    so the robot moves with it (docs/algorithm.md D10: nominal 0.149 → 0.19 N force RMS with it on).
+    ``intention_extrapolation`` (docs/algorithm.md D10), unless the scenario gives it, is on only in
+    lockstep with the handle sensor:
+      * in real time (``lockstep`` false; the emulator's default and hardware apply a command one period
+        after its sample) the lead grows the force loop's 71 Hz ring: nominal, one period of command delay,
+        force RMS 0.086 → 0.102 N with it (tracking 0.41 → 0.07 mrad);
+      * with ``human.force_source: estimated`` it feeds f̂'s noise into q_d (q̂̇ carries α_A·f̂, E5):
+        nominal 0.149 → 0.19 N.
     """
     ctrl = scenario["controller"]
     params = controller_params(ctrl["name"], ctrl["params"])
-    if scenario["human"]["force_source"] == "estimated":
+    if not lockstep or scenario["human"]["force_source"] == "estimated":
         params.setdefault("intention_extrapolation", False)
     return params
 
@@ -150,12 +153,13 @@ def joint_estimates(scenario: Scenario, robot) -> list[JointEstimate]:
     return out
 
 
-def make_player(scenario: Scenario, robot, joint_index: int, estimate: JointEstimate | None = None) -> JointPlayer:
-    """One player (e.g. for a ``joint_<i>_controller`` node)."""
+def make_player(scenario: Scenario, robot, joint_index: int, estimate: JointEstimate | None = None,
+                lockstep: bool = True) -> JointPlayer:
+    """One player (e.g. for a ``joint_<i>_controller`` node); ``lockstep``: the run's mode (defaults, above)."""
     ctrl = scenario["controller"]
     cls = controller_class(ctrl["name"])
     est = estimate or joint_estimates(scenario, robot)[joint_index - 1]
-    player = cls(est, scenario_controller_params(scenario), scenario.period_s)
+    player = cls(est, scenario_controller_params(scenario, lockstep), scenario.period_s)
     wf = ctrl.get("weights_file")
     if wf and hasattr(player, "critic"):
         path = Path(wf)
@@ -165,12 +169,12 @@ def make_player(scenario: Scenario, robot, joint_index: int, estimate: JointEsti
     return player
 
 
-def make_players(scenario: Scenario, robot) -> list[JointPlayer]:
-    """All players of the scenario, joint 1..n.
+def make_players(scenario: Scenario, robot, lockstep: bool = True) -> list[JointPlayer]:
+    """All players of the scenario, joint 1..n (``lockstep``: the run's mode, see :func:`scenario_controller_params`).
 
     Raises:
         ParameterError: a controller parameter is unknown or out of range (key named).
         WeightsFileError: ``controller.weights_file`` is missing, unreadable or does not fit.
     """
     ests = joint_estimates(scenario, robot)
-    return [make_player(scenario, robot, i + 1, est) for i, est in enumerate(ests)]
+    return [make_player(scenario, robot, i + 1, est, lockstep) for i, est in enumerate(ests)]

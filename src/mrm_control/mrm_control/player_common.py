@@ -27,7 +27,8 @@ DESIGN_PARAMS: dict[str, Field] = {
     "intention_extrapolation": Field("bool", default=True,
                                      doc="track the intention at the measurement's time t_k (q̂ of t_k−1 "
                                          "extrapolated by q̂̇, q̂̈; docs/algorithm.md D10); false: q̂ as "
-                                         "published (one period late). Default false with an estimated force"),
+                                         "published (one period late). Default: on in lockstep with the handle "
+                                         "sensor, off in real time and with an estimated force (factory)"),
 }
 
 #: Parameters of the eq. (24) compensator.

@@ -34,7 +34,7 @@ def run_can_plan(plan, params: dict) -> int:
 
     sc = plan_scenario(plan)
     robot = load_robot(sc.robot_path)
-    players = make_players(sc, robot)
+    players = make_players(sc, robot, plan.lockstep)
     graph = can_graph_class()(plan, robot.n, params,
                               neighbours={p.joint_index: tuple(p.neighbours) for p in players})
     info = make_run_info(sc, players, "can-bench-lockstep" if plan.lockstep else "can-bench-realtime",

@@ -34,7 +34,7 @@ class GraphSession:
         self.plan = plan
         self.scenario = plan_scenario(plan)
         self.robot = load_robot(self.scenario.robot_path)
-        self.players = make_players(self.scenario, self.robot)
+        self.players = make_players(self.scenario, self.robot, plan.lockstep)
         self.graph = Graph(plan, self.robot.n,
                            neighbours={p.joint_index: tuple(p.neighbours) for p in self.players})
         self.handle_signals = handle_signals

@@ -140,8 +140,9 @@ def read_recorded_run(path: Path | str) -> RecordedRun:
     return RecordedRun(info, [js[k] for k in sorted(js)], wrench, commands, intention)
 
 
-def make_cores(scenario: Scenario, initial_weights: dict | None):
-    """Fresh (estimator, players) of a scenario; ``initial_weights`` (run_info form) override the defaults."""
+def make_cores(scenario: Scenario, initial_weights: dict | None, lockstep: bool = True):
+    """Fresh (estimator, players) of a scenario; ``initial_weights`` (run_info form) override the defaults;
+    ``lockstep``: the recorded run's mode (the players' defaults depend on it)."""
     robot = load_robot(scenario.robot_path)
     ests = joint_estimates(scenario, robot)
     ctrl = scenario["controller"]
@@ -152,10 +153,10 @@ def make_cores(scenario: Scenario, initial_weights: dict | None):
             cls = CONTROLLER_CLASSES[ctrl["name"]]
             if not (isinstance(cls, type) and issubclass(cls, (FuzzyNzsgPlayer, ActorCriticPlayer))):
                 raise ConfigError("initial_weights", f"controller {ctrl['name']!r} has no critic weights to set")
-            players.append(cls(est, scenario_controller_params(scenario), scenario.period_s,
+            players.append(cls(est, scenario_controller_params(scenario, lockstep), scenario.period_s,
                                weights=[float(x) for x in w]))
         else:
-            players.append(make_player(scenario, robot, i, est))
+            players.append(make_player(scenario, robot, i, est, lockstep))
     return make_estimator(scenario, robot), players
 
 
@@ -180,7 +181,7 @@ def regress_bag(path: Path | str, tolerance: float = DEFAULT_TOLERANCE) -> Regre
     if not weights and scenario["controller"].get("weights_file"):
         notes.append("run_info has no initial weights but the scenario names a weights_file: "
                      "the fresh players may start from other weights")
-    estimator, players = make_cores(scenario, weights)
+    estimator, players = make_cores(scenario, weights, "realtime" not in str(info.get("mode", "")))
     w_stamps = sorted(rec.wrench)
     fresh: dict[int, dict[int, float]] = {p.joint_index: {} for p in players}
     intent_diff = float("nan")

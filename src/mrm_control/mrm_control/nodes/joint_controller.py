@@ -59,12 +59,12 @@ class JointController(MrmNode):
         if i > self.n:
             raise ParameterError("joint_index", f"must be in [1, {self.n}] for robot {robot.name!r}, got {i}")
         name = sc["controller"]["name"]
-        own = scenario_controller_params(sc)  # with the scenario-dependent defaults (the force source)
+        own = scenario_controller_params(sc, p["lockstep"])  # with the run-dependent defaults
         values = declare_fields(self, controller_params_schema(name), prefix="controller.", defaults=own)
         values = {k: v for k, v in values.items() if v is not None}
         sc = load_node_scenario(p, {"controller.params": {**own, **values}})
         self.scenario = sc
-        self.player = make_player(sc, robot, i)
+        self.player = make_player(sc, robot, i, lockstep=p["lockstep"])
         self.period_ns = int(round(1e9 / sc.rate_hz))
         self.late_ns = None if p["lockstep"] else p["late_after_s"] * 1e9
         """Real time: a joint_states older than this [ns] when its turn comes is skipped (None: lockstep)."""
