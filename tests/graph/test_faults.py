@@ -34,7 +34,9 @@ def test_restarted_controller_resumes_only_after_enable(faults):
     assert faults["restart_commands"] > 20  # it runs and publishes again ...
     assert faults["modes_after_restart"].split(",")[1] == "damping"  # ... but is not applied
     assert faults["level_after_restart"] == 2
-    assert faults["resumed_after_enable"] and faults["level_after_enable"] == 0
+    # (split, with the bridge's last status: an intermittent failure here has not been explained yet)
+    assert faults["resumed_after_enable"], faults.get("after_enable_status")
+    assert faults["level_after_enable"] == 0, faults.get("after_enable_status")
 
 
 def test_estop_torque_off_within_one_cycle(faults):

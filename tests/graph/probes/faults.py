@@ -98,6 +98,13 @@ with session(scenario, duration=120.0) as g:
     out["resumed_after_enable"] = d is not None
     out["enable_to_resume_s"] = (d[0] - t_enable) if d else None
     out["level_after_enable"] = d[1] if d else None
+    if d is None or d[1] != 0:  # what the bridge said instead (an intermittent failure in CI: for the next look)
+        last = op.diagnostics.get("sim_bridge")
+        keys = ("supervisor_state", "modes", "stale_joints", "watchdog_armed", "enables", "held_cycles",
+                "expired_cycles", "rejected_stale", "rejected_old", "rejected_future", "rejected_off_grid")
+        out["after_enable_status"] = None if last is None else {
+            "age_s": time.monotonic() - last[0], "level": last[1], "message": last[2],
+            **{k: last[3].get(k) for k in keys}}
 
     # 3. estop: torque off within one cycle
     t_estop = time.monotonic()
