@@ -36,7 +36,7 @@ from mrm_control.fuzzy import N_RULES, FuzzyQuadraticBasis, quadratic_weights
 from mrm_control.identifier import WindowIdentifier
 from mrm_control.mismatch_features import N_MISMATCH, MismatchFeatures
 from mrm_control.player_common import (design_bandwidth, COMPENSATOR_PARAMS, DESIGN_PARAMS, JointInput, LearningPlayer, build_output,
-                                       check_params, critic_state, lead_reference, safe_output, saturate)
+                                       check_params, critic_state, safe_output, saturate)
 from mrm_control.rule_critic import RuleCritic
 from mrm_control.weights import load_joint_weights, save_joint_weights
 
@@ -218,11 +218,8 @@ class FuzzyNzsgPlayer(LearningPlayer):
                 if slot is None:
                     continue
                 qj = vj = math.nan
-                if prev is not None:
-                    qj, vj = prev_q[j - 1], prev_v[j - 1]
-                    if desired.extrapolate:  # the reference the neighbour tracked at its stamp (D10)
-                        qj, vj, _ = lead_reference(qj, vj, prev_a[j - 1], st.stamp_ns - prev.stamp_ns,
-                                                   desired.max_lead_ns)
+                if prev is not None:  # the reference the neighbour tracked at its stamp (D10)
+                    qj, vj, _ = desired.carry(prev_q[j - 1], prev_v[j - 1], prev_a[j - 1], st.stamp_ns - prev.stamp_ns)
                 aj = self._g_of[j] * st.u2
                 ej, dej = st.position - qj, st.velocity - vj
                 if not (math.isfinite(ej) and math.isfinite(dej) and math.isfinite(aj)):

@@ -124,9 +124,16 @@ class DesiredTrajectory:
         if not (math.isfinite(qd) and math.isfinite(vd) and math.isfinite(ad)):
             return self.hold, 0.0, 0.0
         self.hold = qd
-        if self.extrapolate and stamp_ns is not None:
-            return lead_reference(qd, vd, ad, stamp_ns - intention.stamp_ns, self.max_lead_ns)
-        return qd, vd, ad
+        if stamp_ns is None:
+            return qd, vd, ad
+        return self.carry(qd, vd, ad, stamp_ns - intention.stamp_ns)
+
+    def carry(self, q: float, v: float, a: float, lead_ns: int) -> tuple[float, float, float]:
+        """A sample of the intention as this stage tracks it ``lead_ns`` after its stamp: carried ahead
+        (:func:`lead_reference`) with ``extrapolate``, as published without (also for a neighbour's reference)."""
+        if not self.extrapolate:
+            return q, v, a
+        return lead_reference(q, v, a, lead_ns, self.max_lead_ns)
 
 
 class JointInput:

@@ -181,7 +181,7 @@ def regress_bag(path: Path | str, tolerance: float = DEFAULT_TOLERANCE) -> Regre
     if not weights and scenario["controller"].get("weights_file"):
         notes.append("run_info has no initial weights but the scenario names a weights_file: "
                      "the fresh players may start from other weights")
-    estimator, players = make_cores(scenario, weights, "realtime" not in str(info.get("mode", "")))
+    estimator, players = make_cores(scenario, weights, not _recorded_in_real_time(info))
     w_stamps = sorted(rec.wrench)
     fresh: dict[int, dict[int, float]] = {p.joint_index: {} for p in players}
     intent_diff = float("nan")
@@ -210,9 +210,14 @@ def regress_bag(path: Path | str, tolerance: float = DEFAULT_TOLERANCE) -> Regre
                             joints, intent_diff, tolerance, bool(weights), notes, t0_ns=rec.joint_states[0].stamp_ns)
 
 
+def _recorded_in_real_time(info: dict) -> bool:
+    """run_info's mode names a real-time run (``graph-realtime``, ``can-bench-realtime``)."""
+    return "realtime" in str(info.get("mode", ""))
+
+
 def mode_notes(info: dict) -> list[str]:
     """Caveats that follow from how the bag was recorded."""
-    if "realtime" in str(info.get("mode", "")):
+    if _recorded_in_real_time(info):
         return ["real-time graph bag: an emulated run (sim_bridge waiting for late answers) keeps the cycle "
                 "order and reproduces unless a node paused longer than command_wait_s (then held cycles: see "
                 "the run's stats); on hardware (can_bridge) a late or missing message changes what a player "

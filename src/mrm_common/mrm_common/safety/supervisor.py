@@ -184,10 +184,7 @@ class SafetySupervisor:
     # ---- the tick ----------------------------------------------------------
     def safe_torque(self, velocity: np.ndarray) -> np.ndarray:
         """Joint damping −d·q̇ within the limits; 0 where q̇ is not finite."""
-        v = np.asarray(velocity, dtype=float).reshape(-1)
-        if v.size != self.limits.n:
-            return np.zeros(self.limits.n)
-        return np.array(self._damp(v.tolist()))
+        return np.array(self._damp(_floats(velocity, self.limits.n)))  # the wrong size: NaN → 0 each
 
     def _damp(self, v: list[float]) -> list[float]:
         """:meth:`safe_torque` on n Python floats."""
