@@ -1,4 +1,4 @@
-"""The live view polls the cyclic topics at twice the display rate (its cost follows the display, not the
+"""The live view polls the cyclic topics at the display rate (from its own thread, by wall time) (its cost follows the display, not the
 control rate) and still gets every latched message from the executor; display rate 0 spins them."""
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ def test_the_view_takes_joint_states_at_the_poll_rate_not_the_publish_rate():
     r = probe_result(run_in_private_netns([PYTHON, str(PROBE)], timeout=120))
     assert r["published_hz"] > 300, r  # the source really ran fast (the test means something)
     fed = r["fed_hz"].get("/mrm/joint_states", 0.0)
-    # polled at 2 × 30 Hz: at most one sample per poll (a spun subscription took every one: ≈ published_hz)
-    assert 20.0 <= fed <= 2.0 * r["display_hz"] * 1.25, r
+    # polled at 30 Hz of wall time: one sample per poll (a spun subscription took every one: ≈ published_hz)
+    assert 0.8 * r["display_hz"] <= fed <= 1.25 * r["display_hz"], r
     assert r["fed"].get("/mrm/robot_description") == 1, r  # latched: from the executor, exactly once
 
 

@@ -1,5 +1,5 @@
-"""Probe: the real-time graph of `mrm launch nominal --view` (the inner launcher, ``run_plan``, with
-``view_port``) with a Foxglove WebSocket client attached. Args: OUT DURATION PORT [noview].
+"""Probe: the real-time graph of `mrm launch nominal --view` (composed, as `mrm launch` runs it; the inner launcher, ``run_plan``, with
+``view_port``) with a Foxglove WebSocket client attached. Args: OUT DURATION PORT [noview] [scenario=NAME].
 Prints RESULT with per-topic rates, content checks and the bridge's timing statistics."""
 
 from __future__ import annotations
@@ -23,8 +23,9 @@ from mrm_tools.launcher_node import run_plan  # noqa: E402
 
 out, duration, port = sys.argv[1], float(sys.argv[2]), int(sys.argv[3])
 with_view = "noview" not in sys.argv[4:]
+scenario = next((a.split("=", 1)[1] for a in sys.argv[4:] if a.startswith("scenario=")), "nominal")
 stats_file = str(Path(out).resolve() / "bridge_stats.json")
-plan = LaunchPlan(scenario="nominal", out_dir=out, duration=duration, echo=False, rt_priority=20,
+plan = LaunchPlan(scenario=scenario, out_dir=out, duration=duration, echo=False, rt_priority=20, composed=True,
                   view_port=port if with_view else 0, bridge_params={"stats_file": stats_file})
 done = threading.Event()
 got: dict = {}
@@ -80,5 +81,12 @@ for t, _, upd in rx.messages.get("/mrm/view/markers", []):
     arrow_err.append(float(np.max(np.abs(d - f_by[t]))))
 res.update(tf_checked=len(tf_err), tf_max_err=max(tf_err, default=None), arrow_checked=len(arrow_err),
            arrow_max_err=max(arrow_err, default=None), log_tail=log.splitlines()[-6:])
+for _t, _rx, arr in rx.messages.get("/diagnostics", []):   # the view's own last counters
+    for st in arr.status:
+        if st.name.endswith("mrm_view"):
+            res["view_diagnostics"] = {kv.key: kv.value for kv in st.values}
+rx_times = [m[1] for m in rx.messages.get("/mrm/joint_states", [])]
+if len(rx_times) > 10:   # the client's own wall-clock rate of joint states (what a person watching sees)
+    res["wall_rate_joint_states"] = (len(rx_times) - 1) / (rx_times[-1] - rx_times[0])
 res["bridge_stats"] = json.loads(Path(stats_file).read_text()) if Path(stats_file).is_file() else None
 print("RESULT " + json.dumps(res), flush=True)

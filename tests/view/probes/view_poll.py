@@ -31,7 +31,7 @@ class CountingServer:
         self.rate = DisplayRate(DISPLAY_HZ)
         self.fed: Counter = Counter()
 
-    def feed(self, topic, log_time_ns, data, msgtype=None):
+    def feed(self, topic, log_time_ns, data, msgtype=None, decimate=True):
         self.fed[topic] += 1
         return True
 

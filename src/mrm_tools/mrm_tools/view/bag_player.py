@@ -18,8 +18,8 @@ from foxglove.websocket import PlaybackCommand, PlaybackState, PlaybackStatus
 from mrm_common import topics as T
 from mrm_common.bag.reader import iter_raw
 from mrm_common.errors import BagError
-from mrm_tools.view.display import DisplayRate
-from mrm_tools.view.server import DEFAULT_PORT, DEFAULT_RATE_HZ, ViewServer, _has_header, _header_stamp
+from mrm_tools.view.display import DisplayRate, header_stamp
+from mrm_tools.view.server import DEFAULT_PORT, DEFAULT_RATE_HZ, ViewServer, _has_header
 
 
 class BagPlayer:
@@ -61,7 +61,7 @@ class BagPlayer:
         for m in iter_raw(bag):
             if m.topic == T.CLOCK.name:
                 continue
-            t = _header_stamp(m.data) if _has_header(m.msgtype) else m.log_time_ns
+            t = header_stamp(m.data) if _has_header(m.msgtype) else m.log_time_ns
             if t is None:
                 continue
             if m.topic == T.ROBOT_DESCRIPTION.name or m.topic == T.RUN_INFO.name:

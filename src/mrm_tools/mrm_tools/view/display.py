@@ -20,6 +20,30 @@ LATCHED = frozenset((T.ROBOT_DESCRIPTION.name, T.RUN_INFO.name, T.ENABLE.name, T
 """Never decimated (rare, and the view must not miss a state change)."""
 
 NOT_DECIMATED = LATCHED | {T.DIAGNOSTICS.name}
+_STAMPED_OFFSET = 4   # a header stamp follows the 4-byte CDR encapsulation
+
+
+def header_stamp(data: bytes) -> int | None:
+    """The header stamp [ns] of a CDR message that starts with a std_msgs/Header (None if too short)."""
+    if len(data) < _STAMPED_OFFSET + 8:
+        return None
+    sec = int.from_bytes(data[4:8], "little", signed=True)
+    nsec = int.from_bytes(data[8:12], "little")
+    return sec * 1_000_000_000 + nsec
+
+
+def newest_pair(first: list[bytes], second: list[bytes]) -> tuple[bytes, bytes] | None:
+    """The newest messages of two stamped streams that carry the same header stamp (None if none do).
+
+    The live view polls ``joint_states`` and ``wrench`` one after the other; the bridge may publish
+    a cycle between the two takes, so their newest samples need not belong to one t_k, while the
+    few kept samples (the subscription's depth) almost always hold a common one."""
+    by_stamp = {header_stamp(d): d for d in first}
+    for d in reversed(second):
+        s = header_stamp(d)
+        if s is not None and s in by_stamp:
+            return by_stamp[s], d
+    return None
 
 
 class DisplayRate:

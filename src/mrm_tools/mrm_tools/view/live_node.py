@@ -7,16 +7,22 @@ topics, so a slow view never makes a reliable writer in the loop wait for acknow
 run_info, enable, estop) are reliable transient-local as published.
 
 The cyclic topics are **polled**, not spun: their subscriptions belong to a second node that no
-executor serves, and a timer at :data:`POLL_TIMES_DISPLAY` × the display rate takes the newest
-sample of each (DDS keeps only that one). A spun subscription costs the view a Python callback per
-message — at 1 kHz on a busy 2-core machine more CPU than a niced process gets, so it fell behind
-and showed ≈ 10 Hz; polled, the view's cost follows the display rate, not the control rate.
+executor serves, and a plain thread (:class:`PollThread`, its own monotonic clock) takes the newest
+sample of each once per display period of **wall time**. A spun subscription costs the view a Python
+callback per message — at 1 kHz on a busy 2-core machine more CPU than a niced process gets, so it
+fell behind and showed ≈ 10 Hz. An rclpy timer in the executor woke only ≈ 22 times a second during
+a real-time run (session 8: the main thread 71 % in the executor's wait), and decimating by header
+stamp capped the view at the display rate × the run's real-time factor; polled from a thread by wall
+time, the view shows the display rate whatever the run's pace. ``joint_states`` and ``wrench`` keep a
+few samples so that a poll finds a pair of one cycle (:func:`display.newest_pair`).
 """
 
 from __future__ import annotations
 
 import os
 import sys
+import threading
+import time
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -24,7 +30,7 @@ from mrm_common import topics as T
 from mrm_common.ros.diagnostics import OK, Diagnostics
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
-from mrm_tools.view.display import LATCHED
+from mrm_tools.view.display import LATCHED, newest_pair
 from mrm_tools.view.server import DEFAULT_PORT, DEFAULT_RATE_HZ, ViewServer
 
 BEST_EFFORT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
@@ -36,8 +42,10 @@ NOT_SHOWN = (T.CLOCK, T.INTENTION_CARTESIAN, T.HUMAN_FORCE_TRUE)
 """Not subscribed: every message the view takes costs it a callback (≈10-30 µs at 1 kHz per topic)."""
 SHOWN_PER_JOINT = (T.EFFORT_COMMAND, T.CRITIC)
 """Per-joint topics the view shows; subscribed once robot_description tells the number of joints."""
-POLL_TIMES_DISPLAY = 2.0
-"""Polls per display period (two: a sample per display window even when the two clocks drift)."""
+PAIRED = (T.JOINT_STATES.name, T.WRENCH.name)
+"""Shown as a pair of one cycle (the 3D frame needs q and f of one t_k)."""
+PAIR_DEPTH = 8
+"""Samples kept of each paired topic between polls (≥ 2: the bridge may publish a cycle between the two takes)."""
 MAX_TAKES_PER_POLL = 64
 """At most this many samples taken from one subscription per poll (contract QoS keeps up to 10)."""
 
@@ -61,11 +69,13 @@ class ViewNode(MrmNode):
         self.polled = MrmNode("mrm_view_polled") if rate else None  # never added to an executor
         self.poll_subs: list = []
         self.polls = 0
+        self.poll_cpu_s = 0.0
+        """CPU time the polls took [s] (their thread's own, from ``time.thread_time``)."""
+        self._lock = threading.Lock()   # the poll thread and the executor's callbacks both feed the server
         for t in T.GLOBAL_TOPICS:
             if t not in NOT_SHOWN:
                 self._subscribe(t)
-        if rate:
-            self.create_timer(1.0 / (POLL_TIMES_DISPLAY * rate), self.guard(self.poll))
+        self.poller = PollThread(self.poll, 1.0 / rate, self.get_logger()) if rate else None
         self.diag = Diagnostics(self, self.collect, 1.0)
         self.get_logger().info(f"serving ws://127.0.0.1:{server.port} (display rate {rate:g} Hz)")
 
@@ -74,6 +84,7 @@ class ViewNode(MrmNode):
         r = self.server.rate
         return OK, f"serving ws://127.0.0.1:{self.server.port}", {
             "received": str(self.received), "shown": str(r.passed), "skipped": str(r.skipped), "polls": str(self.polls),
+            "poll_cpu_ms_mean": f"{1e3 * self.poll_cpu_s / max(1, self.polls):.3f}",
             "frames_3d": str(self.server.frames)}
 
     def _subscribe(self, t: T.TopicInfo) -> None:
@@ -82,24 +93,38 @@ class ViewNode(MrmNode):
         if t.name in LATCHED or self.polled is None:  # latched: rare and must not be missed; or every message
             self.create_subscription(cls, t.name, self.guard(self._receiver(t.name, t.msgtype)), qos, raw=True)
             return
+        if t.name in PAIRED and qos is BEST_EFFORT:
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=PAIR_DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT,
+                             durability=DurabilityPolicy.VOLATILE)
         sub = self.polled.create_subscription(cls, t.name, lambda _m: None, qos, raw=True)
         self.poll_subs.append((t.name, t.msgtype, sub))
 
     def poll(self) -> None:
-        """Take the newest sample of every polled topic and show it."""
-        self.polls += 1
-        for topic, msgtype, sub in list(self.poll_subs):
-            newest = None
-            with sub.handle:
-                for _ in range(MAX_TAKES_PER_POLL):
-                    got = sub.handle.take_message(sub.msg_type, True)
-                    if got is None:
-                        break
-                    newest = got[0]
-            if newest is not None:
-                self.on_message(topic, msgtype, newest)
+        """Take what every polled topic holds and show its newest sample (joint_states and wrench: the
+        newest pair of one cycle), undecimated: the poll's period is the display rate."""
+        with self._lock:
+            self.polls += 1
+            c0 = time.thread_time()
+            taken: dict[str, tuple[str, list[bytes]]] = {}
+            for topic, msgtype, sub in list(self.poll_subs):
+                got: list[bytes] = []
+                with sub.handle:
+                    for _ in range(MAX_TAKES_PER_POLL):
+                        msg = sub.handle.take_message(sub.msg_type, True)
+                        if msg is None:
+                            break
+                        got.append(msg[0])
+                if got:
+                    taken[topic] = (msgtype, got)
+            pair = newest_pair(taken[PAIRED[0]][1], taken[PAIRED[1]][1]) if all(t in taken for t in PAIRED) else None
+            for topic, (msgtype, got) in taken.items():
+                data = pair[PAIRED.index(topic)] if pair is not None and topic in PAIRED else got[-1]
+                self._show(topic, msgtype, data, decimate=False)
+            self.poll_cpu_s += time.thread_time() - c0
 
     def close(self) -> None:
+        if self.poller is not None:
+            self.poller.stop()
         if self.polled is not None:
             self.polled.destroy_node()
 
@@ -108,14 +133,52 @@ class ViewNode(MrmNode):
         return lambda data: self.on_message(topic, msgtype, data)
 
     def on_message(self, topic: str, msgtype: str, data: bytes) -> None:
+        """A spun subscription's message (latched topics; every topic at display rate 0)."""
+        with self._lock:
+            self._show(topic, msgtype, data, decimate=True)
+
+    def _show(self, topic: str, msgtype: str, data: bytes, decimate: bool) -> None:
         self.received += 1
-        self.server.feed(topic, self.get_clock().now().nanoseconds, data, msgtype)
+        self.server.feed(topic, self.get_clock().now().nanoseconds, data, msgtype, decimate=decimate)
         scene = self.server.scene
         if scene is not None and scene.n > self.n_subscribed:
             for i in range(self.n_subscribed + 1, scene.n + 1):
                 for t in SHOWN_PER_JOINT:
                     self._subscribe(t.for_joint(i))
             self.n_subscribed = scene.n
+
+
+class PollThread:
+    """Calls ``poll`` every ``period_s`` of monotonic wall time from a daemon thread until :meth:`stop`.
+
+    A late poll is not made up for (the next one is a period after it): the view shows the newest
+    sample, so catching up would only repeat it."""
+
+    def __init__(self, poll, period_s: float, logger) -> None:
+        if not period_s > 0:
+            raise ValueError(f"poll period must be > 0 s, got {period_s}")
+        self.period_s = period_s
+        self._poll = poll
+        self._logger = logger
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="mrm_view_poll", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        next_t = time.monotonic()
+        while not self._stop.is_set():
+            try:
+                self._poll()
+            except Exception as exc:   # noqa: BLE001 — a failed poll is logged, the view goes on
+                if self._stop.is_set():
+                    return
+                self._logger.warning(f"view poll failed: {type(exc).__name__}: {exc}")
+            next_t = max(next_t + self.period_s, time.monotonic())
+            self._stop.wait(max(0.0, next_t - time.monotonic()))
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
 
 
 def serve_live(host: str = "127.0.0.1", port: int = DEFAULT_PORT, rate_hz: float = DEFAULT_RATE_HZ) -> int:

@@ -24,7 +24,7 @@ from mrm_common import topics as T
 from mrm_common.bag.msgdefs import message_definition
 from mrm_common.errors import MrmError
 from mrm_common.ros import wire
-from mrm_tools.view.display import CycleFrame, CycleJoin, DisplayRate
+from mrm_tools.view.display import CycleFrame, CycleJoin, DisplayRate, header_stamp
 from mrm_tools.view.robot_scene import RobotScene
 from mrm_tools.view.scene_messages import markers_message, robot_message, transforms_message
 
@@ -34,7 +34,6 @@ TF, ROBOT, MARKERS, ERRORS = "/tf", "/mrm/view/robot", "/mrm/view/markers", "/mr
 ERROR_SCHEMA = {"type": "object", "properties": {
     "stamp_ns": {"type": "integer"}, "error_rad": {"type": "array", "items": {"type": "number"}},
     "error_mrad": {"type": "array", "items": {"type": "number"}}}}
-_STAMPED_OFFSET = 4   # a header stamp follows the 4-byte CDR encapsulation
 
 
 def topic_types(n_joints: int) -> dict[str, str]:
@@ -103,14 +102,18 @@ class ViewServer:
         return ch
 
     # ------------------------------------------------------------------ input
-    def feed(self, topic: str, log_time_ns: int, data: bytes, msgtype: str | None = None) -> bool:
-        """One message; returns True if it was shown (not decimated). Bad bytes are skipped."""
+    def feed(self, topic: str, log_time_ns: int, data: bytes, msgtype: str | None = None,
+             decimate: bool = True) -> bool:
+        """One message; returns True if it was shown (not decimated). Bad bytes are skipped.
+
+        ``decimate=False``: the caller already chose it (the live view's poll takes one per display period
+        of wall time); its stamp still becomes the log time."""
         self.resend_pending()
         msgtype = msgtype or self._types.get(topic) or topic_types(64).get(topic)
         if msgtype is None:
             return False
-        t = _header_stamp(data) if _has_header(msgtype) else log_time_ns
-        if t is None or not self.rate.passes(topic, t):
+        t = header_stamp(data) if _has_header(msgtype) else log_time_ns
+        if t is None or (decimate and not self.rate.passes(topic, t)):
             return False
         when = t
         self._channel(topic, msgtype).log(data, log_time=when)
@@ -196,9 +199,3 @@ def _has_header(msgtype: str) -> bool:
                        "diagnostic_msgs/msg/DiagnosticArray")
 
 
-def _header_stamp(data: bytes) -> int | None:
-    if len(data) < _STAMPED_OFFSET + 8:
-        return None
-    sec = int.from_bytes(data[4:8], "little", signed=True)
-    nsec = int.from_bytes(data[8:12], "little")
-    return sec * 1_000_000_000 + nsec
