@@ -27,10 +27,12 @@ def test_cia402_commands_equal_mrm_within_quantisation() -> None:
             assert rig.components[1].incomplete == 0
         return runs, unit
 
-    # the command path on the plain reference: with the lead of docs/algorithm.md D10 the reference
-    # carries Δt·q̂̈, which passes the estimator's reaction to the two position encodings (≈ 5e-7 rad
-    # apart) into the commands within a few cycles, before any command quantum shows
+    # the command path on the plain reference: the estimator's reaction to the two position encodings
+    # (≈ 5e-7 rad apart; its residual differencing amplifies them by 1/T) reaches the commands at once when
+    # a tick uses its own q̂ (docs/algorithm.md D11), and within a few cycles through the lead of D10 —
+    # before any command quantum shows; so this check takes q̂(k−1) as published
     runs, unit = both(load_scenario("nominal", {"duration_s": 0.4, "settle_s": 0.1,
+                                                "control.intention_lag_ticks": 1,
                                                 "controller.params.intention_extrapolation": False}))
     a, b = runs["mrm"].series.effort, runs["cia402"].series.effort
     d = np.abs(a - b)

@@ -11,7 +11,7 @@ DOC = Path(__file__).resolve().parents[2] / "docs" / "contract.md"
 
 def test_every_topic_of_topics_py_is_in_the_contract_with_its_type():
     text = DOC.read_text()
-    assert text.startswith("# mrm interface contract (v3)")
+    assert text.startswith("# mrm interface contract (v4)")
     for t in T.contract_topics(1):
         name = t.relative.replace("joint_1/", "joint_<i>/")
         row = [line for line in text.splitlines() if line.startswith(f"| `{name}` |")]

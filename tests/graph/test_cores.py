@@ -1,5 +1,6 @@
-"""ROS-free cores of the nodes: the player scheduler (lockstep buffering by stamp), the
-bridge core (watchdog on published ticks), the latency tracker."""
+"""ROS-free cores of the nodes: the player scheduler (lockstep buffering by stamp; the tests up to
+the lag-0 ones use the contract-v2 order, ``intention_lag=1``), the bridge core (watchdog on
+published ticks), the latency tracker."""
 
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ def state(j, k):
 
 
 def test_lockstep_first_tick_has_no_inputs_then_waits_for_k_minus_1():
-    s = PlayerScheduler((2,), lockstep=True)
+    s = PlayerScheduler((2,), lockstep=True, intention_lag=1)
     s.add_measurement(meas(0))
     (m, i, nb), = list(s.ready())
     assert m.stamp_ns == 0 and i is None and nb == {}
@@ -43,7 +44,7 @@ def test_lockstep_first_tick_has_no_inputs_then_waits_for_k_minus_1():
 
 
 def test_lockstep_out_of_order_arrivals_release_ticks_in_order_once():
-    s = PlayerScheduler((1, 3), lockstep=True)
+    s = PlayerScheduler((1, 3), lockstep=True, intention_lag=1)
     for k in range(4):
         s.add_measurement(meas(k))
     got = [m.stamp_ns for m, _, _ in s.ready()]
@@ -60,7 +61,7 @@ def test_lockstep_out_of_order_arrivals_release_ticks_in_order_once():
 
 
 def test_realtime_uses_newest_older_inputs_without_waiting():
-    s = PlayerScheduler((2,), lockstep=False)
+    s = PlayerScheduler((2,), lockstep=False, intention_lag=1)
     s.add_intention(intent(3))
     s.add_intention(intent(5))
     s.add_state(state(2, 4))
@@ -73,7 +74,7 @@ def test_realtime_waits_for_the_previous_ticks_intention_and_states_while_they_a
     """Real time: tick k waits for intention(k−1) and the neighbours' state(k−1) (the lockstep inputs)
     while their streams are alive; it then uses the newest older than t_k, as without the wait."""
     span = 10 * T
-    s = PlayerScheduler((2,), lockstep=False, alive_ticks=10)
+    s = PlayerScheduler((2,), lockstep=False, intention_lag=1, alive_ticks=10)
     s.add_measurement(meas(0))
     assert len(list(s.ready(0, span))) == 1  # the first tick never waits
     s.add_intention(intent(0))
@@ -91,7 +92,7 @@ def test_realtime_waits_for_the_previous_ticks_intention_and_states_while_they_a
 
 def test_realtime_input_wait_ends_with_a_newer_sample_or_for_a_dead_input_and_a_late_tick_waits_if_newest():
     span = 3 * T  # the lateness bound [ns]; alive_ticks 3: an input 3 ticks old is not waited for
-    s = PlayerScheduler((), lockstep=False, alive_ticks=3)
+    s = PlayerScheduler((), lockstep=False, intention_lag=1, alive_ticks=3)
     s.add_measurement(meas(0))
     s.add_intention(intent(0))
     s.add_measurement(meas(1))
@@ -119,7 +120,7 @@ def test_realtime_input_wait_ends_with_a_newer_sample_or_for_a_dead_input_and_a_
 def test_realtime_input_wait_counts_ticks_not_ns_when_the_emulator_slips():
     """An emulator that waited spaces its stamps several periods apart: the previous tick's inputs
     are then older than the lateness bound in ns but one tick old, and are still waited for."""
-    s = PlayerScheduler((2,), lockstep=False, alive_ticks=10)
+    s = PlayerScheduler((2,), lockstep=False, intention_lag=1, alive_ticks=10)
     for k in (0, 15, 30):  # 15 periods between samples (slipped)
         s.add_measurement(meas(k))
         assert len(list(s.ready(k * T, 10 * T))) == 1
@@ -134,7 +135,7 @@ def test_realtime_input_wait_counts_ticks_not_ns_when_the_emulator_slips():
 
 
 def test_realtime_waits_for_a_stream_not_heard_from_only_during_the_first_alive_ticks():
-    s = PlayerScheduler((2,), lockstep=False, alive_ticks=3)
+    s = PlayerScheduler((2,), lockstep=False, intention_lag=1, alive_ticks=3)
     s.add_measurement(meas(0))
     assert len(list(s.ready(0, 10 * T))) == 1
     s.add_measurement(meas(1))
@@ -149,13 +150,13 @@ def test_realtime_waits_for_a_stream_not_heard_from_only_during_the_first_alive_
 
 
 def test_realtime_never_waits_without_a_bound_or_with_its_inputs_in():
-    s = PlayerScheduler((2,), lockstep=False)
+    s = PlayerScheduler((2,), lockstep=False, intention_lag=1)
     for k in range(5):
         s.add_measurement(meas(k))
         assert len(list(s.ready(k * T, None))) == 1  # no alive_ticks: as before (nothing waited for)
         if k == 0:
             s.add_intention(intent(0))
-    c = PlayerScheduler((2,), lockstep=False, alive_ticks=10)
+    c = PlayerScheduler((2,), lockstep=False, intention_lag=1, alive_ticks=10)
     for k in range(5):  # inputs always in before the next sample (the composed process): never waits
         c.add_measurement(meas(k))
         assert len(list(c.ready(k * T, 10 * T))) == 1
@@ -169,7 +170,7 @@ def test_realtime_tick_older_than_the_bound_is_skipped_and_counted():
     (its answer would be refused) and counted if a newer one is in; one within the bound, or the
     newest (an emulator waiting for it publishes no newer one), is answered however late."""
     late_ns = 2 * T
-    s = PlayerScheduler((), lockstep=False)
+    s = PlayerScheduler((), lockstep=False, intention_lag=1)
     skipped = []
     for k in (1, 2, 3, 4):
         s.add_measurement(meas(k))
@@ -181,9 +182,53 @@ def test_realtime_tick_older_than_the_bound_is_skipped_and_counted():
         s.add_measurement(meas(k))
     lockstep_off = [m.stamp_ns for m, _, _ in s.ready(now_ns=99 * T, late_ns=None)]
     assert lockstep_off == [6 * T, 7 * T]  # no bound: nothing is late
-    ls = PlayerScheduler((), lockstep=True)
+    ls = PlayerScheduler((), lockstep=True, intention_lag=1)
     ls.add_measurement(meas(0))
     assert len(list(ls.ready(now_ns=99 * T, late_ns=late_ns))) == 1  # lockstep is never late
+
+
+def test_lag0_lockstep_tick_waits_for_its_own_intention_and_the_previous_states():
+    """D11: tick k needs intention(k) (the estimator answers the sample first), neighbours still from k−1."""
+    s = PlayerScheduler((2,), lockstep=True)
+    s.add_measurement(meas(0))
+    assert list(s.ready()) == []  # even the first tick waits for intention(0)
+    s.add_intention(intent(0))
+    (m, i, nb), = list(s.ready())
+    assert m.stamp_ns == 0 and i.stamp_ns == 0 and nb == {}
+    s.add_measurement(meas(1))
+    s.add_state(state(2, 0))
+    assert list(s.ready()) == []  # intention(0) is not tick 1's
+    s.add_intention(intent(1))
+    (m, i, nb), = list(s.ready())
+    assert (m.stamp_ns, i.stamp_ns, nb[2].stamp_ns) == (T, T, 0)
+
+
+def test_lag0_realtime_waits_for_this_ticks_intention_then_takes_it():
+    span = 10 * T
+    s = PlayerScheduler((2,), lockstep=False, alive_ticks=10)
+    s.add_measurement(meas(0))
+    assert list(s.ready(0, span)) == []  # the first tick waits for its own intention (no neighbour state due)
+    s.add_intention(intent(0))
+    (m, i, nb), = list(s.ready(0, span))
+    assert (m.stamp_ns, i.stamp_ns, nb) == (0, 0, {})
+    s.add_state(state(2, 0))
+    s.add_measurement(meas(1))
+    assert list(s.ready(T, span)) == [] and s.waited_ticks == 2  # intention(1) is coming
+    s.add_intention(intent(1))
+    (m, i, nb), = list(s.ready(T, span))
+    assert (m.stamp_ns, i.stamp_ns, nb[2].stamp_ns) == (T, T, 0)  # at or before t_k; states strictly older
+    s.add_measurement(meas(2))
+    s.add_measurement(meas(3))  # a newer sample ends the wait: tick 2 goes with intention(1)
+    assert [(m.stamp_ns, i.stamp_ns) for m, i, _ in s.ready(3 * T, span)] == [(2 * T, T)]
+    first = PlayerScheduler((), lockstep=False, alive_ticks=10)
+    first.add_measurement(meas(0))
+    first.add_measurement(meas(1))  # no estimator yet: a newer sample releases the first tick without q̂
+    assert [(m.stamp_ns, i) for m, i, _ in first.ready(T, span)][:1] == [(0, None)]
+
+
+def test_intention_lag_is_zero_or_one():
+    with pytest.raises(ValueError, match="intention_lag"):
+        PlayerScheduler((), lockstep=True, intention_lag=2)
 
 
 def test_latency_tracker_completes_a_cycle_when_every_player_answered():

@@ -134,6 +134,8 @@ class BridgeRun:
         self.stale_published: dict[int, int] = {}
         """Per joint whose command went stale: published cycles after its last command at detection."""
         self.command_wait = CommandWait(command_wait_s if cycle.slips and not self.lockstep else 0.0)
+        self._unheard_given_up: set[int] = set()
+        """Joints never heard from that a wait already timed out for (not waited for again)."""
 
     # ---------------------------------------------------------------- operator
     def on_enable(self, value: bool, estop_publishers: int) -> None:
@@ -277,8 +279,12 @@ class BridgeRun:
         due = (self.clock_ns() - origin + self.T // 2) // self.T  # nearest tick: robust to jitter
         if due <= self.cycle.cycle:
             return
-        if self.command_wait.enabled and self.command_wait.hold_tick(self.monotonic(), self._awaited()):
-            return  # an emulator waits for its answering controllers (its time slips meanwhile)
+        if self.command_wait.enabled:
+            awaited, timeouts = self._awaited(), self.command_wait.timeouts
+            if self.command_wait.hold_tick(self.monotonic(), awaited):
+                return  # an emulator waits for its answering controllers (its time slips meanwhile)
+            if self.command_wait.timeouts > timeouts:  # not coming: a joint never heard from is not waited for again
+                self._unheard_given_up.update(j for j in awaited if self.sup.last_command_stamp(j) is None)
         late = due - 1 - self.cycle.cycle
         if late > 0 and self.cycle.slips:
             self.cycle.slip(late)  # an emulator late for its own ticks: the emulated time slips
@@ -294,13 +300,16 @@ class BridgeRun:
 
     def _awaited(self) -> list[int]:
         """Joints without a command for the newest sample that are still answering (their newest
-        command within the lifetime): the ones an emulator waits for."""
+        command within the lifetime), or not heard from yet (the controllers are up before the enable;
+        once a wait for one times out it is not waited for again): the ones an emulator waits for.
+        Without the start-up wait the first samples went out before the first answers, and a player
+        waiting for this tick's intention (docs/algorithm.md D11) was released by the next sample."""
         stamp = self.cycle_stamp(self.cycle.cycle)
         oldest = self.sup.oldest_within_lifetime(stamp)
         out = []
         for j in self.latency.missing(stamp):
             last = self.sup.last_command_stamp(j)
-            if last is not None and last >= oldest:
+            if (last is None and j not in self._unheard_given_up) or (last is not None and last >= oldest):
                 out.append(j)
         return out
 

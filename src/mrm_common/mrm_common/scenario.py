@@ -35,6 +35,11 @@ SCENARIO_SCHEMA: Schema = {
         "integrator": Field("str", default="imex", choices=("imex", "rk4"),
                             doc="plant integrator: RK4 linearly implicit in the friction (imex) or plain RK4"),
         "effort_limit_scale": Field("float", default=1.0, low=0.01, high=1.0, doc="fraction of each module's torque limit allowed"),
+        "intention_lag_ticks": Field("int", default=0, low=0, high=1,
+                                     doc="which tick's intention a player's command of tick k uses: 0 = q̂(k) (the "
+                                         "estimator answers each sample before the players; default), 1 = q̂(k−1) "
+                                         "(contract v2: the players never wait for the estimator; a period more in "
+                                         "the force loop, docs/algorithm.md D11)"),
     },
     "human": {
         "damping": Field("floats", default=[20.0, 20.0, 20.0], low=0.0, high=1e4, length=3, doc="C_H diagonal [N·s/m]"),
@@ -139,6 +144,11 @@ class Scenario:
     @property
     def period_s(self) -> float:
         return 1.0 / self.data["control"]["rate_hz"]
+
+    @property
+    def intention_lag_ticks(self) -> int:
+        """0: a player's command of tick k uses q̂(k); 1: q̂(k−1) (``control.intention_lag_ticks``)."""
+        return int(self.data["control"]["intention_lag_ticks"])
 
     @property
     def n_cycles(self) -> int:

@@ -4,8 +4,9 @@ One tick k, exactly as the graph runs it (contract: "The cycle")::
 
     js, wr = plant.measure(t_k)                       # bridge samples, stamps t_k
     intent_k = estimator.update(js, wr)               # intention_estimator answers
-    out_i = player_i.update(own(js), intent_{k-1},    # each player, own joint only,
-                            {j: state_j(k-1)})        #   neighbours from k-1
+    out_i = player_i.update(own(js), intent_k,        # each player, own joint only, this tick's q̂
+                            {j: state_j(k-1)})        #   (intent_{k-1} with control.intention_lag_ticks 1),
+                                                      #   neighbours from k-1
     plant.step(supervisor(effort_1..n))               # bridge applies over [t_k, t_k+T)
 
 so a lockstep graph run with the same scenario and seed records the same
@@ -120,6 +121,7 @@ def run_scenario(scenario: Scenario, *, observer: CycleObserver | None = None, p
     prev_intent: IntentionSample | None = None
     prev_states: dict = {}
     wiring = [(p, p.joint_index - 1, tuple(p.neighbours)) for p in players]
+    same_tick = scenario.intention_lag_ticks == 0   # the players use this tick's q̂ (D11) or the previous one's
     t0 = time.perf_counter()
     every = max(1, K // 50)
     for k in range(K):
@@ -130,7 +132,7 @@ def run_scenario(scenario: Scenario, *, observer: CycleObserver | None = None, p
         outs = []
         for p, i, neighbours in wiring:
             nb = {j: prev_states[j] for j in neighbours if j in prev_states}
-            outs.append(p.update(JointMeasurement(t_ns, pos[i], vel[i], eff[i]), prev_intent, nb))
+            outs.append(p.update(JointMeasurement(t_ns, pos[i], vel[i], eff[i]), intent if same_tick else prev_intent, nb))
         cmd = [o.command.effort for o in outs]
         truth = plant.truth
         if observer is not None:

@@ -6,7 +6,7 @@ them the recorded ``joint_states`` and ``wrench`` of every cycle, open loop, exa
 the order of the cycle (contract: "The cycle")::
 
     intent_k = estimator.update(js_k, wrench_k)
-    u_i(k)   = player_i.update(js_k[i], intent_{k-1}, {j: state_j(k-1)})
+    u_i(k)   = player_i.update(js_k[i], intent_k, {j: state_j(k-1)})   # intent_{k-1}: intention_lag_ticks 1
 
 and compares every ``γ_i·u_i(k)`` with the recorded ``joint_<i>/effort_command`` at
 t_k (and q̂(k) with the recorded ``intention``). A lockstep bag (``mrm sim``, or
@@ -167,6 +167,15 @@ def _latest_before(table: dict[int, WrenchSample], stamps: list[int], t: int) ->
     return table[stamps[k]] if k >= 0 else None
 
 
+def _with_recorded_cycle_order(raw: dict) -> dict:
+    """The recorded scenario, with ``control.intention_lag_ticks: 1`` if it predates that key: a bag
+    recorded before it was added (docs/algorithm.md D11) ran with the players on q̂(k−1)."""
+    control = raw.get("control") if isinstance(raw, dict) else None
+    if isinstance(control, dict) and "intention_lag_ticks" not in control:
+        return {**raw, "control": {**control, "intention_lag_ticks": 1}}
+    return raw
+
+
 def regress_bag(path: Path | str, tolerance: float = DEFAULT_TOLERANCE) -> RegressionReport:
     """Recompute a recorded run's commands open loop from its joint_states and wrench.
 
@@ -175,7 +184,7 @@ def regress_bag(path: Path | str, tolerance: float = DEFAULT_TOLERANCE) -> Regre
     """
     rec = read_recorded_run(path)
     info = rec.run_info
-    scenario = scenario_from_dict(info["scenario"])
+    scenario = scenario_from_dict(_with_recorded_cycle_order(info["scenario"]))
     weights = info.get("initial_weights") or None
     notes: list[str] = []
     if not weights and scenario["controller"].get("weights_file"):
@@ -185,6 +194,7 @@ def regress_bag(path: Path | str, tolerance: float = DEFAULT_TOLERANCE) -> Regre
     w_stamps = sorted(rec.wrench)
     fresh: dict[int, dict[int, float]] = {p.joint_index: {} for p in players}
     intent_diff = float("nan")
+    same_tick = scenario.intention_lag_ticks == 0
     prev_intent = None
     prev_states: dict = {}
     for js in rec.joint_states:
@@ -199,7 +209,8 @@ def regress_bag(path: Path | str, tolerance: float = DEFAULT_TOLERANCE) -> Regre
         for p in players:
             i = p.joint_index - 1
             meas = JointMeasurement(t, float(js.position[i]), float(js.velocity[i]), float(js.effort[i]))
-            out = p.update(meas, prev_intent, {j: prev_states[j] for j in p.neighbours if j in prev_states})
+            out = p.update(meas, intent if same_tick else prev_intent,
+                           {j: prev_states[j] for j in p.neighbours if j in prev_states})
             outs.append(out)
             fresh[p.joint_index][t] = float(out.command.effort)
         prev_intent = intent

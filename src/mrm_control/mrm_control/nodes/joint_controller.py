@@ -96,7 +96,8 @@ class JointController(MrmNode):
                                f"{'lockstep' if p['lockstep'] else 'real time'}")
 
     def _scheduler(self) -> PlayerScheduler:
-        return PlayerScheduler(tuple(self.player.neighbours), bool(self.p["lockstep"]), alive_ticks=self.alive_ticks)
+        return PlayerScheduler(tuple(self.player.neighbours), bool(self.p["lockstep"]), alive_ticks=self.alive_ticks,
+                               intention_lag=self.scenario.intention_lag_ticks)
 
     # ---------------------------------------------------------------- inputs
     def _stale(self, stamp: int, last: int | None) -> bool:

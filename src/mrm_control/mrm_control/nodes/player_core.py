@@ -1,10 +1,11 @@
 """When a player may compute tick k, ROS-free: buffers by stamp (contract "The cycle").
 
-Lockstep: tick k needs ``joint_states``(k), ``intention``(k−1) and every neighbour's
-``player_state``(k−1), where k−1 is the previous tick this player computed; its first tick
-uses no intention and no neighbour states (as the in-process run at k = 0). Real time: a
-tick is computed with the newest intention and neighbour states older than t_k (missing ones
-are simply absent) once those of the previous tick are in, or are not coming: a *bounded
+Lockstep: tick k needs ``joint_states``(k), ``intention``(k) (``intention_lag`` 0, the default;
+``intention``(k−1) with 1) and every neighbour's ``player_state``(k−1), where k−1 is the previous
+tick this player computed; its first tick uses no neighbour states (and, with lag 1, no intention),
+as the in-process run at k = 0. Real time: a tick is computed with the newest intention at or before
+t_k (lag 0; before t_k with lag 1) and the newest neighbour states older than t_k (missing ones are
+simply absent) once those the tick is due are in, or are not coming: a *bounded
 wait* (:meth:`PlayerScheduler.awaits_inputs`). It ends when they arrive, when a newer
 ``joint_states`` arrives (the tick is then a period late), or at once for an input whose
 newest sample is more ticks old than the lateness bound in periods (its node is dead or that
@@ -52,15 +53,19 @@ class PlayerScheduler:
 
     Args:
         neighbours: the joints whose player_state the player reads.
-        lockstep: wait for exact k−1 inputs (True) or use the newest (False).
+        lockstep: wait for exact inputs (True) or use the newest (False).
+        intention_lag: 0 = tick k uses intention(k), 1 = intention(k−1) (docs/algorithm.md D11).
         keep: how many stamps of each input to keep (default: 64 in lockstep, where a tick waits for
             exact stamps; 4 in real time, where only the newest inputs older than the tick count).
     """
 
     def __init__(self, neighbours: tuple[int, ...], lockstep: bool, keep: int | None = None,
-                 alive_ticks: int | None = None) -> None:
+                 alive_ticks: int | None = None, intention_lag: int = 0) -> None:
+        if intention_lag not in (0, 1):
+            raise ValueError(f"intention_lag must be 0 or 1 ticks, got {intention_lag!r}")
         self.neighbours = tuple(neighbours)
         self.lockstep = lockstep
+        self.intention_lag = intention_lag
         self.keep = keep if keep is not None else (64 if lockstep else 4)
         self.alive_ticks = alive_ticks
         """Real time: an input is waited for while its newest sample is at most this many ticks old
@@ -110,7 +115,7 @@ class PlayerScheduler:
                 continue
             late = False
             if self.lockstep:
-                got = self._inputs_lockstep()
+                got = self._inputs_lockstep(stamp)
                 if got is None:
                     return
             else:
@@ -134,38 +139,50 @@ class PlayerScheduler:
             yield m, got[0], got[1]
 
     def awaits_inputs(self, stamp: int) -> bool:
-        """Real time: tick ``stamp`` still waits for an intention or a neighbour state of the previous
-        tick (``prev_stamp``): one of them has no sample at or after it yet, and its newest sample is
-        at most ``alive_ticks`` ticks old (it is coming). One never received is waited for during the
-        first ``alive_ticks`` ticks only (the estimator or a neighbour may start later than the bridge).
-        Never for the first tick, without ``alive_ticks``, or once a newer ``joint_states`` is in."""
+        """Real time: tick ``stamp`` still waits for the intention it is due (of this tick with lag 0, of
+        the previous one, ``prev_stamp``, with lag 1) or a neighbour state of the previous tick: one of
+        them has no sample at or after the due stamp yet, and its newest sample is at most
+        ``alive_ticks`` ticks old (it is coming). One never received is waited for during the first
+        ``alive_ticks`` ticks only (the estimator or a neighbour may start later than the bridge).
+        The first tick waits only for its own intention (lag 0), until a newer ``joint_states`` releases it.
+        Never without ``alive_ticks`` or once a newer ``joint_states`` is in."""
         prev = self.prev_stamp
-        if prev is None or self.alive_ticks is None or self._has_newer(stamp):
+        if self.alive_ticks is None or self._has_newer(stamp):
             return False
+        if prev is None:
+            return self.intention_lag == 0 and stamp not in self._intent
         oldest_alive = self._ticks[0]  # the tick alive_ticks before this one (or the oldest seen)
         young = len(self._ticks) < self.alive_ticks  # a stream not heard from yet may still be starting
-        streams: list[Iterable[int]] = [self._intent.keys(), *(b.keys() for b in self._states.values())]
-        for stamps in streams:
+        due_intent = stamp if self.intention_lag == 0 else prev
+        streams: list[tuple[int, Iterable[int]]] = [(due_intent, self._intent.keys()),
+                                                    *((prev, b.keys()) for b in self._states.values())]
+        for due, stamps in streams:
             newest = max(stamps, default=None)
             if newest is None:
                 if young:
                     return True
                 continue
-            # past the previous tick already (at or after it: in, or that one was skipped), or dead
-            if prev > newest >= oldest_alive:
+            # at or past the due stamp already (in, or that one was skipped), or dead
+            if due > newest >= oldest_alive:
                 return True
         return False
 
     def _has_newer(self, stamp: int) -> bool:
         return any(t > stamp for t in self._meas)
 
-    def _inputs_lockstep(self):
+    def _inputs_lockstep(self, stamp: int):
         prev = self.prev_stamp
+        intent = None
+        if self.intention_lag == 0:
+            intent = self._intent.get(stamp)
+            if intent is None:
+                return None
         if prev is None:
-            return None, {}
-        intent = self._intent.get(prev)
-        if intent is None:
-            return None
+            return intent, {}
+        if self.intention_lag == 1:
+            intent = self._intent.get(prev)
+            if intent is None:
+                return None
         states = {}
         for j in self.neighbours:
             s = self._states[j].get(prev)
@@ -175,7 +192,7 @@ class PlayerScheduler:
         return intent, states
 
     def _inputs_newest(self, stamp: int):
-        older = [t for t in self._intent if t < stamp]
+        older = [t for t in self._intent if t < stamp + (1 if self.intention_lag == 0 else 0)]
         intent = self._intent[max(older)] if older else None
         states = {}
         for j, buf in self._states.items():
