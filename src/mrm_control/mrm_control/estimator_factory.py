@@ -25,16 +25,33 @@ ESTIMATED_FORCE_LEARNING_RATE = 0.02
 ESTIMATED_FORCE_LEAD_ZERO_RATIO = 0.6
 
 
-def pd_zero_rad_s(scenario) -> float:
-    """ω_d = ω_n/(2ζ) [rad/s] of the scenario's players (their ``bandwidth_rad_s``, ``damping_ratio``)."""
+#: The force loop's delay outside the estimator (docs/algorithm.md E11) [periods]: in lockstep the
+#: command of t_k drives [t_k, t_k+T) (the zero-order hold: ½ period); in real time it drives the period
+#: after (``command_delay_periods`` 1 of sim_bridge, the next SYNC of a CAN module): 1½.
+LOCKSTEP_LOOP_DELAY_PERIODS = 0.5
+REAL_TIME_LOOP_DELAY_PERIODS = 1.5
+
+
+def _players_pd(scenario) -> tuple[float, float]:
+    """(ω_n [rad/s], ζ) of the scenario's players (their ``bandwidth_rad_s``, ``damping_ratio``), or (0, 0)."""
     name = scenario["controller"]["name"]
     schema = controller_params_schema(name)
     raw = controller_params(name, scenario["controller"]["params"])
     if "bandwidth_rad_s" not in schema or "damping_ratio" not in schema:
-        return 0.0
+        return 0.0, 0.0
     wn = float(design_bandwidth(dict(raw), 1.0 / scenario.rate_hz)["bandwidth_rad_s"])  # the players' own rule
-    zeta = float(raw.get("damping_ratio", schema["damping_ratio"].default))
-    return wn / (2.0 * zeta)
+    return wn, float(raw.get("damping_ratio", schema["damping_ratio"].default))
+
+
+def pd_zero_rad_s(scenario) -> float:
+    """ω_d = ω_n/(2ζ) [rad/s] of the scenario's players (0 for a controller without them)."""
+    wn, zeta = _players_pd(scenario)
+    return wn / (2.0 * zeta) if zeta > 0.0 else 0.0
+
+
+def pd_bandwidth_rad_s(scenario) -> float:
+    """ω_n [rad/s] of the scenario's players (0 for a controller without one)."""
+    return _players_pd(scenario)[0]
 
 
 def make_kinematics(model: Any, params: dict[str, Any]):
@@ -59,7 +76,7 @@ def make_kinematics(model: Any, params: dict[str, Any]):
                                                  tolerance_m=params["ik_tolerance_m"])
 
 
-def make_estimator(scenario, robot_spec, model: Any | None = None) -> IntentionEstimator:
+def make_estimator(scenario, robot_spec, model: Any | None = None, lockstep: bool = True) -> IntentionEstimator:
     """The scenario's intention estimator.
 
     Args:
@@ -69,6 +86,8 @@ def make_estimator(scenario, robot_spec, model: Any | None = None) -> IntentionE
             :data:`ESTIMATED_FORCE_LEAD_ZERO_RATIO` × ω_d and α_A = :data:`ESTIMATED_FORCE_LEARNING_RATE`).
         robot_spec: the module chain (``mrm_description.robot_spec.RobotSpec``).
         model: an existing ``RobotModel`` of that chain (built here if None).
+        lockstep: the run's mode, for the force loop's delay (E11: :data:`LOCKSTEP_LOOP_DELAY_PERIODS` or
+            :data:`REAL_TIME_LOOP_DELAY_PERIODS`).
 
     Raises:
         ParameterError: a bad ``estimator.params`` key (named with its full dotted path).
@@ -76,6 +95,10 @@ def make_estimator(scenario, robot_spec, model: Any | None = None) -> IntentionE
     raw = dict(scenario["estimator"]["params"] or {})
     if "pd_zero_rad_s" not in raw:
         raw["pd_zero_rad_s"] = pd_zero_rad_s(scenario)
+    if "pd_bandwidth_rad_s" not in raw:
+        raw["pd_bandwidth_rad_s"] = pd_bandwidth_rad_s(scenario)
+    if "force_loop_delay_periods" not in raw:
+        raw["force_loop_delay_periods"] = LOCKSTEP_LOOP_DELAY_PERIODS if lockstep else REAL_TIME_LOOP_DELAY_PERIODS
     if scenario["human"]["force_source"] == "estimated":
         if "lead_zero_rad_s" not in raw and raw["pd_zero_rad_s"] > 0.0:
             raw["lead_zero_rad_s"] = ESTIMATED_FORCE_LEAD_ZERO_RATIO * raw["pd_zero_rad_s"]

@@ -46,6 +46,7 @@ from mrm_common.signals import IntentionSample, JointStateSample, WrenchSample
 from mrm_control.base import IntentionEstimatorBase
 from mrm_control.filters import CriticalSvf
 from mrm_control.ik import HandleKinematics
+from mrm_control.force_loop_bound import ForceLoopBound, force_loop_bound
 from mrm_control.rbf import AxisRbf
 
 PARAMS: dict[str, Field] = {
@@ -74,6 +75,20 @@ PARAMS: dict[str, Field] = {
                                  "moves the force loop's zero from the players' PD zero ω_d to ω_i [rad/s] (0 = off)"),
     "pd_zero_rad_s": Field("float", default=0.0, low=0.0, high=1e5,
                            doc="ω_d = ω_n/(2ζ) of the players' PD [rad/s] (make_estimator sets it; the lead needs it)"),
+    "pd_bandwidth_rad_s": Field("float", default=0.0, low=0.0, high=1e5,
+                                doc="ω_n of the players' PD [rad/s] (make_estimator sets it; the force-loop bound needs it)"),
+    "force_loop_delay_periods": Field("float", default=0.0, low=0.0, high=100.0,
+                                      doc="the force loop's delay outside the estimator [periods]: 0.5 in lockstep (the "
+                                          "hold), 1.5 in real time (+ the command's period); make_estimator sets it; "
+                                          "0 = no bound on the force-loop gain (docs/algorithm.md E11)"),
+    "force_loop_phase_rad": Field("float", default=1.2, low=0.01, high=3.0,
+                                  doc="κ: the force-loop gain is lowered so that ω_c·τ ≤ κ for the identified human "
+                                      "damping [rad] (rings from ≈ 1.6-1.9, E11)"),
+    "damping_id_highpass_hz": Field("float", default=10.0, low=0.1, high=1000.0,
+                                    doc="corner of the high-passes of the human-damping identification [Hz] (above "
+                                        "the handshake's band)"),
+    "damping_id_window_s": Field("float", default=0.2, low=0.005, high=100.0,
+                                 doc="averaging window of the human-damping identification [s]"),
     "ik": Field("str", default="auto", choices=("auto", "analytic", "dls"),
                 doc="ξ⁻¹: closed form (2-joint planar only), damped least squares, or auto"),
     "ik_damping_m": Field("float", default=1e-3, low=0.0, high=1.0, doc="DLS damping λ [m]"),
@@ -175,6 +190,8 @@ class IntentionEstimator(IntentionEstimatorBase):
         """Forget weights and filter state; the next good input starts everything again from there."""
         self._started = False
         self.axes: tuple[int, ...] = ()
+        self.force_loop: ForceLoopBound | None = None
+        """E11: the force-loop gain bound (built at the first sample, when the axes are known; None = off)."""
         self.weights: dict[int, list[float]] = {}
         self._features: dict[int, tuple[list[float], float]] = {}
         self._z_ref = [0.0, 0.0, 0.0]
@@ -193,6 +210,7 @@ class IntentionEstimator(IntentionEstimatorBase):
             jac = self.kin.jacobian(q)
             axes = tuple(a for a in range(3) if math.sqrt(sum(v * v for v in jac[a])) > 1e-6)
         self.axes = axes
+        self.force_loop = force_loop_bound(self.params, self.period_s, axes)
         self.weights = {a: [0.0] * self.rbf.size for a in axes}
         self._features = {}
         self._z_ref = list(z)
@@ -232,6 +250,8 @@ class IntentionEstimator(IntentionEstimatorBase):
         zd = kin.velocity(q, dq)
         if not self._started:
             self._start(q, z)
+        bound = self.force_loop
+        scale = bound.update(f, zd) if bound is not None else 1.0   # E11: the gain for the human present
         zhat = list(z)
         wmax, fclip = self._wmax, self._fclip
         for a in self.axes:
@@ -243,7 +263,7 @@ class IntentionEstimator(IntentionEstimatorBase):
             prev = self._features.get(a)
             if prev is not None:
                 s_prev, nrm = prev
-                g = self._alpha_t * fa / (_EPS + nrm) if self._normalised else self._alpha_t * fa
+                g = scale * self._alpha_t * fa / (_EPS + nrm) if self._normalised else scale * self._alpha_t * fa
                 d = self._decay
                 w = [d * wj + g * sj for wj, sj in zip(w, s_prev)]
                 if max(w) > wmax or min(w) < -wmax:
@@ -255,7 +275,7 @@ class IntentionEstimator(IntentionEstimatorBase):
             o = sum(map(mul, w, s))
             if self._lead_gain:
                 lp = self._lead_f[a] = self._lead_f[a] + self._lead_a * (fa - self._lead_f[a])
-                o += self._lead_gain * lp
+                o += scale * self._lead_gain * lp
             self.offset[a] = o
             zhat[a] = z[a] + o
 

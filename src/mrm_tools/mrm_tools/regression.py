@@ -157,7 +157,7 @@ def make_cores(scenario: Scenario, initial_weights: dict | None, lockstep: bool 
                                weights=[float(x) for x in w]))
         else:
             players.append(make_player(scenario, robot, i, est, lockstep))
-    return make_estimator(scenario, robot), players
+    return make_estimator(scenario, robot, lockstep=lockstep), players
 
 
 def _latest_before(table: dict[int, WrenchSample], stamps: list[int], t: int) -> WrenchSample | None:

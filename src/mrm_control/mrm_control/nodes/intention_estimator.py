@@ -47,7 +47,7 @@ class IntentionEstimatorNode(MrmNode):
         self.names = joint_names(self.n)
         self.period_ns = int(round(1e9 / sc.rate_hz))
         self.late_ns = None if p["lockstep"] else p["late_after_s"] * 1e9
-        self.estimator = make_estimator(sc, robot)
+        self.estimator = make_estimator(sc, robot, lockstep=bool(p["lockstep"]))
         self.drops = DropCounter()
         self.new_run = NewRunDetector(self.period_ns)
         self.rate = RateMeter()
@@ -112,6 +112,10 @@ class IntentionEstimatorNode(MrmNode):
 
     def collect(self):
         kv = {"rate_hz": f"{self.rate.rate_hz():.1f}", "cycles": str(self.rate.count), **self.drops.values()}
+        bound = getattr(self.estimator, "force_loop", None)
+        if bound is not None:  # E11: the identified human damping and the force-loop gain scale
+            kv["human_damping_n_s_per_m"] = " / ".join(f"{c:.1f}" for c in bound.damping)
+            kv["force_loop_scale"] = f"{bound.scale:.3f}"
         return OK, "running" if self.rate.count else "waiting for joint_states and wrench", kv
 
 
