@@ -35,11 +35,12 @@ SCENARIO_SCHEMA: Schema = {
         "integrator": Field("str", default="imex", choices=("imex", "rk4"),
                             doc="plant integrator: RK4 linearly implicit in the friction (imex) or plain RK4"),
         "effort_limit_scale": Field("float", default=1.0, low=0.01, high=1.0, doc="fraction of each module's torque limit allowed"),
-        "intention_lag_ticks": Field("int", default=0, low=0, high=1,
+        "intention_lag_ticks": Field("int", default=None, nullable=True, low=0, high=1,
                                      doc="which tick's intention a player's command of tick k uses: 0 = q̂(k) (the "
-                                         "estimator answers each sample before the players; default), 1 = q̂(k−1) "
-                                         "(contract v2: the players never wait for the estimator; a period more in "
-                                         "the force loop, docs/algorithm.md D11)"),
+                                         "estimator answers each sample before the players), 1 = q̂(k−1) (contract v3: "
+                                         "the players never wait for the estimator; a period more in the force loop); "
+                                         "default: 0 with the handle sensor, 1 with human.force_source estimated "
+                                         "(docs/algorithm.md D11)"),
     },
     "human": {
         "damping": Field("floats", default=[20.0, 20.0, 20.0], low=0.0, high=1e4, length=3, doc="C_H diagonal [N·s/m]"),
@@ -147,8 +148,12 @@ class Scenario:
 
     @property
     def intention_lag_ticks(self) -> int:
-        """0: a player's command of tick k uses q̂(k); 1: q̂(k−1) (``control.intention_lag_ticks``)."""
-        return int(self.data["control"]["intention_lag_ticks"])
+        """0: a player's command of tick k uses q̂(k); 1: q̂(k−1) (``control.intention_lag_ticks``; unset: 1
+        with an estimated force, whose noise the same-tick q̂ passes straight on, else 0; docs/algorithm.md D11)."""
+        lag = self.data["control"]["intention_lag_ticks"]
+        if lag is None:
+            return 1 if self.data["human"]["force_source"] == "estimated" else 0
+        return int(lag)
 
     @property
     def n_cycles(self) -> int:
