@@ -15,7 +15,7 @@ from mrm_description.robot_spec import load_robot
 
 
 def run(controller: str, offset, seconds: float, stiffness: float = 300.0, damping: float = 20.0):
-    """Lockstep loop (contract cycle) against a human holding a static target z_Hd = z(0) + offset."""
+    """Lockstep loop (contract v3 order: the players on q̂(k−1)) against a human holding a static target z_Hd = z(0) + offset."""
     probe = load_scenario("nominal")
     robot = load_robot(probe.robot_path)
     z0 = RobotModel(robot).handle_position(np.asarray(robot.home_q, float))
