@@ -121,3 +121,31 @@ def test_initial_weights_come_from_run_info(tmp_path, monkeypatch):
 
     stripped = regress_bag(_copy_bag(bag, tmp_path / "stripped", strip))
     assert not stripped.used_initial_weights and not stripped.passed
+
+
+def test_a_bag_from_before_the_cycle_order_key_regresses_in_its_own_order(tmp_path):
+    """A bag recorded before contract v4 has no ``control.intention_lag_ticks`` in its run_info and ran with
+    the players on q̂(k−1): every rebuild of the run (open loop here, the graph's through the same reader)
+    must take that order, not today's default."""
+    import yaml
+
+    from mrm_tools.regression import read_recorded_run
+    from mrm_tools.sim_recorder import record_lockstep_bag
+
+    bag = record_lockstep_bag(tmp_path / "v3", "nominal", 0.2, overrides={"control.intention_lag_ticks": 1})
+
+    def run_info_edit(set_lag):
+        def edit(topic: str, t: int, data: bytes) -> bytes:
+            if topic != "/mrm/run_info":
+                return data
+            info = yaml.safe_load(msg.decode(msg.STRING, data).data)
+            info["scenario"]["control"].pop("intention_lag_ticks")
+            if set_lag is not None:
+                info["scenario"]["control"]["intention_lag_ticks"] = set_lag
+            return msg.encode_string(yaml.safe_dump(info))
+        return edit
+
+    old = _copy_bag(bag, tmp_path / "old", run_info_edit(None))
+    assert read_recorded_run(old).run_info["scenario"]["control"]["intention_lag_ticks"] == 1
+    assert regress_bag(old).passed
+    assert not regress_bag(_copy_bag(bag, tmp_path / "now", run_info_edit(0))).passed  # the order matters

@@ -137,6 +137,7 @@ def read_recorded_run(path: Path | str) -> RecordedRun:
         raise BagError(f"{path}: no {T.JOINT_STATES.name} messages; nothing to regress")
     if not info.get("scenario"):
         raise BagError(f"{path}: no {T.RUN_INFO.name} with a scenario; the run cannot be rebuilt")
+    info["scenario"] = _with_recorded_cycle_order(info["scenario"])  # every rebuild (open loop, graph) runs its order
     return RecordedRun(info, [js[k] for k in sorted(js)], wrench, commands, intention)
 
 
@@ -184,7 +185,7 @@ def regress_bag(path: Path | str, tolerance: float = DEFAULT_TOLERANCE) -> Regre
     """
     rec = read_recorded_run(path)
     info = rec.run_info
-    scenario = scenario_from_dict(_with_recorded_cycle_order(info["scenario"]))
+    scenario = scenario_from_dict(info["scenario"])
     weights = info.get("initial_weights") or None
     notes: list[str] = []
     if not weights and scenario["controller"].get("weights_file"):
