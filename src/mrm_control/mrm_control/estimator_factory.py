@@ -32,8 +32,9 @@ LOCKSTEP_LOOP_DELAY_PERIODS = 0.5
 REAL_TIME_LOOP_DELAY_PERIODS = 1.5
 
 
-def _players_pd(scenario) -> tuple[float, float]:
-    """(ω_n [rad/s], ζ) of the scenario's players (their ``bandwidth_rad_s``, ``damping_ratio``), or (0, 0)."""
+def players_pd(scenario) -> tuple[float, float]:
+    """(ω_n [rad/s], ζ) of the scenario's players (their ``bandwidth_rad_s``, ``damping_ratio``), or (0, 0)
+    for a controller without them."""
     name = scenario["controller"]["name"]
     schema = controller_params_schema(name)
     raw = controller_params(name, scenario["controller"]["params"])
@@ -43,15 +44,6 @@ def _players_pd(scenario) -> tuple[float, float]:
     return wn, float(raw.get("damping_ratio", schema["damping_ratio"].default))
 
 
-def pd_zero_rad_s(scenario) -> float:
-    """ω_d = ω_n/(2ζ) [rad/s] of the scenario's players (0 for a controller without them)."""
-    wn, zeta = _players_pd(scenario)
-    return wn / (2.0 * zeta) if zeta > 0.0 else 0.0
-
-
-def pd_bandwidth_rad_s(scenario) -> float:
-    """ω_n [rad/s] of the scenario's players (0 for a controller without one)."""
-    return _players_pd(scenario)[0]
 
 
 def make_kinematics(model: Any, params: dict[str, Any]):
@@ -93,10 +85,9 @@ def make_estimator(scenario, robot_spec, model: Any | None = None, lockstep: boo
         ParameterError: a bad ``estimator.params`` key (named with its full dotted path).
     """
     raw = dict(scenario["estimator"]["params"] or {})
-    if "pd_zero_rad_s" not in raw:
-        raw["pd_zero_rad_s"] = pd_zero_rad_s(scenario)
-    if "pd_bandwidth_rad_s" not in raw:
-        raw["pd_bandwidth_rad_s"] = pd_bandwidth_rad_s(scenario)
+    wn, zeta = players_pd(scenario)
+    raw.setdefault("pd_zero_rad_s", wn / (2.0 * zeta) if zeta > 0.0 else 0.0)   # ω_d = ω_n/(2ζ)
+    raw.setdefault("pd_bandwidth_rad_s", wn)
     if "force_loop_delay_periods" not in raw:
         raw["force_loop_delay_periods"] = LOCKSTEP_LOOP_DELAY_PERIODS if lockstep else REAL_TIME_LOOP_DELAY_PERIODS
     if scenario["human"]["force_source"] == "estimated":
