@@ -71,3 +71,46 @@ def test_poll_thread_polls_survives_a_failing_poll_and_stops():
 def test_poll_thread_rejects_a_bad_period():
     with pytest.raises(ValueError, match="poll period"):
         PollThread(lambda: None, 0.0, _Log())
+
+
+def test_relayed_samples_keep_pairs_of_one_cycle_and_the_newest_of_the_rest(monkeypatch):
+    """The view's end of the recorder's relay: joint_states/wrench keep PAIR_DEPTH samples, so a poll
+    finds the newest pair of one stamp; every other topic its newest; a take empties it; a relay
+    from the recorder's side (ChannelRelay) reaches it through the channel."""
+    import os
+    import random
+    import time
+
+    from mrm_common import channel_relay as R
+    from mrm_tools.view import relayed_samples as L
+    from mrm_tools.view.display import PAIR_DEPTH
+
+    name = f"mrm-view-relay-{os.getpid()}-{random.getrandbits(32):08x}"
+    monkeypatch.setenv(R.ENV_VIEW_CHANNEL, name)
+    monkeypatch.setenv(R.ENV_VIEW_TOPICS, "/mrm/joint_states,/mrm/wrench,/mrm/joint_1/critic")
+    fed = L.RelayedSamples.from_env(_Log())
+    assert fed is not None and "/mrm/wrench" in fed.topics
+    try:
+        for t in range(1, 21):
+            fed.put("/mrm/joint_states", t, _js(t))
+            if t < 20:   # cycle 20's wrench not in yet
+                fed.put("/mrm/wrench", t, _wr(t))
+            fed.put("/mrm/joint_1/critic", t, bytes([t]))
+        got = fed.take()
+        assert len(got["/mrm/joint_states"][1]) == PAIR_DEPTH
+        assert got["/mrm/joint_1/critic"][1] == [bytes([20])]
+        a, b = newest_pair(got["/mrm/joint_states"][1], got["/mrm/wrench"][1])
+        assert header_stamp(a) == header_stamp(b) == 19
+        assert fed.take() == {}
+        relay = R.ChannelRelay(name, fed.topics, stamped=frozenset({"/mrm/joint_states", "/mrm/wrench"}),
+                               window_s=0.0)
+        end, before = time.monotonic() + 5.0, fed.received
+        while time.monotonic() < end and fed.received == before:
+            relay.forward("/mrm/wrench", 0, _wr(123))
+            time.sleep(0.01)
+        relay.close()
+        assert header_stamp(fed.take()["/mrm/wrench"][1][-1]) == 123
+    finally:
+        fed.close()
+    monkeypatch.delenv(R.ENV_VIEW_CHANNEL)
+    assert L.RelayedSamples.from_env(_Log()) is None

@@ -48,6 +48,8 @@ DIAGNOSTIC_ARRAY = "diagnostic_msgs/msg/DiagnosticArray"
 CLOCK = "rosgraph_msgs/msg/Clock"
 CONTRACT_TYPES = (JOINT_STATE, WRENCH_STAMPED, JOINT_TRAJECTORY, POINT_STAMPED, FLOAT64_MULTI_ARRAY,
                   BOOL, STRING, DIAGNOSTIC_ARRAY, CLOCK)
+HEADER_TYPES = frozenset((JOINT_STATE, WRENCH_STAMPED, JOINT_TRAJECTORY, POINT_STAMPED, DIAGNOSTIC_ARRAY))
+"""Contract types whose CDR starts with a std_msgs/Header (stamp right after the encapsulation)."""
 BASE_FRAME = "base_link"
 _EMPTY: tuple[float, ...] = ()
 _U32x2 = struct.Struct("<II")

@@ -91,11 +91,13 @@ class ChannelWriter:
         name: the abstract socket name (``MRM_RECORD_CHANNEL``).
         max_pending_bytes: backlog kept while the recorder does not keep up [bytes].
         connect_timeout_s, retry_s: how long and how often to try to reach the recorder [s].
+        socket_buffer_bytes: kernel send buffer asked for [bytes].
     """
 
     def __init__(self, name: str, max_pending_bytes: int = MAX_PENDING_BYTES, connect_timeout_s: float = 60.0,
-                 retry_s: float = 0.1) -> None:
+                 retry_s: float = 0.1, socket_buffer_bytes: int = SOCKET_BUFFER_BYTES) -> None:
         self.name = name
+        self.socket_buffer_bytes = socket_buffer_bytes
         self._addr = _address(name)
         self.max_pending_bytes = max_pending_bytes
         self.connect_timeout_s, self.retry_s = connect_timeout_s, retry_s
@@ -121,7 +123,7 @@ class ChannelWriter:
         self._last_try = now
         sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
         try:
-            sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, SOCKET_BUFFER_BYTES)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, self.socket_buffer_bytes)
             sock.connect(self._addr)
         except OSError as exc:
             sock.close()
@@ -209,12 +211,15 @@ class ChannelServer:
         on_message: ``(topic, log_time_ns, cdr)`` for every message (called from reader threads).
         on_announce: ``(topic)`` once per process and topic.
         on_error: ``(text)`` for a malformed stream or a refused peer (that stream is closed).
+        socket_buffer_bytes: kernel receive buffer asked for per stream [bytes].
     """
 
     def __init__(self, name: str, on_message: Callable[[str, int, bytes], None],
                  on_announce: Callable[[str], None] = lambda t: None,
-                 on_error: Callable[[str], None] = lambda s: None) -> None:
+                 on_error: Callable[[str], None] = lambda s: None,
+                 socket_buffer_bytes: int = SOCKET_BUFFER_BYTES) -> None:
         self.name = name
+        self.socket_buffer_bytes = socket_buffer_bytes
         self.on_message, self.on_announce, self.on_error = on_message, on_announce, on_error
         self._srv = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
         try:
@@ -248,7 +253,7 @@ class ChannelServer:
             self.on_error(f"recording channel: refused a peer of uid {uid}")
             conn.close()
             return
-        conn.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, SOCKET_BUFFER_BYTES)
+        conn.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, self.socket_buffer_bytes)
         t = threading.Thread(target=self._read_loop, args=(conn,), name="mrm-channel-read", daemon=True)
         with self._lock:
             self.connections += 1

@@ -23,6 +23,7 @@ from pathlib import Path
 import yaml
 
 from mrm_common.command_authority import COMMAND_KEY_ENV, new_command_key
+from mrm_common.channel_relay import ENV_VIEW_CHANNEL, ENV_VIEW_TOPICS
 from mrm_common.record_channel import ENV_CHANNEL, ENV_TOPICS
 from mrm_bringup.graph_description import COMPOSED_PROCESS, GraphDescription, NodeSpec, describe_graph
 from mrm_common import topics as T
@@ -30,6 +31,8 @@ from mrm_common.ros.run_params import any_namespace, plain_sections
 from mrm_common.ros.scenario_select import node_scenario
 from mrm_common.scenario import Scenario, config_dir
 from mrm_common.topics import NAMESPACE, normalize_namespace, qualified_name
+from mrm_tools.view.display import NOT_SHOWN
+from mrm_tools.view.live_node import VIEW_PRIORITY_ENV, view_priority
 from mrm_tools.graph_procs import LaunchError  # noqa: F401  (re-exported for callers)
 from mrm_tools.graph_procs import (ManagedProcess, cpu_seconds, graph_env, in_netns, netns_permitted,
                                    resolve_executable, wait_forwarding_sigint)
@@ -176,6 +179,10 @@ class Graph:
         self.bridge_process = self.desc.process_of(self.desc.bridge_node.name)
         if plan.view_port:
             self.specs[VIEW_NODE] = [sys.executable, "-m", "mrm_tools.view.live_node", str(int(plan.view_port))]
+            if self.desc.channel_topics:  # the recorder relays the view's cycle topics: no DDS reader in the loop
+                self.env[ENV_VIEW_CHANNEL] = f"{self.env[ENV_CHANNEL]}-view"
+                self.env[ENV_VIEW_TOPICS] = ",".join(qualified_name(t, ns) for t in self.desc.channel_topics
+                                                     if t not in NOT_SHOWN)
         self.procs: dict[str, ManagedProcess] = {}
         self.cpu: dict[str, float] = {}
 
@@ -185,8 +192,8 @@ class Graph:
             env = {**env, "MRM_RT_PRIORITY": str(min(99, self.plan.rt_priority + 1))}
         elif name == "recorder":  # below every cycle node (they preempt its writer bursts), above normal work
             env = {**env, "MRM_RT_PRIORITY": str(recorder_priority(self.plan.rt_priority))}
-        elif name == VIEW_NODE:  # not part of the loop: normal scheduling (and it nices itself)
-            env = {**env, "MRM_RT_PRIORITY": "0"}
+        elif name == VIEW_NODE:  # not part of the loop: below every node of it and the recorder
+            env = {**env, "MRM_RT_PRIORITY": "0", VIEW_PRIORITY_ENV: str(view_priority(self.plan.rt_priority))}
         p = ManagedProcess(name, self.specs[name], env, self.plan.out / "logs",
                            sys.stdout if self.plan.echo else None).start()
         self.procs[name] = p

@@ -85,6 +85,8 @@ for _t, _rx, arr in rx.messages.get("/diagnostics", []):   # the view's own last
     for st in arr.status:
         if st.name.endswith("mrm_view"):
             res["view_diagnostics"] = {kv.key: kv.value for kv in st.values}
+        elif st.name.endswith("recorder"):
+            res["recorder_diagnostics"] = {kv.key: kv.value for kv in st.values if not kv.key.startswith(("count_", "matched_"))}
 rx_times = [m[1] for m in rx.messages.get("/mrm/joint_states", [])]
 if len(rx_times) > 10:   # the client's own wall-clock rate of joint states (what a person watching sees)
     res["wall_rate_joint_states"] = (len(rx_times) - 1) / (rx_times[-1] - rx_times[0])

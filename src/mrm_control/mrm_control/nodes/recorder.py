@@ -28,7 +28,9 @@ from pathlib import Path
 
 from mrm_common import topics as T
 from mrm_common.bag import BagWriter, TopicSpec
+from mrm_common.channel_relay import relay_from_env
 from mrm_common.errors import ParameterError
+from mrm_common.messages import HEADER_TYPES
 from mrm_common.record_channel import ENV_CHANNEL, ENV_TOPICS, ChannelServer, channel_topics
 from mrm_common.ros.diagnostics import ERROR, OK, Diagnostics
 from mrm_common.ros.node import MrmNode, run_node
@@ -92,6 +94,9 @@ class Recorder(MrmNode):
         self._lock = threading.Lock()  # DDS callbacks and the channel's reader threads both record
         self.lockstep = bool(p["lockstep"])
         self.channel = self._open_channel()
+        # the live view's copy of the cycle messages (mrm launch --view), off the loop's path
+        stamped = frozenset(t.name for t in self.topics if t.msgtype in HEADER_TYPES)
+        self.relay = relay_from_env(stamped) if self.channel is not None else None
         for info in self.topics:
             if info.name in self.channel_topics:
                 continue  # arrives over the recording channel, never from DDS
@@ -130,6 +135,8 @@ class Recorder(MrmNode):
             self.on_channel_error(f"recording channel: message on {topic}, not a topic of this bag")
             return
         self._record(topic, log_ns, data)
+        if self.relay is not None:
+            self.relay.forward(topic, log_ns, data)
 
     def on_channel_announce(self, topic: str) -> None:
         with self._lock:
@@ -157,6 +164,8 @@ class Recorder(MrmNode):
             kv["channel_connections"] = str(self.channel.connections)
             if self.channel_errors:
                 kv["channel_error"] = self.channel_errors[-1]
+        if self.relay is not None:
+            kv.update(view_relay_forwarded=str(self.relay.forwarded), view_relay_dropped=str(self.relay.dropped))
         if err:
             return ERROR, f"bag write failed: {err}", kv
         return OK, "recording", kv
@@ -166,6 +175,8 @@ class Recorder(MrmNode):
             self._closed = True
             if self.channel is not None:
                 self.channel.close()  # the graph's processes closed their streams before the recorder stops
+            if self.relay is not None:
+                self.relay.close()
             self.writer.close()
             self.get_logger().info(f"bag finalised: {self.writer.path} ({sum(self.counts.values())} messages)")
 

@@ -20,6 +20,12 @@ LATCHED = frozenset((T.ROBOT_DESCRIPTION.name, T.RUN_INFO.name, T.ENABLE.name, T
 """Never decimated (rare, and the view must not miss a state change)."""
 
 NOT_DECIMATED = LATCHED | {T.DIAGNOSTICS.name}
+PAIRED = (T.JOINT_STATES.name, T.WRENCH.name)
+"""Shown as a pair of one cycle (the 3D frame needs q and f of one t_k)."""
+PAIR_DEPTH = 8
+"""Samples kept of each paired topic between polls (≥ 2: the bridge may publish a cycle between the two takes)."""
+NOT_SHOWN = frozenset((T.CLOCK.name, T.INTENTION_CARTESIAN.name, T.HUMAN_FORCE_TRUE.name))
+"""Topics the live view does not take (each message it takes costs it; these it does not draw)."""
 _STAMPED_OFFSET = 4   # a header stamp follows the 4-byte CDR encapsulation
 
 

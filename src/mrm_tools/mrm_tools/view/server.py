@@ -194,8 +194,6 @@ class ViewServer:
 
 
 def _has_header(msgtype: str) -> bool:
-    return msgtype in ("sensor_msgs/msg/JointState", "geometry_msgs/msg/WrenchStamped",
-                       "trajectory_msgs/msg/JointTrajectory", "geometry_msgs/msg/PointStamped",
-                       "diagnostic_msgs/msg/DiagnosticArray")
+    return msgtype in M.HEADER_TYPES
 
 
