@@ -14,6 +14,7 @@ keys:
   python3-rich: rosdep/python.yaml
   python3-rosbags-pip: rosdep/python.yaml       # pip key: PyPI rosbags
   python3-typer: rosdep/python.yaml
+  python3-websockets: rosdep/python.yaml
   python3-yaml: rosdep/python.yaml
   pinocchio: jazzy/distribution.yaml
   ament_index_python: jazzy/distribution.yaml

@@ -18,6 +18,8 @@
   <exec_depend>python3-typer</exec_depend>
   <exec_depend>python3-rich</exec_depend>
   <exec_depend>python3-cryptography</exec_depend>
+  <!-- mrm bench's Foxglove client: websockets >= 13 (websockets.sync); an older system package lacks it: pip install -U websockets -->
+  <exec_depend>python3-websockets</exec_depend>
   <!-- mrm view needs foxglove-sdk (PyPI only: `pip install foxglove-sdk`; no rosdep key known to us, so it is
        not declared here; pyproject.toml has it). -->
   <exec_depend>launch</exec_depend>

@@ -26,8 +26,9 @@ def _needs_netns():
 
 @pytest.mark.slow
 def test_composed_real_time_under_load_loses_nothing_and_never_stops(tmp_path):
+    """... with the live view on and a Foxglove client watching it (the view takes nothing from the bag)."""
     r = run_case(RealtimeSpec(SCENARIO, 3.0, str(tmp_path / "rt"), composed=True, hogs=1, observer=True,
-                              rt_priority=10, domain_id=random.randint(1, 100)))
+                              rt_priority=10, domain_id=random.randint(1, 100), view=True))
     assert r["exit_code"] == 0, r
     comp = r["completeness"]
     assert comp["complete"], comp
@@ -39,6 +40,7 @@ def test_composed_real_time_under_load_loses_nothing_and_never_stops(tmp_path):
     assert r["safety"]["safety_stops"] == 0, r["safety"]
     assert "enabled" in r["safety"]["supervisor_states"]
     assert r["observer"]["count"] > 0  # the outside subscriber got joint_states over DDS
+    assert r["view"]["error"] == "" and r["view"]["counts"]["/tf"] > 0, r["view"]  # the view's client got frames
     # the composed process reports each node's own CPU
     assert {"sim_bridge", "joint_1_controller", "joint_2_controller", "intention_estimator"} <= \
         set(r["callback_cpu_percent"])

@@ -2,7 +2,8 @@
 
 ``nominal`` (1 kHz) and ``rate500`` (500 Hz), 30 s each (``--quick``: 8 s), composed
 (``mrm_bringup control_graph``) and one process per node, idle and under load (one
-normal-priority CPU hog per core and an rclpy observer of ``joint_states``). Per run: missed
+normal-priority CPU hog per core and an rclpy observer of ``joint_states``; composed, also with
+the live view and a Foxglove client on it: ``view_hz``). Per run: missed
 and held cycles, sensor → command latency p50/p99/p99.9, CPU per process (``/proc``) and per
 node (callback thread time, composed), bag completeness against the publishers' counters,
 safety stops, the observer's rate and the scenario's metrics from the bag. Each run is a
@@ -22,6 +23,9 @@ from mrm_tools.bench.realtime_run import RealtimeSpec
 from mrm_tools.graph_procs import graph_env, in_netns, netns_permitted
 
 CASES = (("1 kHz", "nominal"), ("500 Hz", "rate500"))
+LOADS = ((0, False, False), (-1, True, False), (-1, True, True))
+"""(hogs, observer, view) per case: idle; a hog per core (-1) and the observer; the same with the live
+view and a Foxglove client on it (composed only: the view is measured where it is the default)."""
 
 
 def run_case(spec: RealtimeSpec, timeout_s: float | None = None) -> dict:
@@ -49,7 +53,8 @@ def row(case: str, r: dict) -> dict:
     m = r.get("metrics", {})
     comp = r.get("completeness", {})
     out = {"section": "realtime", "case": case, "deployment": "composed" if spec["composed"] else "per-process",
-           "load": f"{spec['hogs']} hog{'s' * (spec['hogs'] != 1)}{' + observer' if spec['observer'] else ''}",
+           "load": f"{spec['hogs']} hog{'s' * (spec['hogs'] != 1)}{' + observer' if spec['observer'] else ''}"
+                   f"{' + view' if spec.get('view') else ''}",
            "missed_%": 100.0 * int(b.get("missed_cycles", 0)) / cycles,
            "slipped_%": 100.0 * int(b.get("slipped_cycles", 0)) / cycles,
            "rtf": b.get("real_time_factor", float("nan")),
@@ -63,6 +68,8 @@ def row(case: str, r: dict) -> dict:
            "bag_lost": comp.get("lost_cycle_messages", -1),
            "safety_stops": r.get("safety", {}).get("safety_stops", -1),
            "observer_hz": r.get("observer", {}).get("hz", float("nan")) if spec["observer"] else float("nan"),
+           # the slowest of joint states, wrench, /tf and markers as the view's client received them
+           "view_hz": min(r["view"]["hz"].values(), default=float("nan")) if r.get("view") else float("nan"),
            "track_rms_mrad": max(m.get("track_rms_mrad") or [float("nan")]),
            "force_rms_n": m.get("force_rms_n", float("nan")),
            "force_le_0.1N_%": 100.0 * m.get("force_comfort_fraction", float("nan"))}
@@ -81,9 +88,11 @@ def run(quick: bool = False) -> list[dict]:
     rows = []
     for case, scenario in CASES:
         for composed in (True, False):
-            for hogs, observer in ((0, False), (cores, True)):
+            for hogs, observer, view in LOADS:
+                if view and not composed:
+                    continue
                 spec = RealtimeSpec(scenario, seconds, tempfile.mkdtemp(prefix="mrm_bench_rt_"), composed=composed,
-                                    hogs=hogs, observer=observer, domain_id=0)
+                                    hogs=cores if hogs < 0 else hogs, observer=observer, domain_id=0, view=view)
                 try:
                     rows.append(row(case, run_case(spec)))
                 except (RuntimeError, subprocess.TimeoutExpired) as exc:

@@ -6,7 +6,8 @@
 composed or one process per node, recorder on), then prints ``RESULT {json}``: missed/held
 cycles and latency percentiles (the bridge's stats file), CPU per process and per node, bag
 completeness (:mod:`mrm_tools.bag_completeness`), the safety states the bridge reported, the
-observer's rate and the scenario metrics from the bag.
+observer's rate and the scenario metrics from the bag. With ``view``, also ``mrm launch --view``
+and a Foxglove client on it (:mod:`mrm_tools.bench.view_client`): the rates the person watching gets.
 """
 
 from __future__ import annotations
@@ -14,16 +15,20 @@ from __future__ import annotations
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
 from mrm_common import topics as T
 from mrm_common.bag import read_bag
 from mrm_tools.bag_series import series_from_bag
 from mrm_tools.commands.launch import completeness
 from mrm_tools.launcher import BAG_DIR, LaunchPlan, launch, plan_scenario
+from mrm_tools.bench.view_client import ViewCount, watch
 from mrm_tools.metrics import compute_metrics
 
 HOG = "while True: pass"
@@ -42,6 +47,14 @@ class RealtimeSpec:
     observer: bool = False
     rt_priority: int = 20
     domain_id: int = 0
+    view: bool = False
+    """Also the live view (``mrm launch --view``) with a Foxglove client attached."""
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
 
 
 def safety_states(bag: Path, bridge: str = "sim_bridge") -> dict:
@@ -68,8 +81,13 @@ def run(spec: RealtimeSpec) -> dict:
     stats = out / "bridge_stats.json"
     plan = LaunchPlan(scenario=spec.scenario, out_dir=str(out.resolve()), duration=spec.duration, network=True,
                       domain_id=spec.domain_id, rt_priority=spec.rt_priority, composed=spec.composed, echo=False,
-                      bridge_params={"stats_file": str(stats)})
+                      bridge_params={"stats_file": str(stats)}, view_port=_free_port() if spec.view else 0)
     sc = plan_scenario(plan)
+    stop_view = threading.Event()
+    watched: list[ViewCount] = []
+    client = threading.Thread(target=lambda: watched.append(watch(plan.view_port, stop_view)), daemon=True)
+    if spec.view:
+        client.start()
     hogs = [subprocess.Popen([sys.executable, "-c", HOG]) for _ in range(spec.hogs)]
     obs = None
     if spec.observer:
@@ -83,6 +101,9 @@ def run(spec: RealtimeSpec) -> dict:
             h.kill()
             h.wait()
     wall = time.monotonic() - t0
+    stop_view.set()
+    if spec.view:
+        client.join(10.0)
     observed = {}
     if obs is not None:
         obs.send_signal(signal.SIGINT)  # ends the observer's spin: it prints its result
@@ -97,6 +118,9 @@ def run(spec: RealtimeSpec) -> dict:
                 break
     result: dict = {"spec": spec.__dict__, "exit_code": code, "wall_s": wall, "rate_hz": sc.rate_hz,
                     "observer": observed}
+    if watched:
+        result["view"] = {"hz": watched[0].rates_hz(), "error": watched[0].error,
+                          "counts": {t: len(a) for t, a in watched[0].arrivals.items()}}
     if stats.is_file():
         result["bridge"] = json.loads(stats.read_text())
     launch_json = out / "launch.json"
