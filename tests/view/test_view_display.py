@@ -114,3 +114,25 @@ def test_relayed_samples_keep_pairs_of_one_cycle_and_the_newest_of_the_rest(monk
         fed.close()
     monkeypatch.delenv(R.ENV_VIEW_CHANNEL)
     assert L.RelayedSamples.from_env(_Log()) is None
+
+
+def test_launch_with_view_relays_exactly_what_the_view_shows(tmp_path):
+    """`mrm launch --view`: the recorder and the view get one relay channel carrying the cycle topics the
+    view draws (not player_state, clock, cartesian intention, true force); the view runs at SCHED_FIFO 1
+    when the loop is real time, at normal priority otherwise; no relay without the view."""
+    from mrm_common import channel_relay as R
+    from mrm_common.record_channel import ENV_CHANNEL
+    from mrm_tools.launcher import Graph, LaunchPlan
+    from mrm_tools.view.display import shown_topics
+    from mrm_tools.view.live_node import VIEW_PRIORITY_ENV, view_priority
+
+    g = Graph(LaunchPlan(scenario="nominal", out_dir=str(tmp_path / "v"), view_port=8765, rt_priority=20), 2)
+    relayed = set(g.env[R.ENV_VIEW_TOPICS].split(","))
+    assert relayed == shown_topics(2) & set(g.desc.channel_topics)
+    assert {"/mrm/joint_states", "/mrm/wrench", "/mrm/joint_2/critic", "/mrm/joint_1/effort_command"} <= relayed
+    assert not relayed & {"/mrm/joint_1/player_state", "/mrm/intention_cartesian", "/mrm/human/force_true"}
+    assert g.env[R.ENV_VIEW_CHANNEL] != g.env[ENV_CHANNEL]
+    assert view_priority(20) == 1 and view_priority(0) == 0
+    assert VIEW_PRIORITY_ENV not in g.env   # set only in the view's own environment (Graph.start)
+    g2 = Graph(LaunchPlan(scenario="nominal", out_dir=str(tmp_path / "n")), 2)
+    assert R.ENV_VIEW_CHANNEL not in g2.env

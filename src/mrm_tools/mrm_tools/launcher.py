@@ -31,7 +31,7 @@ from mrm_common.ros.run_params import any_namespace, plain_sections
 from mrm_common.ros.scenario_select import node_scenario
 from mrm_common.scenario import Scenario, config_dir
 from mrm_common.topics import NAMESPACE, normalize_namespace, qualified_name
-from mrm_tools.view.display import NOT_SHOWN
+from mrm_tools.view.display import shown_topics
 from mrm_tools.view.live_node import VIEW_PRIORITY_ENV, view_priority
 from mrm_tools.graph_procs import LaunchError  # noqa: F401  (re-exported for callers)
 from mrm_tools.graph_procs import (ManagedProcess, cpu_seconds, graph_env, in_netns, netns_permitted,
@@ -181,8 +181,9 @@ class Graph:
             self.specs[VIEW_NODE] = [sys.executable, "-m", "mrm_tools.view.live_node", str(int(plan.view_port))]
             if self.desc.channel_topics:  # the recorder relays the view's cycle topics: no DDS reader in the loop
                 self.env[ENV_VIEW_CHANNEL] = f"{self.env[ENV_CHANNEL]}-view"
+                shown = shown_topics(n)
                 self.env[ENV_VIEW_TOPICS] = ",".join(qualified_name(t, ns) for t in self.desc.channel_topics
-                                                     if t not in NOT_SHOWN)
+                                                     if t in shown)
         self.procs: dict[str, ManagedProcess] = {}
         self.cpu: dict[str, float] = {}
 

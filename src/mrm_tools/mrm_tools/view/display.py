@@ -26,6 +26,15 @@ PAIR_DEPTH = 8
 """Samples kept of each paired topic between polls (≥ 2: the bridge may publish a cycle between the two takes)."""
 NOT_SHOWN = frozenset((T.CLOCK.name, T.INTENTION_CARTESIAN.name, T.HUMAN_FORCE_TRUE.name))
 """Topics the live view does not take (each message it takes costs it; these it does not draw)."""
+SHOWN_PER_JOINT = (T.EFFORT_COMMAND, T.CRITIC)
+"""Per-joint topics the view shows (its plots: torques, critic weights)."""
+
+
+def shown_topics(n_joints: int) -> frozenset[str]:
+    """Every topic name (default namespace) the live view takes, for an ``n_joints`` robot."""
+    names = {t.name for t in T.GLOBAL_TOPICS if t.name not in NOT_SHOWN}
+    names.update(t.for_joint(i).name for i in range(1, n_joints + 1) for t in SHOWN_PER_JOINT)
+    return frozenset(names)
 _STAMPED_OFFSET = 4   # a header stamp follows the 4-byte CDR encapsulation
 
 

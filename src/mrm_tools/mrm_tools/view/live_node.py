@@ -40,7 +40,7 @@ from mrm_common import topics as T
 from mrm_common.ros.diagnostics import OK, Diagnostics
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
-from mrm_tools.view.display import LATCHED, NOT_SHOWN, PAIR_DEPTH, PAIRED, newest_pair
+from mrm_tools.view.display import LATCHED, NOT_SHOWN, PAIR_DEPTH, PAIRED, SHOWN_PER_JOINT, newest_pair
 from mrm_tools.view.relayed_samples import RelayedSamples
 from mrm_tools.view.server import DEFAULT_PORT, DEFAULT_RATE_HZ, ViewServer
 
@@ -49,8 +49,6 @@ BEST_EFFORT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=R
 VIEW_QOS = os.environ.get("MRM_VIEW_QOS", "best_effort")
 """``best_effort`` (default): best-effort depth 1 for the cyclic topics (the loop's writers never keep
 or resend anything for the view); ``contract``: the topics' own QoS (reliable keep-last)."""
-SHOWN_PER_JOINT = (T.EFFORT_COMMAND, T.CRITIC)
-"""Per-joint topics the view shows; subscribed once robot_description tells the number of joints."""
 MAX_TAKES_PER_POLL = 64
 """At most this many samples taken from one subscription per poll (contract QoS keeps up to 10)."""
 
