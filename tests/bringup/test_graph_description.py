@@ -48,9 +48,15 @@ def test_one_process_per_node_unless_composed():
     assert list(rt) == ["recorder", "sim_bridge", COMPOSED_PROCESS]
     assert [nd.name for nd in rt[COMPOSED_PROCESS]] == ["joint_1_controller", "joint_2_controller",
                                                         "joint_3_controller", "intention_estimator"]
-    # the emulator stands in for the hardware: its own process also when composed
+    # the emulator stands in for the hardware: its own process also when composed; in real time
+    # can_bridge keeps the bus's time in a process of its own too, in lockstep it is composed
     can = describe_graph(2, bridge="can", composed=True).processes()
-    assert "module_emulator" in can and "can_bridge" not in can
+    assert "module_emulator" in can and "can_bridge" in can
+    assert [nd.name for nd in can[COMPOSED_PROCESS]] == ["joint_1_controller", "joint_2_controller",
+                                                         "intention_estimator"]
+    can_ls = describe_graph(2, bridge="can", composed=True, lockstep=True).processes()
+    assert "module_emulator" in can_ls and "can_bridge" not in can_ls
+    assert "can_bridge" in [nd.name for nd in can_ls[COMPOSED_PROCESS]]
 
 
 def test_dds_subscribers_per_process_and_composed():

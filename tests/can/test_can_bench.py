@@ -31,7 +31,8 @@ def test_can_bench_graph_records_bag_and_can_log(tmp_path) -> None:
     syncs = [f for f in frames if f.arbitration_id == 0x010]
     assert len(syncs) == 300
     summary = json.loads((out / "can_bench.json").read_text())
-    assert summary["exit_codes"]["can_bridge"] == 0
+    assert summary["exit_codes"][summary["bridge_process"]] == 0   # lockstep: composed with the controllers
+    assert summary["bridge_process"] == "control_graph" and summary["plan"]["composed"]
     assert summary["diagnostics"]["can_bridge"]["values"]["malformed_frames"] == "0"
     # 2 modules + force at 1 kHz ≈ 0.6; heartbeats come at wall-clock rate, so a run slowed by load
     # carries more of them per SYNC (0.72 seen on the loaded CI machine)

@@ -201,17 +201,20 @@ def describe_graph(n_joints: int, *, bridge: str = "sim", lockstep: bool = False
         lockstep: the bridge waits for every command (and publishes ``/clock``).
         record: start the recorder.
         composed: bridge, controllers and estimator in one process (the emulator, standing in for the
-            hardware, and the recorder keep their own; in real time the sim bridge too, below).
+            hardware, and the recorder keep their own; in real time the bridge too, below).
         neighbours: joint → the joints whose player_state it reads (default: the chain neighbours
             i−1, i+1, as fuzzy_nzsg; take it from the players where the controller differs).
         record_channel: the recorder takes the cycle topics over the recording channel (``mrm launch``
             does: rclpy's per-message cost made recording over DDS the largest cost of the cycle).
 
-    In real time the emulated plant (``sim_bridge``) is not composed: like the CAN bench's module
-    emulator it stands in for hardware and runs in its own process, on the other core, so the
-    plant's integration (≈ 0.3 ms per 1 kHz period here) and the controllers' math run in parallel
-    instead of one after the other under one GIL. In lockstep (nothing runs in parallel) it joins the
-    composed process.
+    In real time the bridge is not composed: ``sim_bridge`` stands in for hardware like the CAN
+    bench's module emulator, and runs in its own process, on the other core, so the plant's
+    integration (≈ 0.3 ms per 1 kHz period here) and the controllers' math run in parallel instead of
+    one after the other under one GIL; ``can_bridge`` keeps the bus's time (a SYNC every period, the
+    modules' command timeout), which a timer sharing one GIL and one executor with the controllers
+    could not: `mrm can-bench rate500 --realtime` composed with the controllers missed 3160 of 7500
+    SYNCs and ended in the compliant stop (a module dropped out); on its own, 66 missed, no stop,
+    force RMS 0.068 N (session 10). In lockstep (nothing runs in parallel) both join the composed process.
     """
     if bridge not in BRIDGES:
         raise ValueError(f"bridge must be one of {BRIDGES}, got {bridge!r}")
@@ -238,7 +241,7 @@ def describe_graph(n_joints: int, *, bridge: str = "sim", lockstep: bool = False
                               publishes=(*GROUND_TRUTH, T.DIAGNOSTICS.name), in_cycle=False, composable=False))
         nodes.append(NodeSpec("can_bridge", "mrm_hw_bridge", "can_bridge", "mrm_hw_bridge.nodes.can_bridge",
                               "mrm_hw_bridge.nodes.can_bridge:CanBridgeNode", ROLE_BRIDGE,
-                              publishes=pubs, subscribes=subs))
+                              publishes=pubs, subscribes=subs, composable=lockstep))
     for i in range(1, n_joints + 1):
         nodes.append(controller_node(i, tuple(neighbours.get(i, ()))))
     nodes.append(NodeSpec("intention_estimator", "mrm_control", "intention_estimator",

@@ -114,6 +114,7 @@ def run_can_plan(plan, params: dict) -> int:
         code = 2
     finally:
         summary["exit_codes"] = graph.stop_all()
+        summary["bridge_process"] = graph.bridge_process   # can_bridge's process (control_graph when composed)
         summary["cpu_s"] = graph.cpu
         summary["exit_code"] = code
         (plan.out / "can_bench.json").write_text(json.dumps(summary, indent=1, default=str))

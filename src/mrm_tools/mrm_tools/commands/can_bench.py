@@ -143,6 +143,9 @@ def register(app: typer.Typer) -> None:
                                              "(can_bridge +1, module_emulator +2, recorder below); 0 = off"),
         view: bool = typer.Option(False, "--view", help="also serve the live Foxglove view (mrm view) on 127.0.0.1"),
         view_port: int = typer.Option(8765, "--view-port", min=1, max=65535, help="port of --view"),
+        composed: bool = typer.Option(True, "--composed/--per-process",
+                                      help="players and estimator in one process (mrm_bringup control_graph), as "
+                                           "mrm launch; can_bridge and module_emulator stay processes of their own"),
     ) -> None:
         """The graph through can_bridge ↔ CAN (loopback only) ↔ module_emulator: bag + CAN log + metrics."""
         # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
@@ -169,7 +172,7 @@ def register(app: typer.Typer) -> None:
         plan = LaunchPlan(scenario=str(sc.path or scenario), out_dir=str(out_dir.resolve()), lockstep=lockstep,
                           controller=controller or "", seed=-1 if seed is None else seed, duration=duration or 0.0,
                           domain_id=domain_id, rt_priority=0 if lockstep else rt_priority, namespace=namespace,
-                          view_port=view_port if view else 0)
+                          view_port=view_port if view else 0, composed=composed)
         plan_file = out_dir / "can_plan.json"
         plan_file.write_text(json.dumps({**asdict(plan), "can_params": can_params(out_dir, lockstep, port, fault_map,
                                                                                    protocol)},
