@@ -77,3 +77,29 @@ def test_cycle_budget() -> None:
     assert cycle_bits(7) == 63 + 7 * (111 + 79) + 103
     assert cycle_bits(2, worst=True) == frame_bits_bounds(2)[1] + 2 * (135 + frame_bits_bounds(4)[1]) + frame_bits_bounds(7)[1]
     assert cycle_bits(7) * 1000 > 0.7e6  # 7 modules at 1 kHz do not fit in 70 % of 1 Mbit/s
+
+
+def test_sampled_frame_bits_track_the_exact_total_on_cyclic_traffic():
+    """FrameBitsSampler against frame_bits on a 1 kHz-like stream of SYNC, feedback and command frames with
+    varying payloads: the total within 0.5 %, every value within each kind's exact range; exact_every=1
+    is exact frame by frame."""
+    from mrm_hw_bridge.protocol.busload import FrameBitsSampler
+
+    rng = random.Random(3)
+    kinds = [(0x010, 2), (0x181, 8), (0x182, 8), (0x201, 4), (0x202, 4), (0x290, 7)]
+    frames = [can.Message(arbitration_id=i, data=bytes(rng.getrandbits(8) for _ in range(n)), is_extended_id=False)
+              for _ in range(2000) for i, n in kinds]
+    sampler, exact1 = FrameBitsSampler(), FrameBitsSampler(exact_every=1)
+    est = [sampler.bits(f) for f in frames]
+    exact = [frame_bits(f) for f in frames]
+    assert abs(sum(est) - sum(exact)) / sum(exact) < 0.005
+    for (i, n) in kinds:
+        lo, hi = frame_bits_bounds(n)
+        assert all(lo <= e <= hi for e, f in zip(est, frames) if f.arbitration_id == i)
+    assert [exact1.bits(f) for f in frames[:300]] == exact[:300]
+    try:
+        FrameBitsSampler(0)
+    except ValueError:
+        pass
+    else:
+        raise AssertionError("exact_every 0 accepted")

@@ -40,7 +40,7 @@ from mrm_common.signals import EffortCommand, JointStateSample, WrenchSample
 from mrm_hw_bridge.bridge.diagnostics import BridgeDiagnostics, bridge_diagnostics
 from mrm_hw_bridge.bridge.modules import ModuleView
 from mrm_hw_bridge.protocol.backend import BridgeProtocol
-from mrm_hw_bridge.protocol.busload import frame_bits
+from mrm_hw_bridge.protocol.busload import FrameBitsSampler
 from mrm_hw_bridge.protocol.codec import Decoded, ModuleCodec
 from mrm_hw_bridge.protocol.dbc import COUNTER_MODULO, ErrorCode, Mode, ModuleState
 
@@ -109,7 +109,8 @@ class CanBridgeCore:
         self._cmd_counter = {m.node: 0 for m in self.modules}
         """Rolling counter of each module's command stream (+1 per frame to that module)."""
         self._commanded: set[int] = set()
-        self._bits: deque[tuple[float, int]] = deque()
+        self._bits: deque[tuple[float, float]] = deque()
+        self._frame_bits = FrameBitsSampler()   # the live load figure: exact on a sample (busload.py)
         self._first_s: float | None = None
         self._bus_state_error = False
         self.sampled_cycle: int | None = None
@@ -129,7 +130,7 @@ class CanBridgeCore:
         if self._first_s is None:
             self._first_s = now_s
         if not msg.is_error_frame:
-            self._bits.append((now_s, frame_bits(msg)))
+            self._bits.append((now_s, self._frame_bits.bits(msg)))
         while self._bits and self._bits[0][0] < now_s - self.config.load_window_s:
             self._bits.popleft()
 

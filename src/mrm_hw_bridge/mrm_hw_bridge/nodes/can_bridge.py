@@ -25,10 +25,11 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 
+from mrm_common import messages as M
 from mrm_common import topics as T
 from mrm_common.bridge_run import BridgeRun, RunEnd
 from mrm_common.messages import joint_names
-from mrm_common.ros import convert
+from mrm_common.ros import wire
 from mrm_common.ros.command_intake import intake_command
 from mrm_common.ros.command_watch import make_command_authority, watch_command_publishers
 from mrm_common.ros.diagnostics import Diagnostics, DropCounter, RateMeter
@@ -96,8 +97,8 @@ class CanBridgeNode(MrmNode):
         self.cmd_subs = []
         for i in range(1, self.n + 1):
             t = T.EFFORT_COMMAND.for_joint(i)
-            self.cmd_subs.append(self.create_subscription(
-                JointState, t.relative, self.guard(lambda m, i=i: self.on_command(i, m)), topic_qos(t)))
+            self.cmd_subs.append(self.create_subscription(   # raw CDR: decoded by wire, as sim_bridge does
+                JointState, t.relative, self.guard(lambda m, i=i: self.on_command(i, m)), topic_qos(t), raw=True))
         self.create_subscription(Bool, T.ENABLE.relative, self.guard(self.on_enable), topic_qos(T.ENABLE))
         self.create_subscription(Bool, T.ESTOP.relative, self.guard(self.on_estop), topic_qos(T.ESTOP))
         watch_command_publishers(self, self.authority)
@@ -130,9 +131,8 @@ class CanBridgeNode(MrmNode):
     def publish(self, js, wr) -> None:
         self.resent = 0
         if self.pub_clock is not None:
-            self.pub_clock.publish(convert.clock_msg(js.stamp_ns))
-        self.pub_js.publish(convert.joint_state_msg(js, self.names))
-        self.pub_wr.publish(convert.wrench_msg(wr))
+            self.pub_clock.publish(M.encode_clock(js.stamp_ns))
+        self._publish_sample(js, wr)
         self.rate.tick()
         if self.lockstep:
             self.check_feedback()
@@ -156,15 +156,18 @@ class CanBridgeNode(MrmNode):
         if self.run.started and not self.run.done and not self.cycle.sent_this_cycle and \
                 waited > RESEND_AFTER_S * (1 + self.resent) and self.cycle.last_sample is not None:
             self.resent += 1
-            js, wr = self.cycle.last_sample
-            self.pub_js.publish(convert.joint_state_msg(js, self.names))
-            self.pub_wr.publish(convert.wrench_msg(wr))
+            self._publish_sample(*self.cycle.last_sample)
         self.run.check_timeout()
 
+    def _publish_sample(self, js, wr) -> None:
+        """The sample as CDR bytes (the contract's encoders: no message objects on the cycle's path)."""
+        self.pub_js.publish(M.joint_state_to_cdr(js, self.names))
+        self.pub_wr.publish(M.wrench_to_cdr(wr))
+
     # ------------------------------------------------------------------ inputs
-    def on_command(self, i: int, msg: JointState) -> None:
-        intake_command(self.drops, i, convert.effort_command_in(msg, i), self.run.started, self.run.on_command,
-                       self.authority, msg.header.frame_id)
+    def on_command(self, i: int, data: bytes) -> None:
+        intake_command(self.drops, i, wire.effort_command_in(data, i), self.run.started, self.run.on_command,
+                       self.authority, wire.command_credential(data))
 
     def on_enable(self, msg: Bool) -> None:
         self.run.on_enable(bool(msg.data), self.count_publishers(T.ESTOP.relative))

@@ -123,3 +123,40 @@ def cycle_bits_cia402(n_modules: int, with_force: bool = True, worst: bool = Fal
 def bus_load(total_bits: int, duration_s: float, bitrate: int) -> float:
     """Fraction of the bus time used."""
     return total_bits / (duration_s * bitrate) if duration_s > 0 else float("nan")
+
+
+EXACT_EVERY = 16
+""":class:`FrameBitsSampler` counts one frame in this many (per kind) exactly."""
+
+
+class FrameBitsSampler:
+    """Frame lengths for a live bus-load figure at a fraction of :func:`frame_bits`' cost.
+
+    :func:`frame_bits` (the CRC and the stuffing, in Python) cost ≈ 25 µs a frame: on can_bridge's
+    receive path at 500 Hz, ≈ 0.1-0.3 ms a cycle (cProfile of `mrm can-bench rate500 --realtime`,
+    session 10). Stuffing depends on the data only through a few bits, so per kind of frame
+    (identifier, format, length) the first :data:`EXACT_EVERY` frames and then one in
+    :data:`EXACT_EVERY` are counted exactly, and the others at that kind's mean of the exact ones
+    (tests/can/test_busload.py: within 0.5 % of the exact total on cyclic traffic). The offline
+    figures (``mrm can-bench``'s log summary, ``mrm bench --only can``) stay exact.
+    """
+
+    def __init__(self, exact_every: int = EXACT_EVERY) -> None:
+        if exact_every < 1:
+            raise ValueError(f"exact_every must be >= 1, got {exact_every}")
+        self.exact_every = int(exact_every)
+        self._kinds: dict[tuple[int, bool, bool, int], list[int]] = {}   # kind -> [frames seen, exact n, exact sum]
+
+    def bits(self, msg: can.Message) -> float:
+        """The frame's length [bit]: exact, or its kind's mean exact length."""
+        key = (msg.arbitration_id, bool(msg.is_extended_id), bool(msg.is_remote_frame), int(msg.dlc))
+        k = self._kinds.get(key)
+        if k is None:
+            k = self._kinds[key] = [0, 0, 0]
+        k[0] += 1
+        if k[1] < self.exact_every or k[0] % self.exact_every == 0:
+            b = frame_bits(msg)
+            k[1] += 1
+            k[2] += b
+            return float(b)
+        return k[2] / k[1]
