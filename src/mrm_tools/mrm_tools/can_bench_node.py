@@ -14,6 +14,7 @@ from dataclasses import asdict
 
 import yaml
 
+from mrm_common import topics as T
 from mrm_tools.commands.can_bench import BRIDGE, EMULATOR, can_graph_class
 from mrm_control.factory import make_players
 from mrm_description.robot_spec import load_robot
@@ -68,7 +69,9 @@ def run_can_plan(plan, params: dict) -> int:
         if missing and not stop["sig"]:
             raise LaunchError(f"graph not ready after {plan.ready_timeout_s:g} s: {'; '.join(missing)}")
         op.spin_for(0.5)
-        n_readers = robot.n + 1 + int(plan.record)  # players, estimator, recorder
+        # DDS readers of joint_states, from the description: one per process that reads it (composed: one shared
+        # take; the recorder none when it records over the channel)
+        n_readers = graph.desc.dds_subscribers().get(T.JOINT_STATES.name, 0)
 
         def matched() -> bool:
             """can_bridge's own view: its writers and readers matched (the gate above sees the graph only)."""
