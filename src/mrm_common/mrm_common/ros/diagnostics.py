@@ -6,7 +6,9 @@ import time
 from collections import Counter
 from collections.abc import Callable
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
+
+from mrm_common import messages as M
 
 from mrm_common.ros.qos import topic_qos
 from mrm_common.topics import DIAGNOSTICS
@@ -100,17 +102,12 @@ class Diagnostics:
         self.worst_publish_ms = max(self.worst_publish_ms, (time.perf_counter() - t0) * 1e3)
 
     def _publish(self) -> None:
+        # contract CDR (mrm_common.messages), not message objects: a bridge's array of ≈ 60 key values
+        # costs a tick otherwise (can_bridge at 500 Hz missed one SYNC a second at its diagnostics)
         level, message, values = self.collect()
         values = {**values, **self.matched()}
-        status = DiagnosticStatus(level=bytes([level]), name=self.node.get_name(), message=message,
-                                  hardware_id=self.node.get_fully_qualified_name())
-        status.values = [KeyValue(key=str(k), value=str(v)) for k, v in values.items()]
-        arr = DiagnosticArray()
-        arr.header.stamp = self.node.get_clock().now().to_msg()
-        arr.status = [status]
+        statuses = [M.DiagnosticStatusEntry(level, self.node.get_name(), message,
+                                            self.node.get_fully_qualified_name(), values)]
         for name, lvl, msg, hw, kv in (self.parts() if self.parts is not None else []):
-            part = DiagnosticStatus(level=bytes([lvl]), name=f"{self.node.get_name()}/{name}", message=msg,
-                                    hardware_id=hw)
-            part.values = [KeyValue(key=str(k), value=str(v)) for k, v in kv.items()]
-            arr.status.append(part)
-        self.pub.publish(arr)
+            statuses.append(M.DiagnosticStatusEntry(lvl, f"{self.node.get_name()}/{name}", msg, hw, kv))
+        self.pub.publish(M.encode_diagnostic_array(self.node.get_clock().now().nanoseconds, statuses))
