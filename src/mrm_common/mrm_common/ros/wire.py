@@ -3,8 +3,9 @@
 Nodes subscribe with ``raw=True`` and decode here: ≈5× cheaper than rclpy's message
 conversion (see ``mrm bench``, section ``graph``). Encoding uses
 :mod:`mrm_common.messages` (published as bytes). Each ``*_in`` function applies the
-input hygiene of :mod:`mrm_common.ros.convert` and returns ``(sample, "")`` or
-``(None, reason)``; bytes that are not a well-formed message give ``malformed``.
+input hygiene and returns ``(sample, "")`` or ``(None, reason)`` with reason one of
+``not_finite``, ``wrong_length``, ``wrong_joint`` (or wrong frame), ``malformed`` (bytes that
+are not a well-formed message); the node counts the reason and drops the message.
 """
 
 from __future__ import annotations

@@ -18,14 +18,13 @@ import can
 import numpy as np
 from geometry_msgs.msg import PointStamped, WrenchStamped
 
+from mrm_common import messages as M
 from mrm_common import topics
 from mrm_common.errors import MrmError
-from mrm_common.ros import convert
 from mrm_common.ros.diagnostics import Diagnostics
 from mrm_common.ros.node import MrmNode, run_node
 from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
-from mrm_common.signals import WrenchSample
 from mrm_hw_bridge.settings import EMULATOR_FIELDS, finish
 from mrm_hw_bridge.transport import open_bus
 from mrm_sim.module_emulator.build import make_emulator
@@ -89,8 +88,8 @@ class ModuleEmulatorNode(MrmNode):
         lockstep_stamp = self.emu.stamp_ns if self.p["lockstep"] else None  # set by the SYNC that got us here
         stamp = lockstep_stamp if lockstep_stamp is not None else self.get_clock().now().nanoseconds
         truth = self.emu.truth
-        self.pub_truth.publish(convert.point_msg(stamp, truth.z_hd))
-        self.pub_force_true.publish(convert.wrench_msg(WrenchSample(stamp, np.asarray(truth.f, dtype=float))))
+        self.pub_truth.publish(M.encode_point_stamped(stamp, truth.z_hd))
+        self.pub_force_true.publish(M.encode_wrench_stamped(stamp, np.asarray(truth.f, dtype=float)))
 
     def _report_timeouts(self) -> None:
         trips = self.emu.timeouts
