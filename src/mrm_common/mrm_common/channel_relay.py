@@ -25,6 +25,7 @@ import threading
 import time
 
 from mrm_common.record_channel import ChannelWriter, channel_topics
+from mrm_common.stamp_window import StampWindow, header_stamp
 
 ENV_VIEW_CHANNEL = "MRM_VIEW_CHANNEL"
 """Environment variable: the live view's abstract socket name (unset: no relay)."""
@@ -44,7 +45,6 @@ WINDOW_S = 1.0 / 120.0
 default display rate: the view, which shows the newest sample per display period, loses nothing it
 would show, and takes ≈ 8× fewer messages at 1 kHz). By header stamp where the message has one, so
 that ``joint_states`` and ``wrench`` of one cycle pass together; else by log time."""
-_STAMPED = 12   # CDR encapsulation (4 bytes), then a std_msgs/Header's stamp (sec, nanosec)
 
 
 class ChannelRelay:
@@ -63,14 +63,11 @@ class ChannelRelay:
                  window_s: float = WINDOW_S) -> None:
         if not name:
             raise ValueError("a relay needs the view channel's name")
-        if not window_s >= 0.0:
-            raise ValueError(f"relay window must be >= 0 s, got {window_s}")
         self.name = name
         self.topics = topics
         self.stamped = stamped
         """Topics whose messages start with a std_msgs/Header: windowed by that stamp."""
-        self.window_ns = int(round(window_s * 1e9))
-        self._window: dict[str, int] = {}
+        self._window = StampWindow(int(round(window_s * 1e9)))
         self.forwarded = 0
         self.dropped = 0
         self.connections = 0
@@ -88,14 +85,9 @@ class ChannelRelay:
         """Queue one message if it is a view topic; send at most every :data:`FLUSH_PERIOD_S`."""
         if topic not in self.topics:
             return
-        if self.window_ns:
-            t = log_time_ns
-            if topic in self.stamped and len(cdr) >= _STAMPED:
-                t = int.from_bytes(cdr[4:8], "little", signed=True) * 1_000_000_000 + int.from_bytes(cdr[8:12], "little")
-            win = t // self.window_ns
-            if self._window.get(topic) == win:
-                return
-            self._window[topic] = win
+        stamp = header_stamp(cdr) if topic in self.stamped else None
+        if not self._window.passes(topic, log_time_ns if stamp is None else stamp):
+            return
         with self._lock:
             w = self._writer
             if w.broken is not None:   # no view listening (yet), or it went away: look again later

@@ -15,6 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from mrm_common import topics as T
+from mrm_common.stamp_window import StampWindow, header_stamp
+
+__all__ = ["header_stamp"]   # re-exported: the view's modules and tests read stamps from here
 
 LATCHED = frozenset((T.ROBOT_DESCRIPTION.name, T.RUN_INFO.name, T.ENABLE.name, T.ESTOP.name))
 """Never decimated (rare, and the view must not miss a state change)."""
@@ -35,18 +38,6 @@ def shown_topics(n_joints: int) -> frozenset[str]:
     names = {t.name for t in T.GLOBAL_TOPICS if t.name not in NOT_SHOWN}
     names.update(t.for_joint(i).name for i in range(1, n_joints + 1) for t in SHOWN_PER_JOINT)
     return frozenset(names)
-_STAMPED_OFFSET = 4   # a header stamp follows the 4-byte CDR encapsulation
-
-
-def header_stamp(data: bytes) -> int | None:
-    """The header stamp [ns] of a CDR message that starts with a std_msgs/Header (None if too short)."""
-    if len(data) < _STAMPED_OFFSET + 8:
-        return None
-    sec = int.from_bytes(data[4:8], "little", signed=True)
-    nsec = int.from_bytes(data[8:12], "little")
-    return sec * 1_000_000_000 + nsec
-
-
 def newest_pair(first: list[bytes], second: list[bytes]) -> tuple[bytes, bytes] | None:
     """The newest messages of two stamped streams that carry the same header stamp (None if none do).
 
@@ -71,27 +62,26 @@ class DisplayRate:
     def __init__(self, rate_hz: float) -> None:
         if not rate_hz >= 0:
             raise ValueError(f"display rate must be >= 0 Hz, got {rate_hz}")
-        self.window_ns = int(round(1e9 / rate_hz)) if rate_hz > 0 else 0
-        self._last: dict[str, int] = {}
+        self._window = StampWindow(int(round(1e9 / rate_hz)) if rate_hz > 0 else 0)
         self.passed = 0
         self.skipped = 0
 
+    @property
+    def window_ns(self) -> int:
+        """The display period [ns] (0: every message)."""
+        return self._window.window_ns
+
     def passes(self, topic: str, time_ns: int) -> bool:
         """True if the message of ``topic`` at ``time_ns`` (its stamp or log time) is shown."""
-        if self.window_ns == 0 or topic in NOT_DECIMATED:
+        if topic in NOT_DECIMATED or self._window.passes(topic, time_ns):
             self.passed += 1
             return True
-        w = int(time_ns) // self.window_ns
-        if self._last.get(topic) == w:
-            self.skipped += 1
-            return False
-        self._last[topic] = w
-        self.passed += 1
-        return True
+        self.skipped += 1
+        return False
 
     def reset(self) -> None:
         """Forget the windows (after a seek)."""
-        self._last.clear()
+        self._window.reset()
 
 
 @dataclass

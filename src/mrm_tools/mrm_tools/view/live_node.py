@@ -217,7 +217,7 @@ def _schedule(priority: str) -> str:
         try:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
             return f"SCHED_FIFO priority {prio} (below the loop and the recorder)"
-        except (OSError, PermissionError) as exc:
+        except OSError as exc:   # PermissionError without CAP_SYS_NICE
             why = f"SCHED_FIFO {prio} not permitted ({exc.strerror or exc}); "
     else:
         why = ""
