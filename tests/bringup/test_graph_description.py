@@ -43,10 +43,10 @@ def test_one_process_per_node_unless_composed():
     assert [nd.name for nd in procs[COMPOSED_PROCESS]] == ["sim_bridge", "joint_1_controller", "joint_2_controller",
                                                            "joint_3_controller", "intention_estimator"]
     assert c.process_of("joint_2_controller") == COMPOSED_PROCESS and c.process_of("recorder") == "recorder"
-    # real time: the emulated plant runs in its own process (parallel to the controllers, like hardware)
+    # real time: the emulated plant is composed as well (no DDS hop on the cycle's path)
     rt = describe_graph(3, composed=True).processes()
-    assert list(rt) == ["recorder", "sim_bridge", COMPOSED_PROCESS]
-    assert [nd.name for nd in rt[COMPOSED_PROCESS]] == ["joint_1_controller", "joint_2_controller",
+    assert list(rt) == ["recorder", COMPOSED_PROCESS]
+    assert [nd.name for nd in rt[COMPOSED_PROCESS]] == ["sim_bridge", "joint_1_controller", "joint_2_controller",
                                                         "joint_3_controller", "intention_estimator"]
     # the emulator stands in for the hardware: its own process also when composed; in real time
     # can_bridge keeps the bus's time in a process of its own too, in lockstep it is composed
@@ -76,11 +76,15 @@ def test_dds_subscribers_per_process_and_composed():
     assert T.EFFORT_COMMAND.for_joint(3).name in c.intra_process_topics()
     assert T.ENABLE.name not in c.intra_process_topics()
     assert not describe_graph(n, record=False, composed=True, lockstep=True).dds_subscribers().get(T.JOINT_STATES.name)
-    # real time, composed: the sim bridge's outputs cross to the controllers' process over DDS
+    # real time, composed: the sim bridge is in the process too, so only the recorder reads the cycle on DDS
     rt = describe_graph(n, composed=True).dds_subscribers()
+    assert rt[T.JOINT_STATES.name] == 1 and rt[T.EFFORT_COMMAND.for_joint(1).name] == 1
+    assert rt[T.PLAYER_STATE.for_joint(2).name] == 1
+    # the CAN bridge stays apart in real time: its outputs cross to the controllers' process over DDS;
     # the n players and the estimator share the control process' one subscription; the recorder has its own
-    assert rt[T.JOINT_STATES.name] == 2 and rt[T.EFFORT_COMMAND.for_joint(1).name] == 2
-    assert rt[T.PLAYER_STATE.for_joint(2).name] == 1  # neighbours in-process: only the recorder
+    can = describe_graph(n, bridge="can", composed=True).dds_subscribers()
+    assert can[T.JOINT_STATES.name] == 2 and can[T.EFFORT_COMMAND.for_joint(1).name] == 2
+    assert can[T.PLAYER_STATE.for_joint(2).name] == 1  # neighbours in-process: only the recorder
 
 
 @pytest.mark.parametrize("composed", [False, True])

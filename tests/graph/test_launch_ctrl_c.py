@@ -19,7 +19,7 @@ from mrm_tools.graph_procs import graph_env, in_netns
 MRM = str(Path(sys.executable).parent / "mrm")
 
 
-PROCESSES = {"--composed": {"sim_bridge", "control_graph", "recorder"},  # real time: the plant apart
+PROCESSES = {"--composed": {"control_graph", "recorder"},  # real time: the plant composed too
              "--per-process": {"sim_bridge", "joint_1_controller", "joint_2_controller", "intention_estimator",
                                "recorder"}}
 

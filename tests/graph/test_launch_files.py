@@ -94,10 +94,10 @@ def test_composed_launch_is_one_control_process(fake_launch):
     assert (cg["package"], cg["executable"]) == ("mrm_bringup", "control_graph")
     assert cg["arguments"] == ["--bridge", "sim", "--nodes",
                                "sim_bridge,joint_1_controller,joint_2_controller,joint_3_controller,intention_estimator"]
-    # real time: the emulated plant runs in its own process, the controllers and estimator composed
+    # real time: the same process, the emulated plant in it
     _, _, rt = run("emulated", scenario="chain3", composed="true")
-    assert [k["name"] for k in rt] == ["recorder", "sim_bridge", "control_graph", "robot_state_publisher"]
-    assert rt[2]["arguments"][-1] == "joint_1_controller,joint_2_controller,joint_3_controller,intention_estimator"
+    assert [k["name"] for k in rt] == ["recorder", "control_graph", "robot_state_publisher"]
+    assert rt[1]["arguments"][-1] == "sim_bridge,joint_1_controller,joint_2_controller,joint_3_controller,intention_estimator"
 
 
 @pytest.mark.parametrize("graph", sorted(FILES))

@@ -201,20 +201,25 @@ def describe_graph(n_joints: int, *, bridge: str = "sim", lockstep: bool = False
         lockstep: the bridge waits for every command (and publishes ``/clock``).
         record: start the recorder.
         composed: bridge, controllers and estimator in one process (the emulator, standing in for the
-            hardware, and the recorder keep their own; in real time the bridge too, below).
+            hardware, and the recorder keep their own; in real time can_bridge too, below).
         neighbours: joint → the joints whose player_state it reads (default: the chain neighbours
             i−1, i+1, as fuzzy_nzsg; take it from the players where the controller differs).
         record_channel: the recorder takes the cycle topics over the recording channel (``mrm launch``
             does: rclpy's per-message cost made recording over DDS the largest cost of the cycle).
 
-    In real time the bridge is not composed: ``sim_bridge`` stands in for hardware like the CAN
-    bench's module emulator, and runs in its own process, on the other core, so the plant's
-    integration (≈ 0.3 ms per 1 kHz period here) and the controllers' math run in parallel instead of
-    one after the other under one GIL; ``can_bridge`` keeps the bus's time (a SYNC every period, the
-    modules' command timeout), which a timer sharing one GIL and one executor with the controllers
-    could not: `mrm can-bench rate500 --realtime` composed with the controllers missed 3160 of 7500
-    SYNCs and ended in the compliant stop (a module dropped out); on its own, 66 missed, no stop,
-    force RMS 0.068 N (session 10). In lockstep (nothing runs in parallel) both join the composed process.
+    In real time ``sim_bridge`` is composed too: its tick, the in-process hand-over to the estimator and
+    the players and their commands back run as one flat sequence in one thread, with no DDS hop on the
+    cycle's path (DDS carries only what observers outside read). Measured with the plant apart (one
+    process of its own, DDS both ways) against composed, `mrm launch nominal` 15 s at 1 kHz with a CPU
+    hog and an observer, 3 runs each, alternating (session 11): graph CPU 204-219 % → 112-134 % of a
+    core, the observer 551-637 → 869-997 Hz, emulation 0.83-0.89 → 0.86-1.00 × real time, the last
+    command p50 0.75-0.81 → 0.59-0.68 ms after its sample. (Session 3 measured the opposite — 2906 of
+    5000 ticks missed composed — when a tick cost three times what it costs now.) ``can_bridge`` keeps
+    the bus's time (a SYNC every period, the modules' command timeout), which a timer sharing one GIL
+    and one executor with the controllers could not: `mrm can-bench rate500 --realtime` composed with
+    the controllers missed 3160 of 7500 SYNCs and ended in the compliant stop (a module dropped out); on
+    its own, 66 missed, no stop, force RMS 0.068 N (session 10). So in real time it runs in its own
+    process; in lockstep (nothing runs in parallel) it joins the composed process.
     """
     if bridge not in BRIDGES:
         raise ValueError(f"bridge must be one of {BRIDGES}, got {bridge!r}")
@@ -232,8 +237,7 @@ def describe_graph(n_joints: int, *, bridge: str = "sim", lockstep: bool = False
     pubs, subs = _bridge_io(n_joints, lockstep, truth=bridge == "sim")
     if bridge == "sim":
         nodes.append(NodeSpec("sim_bridge", "mrm_sim", "sim_bridge", "mrm_sim.nodes.sim_bridge",
-                              "mrm_sim.nodes.sim_bridge:SimBridge", ROLE_BRIDGE, publishes=pubs, subscribes=subs,
-                              composable=lockstep))
+                              "mrm_sim.nodes.sim_bridge:SimBridge", ROLE_BRIDGE, publishes=pubs, subscribes=subs))
     else:
         nodes.append(NodeSpec("module_emulator", "mrm_sim", "module_emulator",
                               "mrm_sim.nodes.module_emulator",
