@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import struct
+
 import numpy as np
 import pytest
 
@@ -355,3 +357,50 @@ def test_run_complete_log_names_the_waits():
         run.on_timer()
     line = [text for lvl, text in logs if text.startswith("run complete")][0]
     assert "1 waited for late commands" in line and "0 held" in line
+
+
+def _run_with_device(lockstep: bool, device, **over):
+    cyc = FakeCycle(n_cycles=over.pop("n_cycles", 5))
+    params = validate(over, RUN_FIELDS)
+    ends, logs, clock = [], [], Clock()
+    run = BridgeRun(cyc, lockstep, params, ends.append, lambda lvl, text: logs.append((lvl, text)),
+                    clock_ns=lambda: clock.ns, monotonic=clock.mono, cpu_latency_device=str(device))
+    return run, cyc, clock, logs
+
+
+def test_a_real_time_run_holds_the_wake_up_latency_from_start_to_finish(tmp_path):
+    dev = tmp_path / "cpu_dma_latency"
+    dev.write_bytes(b"")
+    run, cyc, clock, logs = _run_with_device(False, dev, n_cycles=4)
+    run.on_estop(False)
+    run.on_enable(True, 1)
+    assert not run.cpu_latency.held   # nothing before the run starts
+    run.on_timer()                    # cycle 0: the run starts
+    assert run.cpu_latency.held and dev.read_bytes() == struct.pack("=i", 0)
+    assert run.values()["cpu_latency"] == "0 us"
+    assert any("held at 0 µs" in t for _, t in logs)
+    for _ in range(5):
+        if not run.done:
+            answer(run, cyc)
+        clock.ns += T
+        run.on_timer()
+    assert run.done and not run.cpu_latency.held   # released with the last cycle
+
+
+def test_lockstep_and_minus_one_make_no_request_and_a_refusal_is_logged(tmp_path):
+    dev = tmp_path / "dev"
+    dev.write_bytes(b"")
+    for lockstep, over in ((True, {}), (False, {"cpu_latency_us": -1})):
+        run, cyc, clock, logs = _run_with_device(lockstep, dev, **over)
+        run.on_estop(False)
+        run.on_enable(True, 1)
+        run.on_timer()
+        assert not run.cpu_latency.held and dev.read_bytes() == b""
+    run, cyc, clock, logs = _run_with_device(False, tmp_path / "absent")
+    run.on_estop(False)
+    run.on_enable(True, 1)
+    run.on_timer()
+    assert run.started and not run.cpu_latency.held
+    assert [t for lvl, t in logs if lvl == "warn" and "not held" in t and "absent" in t]
+    assert run.values()["cpu_latency"].startswith("refused: ")
+    run.close()

@@ -20,6 +20,8 @@ def run_values(run: "BridgeRun") -> dict[str, str]:
           **run.command_wait.values()}
     if run.cycle.slips and not run.lockstep:
         kv["slipped_cycles"] = str(run.ticks.slipped_count)
+    if not run.lockstep:
+        kv["cpu_latency"] = run.cpu_latency.status()
     for j, count in run.stale_published.items():
         kv[f"joint_{j}_stale_after_published_cycles"] = str(count)
     if run.sup.estop_at_ns is not None and run.sup.torque_off_at_ns is not None:

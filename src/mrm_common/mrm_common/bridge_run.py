@@ -32,6 +32,9 @@ Lifecycle:
   damping until the next enable and reported stale (:mod:`mrm_common.safety`).
 * **finish.** After the scenario's cycles the run is complete; with ``exit_when_done`` the
   node stops (exit code 0).
+* **wake-up latency.** From the start of a real-time run to its end the run holds a PM QoS request
+  for the CPUs' wake-up latency (``cpu_latency_us``, :mod:`mrm_common.cpu_latency`): an idle CPU must
+  not sleep so deep that the next tick wakes late. Refused (no permission): logged, the run goes on.
 """
 
 from __future__ import annotations
@@ -44,6 +47,8 @@ from dataclasses import dataclass
 from mrm_common import bridge_figures
 from mrm_common.bridge_cycle import BridgeCycle
 from mrm_common.command_wait import CommandWait
+from mrm_common.cpu_latency import DEVICE as CPU_LATENCY_DEVICE
+from mrm_common.cpu_latency import CpuLatencyRequest
 from mrm_common.errors import SafetyError
 from mrm_common.run_timing import LatencyStats, TickMonitor
 from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S, DEFAULT_WATCHDOG_S
@@ -70,6 +75,9 @@ RUN_FIELDS: dict[str, Field] = {
     "watchdog_arm_s": Field("float", default=0.5, low=0.0, high=60.0,
                             doc="time a joint delivers commands after enable before the watchdog may latch it "
                                 "[s] (start-up transient: damping, not latched)"),
+    "cpu_latency_us": Field("int", default=0, low=-1, high=100000,
+                            doc="real time: hold this CPU wake-up latency bound [µs] on /dev/cpu_dma_latency while "
+                                "the run lasts (PM QoS; 0 = idle CPUs poll, as cyclictest holds; -1 = no request)"),
     "exit_when_done": Field("bool", default=True, doc="stop the node after the scenario's duration", runtime=True),
     "stats_file": Field("str", default="", doc="write timing statistics (JSON) here at exit ('' = none)",
                         runtime=True),
@@ -104,12 +112,14 @@ class BridgeRun:
         monotonic: wall clock [s] for timeouts.
         command_wait_s: real time, an emulator (``cycle.slips``): the longest wait for the answers to
             the newest sample at a due tick [s] (0 = hold at once, as hardware; ignored otherwise).
+        cpu_latency_device: the PM QoS device of the ``cpu_latency_us`` request (a test passes a file).
     """
 
     def __init__(self, cycle: BridgeCycle, lockstep: bool, params: dict, on_end: Callable[[RunEnd], None],
                  log: Callable[[str, str], None], wait_s: Callable[[], float] = lambda: 0.0,
                  clock_ns: Callable[[], int] = time.monotonic_ns,
-                 monotonic: Callable[[], float] = time.monotonic, command_wait_s: float = 0.0) -> None:
+                 monotonic: Callable[[], float] = time.monotonic, command_wait_s: float = 0.0,
+                 cpu_latency_device: str = CPU_LATENCY_DEVICE) -> None:
         self.cycle = cycle
         self.sup = cycle.supervisor
         self.lockstep = bool(lockstep)
@@ -136,6 +146,8 @@ class BridgeRun:
         self.command_wait = CommandWait(command_wait_s if cycle.slips and not self.lockstep else 0.0)
         self._unheard_given_up: set[int] = set()
         """Joints never heard from that a wait already timed out for (not waited for again)."""
+        self.cpu_latency = CpuLatencyRequest(-1 if self.lockstep else int(params.get("cpu_latency_us", -1)),
+                                             cpu_latency_device)
 
     # ---------------------------------------------------------------- operator
     def on_enable(self, value: bool, estop_publishers: int) -> None:
@@ -218,6 +230,12 @@ class BridgeRun:
 
     # ---------------------------------------------------------------- cycles
     def _start(self) -> None:
+        if self.cpu_latency.wanted:
+            if self.cpu_latency.hold():
+                self.log("info", f"CPU wake-up latency held at {self.cpu_latency.target_us} µs for the run (PM QoS)")
+            else:
+                self.log("warn", f"CPU wake-up latency not held ({self.cpu_latency.refusal}): on an idle machine, "
+                                 "above all a virtual one, ticks may wake late (cpu_latency_us; docs/graph.md)")
         self.started = True
         self.ticks.armed = True
         origin = 0 if self.lockstep else self.clock_ns()
@@ -246,6 +264,7 @@ class BridgeRun:
             if not self.done:
                 self.done = True
                 self.cycle.close()
+                self.cpu_latency.release()
                 self.log("info", bridge_figures.completion_line(self))
                 if self.p["exit_when_done"]:
                     self._end(RunEnd(0, ""))
@@ -334,9 +353,14 @@ class BridgeRun:
         self._end(RunEnd(3, why + "; torque off, stopping the run"))
 
     def _end(self, end: RunEnd) -> None:
+        self.cpu_latency.release()
         if self.end is None:
             self.end = end
             self.on_end(end)
+
+    def close(self) -> None:
+        """The node closes: drop what the run holds (the wake-up latency request)."""
+        self.cpu_latency.release()
 
     # ---------------------------------------------------------------- figures
     @property

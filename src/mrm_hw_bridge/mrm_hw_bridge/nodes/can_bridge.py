@@ -191,6 +191,7 @@ class CanBridgeNode(MrmNode):
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not abort the clean-up
         try:
             self.cycle.torque_off()
+            self.run.close()
             if self.p["stats_file"]:
                 stats = {"n_joints": self.n, **self.run.stats(), "can": dict(self.core.counters)}
                 Path(self.p["stats_file"]).write_text(json.dumps(stats, indent=1))

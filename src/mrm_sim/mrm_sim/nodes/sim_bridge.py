@@ -158,6 +158,7 @@ class SimBridge(MrmNode):
         return lvl if lvl in (OK, WARN, ERROR) else ERROR, msg, kv
 
     def close(self) -> None:
+        self.run.close()
         if self.p["stats_file"]:
             stats = {"n_joints": self.n, **self.run.stats(), "worst_diagnostics_ms": self.diag.worst_publish_ms,
                      **self.authority.status()}
