@@ -48,15 +48,12 @@ def test_one_process_per_node_unless_composed():
     assert list(rt) == ["recorder", COMPOSED_PROCESS]
     assert [nd.name for nd in rt[COMPOSED_PROCESS]] == ["sim_bridge", "joint_1_controller", "joint_2_controller",
                                                         "joint_3_controller", "intention_estimator"]
-    # the emulator stands in for the hardware: its own process also when composed; in real time
-    # can_bridge keeps the bus's time in a process of its own too, in lockstep it is composed
-    can = describe_graph(2, bridge="can", composed=True).processes()
-    assert "module_emulator" in can and "can_bridge" in can
-    assert [nd.name for nd in can[COMPOSED_PROCESS]] == ["joint_1_controller", "joint_2_controller",
-                                                         "intention_estimator"]
-    can_ls = describe_graph(2, bridge="can", composed=True, lockstep=True).processes()
-    assert "module_emulator" in can_ls and "can_bridge" not in can_ls
-    assert "can_bridge" in [nd.name for nd in can_ls[COMPOSED_PROCESS]]
+    # the emulator stands in for the hardware: its own process also when composed; can_bridge is composed
+    for lockstep in (False, True):
+        can = describe_graph(2, bridge="can", composed=True, lockstep=lockstep).processes()
+        assert list(can) == ["recorder", "module_emulator", COMPOSED_PROCESS]
+        assert [nd.name for nd in can[COMPOSED_PROCESS]] == ["can_bridge", "joint_1_controller", "joint_2_controller",
+                                                             "intention_estimator"]
 
 
 def test_dds_subscribers_per_process_and_composed():
@@ -80,11 +77,8 @@ def test_dds_subscribers_per_process_and_composed():
     rt = describe_graph(n, composed=True).dds_subscribers()
     assert rt[T.JOINT_STATES.name] == 1 and rt[T.EFFORT_COMMAND.for_joint(1).name] == 1
     assert rt[T.PLAYER_STATE.for_joint(2).name] == 1
-    # the CAN bridge stays apart in real time: its outputs cross to the controllers' process over DDS;
-    # the n players and the estimator share the control process' one subscription; the recorder has its own
-    can = describe_graph(n, bridge="can", composed=True).dds_subscribers()
-    assert can[T.JOINT_STATES.name] == 2 and can[T.EFFORT_COMMAND.for_joint(1).name] == 2
-    assert can[T.PLAYER_STATE.for_joint(2).name] == 1  # neighbours in-process: only the recorder
+    # one process per node: every reader has its own DDS subscription
+    assert describe_graph(n, bridge="can").dds_subscribers()[T.JOINT_STATES.name] == n + 2
 
 
 @pytest.mark.parametrize("composed", [False, True])

@@ -201,25 +201,21 @@ def describe_graph(n_joints: int, *, bridge: str = "sim", lockstep: bool = False
         lockstep: the bridge waits for every command (and publishes ``/clock``).
         record: start the recorder.
         composed: bridge, controllers and estimator in one process (the emulator, standing in for the
-            hardware, and the recorder keep their own; in real time can_bridge too, below).
+            hardware, and the recorder keep their own; below).
         neighbours: joint → the joints whose player_state it reads (default: the chain neighbours
             i−1, i+1, as fuzzy_nzsg; take it from the players where the controller differs).
         record_channel: the recorder takes the cycle topics over the recording channel (``mrm launch``
             does: rclpy's per-message cost made recording over DDS the largest cost of the cycle).
 
-    In real time ``sim_bridge`` is composed too: its tick, the in-process hand-over to the estimator and
+    The bridge is composed in real time too: its tick, the in-process hand-over to the estimator and
     the players and their commands back run as one flat sequence in one thread, with no DDS hop on the
-    cycle's path (DDS carries only what observers outside read). Measured with the plant apart (one
-    process of its own, DDS both ways) against composed, `mrm launch nominal` 15 s at 1 kHz with a CPU
-    hog and an observer, 3 runs each, alternating (session 11): graph CPU 204-219 % → 112-134 % of a
-    core, the observer 551-637 → 869-997 Hz, emulation 0.83-0.89 → 0.86-1.00 × real time, the last
-    command p50 0.75-0.81 → 0.59-0.68 ms after its sample. (Session 3 measured the opposite — 2906 of
-    5000 ticks missed composed — when a tick cost three times what it costs now.) ``can_bridge`` keeps
-    the bus's time (a SYNC every period, the modules' command timeout), which a timer sharing one GIL
-    and one executor with the controllers could not: `mrm can-bench rate500 --realtime` composed with
-    the controllers missed 3160 of 7500 SYNCs and ended in the compliant stop (a module dropped out); on
-    its own, 66 missed, no stop, force RMS 0.068 N (session 10). So in real time it runs in its own
-    process; in lockstep (nothing runs in parallel) it joins the composed process.
+    cycle's path (DDS carries only what observers outside read). Sessions 3-10 ran it in a process of
+    its own (so that plant and controllers could use both cores; can_bridge to keep the bus's time);
+    with today's cycle that costs more than it gives (session 11, docs/graph.md "Composed deployment"):
+    `mrm launch nominal` 15 s at 1 kHz with a CPU hog and an observer, 3 runs each, alternating: graph
+    CPU 204-219 % → 112-134 % of a core, the observer 551-637 → 869-997 Hz; `mrm can-bench rate500
+    --realtime --duration 15`, 3 runs each: held cycles 370-3413 and one compliant stop (6.0 N) →
+    0 held, force RMS 0.066-0.068 N, CPU 26-27 → 19-20 s.
     """
     if bridge not in BRIDGES:
         raise ValueError(f"bridge must be one of {BRIDGES}, got {bridge!r}")
@@ -245,7 +241,7 @@ def describe_graph(n_joints: int, *, bridge: str = "sim", lockstep: bool = False
                               publishes=(*GROUND_TRUTH, T.DIAGNOSTICS.name), in_cycle=False, composable=False))
         nodes.append(NodeSpec("can_bridge", "mrm_hw_bridge", "can_bridge", "mrm_hw_bridge.nodes.can_bridge",
                               "mrm_hw_bridge.nodes.can_bridge:CanBridgeNode", ROLE_BRIDGE,
-                              publishes=pubs, subscribes=subs, composable=lockstep))
+                              publishes=pubs, subscribes=subs))
     for i in range(1, n_joints + 1):
         nodes.append(controller_node(i, tuple(neighbours.get(i, ()))))
     nodes.append(NodeSpec("intention_estimator", "mrm_control", "intention_estimator",

@@ -144,8 +144,8 @@ def register(app: typer.Typer) -> None:
         view: bool = typer.Option(False, "--view", help="also serve the live Foxglove view (mrm view) on 127.0.0.1"),
         view_port: int = typer.Option(8765, "--view-port", min=1, max=65535, help="port of --view"),
         composed: bool = typer.Option(True, "--composed/--per-process",
-                                      help="players and estimator in one process (mrm_bringup control_graph), as "
-                                           "mrm launch; can_bridge and module_emulator stay processes of their own"),
+                                      help="can_bridge, players and estimator in one process (mrm_bringup control_graph), "
+                                           "as mrm launch; module_emulator (the modules) stays a process of its own"),
     ) -> None:
         """The graph through can_bridge ↔ CAN (loopback only) ↔ module_emulator: bag + CAN log + metrics."""
         # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
