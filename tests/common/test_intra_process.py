@@ -192,3 +192,37 @@ def test_load_component_passes_the_name_remap():
 def _inactive():
     yield
     ip.deactivate()
+
+
+def test_one_send_to_the_recorder_per_outermost_callback_and_its_drain():
+    """A cycle (bridge tick → estimator → two players → bridge) queues for the recorder in every callback;
+    it goes out in one send when the outermost callback is done, not once per callback the drain runs."""
+    m, node = build(budget_s=1e6)
+    sends: list[int] = []
+    queued: list[str] = []
+    m.flush = lambda: sends.append(len(queued))
+    js = m.add_publisher(FakePub("/js"), None)
+    intent = m.add_publisher(FakePub("/intention"), None)
+    cmd = m.add_publisher(FakePub("/cmd"), None)
+
+    def guarded(name, fn):
+        def w(data):
+            m.enter()
+            try:
+                queued.append(name)   # what a tap would queue while the callback publishes
+                fn(data)
+            finally:
+                m.exit()
+        return w
+
+    m.add_subscription(node, None, "/js", guarded("estimator", intent.publish), None, True, {})
+    for j in (1, 2):
+        m.add_subscription(node, None, "/intention", guarded(f"player{j}", cmd.publish), None, True, {})
+    got = []
+    m.add_subscription(node, None, "/cmd", guarded("bridge_cmd", got.append), None, True, {})
+    m.finalize(node)
+    for k in range(3):
+        guarded("tick", lambda _d, k=k: js.publish(bytes([k])))(b"")
+    assert got == [b"\x00", b"\x00", b"\x01", b"\x01", b"\x02", b"\x02"]
+    # one send per tick, after all 6 callbacks of its chain (tick, estimator, 2 players, 2 command receipts)
+    assert sends == [6, 12, 18]

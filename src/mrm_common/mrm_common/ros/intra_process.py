@@ -167,8 +167,6 @@ class SharedTake:
                 reader(data)
         finally:
             m.exit()
-            if m.depth == 0:
-                record_link.flush()
 
 
 class IntraProcess:
@@ -187,6 +185,8 @@ class IntraProcess:
         self.yields = 0
         """Drains that used their CPU budget and yielded to the executor (lockstep runs flat out)."""
         self._wake: Timer | None = None
+        self.flush: Callable[[], None] = record_link.flush
+        """Sends what the process queued for the recorder (:func:`record_link.flush`; a test counts calls)."""
         self.dds_shared: dict[tuple, SharedTake] = {}
         """One DDS subscription per (topic, type, QoS) for the process' raw readers of an outside topic."""
 
@@ -252,15 +252,20 @@ class IntraProcess:
         if self._wake is not None:
             self._wake.cancel()
         self.drain()
-        record_link.flush()
+        self.flush()
 
     def enter(self) -> None:
         self.depth += 1
 
     def exit(self) -> None:
+        """Leave a callback. Leaving the outermost one drains the queue, then sends what the whole chain
+        queued for the recorder in one send (``flush``); the callbacks the drain runs leave at depth 0 too,
+        but inside the drain: no send of their own (it was 4 sends per planar2 cycle instead of 1)."""
         self.depth -= 1
-        if self.depth == 0 and self.queue:
-            self.drain()
+        if self.depth == 0 and not self.draining:
+            if self.queue:
+                self.drain()
+            self.flush()
 
     def drain(self) -> None:
         """Deliver the queued messages in order, including those their callbacks publish (flat loop)."""

@@ -161,9 +161,7 @@ class MrmNode(Node):
                 return wrapped(*args)
             finally:
                 self.callback_cpu_ns += thread_time_ns() - t0
-                ipc.exit()
-                if ipc.depth == 0:
-                    record_link.flush()
+                ipc.exit()   # the outermost callback: its drain, then one send to the recorder
         return composed
 
     def close(self) -> None:

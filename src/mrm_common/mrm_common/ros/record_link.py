@@ -3,7 +3,8 @@
 When the launcher sets ``MRM_RECORD_CHANNEL`` (and ``MRM_RECORD_CHANNEL_TOPICS``), every
 :class:`~mrm_common.ros.intra_process.CountingPublisher` of a listed topic also queues its CDR bytes
 on the process' one :class:`~mrm_common.record_channel.ChannelWriter`, and the queue is flushed when
-the outermost callback returns (:meth:`MrmNode.guard`): one send per cycle and process. Without
+the outermost callback returns (:meth:`MrmNode.guard`; in a composed process
+:meth:`~mrm_common.ros.intra_process.IntraProcess.exit`, after the drain): one send per cycle and process. Without
 the variables (``ros2 run`` by hand, a Jazzy launch file, ``ros2 bag record``) nothing changes.
 
 The writer connects at its first flush and retries while the recorder is not listening yet (what
