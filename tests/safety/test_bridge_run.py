@@ -385,6 +385,10 @@ def test_a_real_time_run_holds_the_wake_up_latency_from_start_to_finish(tmp_path
         clock.ns += T
         run.on_timer()
     assert run.done and not run.cpu_latency.held   # released with the last cycle
+    rtf, wall = run.real_time_factor(), run.stats()["wall_s"]
+    assert rtf == pytest.approx(1.0, rel=0.35) and wall > 0
+    clock.ns += 10_000 * T   # the node closes 10 s later: the run's figures end with its last cycle
+    assert run.real_time_factor() == rtf and run.stats()["wall_s"] == wall
 
 
 def test_lockstep_and_minus_one_make_no_request_and_a_refusal_is_logged(tmp_path):

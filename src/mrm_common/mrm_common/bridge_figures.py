@@ -32,12 +32,18 @@ def run_values(run: "BridgeRun") -> dict[str, str]:
     return kv
 
 
+def _wall_s(run: "BridgeRun") -> float:
+    """Wall time of the run [s]: from its first cycle to its last (or to now while it runs)."""
+    end = run.t_done if run.t_done is not None else run.monotonic()
+    return end - run.t_start if run.t_start is not None else 0.0
+
+
 def real_time_factor(run: "BridgeRun") -> float | None:
     """Emulated seconds per wall second since the start (1 unless the emulator slipped), or None
     before the first cycle."""
     if run.t_start is None or run.cycle.cycle <= 0:
         return None
-    wall = run.monotonic() - run.t_start
+    wall = _wall_s(run)
     return run.cycle.cycle * run.T * 1e-9 / wall if wall > 0 else None
 
 
@@ -53,7 +59,7 @@ def run_stats(run: "BridgeRun") -> dict:
            "stale_events": c.stale_events, "supervisor_state": run.sup.state,
            **run.ticks.summary(), **run.latency.summary(), **run.command_wait.summary()}
     if run.t_start is not None:
-        out["wall_s"] = run.monotonic() - run.t_start
+        out["wall_s"] = _wall_s(run)
         rtf = real_time_factor(run)
         if rtf is not None:
             out["real_time_factor"] = rtf

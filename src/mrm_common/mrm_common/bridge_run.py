@@ -136,6 +136,8 @@ class BridgeRun:
         self.end: RunEnd | None = None
         self.wait_since = monotonic()
         self.t_start: float | None = None
+        self.t_done: float | None = None
+        """Wall time [s] the last cycle was published (the run's figures end there, not at the node's close)."""
         self.latency = LatencyStats(self.sup.limits.n)
         self.ticks = TickMonitor()
         self.published = 0
@@ -263,6 +265,7 @@ class BridgeRun:
         if self.cycle.cycle + 1 >= self.cycle.n_cycles:
             if not self.done:
                 self.done = True
+                self.t_done = self.monotonic()
                 self.cycle.close()
                 self.cpu_latency.release()
                 self.log("info", bridge_figures.completion_line(self))

@@ -8,8 +8,9 @@ instead of halting. On a virtual machine a halted vCPU is descheduled by the hos
 for the next control tick can come milliseconds late; a polling one wakes in microseconds.
 
 Measured on the 2-vCPU development VM (a SCHED_FIFO thread sleeping to a 1 kHz grid with 0.5 ms of
-work per tick, nothing else running, 4 × 5 s alternating): ticks more than 0.5 ms late 0-27 of
-5000 with the request at 0 µs, 0-842 without; p99 lateness 44-83 µs against 87-5184 µs. A busy
+work per tick, 4 × 5 s alternating, nothing else running): ticks more than 0.5 ms late 5-10 of 5000
+with the request at 0 µs, 4-50 without; p99 lateness 36-73 µs against 114-499 µs; the whole graph
+slipped 76-221 ticks in 10 s with it, 371-2575 without (docs/graph.md, "Wake-up latency"). A busy
 machine does not idle, so there it changes little. The cost is power: the idle CPUs spin.
 
 The request needs write access to the device (root, or a udev rule granting a group); without it
