@@ -9,6 +9,7 @@ import sys
 import time
 
 import rclpy
+from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 
 from mrm_common import topics as T
@@ -29,6 +30,15 @@ with session(scenario, duration=120.0) as g:
         last_cmd["n"] = last_cmd.get("n", 0) + 1
 
     op.create_subscription(JointState, T.EFFORT_COMMAND.for_joint(2).name, on_cmd, topic_qos(T.EFFORT_COMMAND))
+    force = {"low_since": None}
+    bound = float(g.scenario["human"]["force_bound_n"])
+
+    def on_wrench(msg: WrenchStamped) -> None:   # what the bridge's force monitor sees (the handle sensor)
+        f = msg.wrench.force
+        low = (f.x * f.x + f.y * f.y + f.z * f.z) ** 0.5 < 0.5 * bound
+        force["low_since"] = (force["low_since"] or time.monotonic()) if low else None
+
+    op.create_subscription(WrenchStamped, T.WRENCH.name, on_wrench, topic_qos(T.WRENCH))
     g.enable()
     d = wait_diag(op, "sim_bridge", lambda d: d[3].get("modes") == "command,command", 10.0)
     out["running_ok"] = d is not None and d[1] == 0
@@ -92,6 +102,11 @@ with session(scenario, duration=120.0) as g:
     d = wait_diag(op, "sim_bridge", lambda d: True, 2.0, after=t_check)
     out["modes_after_restart"] = d[3]["modes"] if d else None
     out["level_after_restart"] = d[1] if d else None
+    # enable as an operator would: while the human is not pushing near the force bound. The damped joint
+    # was dragged for seconds; enabling at a moment above b_f trips the force monitor again at once (the
+    # compliant stop is right then, and it was this test's intermittent failure)
+    op.spin_for(5.0, lambda: force["low_since"] is not None and time.monotonic() - force["low_since"] > 0.05)
+    out["force_low_at_enable"] = force["low_since"] is not None
     t_enable = time.monotonic()
     op.enable(True)
     d = wait_diag(op, "sim_bridge", lambda d: d[3].get("modes") == "command,command", 5.0, after=t_enable)
@@ -100,7 +115,7 @@ with session(scenario, duration=120.0) as g:
     out["level_after_enable"] = d[1] if d else None
     if d is None or d[1] != 0:  # what the bridge said instead (an intermittent failure in CI: for the next look)
         last = op.diagnostics.get("sim_bridge")
-        keys = ("supervisor_state", "modes", "stale_joints", "watchdog_armed", "enables", "held_cycles",
+        keys = ("supervisor_state", "force_trips", "modes", "stale_joints", "watchdog_armed", "enables", "held_cycles",
                 "expired_cycles", "rejected_stale", "rejected_old", "rejected_future", "rejected_off_grid")
         out["after_enable_status"] = None if last is None else {
             "age_s": time.monotonic() - last[0], "level": last[1], "message": last[2],
