@@ -39,3 +39,15 @@ def test_a_refused_request_says_which_device_and_why(tmp_path):
     assert not req.hold() and not req.held
     assert "missing" in req.refusal and "No such file" in req.refusal
     assert req.status().startswith("refused: ")
+
+
+def test_a_dropped_request_closes_its_device(tmp_path):
+    dev = tmp_path / "cpu_dma_latency"
+    dev.write_bytes(b"")
+    req = CpuLatencyRequest(0, str(dev))
+    assert req.hold()
+    fd = req._fd
+    link = f"/proc/self/fd/{fd}"
+    assert os.readlink(link) == str(dev)
+    del req
+    assert not (os.path.lexists(link) and os.readlink(link) == str(dev))   # closed (the number may be reused)

@@ -68,6 +68,7 @@ class Clock:
 
 def make(lockstep: bool, **over):
     cyc = over.pop("cycle_cls", FakeCycle)(**{k: over.pop(k) for k in ("n_cycles", "lifetime_s", "watchdog_s") if k in over})
+    over.setdefault("cpu_latency_us", -1)   # the machine's PM QoS device is not these tests' business
     params = validate(over, RUN_FIELDS)
     ends, logs = [], []
     clock = Clock()

@@ -76,6 +76,9 @@ class CpuLatencyRequest:
         if fd is not None:
             os.close(fd)
 
+    def __del__(self) -> None:   # a request dropped without release must not outlive its owner
+        self.release()
+
     def status(self) -> str:
         """For ``/diagnostics``: ``0 us`` when held, ``off``, or ``refused: …``."""
         if self.held:
