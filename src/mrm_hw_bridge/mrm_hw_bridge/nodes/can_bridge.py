@@ -118,8 +118,7 @@ class CanBridgeNode(MrmNode):
 
     # ------------------------------------------------------------------ run
     def on_end(self, end: RunEnd) -> None:
-        if end.code:
-            self.diag.publish_final()
+        self.diag.publish_final()   # the run's last status (its final counts), complete or not
         self.request_stop(end.code, end.message)
 
     def feedback_wait_s(self) -> float:

@@ -114,7 +114,7 @@ class SimBridge(MrmNode):
     def on_end(self, end: RunEnd) -> None:
         if end.code:
             self.timeout_msg = end.message
-            self.diag.publish_final()
+        self.diag.publish_final()   # the run's last status (its final counts), complete or not
         self.request_stop(end.code, end.message)
 
     def on_enable(self, msg: Bool) -> None:
