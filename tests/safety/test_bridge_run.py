@@ -272,6 +272,7 @@ def test_run_complete_log_names_slipped_cycles_and_the_emulation_speed():
 def make_waiting(wait_s: float = 0.004, **over):
     """A real-time emulator run whose BridgeRun waits up to ``wait_s`` for late answers."""
     cyc = SlippingCycle(**{k: over.pop(k) for k in ("n_cycles", "lifetime_s", "watchdog_s") if k in over})
+    over.setdefault("cpu_latency_us", -1)   # not the machine's PM QoS device (as make())
     params = validate(over, RUN_FIELDS)
     ends, logs = [], []
     clock = Clock()

@@ -148,7 +148,7 @@ class BridgeRun:
         self.command_wait = CommandWait(command_wait_s if cycle.slips and not self.lockstep else 0.0)
         self._unheard_given_up: set[int] = set()
         """Joints never heard from that a wait already timed out for (not waited for again)."""
-        self.cpu_latency = CpuLatencyRequest(-1 if self.lockstep else int(params.get("cpu_latency_us", -1)),
+        self.cpu_latency = CpuLatencyRequest(-1 if self.lockstep else int(params["cpu_latency_us"]),
                                              cpu_latency_device)
 
     # ---------------------------------------------------------------- operator
