@@ -7,12 +7,16 @@ counts only if it is complete (and its CRC matches).
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Iterable, Iterator
+from io import BytesIO
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from mcap.data_stream import ReadDataStream
+from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.stream_reader import StreamReader, get_chunk_data_stream
 
 from mrm_common.bag import metadata as meta
 from mrm_common.bag.msgdefs import typestore
@@ -29,6 +33,65 @@ class RawMessage(NamedTuple):
     data: bytes
     channel: Channel
     schema: Schema | None
+
+
+class ChunkMessage(NamedTuple):
+    """A Message record read from a chunk: the fields of ``mcap.records.Message``, without its per-record cost."""
+
+    channel_id: int
+    sequence: int
+    log_time: int
+    publish_time: int
+    data: bytes
+
+
+_RECORD = struct.Struct("<BQ")  # opcode, content length
+_MESSAGE = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+
+
+def chunk_records(chunk: Chunk) -> list[Any]:
+    """The records of a chunk, decompressed and CRC-checked by the mcap library (``get_chunk_data_stream``).
+
+    Message records (all but a handful of a bag's) are cut out here as :class:`ChunkMessage`: the
+    library's ``breakup_chunk`` reads each through a byte stream into a record object, ≈ 11 µs per
+    message against ≈ 1 µs here (the main job's bag, 286 000 messages: 3.1 s against 0.3 s). Schema and
+    Channel records go through the library's readers.
+
+    Raises:
+        ValueError: a record runs past the end of the chunk (or the library's CRC error).
+    """
+    stream, size = get_chunk_data_stream(chunk, validate_crc=True)
+    data = stream.read(size)
+    records: list[Any] = []
+    at = 0
+    while at < size:
+        if at + 9 > size:
+            raise ValueError(f"chunk record header truncated at byte {at} of {size}")
+        opcode, length = _RECORD.unpack_from(data, at)
+        body, at = at + 9, at + 9 + length
+        if at > size:
+            raise ValueError(f"chunk record (opcode {opcode:#x}) runs {at - size} bytes past the chunk")
+        if opcode == Opcode.MESSAGE:
+            if length < _MESSAGE.size:
+                raise ValueError(f"message record of {length} bytes")
+            channel_id, sequence, log_time, publish_time = _MESSAGE.unpack_from(data, body)
+            records.append(ChunkMessage(channel_id, sequence, log_time, publish_time, data[body + _MESSAGE.size:at]))
+        elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+            kind = Schema if opcode == Opcode.SCHEMA else Channel
+            records.append(kind.read(ReadDataStream(BytesIO(data[body:at]))))
+    return records
+
+
+class _IndexSkippingReader(StreamReader):
+    """The library's sequential reader, passing over MessageIndex records (a scan never needs them; reading
+    one costs ≈ 0.5 ms per chunk of a bag: 1.3 s of the main job's bag). Overrides the library's
+    ``_read_record``; should that hook go, the scan only gets slower, not different."""
+
+    def _read_record(self, opcode: int, length: int) -> Any:
+        if opcode == Opcode.MESSAGE_INDEX:
+            self._stream.read(length)
+            return None
+        return super()._read_record(opcode, length)
 
 
 class BagMessage(NamedTuple):
@@ -88,19 +151,20 @@ class McapScan:
         self.good_offset = 0
         self.chunks = 0
 
-    def messages(self) -> Iterator[tuple[Channel, Message]]:
-        """Yield (channel, message) in file order."""
+    def messages(self) -> Iterator[tuple[Channel, Message | ChunkMessage]]:
+        """Yield (channel, message) in file order (``message``: channel_id, sequence, log_time,
+        publish_time, data)."""
         try:
             stream = open(self.path, "rb")
         except OSError as exc:
             raise BagError(f"cannot open {self.path}: {exc.strerror or exc}") from exc
         with stream:
-            reader = StreamReader(stream, emit_chunks=True)
+            reader = _IndexSkippingReader(stream, emit_chunks=True)
             records = reader.records
             while True:
                 try:
                     record = next(records)
-                    inner = breakup_chunk(record, validate_crc=True) if isinstance(record, Chunk) else [record]
+                    inner = chunk_records(record) if isinstance(record, Chunk) else [record]
                 except StopIteration:
                     break
                 except Exception as exc:  # noqa: BLE001 - truncated or corrupt tail (any decoder error): keep what came before
@@ -119,8 +183,8 @@ class McapScan:
         if not self.complete and self.stop_reason is None:
             self.stop_reason = "file ends without a footer"
 
-    def _handle(self, record: Any) -> Iterator[tuple[Channel, Message]]:
-        if isinstance(record, Message):
+    def _handle(self, record: Any) -> Iterator[tuple[Channel, Message | ChunkMessage]]:
+        if isinstance(record, (ChunkMessage, Message)):
             channel = self.channels.get(record.channel_id)
             if channel is not None:
                 yield channel, record
@@ -160,18 +224,28 @@ def _ensure_type(msgtype: str, schema: Schema | None) -> None:
         raise BagError(f"cannot parse the schema of {msgtype}: {exc}") from exc
 
 
+def decode(raw: RawMessage, known: set[str] | None = None) -> BagMessage:
+    """One message decoded with rosbags (``known``: types already checked, filled in as they are).
+
+    Raises:
+        BagError: the type is unknown and its schema does not parse, or the bytes do not decode.
+    """
+    store = typestore()
+    if known is None or raw.msgtype not in known:
+        _ensure_type(raw.msgtype, raw.schema)
+        if raw.msgtype not in store.types:
+            raise BagError(f"{raw.topic}: message type {raw.msgtype!r} is unknown")
+        if known is not None:
+            known.add(raw.msgtype)
+    try:
+        message = store.deserialize_cdr(raw.data, raw.msgtype)
+    except Exception as exc:
+        raise BagError(f"{raw.topic} at {raw.log_time_ns} ns: cannot decode {raw.msgtype}: {exc}") from exc
+    return BagMessage(raw.topic, raw.msgtype, raw.log_time_ns, message)
+
+
 def read_bag(path: Path | str, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
     """Decoded messages (topic, msgtype, log_time_ns, message) of a bag, decoded with rosbags."""
-    store = typestore()
     known: set[str] = set()
     for raw in iter_raw(path, topics):
-        if raw.msgtype not in known:
-            _ensure_type(raw.msgtype, raw.schema)
-            if raw.msgtype not in store.types:
-                raise BagError(f"{raw.topic}: message type {raw.msgtype!r} is unknown")
-            known.add(raw.msgtype)
-        try:
-            message = store.deserialize_cdr(raw.data, raw.msgtype)
-        except Exception as exc:
-            raise BagError(f"{raw.topic} at {raw.log_time_ns} ns: cannot decode {raw.msgtype}: {exc}") from exc
-        yield BagMessage(raw.topic, raw.msgtype, raw.log_time_ns, message)
+        yield decode(raw, known)

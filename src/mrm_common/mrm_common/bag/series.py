@@ -22,7 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from mrm_common.bag.reader import read_bag
+from mrm_common.bag.columns import decode_columns
+from mrm_common.bag.reader import RawMessage, decode, iter_raw
 
 _ARRAY_FIELDS = {
     "sensor_msgs/msg/JointState": ("position", "velocity", "effort"),
@@ -125,11 +126,28 @@ class _Collector:
 
 
 def read_series(path: Path | str, topics: Iterable[str] | None = None) -> dict[str, TopicSeries]:
-    """One TopicSeries per topic of the bag (optionally only ``topics``), in log order of the file."""
-    collectors: dict[str, _Collector] = {}
-    for msg in read_bag(path, topics):
-        collector = collectors.get(msg.topic)
-        if collector is None:
-            collector = collectors[msg.topic] = _Collector(msg.topic, msg.msgtype)
-        collector.add(msg.log_time_ns, msg.message)
-    return {topic: c.result() for topic, c in collectors.items()}
+    """One TopicSeries per topic of the bag (optionally only ``topics``), in log order of the file.
+
+    A topic whose messages share one layout is decoded by columns (:mod:`mrm_common.bag.columns`),
+    any other message by message with rosbags; the result is the same."""
+    raws: dict[str, list[RawMessage]] = {}
+    for raw in iter_raw(path, topics):
+        group = raws.get(raw.topic)
+        if group is None:
+            group = raws[raw.topic] = []
+        group.append(raw)
+    out: dict[str, TopicSeries] = {}
+    known: set[str] = set()
+    for topic, group in raws.items():
+        msgtype = group[0].msgtype
+        log = np.array([r.log_time_ns for r in group], dtype=np.int64)
+        cols = decode_columns(msgtype, [r.data for r in group]) if all(r.msgtype == msgtype for r in group) else None
+        if cols is not None:
+            stamp = cols.stamp_ns if cols.stamp_ns is not None else log.copy()
+            out[topic] = TopicSeries(topic, msgtype, log, stamp, cols.names, cols.fields, cols.values)
+            continue
+        collector = _Collector(topic, msgtype)
+        for raw in group:
+            collector.add(raw.log_time_ns, decode(raw, known).message)
+        out[topic] = collector.result()
+    return out
