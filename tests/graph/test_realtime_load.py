@@ -43,7 +43,7 @@ def test_composed_real_time_under_load_loses_nothing_and_never_stops(tmp_path):
     assert r["view"]["error"] == "" and r["view"]["counts"]["/tf"] > 0, r["view"]  # the view's client got frames
     # the composed process reports each node's own CPU
     assert {"sim_bridge", "joint_1_controller", "joint_2_controller", "intention_estimator"} <= \
-        set(r["callback_cpu_percent"])
+        set(r["callback_percent"])
 
 
 @pytest.mark.slow

@@ -33,13 +33,13 @@ def test_complete_and_lost(tmp_path):
     assert bag_counts(bag) == {T.JOINT_STATES.name: 100, T.DIAGNOSTICS.name: 3, T.WRENCH.name: 0}
     counts = _counts(tmp_path / "counts", {
         "control_graph": {"sim_bridge": {"published": {T.JOINT_STATES.name: 100, T.DIAGNOSTICS.name: 2,
-                                                       "/parameter_events": 7}, "callback_cpu_s": 0.5},
-                          "joint_1_controller": {"published": {T.DIAGNOSTICS.name: 2}, "callback_cpu_s": 0.25}}})
+                                                       "/parameter_events": 7}, "callback_s": 0.5},
+                          "joint_1_controller": {"published": {T.DIAGNOSTICS.name: 2}, "callback_s": 0.25}}})
     c = check_completeness(bag, counts, [T.JOINT_STATES.name], ["control_graph"])
     assert c.complete and c.lost_cycle_messages == 0
     assert c.topics[T.DIAGNOSTICS.name] == {"published": 4, "recorded": 3, "lost": 1}  # reported, not a failure
     assert "/parameter_events" not in c.topics  # not recorded
-    assert c.callback_cpu_s == {"sim_bridge": 0.5, "joint_1_controller": 0.25}
+    assert c.callback_s == {"sim_bridge": 0.5, "joint_1_controller": 0.25}
     assert "complete: 100 of 100" in c.summary()
     # the bridge says it published 103: three are missing from the bag → a loss
     counts2 = _counts(tmp_path / "c2", {"control_graph": {"sim_bridge": {"published": {T.JOINT_STATES.name: 103,

@@ -27,14 +27,14 @@ class Completeness:
         topics: ``{topic: {"published": p, "recorded": r, "lost": p - r}}`` for every counted topic.
         lost_cycle_messages: sum of ``lost`` over the cycle topics (> 0 = the run lost data).
         missing_counts: processes that wrote no counts (crashed or killed: nothing can be compared).
-        callback_cpu_s: per node, CPU time of its callbacks (composed process only; else 0).
+        callback_s: per node, time in its callbacks [s] (wall clock; composed process only; else 0).
     """
 
     topics: dict[str, dict[str, int]] = field(default_factory=dict)
     lost_cycle_messages: int = 0
     cycle_topics: list[str] = field(default_factory=list)
     missing_counts: list[str] = field(default_factory=list)
-    callback_cpu_s: dict[str, float] = field(default_factory=dict)
+    callback_s: dict[str, float] = field(default_factory=dict)
 
     @property
     def complete(self) -> bool:
@@ -68,7 +68,7 @@ def read_counts(counts_dir: Path) -> tuple[dict[str, int], dict[str, float]]:
     cpu: dict[str, float] = {}
     for f in sorted(Path(counts_dir).glob("*.json")):
         for node, data in json.loads(f.read_text()).items():
-            cpu[node] = float(data.get("callback_cpu_s", 0.0))
+            cpu[node] = float(data.get("callback_s", 0.0))
             for topic, n in data.get("published", {}).items():
                 published[topic] = published.get(topic, 0) + int(n)
     return published, cpu
@@ -81,7 +81,7 @@ def check_completeness(bag: Path, counts_dir: Path, cycle_topics: list[str] | tu
     published, cpu = read_counts(counts_dir)
     have = {f.stem for f in Path(counts_dir).glob("*.json")} if Path(counts_dir).is_dir() else set()
     out = Completeness(cycle_topics=list(cycle_topics), missing_counts=[p for p in processes if p not in have],
-                       callback_cpu_s=cpu)
+                       callback_s=cpu)
     for topic, p in sorted(published.items()):
         if topic not in recorded and topic not in cycle_topics:
             continue  # not a recorded topic (/rosout, /parameter_events)

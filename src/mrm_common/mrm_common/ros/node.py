@@ -20,7 +20,7 @@ import json
 import time
 import traceback
 from pathlib import Path
-from time import thread_time_ns
+from time import perf_counter_ns
 from collections.abc import Callable
 
 import rclpy
@@ -59,7 +59,10 @@ class MrmNode(Node):
         kwargs.setdefault("namespace", NAMESPACE)
         super().__init__(name, **{**intra_process.node_options(), **kwargs})
         self.exit_code: int | None = None
-        self.callback_cpu_ns = 0  # CPU time of this node's callbacks (thread time)
+        # time in this node's callbacks [ns], by the wall clock (a vDSO read, ≈ 0.1 µs; the thread's CPU
+        # clock is a system call: a pair per callback was ≈ 1.7 µs, 11 callbacks a cycle). It is the
+        # callbacks' CPU time while the thread is not preempted (SCHED_FIFO, lockstep on a free core).
+        self.callback_ns = 0
 
     # ------------------------------------------------------------ publishers / subscriptions
     def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
@@ -144,23 +147,23 @@ class MrmNode(Node):
         if ipc is None:
             @functools.wraps(fn)
             def single(*args):
-                t0 = thread_time_ns()
+                t0 = perf_counter_ns()
                 try:
                     return wrapped(*args)
                 finally:
                     record_link.flush()  # what the callback published, to the recorder in one send
-                    self.callback_cpu_ns += thread_time_ns() - t0
+                    self.callback_ns += perf_counter_ns() - t0
             return single
 
         @functools.wraps(fn)
         def composed(*args):
-            # composed process: account this node's CPU, then (outermost callback) deliver what it published
+            # composed process: account this node's time, then (outermost callback) deliver what it published
             ipc.enter()
-            t0 = thread_time_ns()
+            t0 = perf_counter_ns()
             try:
                 return wrapped(*args)
             finally:
-                self.callback_cpu_ns += thread_time_ns() - t0
+                self.callback_ns += perf_counter_ns() - t0
                 ipc.exit()   # the outermost callback: its drain, then one send to the recorder
         return composed
 
@@ -175,7 +178,7 @@ def write_publish_counts(nodes: list[MrmNode], process: str) -> None:
         return
     try:
         Path(folder).mkdir(parents=True, exist_ok=True)
-        data = {n.get_name(): {"published": n.publish_counts(), "callback_cpu_s": n.callback_cpu_ns * 1e-9}
+        data = {n.get_name(): {"published": n.publish_counts(), "callback_s": n.callback_ns * 1e-9}
                 for n in nodes}
         (Path(folder) / f"{process}.json").write_text(json.dumps(data, indent=1))
     except OSError as exc:

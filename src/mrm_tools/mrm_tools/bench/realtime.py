@@ -74,7 +74,7 @@ def row(case: str, r: dict) -> dict:
            "track_rms_mrad": max(m.get("track_rms_mrad") or [float("nan")]),
            "force_rms_n": m.get("force_rms_n", float("nan")),
            "force_le_0.1N_%": 100.0 * m.get("force_comfort_fraction", float("nan"))}
-    for node, pct in sorted(r.get("callback_cpu_percent", {}).items()):
+    for node, pct in sorted(r.get("callback_percent", {}).items()):
         out[f"cb_{node.replace('_controller', '').replace('intention_', '')}_%"] = pct
     # real time holds when nothing was late: no tick missed, slipped or waited for, no command held or expired
     late = out["missed_%"] + out["slipped_%"] + out["waited_%"] + out["held_%"] + out["expired_%"]

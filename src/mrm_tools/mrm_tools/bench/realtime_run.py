@@ -134,7 +134,7 @@ def run(spec: RealtimeSpec) -> dict:
         check = completeness(plan, sc)
         result["completeness"] = check.as_dict()
         run_s = result.get("run_s") or float("nan")
-        result["callback_cpu_percent"] = {k: 100.0 * v / run_s for k, v in check.callback_cpu_s.items() if v}
+        result["callback_percent"] = {k: 100.0 * v / run_s for k, v in check.callback_s.items() if v}
         result["safety"] = safety_states(bag)
         result["metrics"] = compute_metrics(series_from_bag(bag))
     return result
