@@ -53,9 +53,8 @@ class LockstepRun:
     estimator: object
 
 
-def _progress(k: int, n: int, t0: float, every: int) -> None:
-    """Progress on stderr: a live line on a terminal, a line per 10 % otherwise."""
-    tty = sys.stderr.isatty()
+def _progress(k: int, n: int, t0: float, every: int, tty: bool) -> None:
+    """Progress on stderr: a live line on a terminal (every ``every`` cycles), a line per 10 % otherwise."""
     if k % (every if tty else max(1, n // 10)) == 0 or k == n:
         el = time.perf_counter() - t0
         line = f"  cycle {k}/{n} ({100 * k / n:5.1f} %), {el:6.1f} s wall"
@@ -124,6 +123,7 @@ def run_scenario(scenario: Scenario, *, observer: CycleObserver | None = None, p
     same_tick = scenario.intention_lag_ticks == 0   # the players use this tick's q̂ (D11) or the previous one's
     t0 = time.perf_counter()
     every = max(1, K // 50)
+    tty = sys.stderr.isatty()  # once: a system call, ≈ 5 µs of a 190 µs cycle when asked every cycle
     for k in range(K):
         t_ns = k * period_ns
         js, wr = plant.measure(t_ns)
@@ -150,9 +150,9 @@ def run_scenario(scenario: Scenario, *, observer: CycleObserver | None = None, p
         prev_intent = intent
         prev_states = {o.player_state.joint_index: o.player_state for o in outs}
         if progress:
-            _progress(k + 1, K, t0, every)
+            _progress(k + 1, K, t0, every, tty)
     wall = time.perf_counter() - t0
-    if progress and sys.stderr.isatty():
+    if progress and tty:
         print(file=sys.stderr)
     q, dq = np.array([tr.q for tr in truths]), np.array([tr.dq for tr in truths])
     tau_s, force = np.array([tr.tau_s for tr in truths]), np.array([tr.f for tr in truths])
