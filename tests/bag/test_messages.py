@@ -169,3 +169,21 @@ def test_bad_inputs_raise_protocol_error():
 def test_stamps_split_like_ros_time():
     msg = M.decode(M.CLOCK, M.encode_clock(3 * 10**9 + 7))
     assert (msg.clock.sec, msg.clock.nanosec) == (3, 7)
+
+
+def test_uncached_frame_id_gives_the_cached_encoders_bytes():
+    """A credential (a frame_id that changes every message) is encoded outside the caches, to the same bytes."""
+    from mrm_common.bag import cdr
+    from mrm_common.bag.msgdefs import typestore
+
+    before = len(cdr._PREFIX_CACHE)
+    for k, cred in enumerate(("", "0" * 32, "ab" * 16, "x", "übung")):
+        cmd = EffortCommand(1_000_000 * k + 7, 2, 0.25 * k)
+        fast = M.effort_command_to_cdr(cmd, cred)
+        cached = M.encode_joint_state(cmd.stamp_ns, ("joint_2",), (), (), (cmd.effort,), cred)
+        assert fast == cached
+        msg = typestore().deserialize_cdr(fast, M.JOINT_STATE)
+        assert msg.header.frame_id == cred and list(msg.name) == ["joint_2"] and list(msg.effort) == [cmd.effort]
+    assert len(cdr._PREFIX_CACHE) <= before + 5  # the cached calls above only
+    with pytest.raises(ProtocolError):
+        M.effort_command_to_cdr(EffortCommand(0, 1, 0.0), "a\x00b")

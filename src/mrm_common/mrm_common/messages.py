@@ -76,10 +76,11 @@ def joint_names(n: int) -> tuple[str, ...]:
 
 # ---------------------------------------------------------------- plain-value encoders
 def encode_joint_state(stamp_ns: int, names: Sequence[str], position: Any = _EMPTY, velocity: Any = _EMPTY,
-                       effort: Any = _EMPTY, frame_id: str = "") -> bytes:
-    """sensor_msgs/JointState; arrays in rad, rad/s, N·m (empty arrays allowed)."""
+                       effort: Any = _EMPTY, frame_id: str = "", frame_repeats: bool = True) -> bytes:
+    """sensor_msgs/JointState; arrays in rad, rad/s, N·m (empty arrays allowed); ``frame_repeats`` False for
+    a frame_id that changes every message (kept out of the encoder's caches)."""
     buf = cdr.new_buffer()
-    cdr.put_header_and_names(buf, stamp_ns, frame_id, names)
+    cdr.put_header_and_names(buf, stamp_ns, frame_id, names, frame_repeats)
     cdr.put_f64_seqs(buf, position, velocity, effort)
     return bytes(buf)
 
@@ -189,8 +190,13 @@ def player_state_to_cdr(state: PlayerState) -> bytes:
 def effort_command_to_cdr(command: EffortCommand, credential: str = "") -> bytes:
     """``joint_<i>/effort_command``: effort = γ_i·u_i, position and velocity empty; ``header.frame_id`` =
     the command's credential (:class:`mrm_common.command_authority.CommandSigner`, ``""`` unsigned)."""
-    return encode_joint_state(command.stamp_ns, (f"joint_{command.joint_index}",), _EMPTY, _EMPTY, (command.effort,),
-                              credential)
+    return encode_joint_state(command.stamp_ns, _command_names(command.joint_index), _EMPTY, _EMPTY, (command.effort,),
+                              credential, frame_repeats=not credential)
+
+
+@lru_cache(maxsize=64)
+def _command_names(joint_index: int) -> tuple[str]:
+    return (f"joint_{joint_index}",)
 
 
 def critic_layout(critic: CriticState) -> tuple[tuple[str, int, int], ...]:

@@ -193,11 +193,24 @@ def put_f64_fixed(buf: bytearray, values: object) -> None:
 _PREFIX_CACHE: dict[tuple[str, tuple[str, ...]], bytes] = {}
 
 
-def put_header_and_names(buf: bytearray, stamp_ns: int, frame_id: str, names: Sequence[str]) -> None:
+def put_header_and_names(buf: bytearray, stamp_ns: int, frame_id: str, names: Sequence[str],
+                         cache_frame: bool = True) -> None:
     """Append a std_msgs/Header then a sequence<string> (JointState/JointTrajectory start).
 
-    Must be called on a fresh buffer (the cached bytes assume body offset 0).
+    Must be called on a fresh buffer (the cached bytes assume body offset 0). ``cache_frame`` False: a
+    frame_id that changes every message (a command's credential) is encoded without entering the caches,
+    where it only pushed out the names and frames that do repeat (and made every call a miss).
     """
+    if not cache_frame:
+        put_time(buf, stamp_ns)
+        raw = frame_id.encode("utf-8")
+        if b"\x00" in raw:
+            raise ProtocolError(f"ROS strings cannot contain NUL characters: {frame_id!r}")
+        buf += _U32.pack(len(raw) + 1)
+        buf += raw
+        buf += b"\x00"
+        put_string_seq(buf, names)
+        return
     key = (frame_id, names if type(names) is tuple else tuple(names))
     tail = _PREFIX_CACHE.get(key)
     if tail is None:

@@ -60,7 +60,8 @@ DDS_CHECK_PERIOD_S = 0.05
 """How often a publisher re-reads its DDS subscription count [s] (a late subscriber misses at most this)."""
 
 DDS_RECHECK_EMPTY_S = 0.002
-"""How long a publisher trusts "no DDS subscriber" [s] (short: a new subscriber must not wait)."""
+"""How long a publisher trusts "no DDS subscriber" [s] (short: a new subscriber of the graph must not wait;
+a composed publisher recorded over the channel, which has none, uses DDS_CHECK_PERIOD_S)."""
 
 
 class CountingPublisher:
@@ -85,6 +86,10 @@ class CountingPublisher:
         # skip the DDS write when DDS has no subscriber: composed (in-process subscribers need none)
         # or recorded over the channel (the recorder needs none)
         self._maybe_skip = manager is not None or tap is not None
+        # composed and recorded over the channel, no subscriber of the graph's own reads this topic over DDS
+        # (only observers: a view, `ros2 topic echo`), so "none" is trusted as long as "some"; otherwise a
+        # subscriber of the graph (a per-process player, a DDS recorder) must not miss the first samples
+        self._empty_recheck_s = DDS_CHECK_PERIOD_S if manager is not None and tap is not None else DDS_RECHECK_EMPTY_S
 
     def _dds_wanted(self) -> bool:
         if self._latched:
@@ -92,7 +97,7 @@ class CountingPublisher:
         now = time.monotonic()
         # a "no subscriber" answer is trusted for a shorter time: a subscriber that just matched
         # (a lockstep player before the first sample) is seen within DDS_RECHECK_EMPTY_S
-        if now - self._dds_checked > (DDS_CHECK_PERIOD_S if self._dds else DDS_RECHECK_EMPTY_S):
+        if now - self._dds_checked > (DDS_CHECK_PERIOD_S if self._dds else self._empty_recheck_s):
             self._dds_checked = now
             self._dds = self.pub.get_subscription_count() > 0
         return self._dds
