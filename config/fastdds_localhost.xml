@@ -32,6 +32,16 @@
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
+          <!-- participants announce themselves every 0.25 s (default 3 s): a process that starts after
+               another's initial announcements is otherwise matched at that one's next announcement,
+               1-3 s later (the launcher's readiness gate waited 3.3-3.5 s for the composed process's nodes;
+               0.4-1.3 s with this). Cost: one announcement to the 32 peer ports per process 4 times a second. -->
+          <discovery_config>
+            <leaseAnnouncement>
+              <sec>0</sec>
+              <nanosec>250000000</nanosec>
+            </leaseAnnouncement>
+          </discovery_config>
           <initialPeersList>
             <locator>
               <udpv4>

@@ -16,6 +16,11 @@ from mrm_common.topics import DIAGNOSTICS
 OK, WARN, ERROR = 0, 1, 2
 LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
 
+MATCH_POLL_S = 0.05
+"""While the node's DDS matches settle, how often they are read [s]: a change is published at once."""
+MATCH_SETTLED_S = 5.0
+"""The match watch ends this long after the last change [s]; the periodic status reports later ones."""
+
 
 class RateMeter:
     """Counts events; :meth:`rate_hz` is the rate since the previous call [Hz]."""
@@ -74,6 +79,11 @@ class Diagnostics:
         self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS.relative, topic_qos(DIAGNOSTICS))
         self.timer = node.create_timer(period_s, node.guard(self.publish))
         self.worst_publish_ms = 0.0  # longest publish [ms] (collect() included): must stay far below T
+        # start-up: the launcher's readiness gate waits for fresh matched:<topic> counts; at one status a
+        # second it waited 1-3 s after discovery had matched everything. A change is published at once.
+        self._matched_seen: dict[str, str] | None = None
+        self._matched_changed = time.monotonic()
+        self._watch = node.create_timer(MATCH_POLL_S, node.guard(self._watch_matches))
 
     def matched(self) -> dict[str, str]:
         """Readiness: ``matched:<topic>`` = subscriptions matched by each of the node's publishers,
@@ -87,6 +97,15 @@ class Diagnostics:
             if sub.topic_name not in skip:
                 out[f"matched_publishers:{sub.topic_name}"] = str(sub.get_publisher_count())
         return out
+
+    def _watch_matches(self) -> None:
+        now = time.monotonic()
+        matched = self.matched()
+        if matched != self._matched_seen:
+            self._matched_seen, self._matched_changed = matched, now
+            self.publish()
+        elif now - self._matched_changed > MATCH_SETTLED_S:
+            self._watch.cancel()
 
     def publish_final(self, wait_s: float = 0.5) -> None:
         """Publish now and wait (at most ``wait_s``) until every reader acknowledged it: the last
