@@ -7,7 +7,9 @@ composed process (:func:`activate`, then the nodes, then :meth:`IntraProcess.fin
 
 * a subscription to a topic that a node *of this process* publishes is served in-process only
   (it gets no DDS subscription): the publisher hands the message (the CDR bytes the hot path
-  publishes, or a message object) directly to its callback. Such a subscription therefore
+  publishes, or a message object) directly to its callback; bytes published with the sample they
+  encode go as an :class:`~mrm_common.ros.in_process_message.InProcessMessage`, which the reader
+  reads without decoding (:mod:`mrm_common.ros.wire`). Such a subscription therefore
   takes data only from its own process — e.g. a composed bridge takes ``effort_command`` only
   from its in-process controllers, never from another process on the network;
 * every subscription to a topic with no in-process publisher (``enable``, ``estop``; with the
@@ -46,6 +48,7 @@ if TYPE_CHECKING:
     from mrm_common.ros.node import MrmNode  # node.py builds on this module
 
 from mrm_common.ros import record_link
+from mrm_common.ros.in_process_message import InProcessMessage, in_process_message
 
 DRAIN_BUDGET_S = 0.005
 """CPU a drain may use before yielding to the executor [s of thread CPU; between one and two
@@ -102,7 +105,9 @@ class CountingPublisher:
             self._dds = self.pub.get_subscription_count() > 0
         return self._dds
 
-    def publish(self, msg) -> None:
+    def publish(self, msg, sample: object = None) -> None:
+        """Publish ``msg``; ``sample``: what the CDR bytes ``msg`` encode (a :mod:`mrm_common.signals` sample),
+        handed with them to the subscribers of this process (DDS and the recorder get the bytes)."""
         self.count += 1
         if self.tap is not None:
             self.tap.add(msg)
@@ -110,7 +115,7 @@ class CountingPublisher:
         if m is not None:
             subs = m.local.get(self.topic_name)
             if subs:
-                m.enqueue(subs, msg)
+                m.enqueue(subs, msg if sample is None or type(msg) is not bytes else in_process_message(msg, sample))
         if not self._maybe_skip or self._dds_wanted():
             self.pub.publish(msg)
 
@@ -305,7 +310,7 @@ class IntraProcess:
 
 def _convert(msg, sub: LocalSubscription):
     """The message as the subscriber asked for it (CDR bytes for ``raw``, else a message object)."""
-    if sub.raw and type(msg) is bytes:  # the hot path: the publisher's CDR bytes, no copy
+    if sub.raw and (type(msg) is InProcessMessage or type(msg) is bytes):  # the hot path: no copy
         return msg
     if isinstance(msg, (bytes, bytearray, memoryview)):
         return bytes(msg) if sub.raw else deserialize_message(bytes(msg), sub.msg_type)

@@ -1,100 +1,43 @@
-"""Fast CDR decoding of the contract messages the nodes read every cycle (ROS-free).
+"""The contract messages the nodes read every cycle, with their input hygiene (ROS-free).
 
-Nodes subscribe with ``raw=True`` and decode here: ≈5× cheaper than rclpy's message
+Nodes subscribe with ``raw=True`` and read here: ≈5× cheaper than rclpy's message
 conversion (see ``mrm bench``, section ``graph``). Encoding uses
 :mod:`mrm_common.messages` (published as bytes). Each ``*_in`` function applies the
 input hygiene and returns ``(sample, "")`` or ``(None, reason)`` with reason one of
 ``not_finite``, ``wrong_length``, ``wrong_joint`` (or wrong frame), ``malformed`` (bytes that
 are not a well-formed message); the node counts the reason and drops the message.
+
+A message handed over in the same process (:class:`~mrm_common.ros.in_process_message.InProcessMessage`)
+carries its sample: it is checked like the bytes would be (lengths, joint, finite) and given to the
+reader as the decoder would give it (same values; fields the message does not carry left out; its
+arrays read-only, shared by the readers of the message), without decoding; a sample of an unexpected
+form falls back to the bytes.
 """
 
 from __future__ import annotations
 
 import functools
 import math
-import struct
 from collections.abc import Sequence
 
 import numpy as np
 
+from mrm_common.command_authority import IN_PROCESS
 from mrm_common.messages import BASE_FRAME, intention_to_cdr, joint_names, joint_state_to_cdr, player_state_to_cdr
 from mrm_common.ros.cdr_layout import FixedLayout
+from mrm_common.ros.cdr_reader import CdrReader, Malformed, decode_joint_state, decode_joint_trajectory, \
+    decode_wrench_stamped
+from mrm_common.ros.in_process_message import InProcessMessage
 from mrm_common.signals import EffortCommand, IntentionSample, JointStateSample, PlayerState, WrenchSample
 
+__all__ = ["MALFORMED", "NOT_FINITE", "WRONG_JOINT", "WRONG_LENGTH", "command_credential", "effort_command_in",
+           "intention_in", "joint_state_in", "player_state_in", "wrench_in"]
+
 MALFORMED, NOT_FINITE, WRONG_LENGTH, WRONG_JOINT = "malformed", "not_finite", "wrong_length", "wrong_joint"
-_U32 = struct.Struct("<I")
-_TIME = struct.Struct("<iI")
-_F64x3 = struct.Struct("<3d")
-_NS = 1_000_000_000
-_DOUBLES: dict[int, struct.Struct] = {}
 _isfinite = math.isfinite
-
-
-class Malformed(Exception):
-    """Bytes that do not decode as the expected message."""
-
-
-class _Reader:
-    """Sequential CDR_LE reader; alignment relative to the byte after the 4-byte encapsulation."""
-
-    __slots__ = ("b", "o", "end")
-
-    def __init__(self, data: bytes) -> None:
-        if len(data) < 4 or data[0] != 0 or data[1] != 1:
-            raise Malformed("not CDR little-endian")
-        self.b, self.o, self.end = data, 4, len(data)
-
-    def _need(self, n: int) -> None:
-        if n < 0 or self.o + n > self.end:
-            raise Malformed("truncated")
-
-    def u32(self) -> int:
-        self.o += -(self.o - 4) & 3
-        self._need(4)
-        v = _U32.unpack_from(self.b, self.o)[0]
-        self.o += 4
-        return v
-
-    def time_ns(self) -> int:
-        self.o += -(self.o - 4) & 3
-        self._need(8)
-        s, ns = _TIME.unpack_from(self.b, self.o)
-        self.o += 8
-        return s * _NS + ns
-
-    def string(self) -> str:
-        n = self.u32()
-        self._need(n)
-        if n == 0:
-            raise Malformed("string without terminator")
-        s = self.b[self.o:self.o + n - 1].decode("utf-8", "replace")
-        self.o += n
-        return s
-
-    def strings(self) -> tuple[str, ...]:
-        n = self.u32()
-        self._need(4 * n)
-        return tuple(self.string() for _ in range(n))
-
-    def f64s(self) -> tuple[float, ...]:
-        n = self.u32()
-        if n == 0:
-            return ()
-        self.o += -(self.o - 4) & 7
-        self._need(8 * n)
-        packer = _DOUBLES.get(n)
-        if packer is None:
-            packer = _DOUBLES.setdefault(n, struct.Struct(f"<{n}d"))
-        a = packer.unpack_from(self.b, self.o)
-        self.o += 8 * n
-        return a
-
-    def f64x3(self) -> tuple[float, float, float]:
-        self.o += -(self.o - 4) & 7
-        self._need(24)
-        v = _F64x3.unpack_from(self.b, self.o)
-        self.o += 24
-        return v
+_F64 = np.dtype(np.float64)
+_NAN3 = np.full(3, np.nan)
+_NAN3.flags.writeable = False
 
 
 def _finite(*seqs: Sequence[float]) -> bool:
@@ -105,29 +48,17 @@ def _finite(*seqs: Sequence[float]) -> bool:
     return True
 
 
-def decode_joint_state(data: bytes) -> tuple[int, str, tuple[str, ...], tuple, tuple, tuple]:
-    """sensor_msgs/JointState → (stamp_ns, frame_id, names, position, velocity, effort)."""
-    r = _Reader(data)
-    return r.time_ns(), r.string(), r.strings(), r.f64s(), r.f64s(), r.f64s()
+def _own_arrays(n: int, *arrays: object) -> tuple[np.ndarray, ...] | None:
+    """A handed sample's arrays (read-only, shared by its readers), or None unless each is
+    float64 of shape (n,) (anything else is read from the bytes, whose decoder names what is wrong)."""
+    for a in arrays:
+        if type(a) is not np.ndarray or a.dtype != _F64 or a.shape != (n,):
+            return None
+    return arrays  # type: ignore[return-value]
 
 
-def decode_joint_trajectory(data: bytes):
-    """trajectory_msgs/JointTrajectory → (stamp_ns, names, [(positions, velocities, accelerations, effort)])."""
-    r = _Reader(data)
-    stamp, _frame, names = r.time_ns(), r.string(), r.strings()
-    n = r.u32()
-    r._need(16 * n)
-    points = []
-    for _ in range(n):
-        points.append((r.f64s(), r.f64s(), r.f64s(), r.f64s()))
-        r.time_ns()
-    return stamp, names, points
-
-
-def decode_wrench_stamped(data: bytes) -> tuple[int, str, tuple[float, float, float], tuple[float, float, float]]:
-    """geometry_msgs/WrenchStamped → (stamp_ns, frame_id, force, torque)."""
-    r = _Reader(data)
-    return r.time_ns(), r.string(), r.f64x3(), r.f64x3()
+def _finite_arrays(*arrays: np.ndarray) -> bool:
+    return _finite(*(a.tolist() for a in arrays))
 
 
 _last_joint_state: list = [None, 0, (None, MALFORMED)]
@@ -138,13 +69,13 @@ def joint_state_in(data: bytes, n: int) -> tuple[JointStateSample | None, str]:
 
     As the bridges publish it (contract names, empty frame_id): read through a
     :class:`~mrm_common.ros.cdr_layout.FixedLayout`; anything else through the full decoder. The
-    same ``bytes`` object decoded again (the readers of one composed process share one take)
-    returns the same sample; its arrays are read-only for that reason."""
+    same ``bytes`` object read again (the readers of one composed process share one take or one
+    hand-over) returns the same sample; its arrays are read-only for that reason."""
     last = _last_joint_state
     if data is last[0] and n == last[1]:
         return last[2]
     out = _joint_state_in(data, n)
-    if out[0] is not None:
+    if out[0] is not None and type(data) is not InProcessMessage:  # handed: read-only already
         for a in (out[0].position, out[0].velocity, out[0].effort):
             a.flags.writeable = False
     last[0], last[1], last[2] = data, n, out
@@ -152,6 +83,14 @@ def joint_state_in(data: bytes, n: int) -> tuple[JointStateSample | None, str]:
 
 
 def _joint_state_in(data: bytes, n: int) -> tuple[JointStateSample | None, str]:
+    if type(data) is InProcessMessage:
+        s = data.sample
+        own = _own_arrays(n, s.position, s.velocity, s.effort) if type(s) is JointStateSample else None
+        if own is not None:
+            if not _finite_arrays(*own):
+                return None, NOT_FINITE
+            pos, vel, eff = own
+            return JointStateSample(s.stamp_ns, pos, vel, eff), ""
     x = _joint_state_layout(n).doubles(data)
     if x is not None:
         q, v, e = x[:n], x[n:2 * n], x[2 * n:]
@@ -171,7 +110,12 @@ def _joint_state_in(data: bytes, n: int) -> tuple[JointStateSample | None, str]:
 
 
 def wrench_in(data: bytes) -> tuple[WrenchSample | None, str]:
-    """``wrench`` in base_link (another frame: ``wrong_joint``), finite force."""
+    """``wrench`` in base_link (another frame: ``wrong_joint``), finite force (``estimated`` is not on the wire)."""
+    if type(data) is InProcessMessage:
+        s = data.sample  # the bridges' wrench_to_cdr: always base_link
+        own = _own_arrays(3, s.force) if type(s) is WrenchSample else None
+        if own is not None:
+            return (WrenchSample(s.stamp_ns, own[0]), "") if _finite_arrays(*own) else (None, NOT_FINITE)
     try:
         stamp, frame, force, _torque = decode_wrench_stamped(data)
     except Malformed:
@@ -207,7 +151,16 @@ def intention_in(data: bytes, n: int) -> tuple[IntentionSample | None, str]:
     """``intention``: one point, n positions/velocities/accelerations, finite.
 
     As the estimator publishes it (contract names, empty frame_id): read through a
-    :class:`~mrm_common.ros.cdr_layout.FixedLayout`; anything else through the full decoder."""
+    :class:`~mrm_common.ros.cdr_layout.FixedLayout`; anything else through the full decoder.
+    ``cartesian`` is not on the wire (``intention_cartesian``): NaN."""
+    if type(data) is InProcessMessage:
+        s = data.sample
+        own = _own_arrays(n, s.position, s.velocity, s.acceleration) if type(s) is IntentionSample else None
+        if own is not None:
+            if not _finite_arrays(*own):
+                return None, NOT_FINITE
+            pos, vel, acc = own
+            return IntentionSample(s.stamp_ns, pos, vel, acc, _NAN3), ""
     x = _intention_layout(n).doubles(data)
     if x is not None:
         if not _finite(x):
@@ -237,6 +190,10 @@ def _intention_decoded(data: bytes, n: int) -> tuple[IntentionSample | None, str
 def player_state_in(data: bytes, joint_index: int) -> tuple[PlayerState | None, str]:
     """``joint_<j>/player_state``: joint j only, one point, one finite value per field (the
     players' own encoding through a :class:`~mrm_common.ros.cdr_layout.FixedLayout`)."""
+    if type(data) is InProcessMessage and type(data.sample) is PlayerState and data.sample.joint_index == joint_index:
+        s = data.sample
+        vals = (float(s.position), float(s.velocity), float(s.acceleration), float(s.u2))
+        return (PlayerState(s.stamp_ns, joint_index, *vals), "") if _finite(vals) else (None, NOT_FINITE)
     x = _player_state_layout(joint_index).doubles(data)
     if x is not None:
         if not _finite(x):
@@ -263,11 +220,14 @@ def _player_state_decoded(data: bytes, joint_index: int) -> tuple[PlayerState | 
     return PlayerState(stamp, joint_index, *vals), ""
 
 
-def command_credential(data: bytes) -> str:
+def command_credential(data: bytes) -> object:
     """The ``header.frame_id`` of an ``effort_command`` (its credential, :mod:`mrm_common.command_authority`);
-    ``""`` when the bytes do not decode."""
+    ``""`` when the bytes do not decode; :data:`~mrm_common.command_authority.IN_PROCESS` for a command
+    handed over in the process (a node of the process sent it: DDS delivers only plain bytes)."""
+    if type(data) is InProcessMessage:
+        return IN_PROCESS
     try:
-        r = _Reader(data)
+        r = CdrReader(data)
         r.time_ns()
         return r.string()
     except Malformed:
@@ -276,6 +236,9 @@ def command_credential(data: bytes) -> str:
 
 def effort_command_in(data: bytes, joint_index: int) -> tuple[EffortCommand | None, str]:
     """``joint_<i>/effort_command``: joint i only, one finite effort."""
+    if type(data) is InProcessMessage and type(data.sample) is EffortCommand and data.sample.joint_index == joint_index:
+        x = float(data.sample.effort)
+        return (EffortCommand(data.sample.stamp_ns, joint_index, x), "") if _isfinite(x) else (None, NOT_FINITE)
     try:
         stamp, _f, names, _q, _v, e = decode_joint_state(data)
     except Malformed:

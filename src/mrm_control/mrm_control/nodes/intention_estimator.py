@@ -105,7 +105,7 @@ class IntentionEstimatorNode(MrmNode):
                 self.drops.drop(T.JOINT_STATES.name, "late")
                 continue
             s = self.estimator.update(js, wr)
-            self.pub_int.publish(M.intention_to_cdr(s, self.names))
+            self.pub_int.publish(M.intention_to_cdr(s, self.names), s)
             self.pub_cart.publish(M.intention_cartesian_to_cdr(s))
             self.rate.tick()
             self.last_done = stamp

@@ -154,8 +154,8 @@ class JointController(MrmNode):
     def compute(self) -> None:
         for meas, intent, states in self.sched.ready(time.time_ns(), self.late_ns, self._late):
             out = self.player.update(meas, intent, states)
-            self.pub_cmd.publish(M.effort_command_to_cdr(out.command, self.signer.credential(out.command)))
-            self.pub_state.publish(M.player_state_to_cdr(out.player_state))
+            self.pub_cmd.publish(M.effort_command_to_cdr(out.command, self.signer.credential(out.command)), out.command)
+            self.pub_state.publish(M.player_state_to_cdr(out.player_state), out.player_state)
             if out.critic is not None:
                 self.pub_critic.publish(M.critic_to_cdr(out.critic))
             self.rate.tick()

@@ -160,8 +160,8 @@ class CanBridgeNode(MrmNode):
 
     def _publish_sample(self, js, wr) -> None:
         """The sample as CDR bytes (the contract's encoders: no message objects on the cycle's path)."""
-        self.pub_js.publish(M.joint_state_to_cdr(js, self.names))
-        self.pub_wr.publish(M.wrench_to_cdr(wr))
+        self.pub_js.publish(M.joint_state_to_cdr(js, self.names), js)
+        self.pub_wr.publish(M.wrench_to_cdr(wr), wr)
 
     # ------------------------------------------------------------------ inputs
     def on_command(self, i: int, data: bytes) -> None:

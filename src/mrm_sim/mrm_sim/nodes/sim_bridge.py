@@ -130,8 +130,8 @@ class SimBridge(MrmNode):
     def publish(self, s) -> None:
         if self.pub_clock is not None:
             self.pub_clock.publish(M.encode_clock(s.stamp_ns))
-        self.pub_js.publish(M.joint_state_to_cdr(s.joint_state, self.names))
-        self.pub_wr.publish(M.wrench_to_cdr(s.wrench))
+        self.pub_js.publish(M.joint_state_to_cdr(s.joint_state, self.names), s.joint_state)
+        self.pub_wr.publish(M.wrench_to_cdr(s.wrench), s.wrench)
         self.pub_true.publish(M.encode_point_stamped(s.stamp_ns, s.z_hd))
         self.pub_force_true.publish(M.encode_wrench_stamped(s.stamp_ns, s.force_true))
         self.rate.tick()

@@ -1,6 +1,9 @@
 """``mrm bench`` section ``bag``: CDR encoding (mrm vs rosbags) and BagWriter write cost/throughput.
 
 Encode times are per call (each sample is the mean over a batch of calls; p50/p99 over batches).
+Read times (the nodes' input path, :mod:`mrm_common.ros.wire`) are per message: decoding the bytes
+a reader gets over DDS, against reading the sample handed over in the composed process
+(:mod:`mrm_common.ros.in_process_message`; the command's credential check included, IN_PROCESS there).
 Write times are per message, averaged over one simulated 1 ms cycle of 12 messages (p99 includes the
 cycles that close a 256 KiB chunk); ``msgs_per_s`` is the sustained write rate without ``close``.
 In threaded mode ``write`` only enqueues: the background thread's cost is not in ``p50_us``.
@@ -8,9 +11,10 @@ In threaded mode ``write`` only enqueues: the background thread's cost is not in
 
 from __future__ import annotations
 
+import itertools
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +22,9 @@ import numpy as np
 
 from mrm_common import messages as M
 from mrm_common.bag import BagWriter, TopicSpec
+from mrm_common.command_authority import CommandAuthority, CommandSigner
+from mrm_common.ros import wire
+from mrm_common.ros.in_process_message import in_process_message
 from mrm_common.signals import CriticState, EffortCommand, IntentionSample, JointStateSample, PlayerState, WrenchSample
 
 
@@ -86,6 +93,44 @@ def _encode_cases() -> list[tuple[str, Callable[[], Any], str | None]]:
     ]
 
 
+def _read_cases() -> list[tuple[str, Callable[[bytes], Any], Callable[[], tuple[bytes, Any]]]]:
+    """(case, reader, (bytes, sample)) for the messages a planar2 cycle reads (9 reads a cycle)."""
+    key = bytes(range(32))
+    auth, signer = CommandAuthority(2, key), CommandSigner(key)
+    js = JointStateSample(10**9, np.array([0.1, 0.2]), np.array([0.3, 0.4]), np.array([0.5, 0.6]))
+    intent = IntentionSample(10**9, js.position, js.velocity, js.effort, np.array([0.3, 0.0, 0.2]))
+    player, command = PlayerState(10**9, 1, 0.1, 0.2, 0.3, 0.4), EffortCommand(10**9, 1, 1.5)
+
+    def command_in(data: bytes) -> Any:
+        cmd, why = wire.effort_command_in(data, 1)
+        return auth.check(cmd, wire.command_credential(data)) if cmd is not None else why
+
+    return [
+        ("read joint_states (2 joints)", lambda d: wire.joint_state_in(d, 2), lambda: (M.joint_state_to_cdr(js), js)),
+        ("read wrench", wire.wrench_in, lambda: (M.wrench_to_cdr(WrenchSample(10**9, np.ones(3))), WrenchSample(10**9, np.ones(3)))),
+        ("read intention (2 joints)", lambda d: wire.intention_in(d, 2), lambda: (M.intention_to_cdr(intent), intent)),
+        ("read player_state", lambda d: wire.player_state_in(d, 1), lambda: (M.player_state_to_cdr(player), player)),
+        ("read effort_command + credential", command_in,
+         lambda: (M.effort_command_to_cdr(command, signer.credential(command)), command)),
+    ]
+
+
+def _read_rows(batches: int, batch: int) -> list[dict]:
+    rows = []
+    for case, read, make in _read_cases():
+        # two message objects in turn: a reader's per-object cache (joint_states) never hits
+        plain = itertools.cycle([make()[0], make()[0]])
+        handed = itertools.cycle([in_process_message(*make()), in_process_message(*make())])
+        p50 = {}
+        for label, msgs in (("decoded", plain), ("handed in-process", handed)):
+            def one(r: Callable[[bytes], Any] = read, m: Iterator[bytes] = msgs) -> Any:
+                return r(next(m))
+            p50[label], p99 = _per_call_us(one, batches, batch)
+            rows.append({"section": "bag", "case": f"{case}: {label}", "p50_us": p50[label], "p99_us": p99, "note": ""})
+        rows[-1]["note"] = f"{p50['decoded'] / p50['handed in-process']:.1f}× cheaper than decoding"
+    return rows
+
+
 def _write_rows(quick: bool) -> list[dict]:
     rows = []
     cycles = 300 if quick else 3000
@@ -129,4 +174,4 @@ def run(quick: bool = False) -> list[dict]:
             r50, _ = _per_call_us(rosbags[twin], batches, batch)
             note = f"rosbags build+serialize_cdr: {r50:.2f} µs ({r50 / p50:.1f}×)"
         rows.append({"section": "bag", "case": case, "p50_us": p50, "p99_us": p99, "note": note})
-    return rows + _write_rows(quick)
+    return rows + _read_rows(batches, batch) + _write_rows(quick)

@@ -23,7 +23,7 @@ from mrm_common import messages as M
 from mrm_common import topics as T
 from mrm_common.bag.msgdefs import message_definition
 from mrm_common.errors import MrmError
-from mrm_common.ros import wire
+from mrm_common.ros import cdr_reader
 from mrm_tools.view.display import CycleFrame, CycleJoin, DisplayRate, header_stamp
 from mrm_tools.view.robot_scene import RobotScene
 from mrm_tools.view.scene_messages import markers_message, robot_message, transforms_message
@@ -122,7 +122,7 @@ class ViewServer:
             self._latched[topic] = (when, data)
         try:
             self._derive(topic, data, when)
-        except (wire.Malformed, ValueError, MrmError, KeyError, IndexError):
+        except (cdr_reader.Malformed, ValueError, MrmError, KeyError, IndexError):
             pass   # a malformed or foreign message is shown raw only
         return True
 
@@ -137,13 +137,13 @@ class ViewServer:
             if self.scene is not None:
                 self.robot.log(robot_message(self.scene, when), log_time=when)
         elif topic == T.JOINT_STATES.name:
-            stamp, _f, _names, q, _v, _e = wire.decode_joint_state(data)
+            stamp, _f, _names, q, _v, _e = cdr_reader.decode_joint_state(data)
             self._show(self.join.joint_states(stamp, np.array(q)))
         elif topic == T.WRENCH.name:
-            stamp, _f, force, _t = wire.decode_wrench_stamped(data)
+            stamp, _f, force, _t = cdr_reader.decode_wrench_stamped(data)
             self._show(self.join.wrench(stamp, np.array(force)))
         elif topic == T.INTENTION.name:
-            stamp, _names, points = wire.decode_joint_trajectory(data)
+            stamp, _names, points = cdr_reader.decode_joint_trajectory(data)
             err = self.join.tracking_error(stamp, np.array(points[0][0]))
             if err is not None:
                 self.errors.log({"stamp_ns": stamp, "error_rad": err.tolist(), "error_mrad": (1e3 * err).tolist()},
