@@ -8,6 +8,14 @@ import time
 import numpy as np
 
 
+def sorted_percentile(values: list[float], q: float) -> float:
+    """The ``q``-th percentile of ascending ``values`` with numpy's default (linear) interpolation."""
+    pos = (len(values) - 1) * q / 100.0
+    lo = int(pos)
+    hi = min(lo + 1, len(values) - 1)
+    return values[lo] + (values[hi] - values[lo]) * (pos - lo)
+
+
 class LatencyStats:
     """Tracks per-cycle publish times and command receipts (perf_counter ns) for n players.
 
@@ -53,13 +61,17 @@ class LatencyStats:
         return [j for j in range(1, self.n + 1) if j not in got]
 
     def values(self) -> dict[str, str]:
-        """Key values for diagnostics over the cycles since the last call."""
+        """Key values for diagnostics over the cycles since the last call.
+
+        Called in the bridge's thread once a second: the window (a second of cycles) is sorted in place
+        and read like ``np.percentile`` (linear), ≈ 40 µs for 1000 cycles against ≈ 280 µs through numpy
+        (the list's conversion), which made the bridge's tick at each /diagnostics late at 1 kHz."""
         w, self._window = self._window, []
         if not w:
             return {"latency_cycles": "0"}
-        p = np.percentile(w, [50, 99])
-        return {"latency_cycles": str(len(w)), "latency_p50_us": f"{p[0]:.1f}", "latency_p99_us": f"{p[1]:.1f}",
-                "latency_max_us": f"{max(w):.1f}"}
+        w.sort()
+        return {"latency_cycles": str(len(w)), "latency_p50_us": f"{sorted_percentile(w, 50):.1f}",
+                "latency_p99_us": f"{sorted_percentile(w, 99):.1f}", "latency_max_us": f"{w[-1]:.1f}"}
 
     def summary(self) -> dict[str, float]:
         if not self.samples_us:
