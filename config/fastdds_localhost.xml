@@ -52,5 +52,18 @@
         </builtin>
       </rtps>
     </participant>
+    <!-- reliable writers send a periodic heartbeat every 50 ms while a sample is unacknowledged (default 3 s):
+         a node that waits at its end until its last /diagnostics status was acknowledged (the final counts of
+         a run) waited ≈ 0.6 s for the next heartbeat's acknack (the launcher's exit after a run). Cost: at
+         most 20 heartbeats a second per writer while it has unacknowledged samples (a 1 kHz cycle topic
+         read over DDS carries 1000 samples a second, each with its own piggybacked heartbeat). -->
+    <data_writer profile_name="mrm_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>50000000</nanosec>
+        </heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>

@@ -22,6 +22,11 @@ from mrm_tools.run_info import run_info_yaml
 from mrm_tools.run_guard import RunGuard, watch_run
 
 
+WATCH_STEP_S = 0.1
+"""How often the launcher looks at the running graph [s] (the bridge's exit, the progress guard, CPU
+samples): the run's end is noticed within it."""
+
+
 class GraphSession:
     """Start the graph, publish run_info and wait until it is ready (``with GraphSession(plan) as g:``).
 
@@ -152,7 +157,7 @@ def run_plan(plan: LaunchPlan) -> int:
             t_run = time.monotonic()
 
             def step() -> None:
-                g.operator.spin_for(0.2)
+                g.operator.spin_for(WATCH_STEP_S)
                 g.graph.sample_cpu()
 
             code = watch_run(step, lambda: bridge.poll() is not None, lambda: g.operator.latest_values(bridge_name),
