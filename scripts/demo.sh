@@ -9,6 +9,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 out="runs/nominal_$(date -u +%Y%m%dT%H%M%SZ)"
-bash scripts/in_netns.sh .venv/bin/mrm launch nominal --lockstep --out "$out" "$@"
-.venv/bin/mrm report "$out/bag" --out "$out/report"
-echo "report:  $out/report (figures like the paper's Figs. 3-7)"
+# --report: the figures and the page from the series the metrics were computed on (the bag read once)
+bash scripts/in_netns.sh .venv/bin/mrm launch nominal --lockstep --report --out "$out" "$@"

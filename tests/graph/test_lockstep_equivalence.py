@@ -47,11 +47,20 @@ def compare(bag: Path, ref: dict[tuple[int, int], float], n: int, cycles: int) -
 @pytest.mark.parametrize("deployment", ["--per-process", "--composed"])
 def test_mrm_launch_lockstep_equals_in_process(tmp_path, deployment):
     out = tmp_path / "run"
+    report = ["--report"] if deployment == "--composed" else []  # the main job's way (scripts/demo.sh)
     cp = run_in_private_netns([MRM, "launch", "nominal", "--lockstep", "--duration", "0.5", "--out", str(out),
-                               deployment], timeout=150)
+                               deployment, *report], timeout=150)
     assert cp.returncode == 0, cp.stdout[-4000:] + cp.stderr[-4000:]
     assert "metrics" in cp.stdout and "tracking RMS" in cp.stdout  # the table is printed
     assert (out / "metrics.json").is_file()
+    if report:  # the report of the series the metrics came from: the same figures
+        launched = json.loads((out / "metrics.json").read_text())
+        reported = json.loads((out / "report" / "metrics.json").read_text())["runs"][0]
+        assert reported["track_rms_mrad"] == launched["track_rms_mrad"]
+        assert reported["force_rms_n"] == launched["force_rms_n"]
+        assert {"tracking_error.png", "force.png", "critic_weights.png"} <= {
+            f.name for f in (out / "report" / "figures").iterdir()}
+        assert (out / "report" / "report.md").is_file()
     if deployment == "--per-process":  # composed: one process (control_graph) logs for the cycle's nodes
         for name in ("sim_bridge", "joint_1_controller", "joint_2_controller", "intention_estimator", "recorder"):
             assert f"[{name}]" in cp.stdout  # logs prefixed by node name

@@ -16,7 +16,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 from mrm_common.errors import BagError, ConfigError
-from mrm_tools.report import make_report, unique_labels
+from mrm_tools.report import load_runs, make_report, report_runs, unique_labels
 
 PNG = b"\x89PNG\r\n\x1a\n"
 FIGS = {"intention", "tracking_error", "torque", "force", "critic_weights", "windowed_rms"}
@@ -122,3 +122,13 @@ def test_cli(two_bags, tmp_path):
                           "--format", "html", "--window", "0.2"], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr + res.stdout
     assert (out / "report.html").is_file() and "page:" in res.stdout
+
+
+def test_runs_already_read_give_the_same_report(two_bags, tmp_path):
+    """``mrm launch --report``: the series the launcher read, reported without reading the bag again."""
+    from_bags = make_report(list(two_bags), tmp_path / "a", "md", window_s=0.1)
+    from_runs = report_runs(load_runs(list(two_bags)), tmp_path / "b", "md", window_s=0.1)
+    assert from_runs.metrics == from_bags.metrics and from_runs.windowed_rms == from_bags.windowed_rms
+    assert [f.name for f in from_runs.figures] == [f.name for f in from_bags.figures]
+    with pytest.raises(ConfigError):
+        report_runs(load_runs([two_bags[0]]), tmp_path / "c", "pdf")

@@ -189,15 +189,29 @@ def make_report(bags: Sequence[Path | str], out_dir: Path | str, fmt: str = "md"
         ConfigError: unknown ``fmt`` or a non-positive ``window_s``.
         BagError: a bag cannot be read or the runs do not fit together.
     """
+    _check_options(fmt, window_s)
+    return report_runs(load_runs(bags, labels), out_dir, fmt, window_s, title)
+
+
+def _check_options(fmt: str, window_s: float) -> None:
     if fmt not in FORMATS:
         raise ConfigError("--format", f"unknown format {fmt!r}; choose one of {', '.join(FORMATS)}")
     if not window_s > 0:
         raise ConfigError("--window", f"must be > 0 s, got {window_s!r}")
+
+
+def report_runs(runs: list[RunSeries], out_dir: Path | str, fmt: str = "md", window_s: float = 2.0,
+                title: str | None = None) -> ReportResult:
+    """:func:`make_report` for runs already read (``mrm launch --report``: the bag it just read for its metrics).
+
+    Raises:
+        ConfigError: unknown ``fmt`` or a non-positive ``window_s``.
+    """
+    _check_options(fmt, window_s)
     from mrm_tools.figures import write_figures  # deliberate: matplotlib (heavy) only when figures are asked for
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    runs = load_runs(bags, labels)
     metrics = [compute_metrics(r) for r in runs]
     windows = [windowed_rms_mrad(r, window_s) for r in runs]
     fig_dir = out_dir / "figures"

@@ -37,6 +37,8 @@ def register(app: typer.Typer) -> None:
         record_channel: bool = typer.Option(True, "--record-channel/--record-dds",
                                             help="the recorder takes the cycle topics over the recording channel "
                                                  "(the default; docs/graph.md) or over DDS as ros2 bag record would"),
+        report: bool = typer.Option(False, "--report", help="also write OUT/report (figures like the paper's, the "
+                                    "page; as mrm report OUT/bag) from the series read for the metrics"),
     ) -> None:
         """Run a scenario as the node graph, recorded; Ctrl-C stops it cleanly. Fails (exit code 4) when the
         bag lacks a message the publishers counted."""
@@ -75,6 +77,11 @@ def register(app: typer.Typer) -> None:
                                 "completeness": check.as_dict()})
             console.print(("[green]" if check.complete else "[red]") + check.summary())
             console.print(f"bag:     {bag}\nmetrics: {out_dir / 'metrics.json'}")
+            if report:
+                from mrm_tools.report import report_runs
+
+                page = report_runs([series], out_dir / "report").page
+                console.print(f"report:  {page} (figures like the paper's Figs. 3-7 in {page.parent / 'figures'})")
             if not check.complete and not code:
                 console.print("[red]mrm launch: messages were lost between the graph and the bag "
                               "(see completeness in metrics.json)[/red]")
