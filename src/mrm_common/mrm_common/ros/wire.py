@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from operator import attrgetter
+from typing import Any
 
 import numpy as np
 
@@ -38,6 +40,8 @@ _isfinite = math.isfinite
 _F64 = np.dtype(np.float64)
 _NAN3 = np.full(3, np.nan)
 _NAN3.flags.writeable = False
+_STATE_ARRAYS = attrgetter("position", "velocity", "effort")
+_INTENTION_ARRAYS = attrgetter("position", "velocity", "acceleration")
 
 
 def _finite(*seqs: Sequence[float]) -> bool:
@@ -55,6 +59,20 @@ def _own_arrays(n: int, *arrays: object) -> tuple[np.ndarray, ...] | None:
         if type(a) is not np.ndarray or a.dtype != _F64 or a.shape != (n,):
             return None
     return arrays  # type: ignore[return-value]
+
+
+def _handed(data: bytes, kind: type, n: int, fields: Callable[[Any], tuple]) -> tuple[Any, tuple[np.ndarray, ...]] | None:
+    """The sample handed over with ``data`` and its arrays (``fields``: an ``attrgetter`` of several names), when
+    it is a ``kind`` of the expected form (:func:`_own_arrays`); None: read the bytes."""
+    if type(data) is not InProcessMessage or type(data.sample) is not kind:
+        return None
+    s = data.sample
+    own = _own_arrays(n, *fields(s))
+    return None if own is None else (s, own)
+
+
+def _force_array(s: WrenchSample) -> tuple[np.ndarray]:
+    return (s.force,)
 
 
 def _finite_arrays(*arrays: np.ndarray) -> bool:
@@ -83,14 +101,10 @@ def joint_state_in(data: bytes, n: int) -> tuple[JointStateSample | None, str]:
 
 
 def _joint_state_in(data: bytes, n: int) -> tuple[JointStateSample | None, str]:
-    if type(data) is InProcessMessage:
-        s = data.sample
-        own = _own_arrays(n, s.position, s.velocity, s.effort) if type(s) is JointStateSample else None
-        if own is not None:
-            if not _finite_arrays(*own):
-                return None, NOT_FINITE
-            pos, vel, eff = own
-            return JointStateSample(s.stamp_ns, pos, vel, eff), ""
+    handed = _handed(data, JointStateSample, n, _STATE_ARRAYS)
+    if handed is not None:
+        s, (pos, vel, eff) = handed
+        return (JointStateSample(s.stamp_ns, pos, vel, eff), "") if _finite_arrays(pos, vel, eff) else (None, NOT_FINITE)
     x = _joint_state_layout(n).doubles(data)
     if x is not None:
         q, v, e = x[:n], x[n:2 * n], x[2 * n:]
@@ -111,11 +125,10 @@ def _joint_state_in(data: bytes, n: int) -> tuple[JointStateSample | None, str]:
 
 def wrench_in(data: bytes) -> tuple[WrenchSample | None, str]:
     """``wrench`` in base_link (another frame: ``wrong_joint``), finite force (``estimated`` is not on the wire)."""
-    if type(data) is InProcessMessage:
-        s = data.sample  # the bridges' wrench_to_cdr: always base_link
-        own = _own_arrays(3, s.force) if type(s) is WrenchSample else None
-        if own is not None:
-            return (WrenchSample(s.stamp_ns, own[0]), "") if _finite_arrays(*own) else (None, NOT_FINITE)
+    handed = _handed(data, WrenchSample, 3, _force_array)  # the bridges' wrench_to_cdr: always base_link
+    if handed is not None:
+        s, (handed_force,) = handed
+        return (WrenchSample(s.stamp_ns, handed_force), "") if _finite_arrays(handed_force) else (None, NOT_FINITE)
     try:
         stamp, frame, force, _torque = decode_wrench_stamped(data)
     except Malformed:
@@ -153,14 +166,11 @@ def intention_in(data: bytes, n: int) -> tuple[IntentionSample | None, str]:
     As the estimator publishes it (contract names, empty frame_id): read through a
     :class:`~mrm_common.ros.cdr_layout.FixedLayout`; anything else through the full decoder.
     ``cartesian`` is not on the wire (``intention_cartesian``): NaN."""
-    if type(data) is InProcessMessage:
-        s = data.sample
-        own = _own_arrays(n, s.position, s.velocity, s.acceleration) if type(s) is IntentionSample else None
-        if own is not None:
-            if not _finite_arrays(*own):
-                return None, NOT_FINITE
-            pos, vel, acc = own
-            return IntentionSample(s.stamp_ns, pos, vel, acc, _NAN3), ""
+    handed = _handed(data, IntentionSample, n, _INTENTION_ARRAYS)
+    if handed is not None:
+        s, (pos, vel, acc) = handed
+        return (IntentionSample(s.stamp_ns, pos, vel, acc, _NAN3), "") if _finite_arrays(pos, vel, acc) \
+            else (None, NOT_FINITE)
     x = _intention_layout(n).doubles(data)
     if x is not None:
         if not _finite(x):
