@@ -97,6 +97,7 @@ def test_wrong_length_joint_or_form_falls_back_to_the_bytes_and_their_reason():
     odd = JointStateSample(STAMP, s2.position.astype(np.float32), s2.velocity, s2.effort)
     got, _ = wire.joint_state_in(in_process_message(data, odd), 2)
     assert got.position.dtype == np.float64 and np.array_equal(got.position, s2.position)
+    assert not got.position.flags.writeable  # decoded once for every reader of the message: shared, read-only
 
 
 def test_a_published_sample_cannot_change_under_its_readers():

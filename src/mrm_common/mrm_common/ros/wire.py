@@ -93,7 +93,7 @@ def joint_state_in(data: bytes, n: int) -> tuple[JointStateSample | None, str]:
     if data is last[0] and n == last[1]:
         return last[2]
     out = _joint_state_in(data, n)
-    if out[0] is not None and type(data) is not InProcessMessage:  # handed: read-only already
+    if out[0] is not None and out[0].position.flags.writeable:  # a handed sample's are already
         for a in (out[0].position, out[0].velocity, out[0].effort):
             a.flags.writeable = False
     last[0], last[1], last[2] = data, n, out
