@@ -43,3 +43,23 @@ def test_without_dbc_quantisation_the_can_path_differs() -> None:
         rig.close()
     diff = np.abs(got.series.effort - ref.series.effort).max()
     assert diff > 0  # (the loop amplifies the rounding: friction compensation switches at different cycles)
+
+
+@pytest.mark.parametrize("scenario", ["nominal_estimated", "chain3_estimated"])
+def test_can_lockstep_with_the_estimated_force_equals_sim(scenario) -> None:
+    """No handle sensor: the CAN bridge's f̂ takes the τ_s jump of each command from the torques its frames
+    carried (docs/algorithm.md E9), as mrm sim takes the plant's; without them chain3 parted from mrm sim at
+    cycle 4 (27 mrad in 0.3 s)."""
+    from mrm_tools.can_inprocess import can_components
+    from mrm_tools.lockstep import run_scenario
+
+    sc = load_scenario(scenario, {"duration_s": 0.3, "settle_s": 0.1, "plant.dbc_quantisation": True})
+    ref = run_scenario(sc)
+    rig = can_components(sc)
+    try:
+        got = run_scenario(sc, components=rig.components)
+    finally:
+        rig.close()
+    assert np.abs(got.series.force - ref.series.force).max() <= 1e-9
+    assert np.abs(got.series.effort - ref.series.effort).max() <= 1e-9
+    assert np.abs(got.series.q - ref.series.q).max() <= 1e-9

@@ -120,6 +120,10 @@ class CanBridgeCore:
         self.last_output: SafetyOutput | None = None
         self.wrench_source: WrenchSource | None = None
         """Optional ``mrm_control.wrench_source.WrenchSource``: with one, ``sample`` publishes its wrench (f̂)."""
+        self.applied_effort: np.ndarray | None = np.zeros(len(self.modules))
+        """With a wrench source: the output torques [N·m] the modules apply until the next SYNC, as the last
+        command frames carry them (:meth:`BridgeProtocol.applied_torque`; zero before the first command, None
+        when the protocol cannot tell): the observer's τ_s jump correction (docs/algorithm.md E9)."""
 
     # ------------------------------------------------------------------ time
     def stamp(self, k: int | None = None) -> int:
@@ -243,7 +247,9 @@ class CanBridgeCore:
                               np.array([m.effort for m in self.modules]))
         wr = WrenchSample(t, self.force.copy(), False)
         if self.wrench_source is not None:
-            wr = self.wrench_source.update(js, wr)
+            # the frames of the previous cycle went out before this cycle's SYNC: the modules applied them
+            # over [t_{k-1}, t_k) (a module holds its last command when a frame comes late)
+            wr = self.wrench_source.update(js, wr, self.applied_effort)
             self.supervisor.observe_force(wr.force)
         elif self.config.force_id is not None:
             self.supervisor.observe_force(self.force)
@@ -286,7 +292,13 @@ class CanBridgeCore:
             msg = self.codec.command(m.node, tau, enable, mode, self._next_counter(m.node), self.cycle, now_s)
             self._account(msg, now_s)
             frames.append(msg)
+        if self.wrench_source is not None:
+            self._note_applied(frames)
         return frames
+
+    def _note_applied(self, frames: list[can.Message]) -> None:
+        applied = [self.codec.applied_torque(m.node, f) for m, f in zip(self.modules, frames)]
+        self.applied_effort = None if any(a is None for a in applied) else np.array(applied, dtype=float)
 
     def _next_counter(self, node: int) -> int:
         self._cmd_counter[node] = (self._cmd_counter[node] + 1) % COUNTER_MODULO
@@ -300,6 +312,8 @@ class CanBridgeCore:
             msg = self.codec.stop_command(m.node, self._next_counter(m.node), max(self.cycle, 0), self.clock())
             self._account(msg, msg.timestamp)
             frames.append(msg)
+        if self.wrench_source is not None:
+            self.applied_effort = np.zeros(len(self.modules))  # off from now on (mid-period: that jump is not corrected)
         return frames
 
     # ------------------------------------------------------------------ operator and bus

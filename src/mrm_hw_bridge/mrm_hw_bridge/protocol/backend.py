@@ -62,6 +62,12 @@ class BridgeProtocol(ABC):
         """Torque off now (estop, shutdown): default the OFF command."""
         return self.command(node, 0.0, False, Mode.OFF, counter, cycle, timestamp)
 
+    def applied_torque(self, node: int, msg: can.Message) -> float | None:
+        """The output torque [N·m] module ``node`` applies for its command frame ``msg`` as the wire carries it
+        (the protocol's quantum; 0 unless the frame enables torque mode), the module's own clip to its rated
+        torque aside; None if this end cannot tell (default)."""
+        return None
+
     @abstractmethod
     def decode(self, msg: can.Message, now_s: float | None = None) -> "Decoded | None":
         """A received frame as protocol-neutral values, or None (rejected and counted, or protocol-internal).

@@ -26,6 +26,7 @@ from cantools.database.can import Database
 from mrm_common.errors import ProtocolError
 from mrm_hw_bridge.protocol import dbc
 from mrm_hw_bridge.protocol.backend import BridgeProtocol
+from mrm_hw_bridge.protocol.dbc import Mode
 from mrm_hw_bridge.protocol.counters import RollingCounter
 
 KIND_BY_TEMPLATE = {
@@ -150,6 +151,16 @@ class ModuleCodec(BridgeProtocol):
         return self.encode("command", node, {
             "TorqueSetpoint": torque, "Enable": int(bool(enable)), "Mode": int(mode),
             "Counter": counter % dbc.COUNTER_MODULO, "CycleEcho": cycle % dbc.CYCLE_ECHO_MODULO}, timestamp)
+
+    def applied_torque(self, node: int, msg: can.Message) -> float | None:
+        """``TorqueSetpoint`` as the module decodes it (0.001 N·m quantum) when the frame enables torque mode, else 0."""
+        v = self.templates["command"].decode(bytes(msg.data), scaling=True, decode_choices=False)
+        if not isinstance(v, dict):  # a multiplexed container: none in the mrm DBC
+            return None
+        torque, enable, mode = v["TorqueSetpoint"], v["Enable"], v["Mode"]
+        if not all(isinstance(x, (int, float)) for x in (torque, enable, mode)):
+            return None
+        return float(torque) if enable and int(mode) == Mode.TORQUE else 0.0  # type: ignore[arg-type]
 
     # ------------------------------------------------------------------ decoding
     def _reject(self, reason: str) -> None:

@@ -40,6 +40,10 @@ BOOT_TIMEOUT_S = 30.0
 """Longest wait for a drive's first heartbeat at the start [s] (a process or a drive still booting)."""
 
 
+_APPLIES_TORQUE = (DriveState.SWITCHED_ON, DriveState.OPERATION_ENABLED)
+"""Drive states in which an "enable operation" frame's target torque is applied."""
+
+
 class Cia402Master(BridgeProtocol):
     """CiA 402 drives in cyclic synchronous torque mode (one per joint) and the mrm handle force sensor.
 
@@ -233,6 +237,15 @@ class Cia402Master(BridgeProtocol):
         self.stats.tx["command"] += 1
         return can.Message(arbitration_id=rpdo.cob_id, data=rpdo.pack({ob.CONTROLWORD: cw, ob.TARGET_TORQUE: pm}),
                            is_extended_id=False, timestamp=timestamp)
+
+    def applied_torque(self, node: int, msg: can.Message) -> float | None:
+        """The RPDO's target torque [‰ of the rated torque → N·m] when its controlword enables operation of a
+        drive last reported switched on (transition 4: it applies the torque of that same frame) or operation
+        enabled, else 0."""
+        values = self.codecs[node]["rpdo1"].unpack(bytes(msg.data))
+        if values[ob.CONTROLWORD] != CW_ENABLE_OPERATION or self.drive_state[node] not in _APPLIES_TORQUE:
+            return 0.0
+        return self.scaling[node].torque(values[ob.TARGET_TORQUE])
 
     def stop_command(self, node: int, counter: int, cycle: int, timestamp: float = 0.0) -> can.Message:
         """Quick stop (controlword 0x0002, target torque 0): the drive's torque off at once."""
