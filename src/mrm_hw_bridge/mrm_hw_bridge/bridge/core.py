@@ -247,8 +247,8 @@ class CanBridgeCore:
                               np.array([m.effort for m in self.modules]))
         wr = WrenchSample(t, self.force.copy(), False)
         if self.wrench_source is not None:
-            # the frames of the previous cycle went out before this cycle's SYNC: the modules applied them
-            # over [t_{k-1}, t_k) (a module holds its last command when a frame comes late)
+            # the frames of the previous cycle went out before this cycle's SYNC: the modules applied them over
+            # [t_{k-1}, t_k) (lockstep: exactly; real time: from their reception, a fraction of T after t_{k-1})
             wr = self.wrench_source.update(js, wr, self.applied_effort)
             self.supervisor.observe_force(wr.force)
         elif self.config.force_id is not None:
