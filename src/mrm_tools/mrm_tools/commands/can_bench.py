@@ -24,8 +24,6 @@ from typing import Optional
 import typer
 import yaml
 
-from mrm_common.ros.run_params import any_namespace, plain_sections
-from mrm_tools.bench.can import log_summary
 from mrm_tools.commands.common import ControllerOpt, DurationOpt, NamespaceOpt, SeedOpt, console, print_metrics, write_metrics_json
 
 CAN_LOG = "can.log"
@@ -39,6 +37,7 @@ def can_graph_class():
     """``launcher.Graph`` of the CAN description (``bridge="can"``: can_bridge + module_emulator in
     place of sim_bridge), with the CAN nodes' parameter sections; built lazily (the launcher is imported on use)."""
     # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
+    from mrm_common.ros.run_params import any_namespace, plain_sections
     from mrm_tools.launcher import Graph, LaunchPlan
 
     class CanGraph(Graph):
@@ -101,6 +100,7 @@ def _parse_faults(text: str) -> dict:
 
 def _in_process(sc, out_dir: Path, protocol: str = "") -> None:
     # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
+    from mrm_tools.bench.can import log_summary
     from mrm_tools.can_inprocess import can_components
     from mrm_tools.lockstep import run_scenario
     from mrm_tools.sim_recorder import SimRecorder
@@ -205,6 +205,7 @@ def _launch_inner(plan_file: Path) -> int:
 
 def _report(out_dir: Path, sc, lockstep: bool) -> None:
     # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
+    from mrm_tools.bench.can import log_summary
     from mrm_tools.launcher import BAG_DIR
 
     summary_path = out_dir / "can_bench.json"
