@@ -46,14 +46,18 @@ def align(buf: bytearray, alignment: int) -> None:
         buf += _ZEROS[:pad]
 
 
+def _encode_string(text: str) -> bytes:
+    raw = text.encode("utf-8")
+    if b"\x00" in raw:
+        raise ProtocolError(f"ROS strings cannot contain NUL characters: {text!r}")
+    return _U32.pack(len(raw) + 1) + raw + b"\x00"
+
+
 def encoded_string(text: str) -> bytes:
     """CDR encoding of a ROS string (uint32 length incl. NUL, UTF-8 bytes, NUL), without alignment."""
     cached = _STRING_CACHE.get(text)
     if cached is None:
-        raw = text.encode("utf-8")
-        if b"\x00" in raw:
-            raise ProtocolError(f"ROS strings cannot contain NUL characters: {text!r}")
-        cached = _U32.pack(len(raw) + 1) + raw + b"\x00"
+        cached = _encode_string(text)
         if len(_STRING_CACHE) >= _STRING_CACHE_MAX:
             _STRING_CACHE.clear()
         _STRING_CACHE[text] = cached
@@ -203,12 +207,7 @@ def put_header_and_names(buf: bytearray, stamp_ns: int, frame_id: str, names: Se
     """
     if not cache_frame:
         put_time(buf, stamp_ns)
-        raw = frame_id.encode("utf-8")
-        if b"\x00" in raw:
-            raise ProtocolError(f"ROS strings cannot contain NUL characters: {frame_id!r}")
-        buf += _U32.pack(len(raw) + 1)
-        buf += raw
-        buf += b"\x00"
+        buf += _encode_string(frame_id)
         put_string_seq(buf, names)
         return
     key = (frame_id, names if type(names) is tuple else tuple(names))
