@@ -3,7 +3,7 @@
 A bag's cycle topics repeat one layout: the same joint names, array lengths and points in every
 message. Only the stamp, the float64 values and (for ``effort_command``) the characters of
 ``header.frame_id`` change. :func:`decode_columns` walks the first message to find where those lie
-(the CDR_LE alignment rules :mod:`mrm_common.ros.wire` reads by), checks with numpy that every other
+(:class:`~mrm_common.bag.cdr_reader.CdrReader`'s walk, the CDR_LE alignment rules the nodes read by), checks with numpy that every other
 message has the same length and the first one's bytes everywhere else, and reads each field as a
 column of the stacked bytes. On the main job's bag (286 000 messages) that is ≈ 0.2 µs per message
 against ≈ 12 µs for rosbags' generated decoder (``Typestore.deserialize_cdr``) plus the per-message
@@ -23,7 +23,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-_U32 = struct.Struct("<I")
+from mrm_common.bag.cdr_reader import CdrReader, Malformed
+
 NS_PER_S = 1_000_000_000
 
 JOINT_STATE, JOINT_TRAJECTORY = "sensor_msgs/msg/JointState", "trajectory_msgs/msg/JointTrajectory"
@@ -42,58 +43,45 @@ class Columns(NamedTuple):
     values: list[Any]
 
 
-class _Unfit(Exception):
-    """The first message does not walk as its type."""
+class _Unfit(Malformed):
+    """The first message does not walk as a type decoded by columns."""
 
 
-class _Walk:
-    """Offsets of the fields of one CDR_LE message (alignment relative to the byte after the encapsulation)."""
+class _Walk(CdrReader):
+    """The offsets of the fields of one message, read with :class:`CdrReader`'s alignment and bounds."""
+
+    __slots__ = ("variable", "dims")
 
     def __init__(self, data: bytes) -> None:
-        if len(data) < 4 or data[0] != 0 or data[1] != 1:
-            raise _Unfit("not CDR little-endian")
-        self.b, self.o = data, 4
+        super().__init__(data)
         self.variable: list[tuple[int, int]] = []  # byte ranges whose content may differ between messages
         self.dims: list[int] = []  # Float64MultiArray: the dimension sizes
 
-    def _take(self, n: int, align: int) -> int:
+    def take(self, n: int, align: int) -> int:
+        """The offset of the next ``n`` bytes aligned to ``align``; reads past them."""
         self.o += -(self.o - 4) & (align - 1)
+        self._need(n)
         at = self.o
-        if n < 0 or at + n > len(self.b):
-            raise _Unfit("truncated")
         self.o += n
         return at
 
-    def u32(self) -> int:
-        return _U32.unpack_from(self.b, self._take(4, 4))[0]
-
     def stamp(self) -> int:
-        at = self._take(8, 4)
+        at = self.take(8, 4)
         self.variable.append((at, at + 8))
         return at
-
-    def string(self, variable: bool = False) -> str:
-        n = self.u32()
-        if n == 0:
-            raise _Unfit("string without terminator")
-        at = self._take(n, 1)
-        if variable:
-            self.variable.append((at, at + n - 1))
-        return self.b[at:at + n - 1].decode("utf-8", "replace")
-
-    def strings(self) -> tuple[str, ...]:
-        return tuple(self.string() for _ in range(self.u32()))
 
     def doubles(self, count: int | None = None) -> tuple[int, int]:
         """A float64 sequence (``count`` None: length-prefixed) or fixed array: (offset, count)."""
         n = self.u32() if count is None else count
-        at = self._take(8 * n, 8) if n else self.o
+        at = self.take(8 * n, 8) if n else self.o
         self.variable.append((at, at + 8 * n))
         return at, n
 
     def header(self) -> int:
         at = self.stamp()
-        self.string(variable=True)  # frame_id: the credential of effort_command changes every message
+        text = self.o + 4  # after the stamp the string's length prefix is aligned already
+        self.string()
+        self.variable.append((text, self.o - 1))  # frame_id: the credential of effort_command changes every message
         return at
 
 
@@ -131,7 +119,7 @@ def _walk(msgtype: str, data: bytes) -> tuple[_Walk, int | None, tuple[str, ...]
         fields["data"] = w.doubles()
         fields["dim_sizes"] = (-1, len(labels))
     elif msgtype == BOOL:
-        at = w._take(1, 1)
+        at = w.take(1, 1)
         w.variable.append((at, at + 1))
         fields["data"] = (at, 0)
     elif msgtype == CLOCK:
@@ -159,7 +147,7 @@ def decode_columns(msgtype: str, datas: Sequence[bytes]) -> Columns | None:
     size = len(first)
     try:
         walk, stamp_at, names, spec = _walk(msgtype, first)
-    except (_Unfit, struct.error):
+    except (Malformed, struct.error):  # _Unfit is a Malformed
         return None
     if any(len(d) != size for d in datas):
         return None

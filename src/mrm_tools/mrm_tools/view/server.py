@@ -23,7 +23,7 @@ from mrm_common import messages as M
 from mrm_common import topics as T
 from mrm_common.bag.msgdefs import message_definition
 from mrm_common.errors import MrmError
-from mrm_common.ros import cdr_reader
+from mrm_common.bag import cdr_reader
 from mrm_tools.view.display import CycleFrame, CycleJoin, DisplayRate, header_stamp
 from mrm_tools.view.robot_scene import RobotScene
 from mrm_tools.view.scene_messages import markers_message, robot_message, transforms_message

@@ -1,8 +1,9 @@
-"""Reading CDR_LE bytes of the contract's messages field by field (ROS-free).
+"""Reading CDR_LE bytes of the contract's messages field by field (ROS-free; :mod:`mrm_common.bag.cdr` writes them).
 
-The structural half of :mod:`mrm_common.ros.wire` (which adds the input hygiene): a sequential
-reader with CDR's alignment and the full decoders of the messages the graph reads every cycle.
-A message that is not well-formed raises :class:`Malformed`.
+A sequential reader with CDR's alignment and the full decoders of the messages the graph reads every
+cycle: the structural half of :mod:`mrm_common.ros.wire` (which adds the input hygiene), and the walk of
+:mod:`mrm_common.bag.columns` (which records where the fields lie). A message that is not well-formed
+raises :class:`Malformed`.
 """
 
 from __future__ import annotations
