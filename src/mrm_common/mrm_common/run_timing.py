@@ -64,8 +64,9 @@ class LatencyStats:
         """Key values for diagnostics over the cycles since the last call.
 
         Called in the bridge's thread once a second: the window (a second of cycles) is sorted in place
-        and read like ``np.percentile`` (linear), ≈ 40 µs for 1000 cycles against ≈ 280 µs through numpy
-        (the list's conversion), which made the bridge's tick at each /diagnostics late at 1 kHz."""
+        and read like ``np.percentile`` (linear): ≈ 85 µs for 1000 cycles against ≈ 165 µs through numpy
+        (the list's conversion; 104-132 µs in the running bridge on a slow host state), whose cost on top
+        of the cycle made the bridge's tick after each /diagnostics slip at 1 kHz."""
         w, self._window = self._window, []
         if not w:
             return {"latency_cycles": "0"}

@@ -103,7 +103,7 @@ class Diagnostics:
         matched = self.matched()
         if matched != self._matched_seen:
             self._matched_seen, self._matched_changed = matched, now
-            self.publish()
+            self.publish(matched)
         elif now - self._matched_changed > MATCH_SETTLED_S:
             self._watch.cancel()
 
@@ -115,16 +115,17 @@ class Diagnostics:
         self.publish()
         self.pub.wait_for_all_acked(Duration(nanoseconds=int(wait_s * 1e9)))
 
-    def publish(self) -> None:
+    def publish(self, matched: dict[str, str] | None = None) -> None:
+        """Publish the status now (``matched``: :meth:`matched` if it was just read)."""
         t0 = time.perf_counter()
-        self._publish()
+        self._publish(matched if matched is not None else self.matched())
         self.worst_publish_ms = max(self.worst_publish_ms, (time.perf_counter() - t0) * 1e3)
 
-    def _publish(self) -> None:
+    def _publish(self, matched: dict[str, str]) -> None:
         # contract CDR (mrm_common.messages), not message objects: a bridge's array of ≈ 60 key values
         # costs a tick otherwise (can_bridge at 500 Hz missed one SYNC a second at its diagnostics)
         level, message, values = self.collect()
-        values = {**values, **self.matched()}
+        values = {**values, **matched}
         statuses = [M.DiagnosticStatusEntry(level, self.node.get_name(), message,
                                             self.node.get_fully_qualified_name(), values)]
         for name, lvl, msg, hw, kv in (self.parts() if self.parts is not None else []):
