@@ -17,18 +17,26 @@ two commands' credentials (a command handed over in-process comes from a node of
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from operator import attrgetter
 from typing import Any
 
 import numpy as np
 
 from mrm_common.signals import IntentionSample, JointStateSample, WrenchSample
 
-#: The array fields of each sample type that travels with its bytes (the others carry only scalars).
-_ARRAY_FIELDS: dict[type, tuple[str, ...]] = {
-    JointStateSample: ("position", "velocity", "effort"),
-    WrenchSample: ("force",),
-    IntentionSample: ("position", "velocity", "acceleration"),
+
+def _force(s: WrenchSample) -> tuple[Any]:
+    return (s.force,)
+
+
+SAMPLE_ARRAYS: dict[type, Callable[[Any], tuple]] = {
+    JointStateSample: attrgetter("position", "velocity", "effort"),
+    WrenchSample: _force,
+    IntentionSample: attrgetter("position", "velocity", "acceleration"),
 }
+"""The array fields of each sample type that travels with its bytes, in field order (the others carry only
+scalars): what :func:`in_process_message` makes read-only and :mod:`mrm_common.ros.wire` checks."""
 
 
 class InProcessMessage(bytes):
@@ -46,8 +54,8 @@ class InProcessMessage(bytes):
 def in_process_message(data: bytes, sample: object) -> InProcessMessage:
     """``data`` (the CDR bytes of ``sample``, as the contract's encoders make them) with ``sample``,
     whose arrays become read-only."""
-    for f in _ARRAY_FIELDS.get(type(sample), ()):
-        a = getattr(sample, f)
+    arrays = SAMPLE_ARRAYS.get(type(sample))
+    for a in arrays(sample) if arrays is not None else ():
         if type(a) is np.ndarray:
             a.flags.writeable = False
     out = InProcessMessage(data)

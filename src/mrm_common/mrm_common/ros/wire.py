@@ -18,8 +18,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Callable, Sequence
-from operator import attrgetter
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -29,7 +28,7 @@ from mrm_common.messages import BASE_FRAME, intention_to_cdr, joint_names, joint
 from mrm_common.ros.cdr_layout import FixedLayout
 from mrm_common.bag.cdr_reader import CdrReader, Malformed, decode_joint_state, decode_joint_trajectory, \
     decode_wrench_stamped
-from mrm_common.ros.in_process_message import InProcessMessage
+from mrm_common.ros.in_process_message import SAMPLE_ARRAYS, InProcessMessage
 from mrm_common.signals import EffortCommand, IntentionSample, JointStateSample, PlayerState, WrenchSample
 
 __all__ = ["MALFORMED", "NOT_FINITE", "WRONG_JOINT", "WRONG_LENGTH", "command_credential", "effort_command_in",
@@ -40,8 +39,6 @@ _isfinite = math.isfinite
 _F64 = np.dtype(np.float64)
 _NAN3 = np.full(3, np.nan)
 _NAN3.flags.writeable = False
-_STATE_ARRAYS = attrgetter("position", "velocity", "effort")
-_INTENTION_ARRAYS = attrgetter("position", "velocity", "acceleration")
 
 
 def _finite(*seqs: Sequence[float]) -> bool:
@@ -61,18 +58,14 @@ def _own_arrays(n: int, *arrays: object) -> tuple[np.ndarray, ...] | None:
     return arrays  # type: ignore[return-value]
 
 
-def _handed(data: bytes, kind: type, n: int, fields: Callable[[Any], tuple]) -> tuple[Any, tuple[np.ndarray, ...]] | None:
-    """The sample handed over with ``data`` and its arrays (``fields``: an ``attrgetter`` of several names), when
-    it is a ``kind`` of the expected form (:func:`_own_arrays`); None: read the bytes."""
+def _handed(data: bytes, kind: type, n: int) -> tuple[Any, tuple[np.ndarray, ...]] | None:
+    """The sample handed over with ``data`` and its arrays (:data:`SAMPLE_ARRAYS`), when it is a ``kind`` of
+    the expected form (:func:`_own_arrays`); None: read the bytes."""
     if type(data) is not InProcessMessage or type(data.sample) is not kind:
         return None
     s = data.sample
-    own = _own_arrays(n, *fields(s))
+    own = _own_arrays(n, *SAMPLE_ARRAYS[kind](s))
     return None if own is None else (s, own)
-
-
-def _force_array(s: WrenchSample) -> tuple[np.ndarray]:
-    return (s.force,)
 
 
 def _finite_arrays(*arrays: np.ndarray) -> bool:
@@ -101,7 +94,7 @@ def joint_state_in(data: bytes, n: int) -> tuple[JointStateSample | None, str]:
 
 
 def _joint_state_in(data: bytes, n: int) -> tuple[JointStateSample | None, str]:
-    handed = _handed(data, JointStateSample, n, _STATE_ARRAYS)
+    handed = _handed(data, JointStateSample, n)
     if handed is not None:
         s, (pos, vel, eff) = handed
         return (JointStateSample(s.stamp_ns, pos, vel, eff), "") if _finite_arrays(pos, vel, eff) else (None, NOT_FINITE)
@@ -125,7 +118,7 @@ def _joint_state_in(data: bytes, n: int) -> tuple[JointStateSample | None, str]:
 
 def wrench_in(data: bytes) -> tuple[WrenchSample | None, str]:
     """``wrench`` in base_link (another frame: ``wrong_joint``), finite force (``estimated`` is not on the wire)."""
-    handed = _handed(data, WrenchSample, 3, _force_array)  # the bridges' wrench_to_cdr: always base_link
+    handed = _handed(data, WrenchSample, 3)  # the bridges' wrench_to_cdr: always base_link
     if handed is not None:
         s, (handed_force,) = handed
         return (WrenchSample(s.stamp_ns, handed_force), "") if _finite_arrays(handed_force) else (None, NOT_FINITE)
@@ -166,7 +159,7 @@ def intention_in(data: bytes, n: int) -> tuple[IntentionSample | None, str]:
     As the estimator publishes it (contract names, empty frame_id): read through a
     :class:`~mrm_common.ros.cdr_layout.FixedLayout`; anything else through the full decoder.
     ``cartesian`` is not on the wire (``intention_cartesian``): NaN."""
-    handed = _handed(data, IntentionSample, n, _INTENTION_ARRAYS)
+    handed = _handed(data, IntentionSample, n)
     if handed is not None:
         s, (pos, vel, acc) = handed
         return (IntentionSample(s.stamp_ns, pos, vel, acc, _NAN3), "") if _finite_arrays(pos, vel, acc) \
