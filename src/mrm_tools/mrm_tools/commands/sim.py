@@ -34,7 +34,6 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Run a scenario in lockstep in one process: bag + metrics.json + figures."""
         # CLI: imported when this command runs, so `mrm --help` and the other commands start fast
-        from mrm_tools.figures import write_figures
         from mrm_tools.lockstep import build, run_scenario
 
         sc = scenario_with_overrides(scenario, controller, seed, duration)
@@ -71,5 +70,7 @@ def register(app: typer.Typer) -> None:
         if bag:
             console.print(f"bag:     {out_dir / 'bag'}")
         if figures:
+            from mrm_tools.figures import write_figures   # matplotlib: ≈ 0.6 s, only when figures are asked for
+
             for pth in write_figures([run.series], out_dir / "figures"):
                 console.print(f"figure:  {pth}")
