@@ -65,16 +65,25 @@ def test_sim_recorder_bag_equals_the_encoders(tmp_path):
     class Tee:
         def on_cycle(self, k, js, wr, intent, outs, truth):
             t = js.stamp_ns
-            expected.extend([(T.JOINT_STATES.name, t, msg.joint_state_to_cdr(js, names)),
-                             (T.WRENCH.name, t, msg.wrench_to_cdr(wr)),
+            # the plain encoders (tests/bag/test_messages.py holds them against rosbags), not the templated ones
+            expected.extend([(T.JOINT_STATES.name, t, msg.encode_joint_state(t, names, js.position, js.velocity,
+                                                                             js.effort)),
+                             (T.WRENCH.name, t, msg.encode_wrench_stamped(wr.stamp_ns, wr.force)),
                              (T.HUMAN_FORCE_TRUE.name, t, msg.encode_wrench_stamped(t, truth.f)),
-                             (T.INTENTION.name, t, msg.intention_to_cdr(intent, names))])
+                             (T.HUMAN_INTENTION_TRUE.name, t, msg.encode_point_stamped(t, truth.z_hd)),
+                             (T.INTENTION.name, t, msg.encode_joint_trajectory(
+                                 intent.stamp_ns, names, intent.position, intent.velocity, intent.acceleration)),
+                             (T.INTENTION_CARTESIAN.name, t, msg.encode_point_stamped(intent.stamp_ns,
+                                                                                      intent.cartesian))])
             for o in outs:
-                i = o.command.joint_index
-                expected.append((T.PLAYER_STATE.for_joint(i).name, t, msg.player_state_to_cdr(o.player_state)))
-                expected.append((T.EFFORT_COMMAND.for_joint(i).name, t, msg.effort_command_to_cdr(o.command)))
-                if o.critic is not None:
-                    expected.append((T.CRITIC.for_joint(i).name, t, msg.critic_to_cdr(o.critic)))
+                i, ps, c = o.command.joint_index, o.player_state, o.critic
+                expected.append((T.PLAYER_STATE.for_joint(i).name, t, msg.encode_joint_trajectory(
+                    ps.stamp_ns, (f"joint_{i}",), (ps.position,), (ps.velocity,), (ps.acceleration,), (ps.u2,))))
+                expected.append((T.EFFORT_COMMAND.for_joint(i).name, t, msg.encode_joint_state(
+                    o.command.stamp_ns, (f"joint_{i}",), (), (), (o.command.effort,))))
+                if c is not None:
+                    expected.append((T.CRITIC.for_joint(i).name, t, msg.encode_float64_multi_array(
+                        list(c.weights) + [c.cost, c.residual], msg.critic_layout(c))))
             rec.on_cycle(k, js, wr, intent, outs, truth)
 
     run_scenario(sc, observer=Tee(), components=comps, true_intention_ik=lambda z, q: q)

@@ -15,6 +15,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mrm_common import messages as M
+
+from mrm_common import message_decoding as MD
 from mrm_common.errors import ProtocolError
 from mrm_common.signals import CriticState, EffortCommand, IntentionSample, JointStateSample, PlayerState, WrenchSample
 
@@ -24,7 +26,7 @@ IDS = [f"{c[0].split('/')[-1]}-{i}" for i, c in enumerate(CASES)]
 
 
 def _store():
-    return M.typestore()
+    return MD.typestore()
 
 
 def _socket_count() -> int:
@@ -62,7 +64,7 @@ def test_rclpy_bytes_decode_with_rosbags_and_ours(case):
     decoded, end = msgdef.deserialize_cdr_le(memoryview(theirs)[4:], 0, msgdef.cls, store)
     assert end + 4 == len(mine)
     same_values(decoded, ros)
-    same_values(M.decode(msgtype, theirs), ros)
+    same_values(MD.decode(msgtype, theirs), ros)
 
 
 def test_rclpy_serialization_creates_no_participant():
@@ -114,36 +116,36 @@ def test_numpy_and_tuple_inputs_encode_identically():
 
 def test_signal_round_trips():
     js = JointStateSample(123_000_000_456, np.array([0.1, 0.2]), np.array([-1.0, 2.0]), np.array([3.0, 4.0]))
-    back = M.joint_state_from_cdr(M.joint_state_to_cdr(js))
+    back = MD.joint_state_from_cdr(M.joint_state_to_cdr(js))
     assert back.stamp_ns == js.stamp_ns and np.array_equal(back.position, js.position)
     assert np.array_equal(back.velocity, js.velocity) and np.array_equal(back.effort, js.effort)
     assert _store().deserialize_cdr(M.joint_state_to_cdr(js), M.JOINT_STATE).name == ["joint_1", "joint_2"]
 
-    w = M.wrench_from_cdr(M.wrench_to_cdr(WrenchSample(9, np.array([1.0, 2.0, -3.0]))))
+    w = MD.wrench_from_cdr(M.wrench_to_cdr(WrenchSample(9, np.array([1.0, 2.0, -3.0]))))
     assert w.stamp_ns == 9 and np.array_equal(w.force, [1.0, 2.0, -3.0])
 
     intent = IntentionSample(11, np.array([1.0, 2.0]), np.array([3.0, 4.0]), np.array([5.0, 6.0]),
                              np.array([0.3, 0.0, 0.1]))
-    back_i = M.intention_from_cdr(M.intention_to_cdr(intent), M.intention_cartesian_to_cdr(intent))
+    back_i = MD.intention_from_cdr(M.intention_to_cdr(intent), M.intention_cartesian_to_cdr(intent))
     for field in ("position", "velocity", "acceleration", "cartesian"):
         assert np.array_equal(getattr(back_i, field), getattr(intent, field))
 
     ps = PlayerState(13, 2, 0.5, -0.25, 4.0, 0.75)
-    assert M.player_state_from_cdr(M.player_state_to_cdr(ps)) == ps
+    assert MD.player_state_from_cdr(M.player_state_to_cdr(ps)) == ps
     ec = EffortCommand(15, 3, -2.5)
-    assert M.effort_command_from_cdr(M.effort_command_to_cdr(ec)) == ec
+    assert MD.effort_command_from_cdr(M.effort_command_to_cdr(ec)) == ec
 
     critic = CriticState(17, 1, np.arange(5.0), 2.5, -0.5, (("own", 3), ("neighbours", 2)))
-    back_c = M.critic_from_cdr(M.critic_to_cdr(critic), joint_index=1, stamp=17)
+    back_c = MD.critic_from_cdr(M.critic_to_cdr(critic), joint_index=1, stamp=17)
     assert np.array_equal(back_c.weights, critic.weights) and back_c.labels == critic.labels
     assert (back_c.cost, back_c.residual) == (2.5, -0.5)
     unlabelled = CriticState(0, 2, np.ones(3), 1.0, 0.0)
-    assert M.critic_from_cdr(M.critic_to_cdr(unlabelled), 2).labels == ()
+    assert MD.critic_from_cdr(M.critic_to_cdr(unlabelled), 2).labels == ()
 
 
 def test_critic_layout_labels_blocks():
     critic = CriticState(0, 1, np.zeros(4), 0.0, 0.0, (("own", 3), ("neighbours", 1)))
-    msg = M.decode(M.FLOAT64_MULTI_ARRAY, M.critic_to_cdr(critic))
+    msg = MD.decode(M.FLOAT64_MULTI_ARRAY, M.critic_to_cdr(critic))
     assert [(d.label, d.size) for d in msg.layout.dim] == [("own", 3), ("neighbours", 1), ("cost", 1),
                                                           ("residual", 1)]
     assert len(msg.data) == 6
@@ -157,17 +159,17 @@ def test_bad_inputs_raise_protocol_error():
     with pytest.raises(ProtocolError, match="NUL"):
         M.encode_string("a\x00b")
     with pytest.raises(ProtocolError, match="joint_<i>"):
-        M.effort_command_from_cdr(M.encode_joint_state(0, ("elbow",), (), (), (1.0,)))
+        MD.effort_command_from_cdr(M.encode_joint_state(0, ("elbow",), (), (), (1.0,)))
     with pytest.raises(ProtocolError, match="cannot decode"):
-        M.decode(M.JOINT_STATE, b"\x00\x01\x00\x00\x01")
+        MD.decode(M.JOINT_STATE, b"\x00\x01\x00\x00\x01")
     with pytest.raises(ProtocolError, match="one point"):
         ros = trajectory(0, "", ("joint_1",), (), (), (), (), 0)[2]
         ros.points = []
-        M.intention_from_cdr(bytes(_store().serialize_cdr(ros, M.JOINT_TRAJECTORY)))
+        MD.intention_from_cdr(bytes(_store().serialize_cdr(ros, M.JOINT_TRAJECTORY)))
 
 
 def test_stamps_split_like_ros_time():
-    msg = M.decode(M.CLOCK, M.encode_clock(3 * 10**9 + 7))
+    msg = MD.decode(M.CLOCK, M.encode_clock(3 * 10**9 + 7))
     assert (msg.clock.sec, msg.clock.nanosec) == (3, 7)
 
 

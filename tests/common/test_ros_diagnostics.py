@@ -4,6 +4,8 @@ with rosbags' decoder (an independent one) — names, levels, messages, hardware
 from __future__ import annotations
 
 from mrm_common import messages as M
+
+from mrm_common import message_decoding as MD
 from mrm_common.ros.diagnostics import ERROR, OK, Diagnostics
 
 
@@ -54,7 +56,7 @@ def test_status_and_parts_as_cdr():
     d = Diagnostics(node, lambda: (ERROR, "compliant_stop", {"cycle": 7, "bus_load": "0.29"}), 1.0,
                     parts=lambda: [("joint_1_module", OK, "ENABLED", "can node 1", {"torque": "0.1"})])
     d.publish()
-    arr = M.decode(M.DIAGNOSTIC_ARRAY, node.diag_pub.sent[-1])
+    arr = MD.decode(M.DIAGNOSTIC_ARRAY, node.diag_pub.sent[-1])
     assert arr.header.stamp.sec == 12 and arr.header.stamp.nanosec == 345
     main, part = arr.status
     assert (main.name, main.level, main.message, main.hardware_id) == ("can_bridge", ERROR, "compliant_stop",

@@ -7,13 +7,15 @@ import numpy as np
 import pytest
 
 from mrm_common import messages as M
+
+from mrm_common import message_decoding as MD
 from mrm_common.stamp_window import StampWindow, header_stamp
 
 
 def test_header_stamp_equals_the_decoder():
     for t in (0, 1, 999_999_999, 12 * 10**9 + 345_678_901):
         data = M.encode_wrench_stamped(t, np.zeros(3))
-        st = M.decode(M.WRENCH_STAMPED, data).header.stamp
+        st = MD.decode(M.WRENCH_STAMPED, data).header.stamp
         assert header_stamp(data) == t == st.sec * 10**9 + st.nanosec
     assert header_stamp(b"\x00\x01\x00\x00\x01") is None
 

@@ -9,6 +9,8 @@ import pytest
 from replay_bags import record_sim_bag
 
 from mrm_common import messages as msg
+
+from mrm_common import message_decoding as MD
 from mrm_common.bag import BagWriter, TopicSpec, iter_raw
 from mrm_common.bag.reader import McapScan, mcap_files
 from mrm_common.errors import BagError
@@ -51,7 +53,7 @@ def test_a_changed_command_is_found_at_its_cycle(sim_bag, tmp_path):
 
     def edit(topic: str, t: int, data: bytes) -> bytes:
         if topic == "/mrm/joint_2/effort_command" and t == target:
-            c = msg.effort_command_from_cdr(data)
+            c = MD.effort_command_from_cdr(data)
             return msg.encode_joint_state(c.stamp_ns, ["joint_2"], effort=[c.effort + 1e-6])
         return data
 
@@ -68,7 +70,7 @@ def test_a_changed_input_changes_the_commands(sim_bag, tmp_path):
 
     def edit(topic: str, t: int, data: bytes) -> bytes:
         if topic == "/mrm/joint_states" and t == target:
-            js = msg.joint_state_from_cdr(data)
+            js = MD.joint_state_from_cdr(data)
             return msg.joint_state_to_cdr(type(js)(js.stamp_ns, js.position + 1e-6, js.velocity, js.effort))
         return data
 
@@ -114,7 +116,7 @@ def test_initial_weights_come_from_run_info(tmp_path, monkeypatch):
         if topic == "/mrm/run_info":
             import yaml
 
-            info = yaml.safe_load(msg.decode(msg.STRING, data).data)
+            info = yaml.safe_load(MD.decode(msg.STRING, data).data)
             info["initial_weights"] = {}
             return msg.encode_string(yaml.safe_dump(info))
         return data
@@ -138,7 +140,7 @@ def test_a_bag_from_before_the_cycle_order_key_regresses_in_its_own_order(tmp_pa
         def edit(topic: str, t: int, data: bytes) -> bytes:
             if topic != "/mrm/run_info":
                 return data
-            info = yaml.safe_load(msg.decode(msg.STRING, data).data)
+            info = yaml.safe_load(MD.decode(msg.STRING, data).data)
             info["scenario"]["control"].pop("intention_lag_ticks")
             if set_lag is not None:
                 info["scenario"]["control"]["intention_lag_ticks"] = set_lag

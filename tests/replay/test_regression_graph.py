@@ -11,6 +11,8 @@ from replay_bags import record_sim_bag
 from test_regression import _copy_bag
 
 from mrm_common import messages as msg
+
+from mrm_common import message_decoding as MD
 from mrm_tools.nodes.regression_graph import regress_bag_graph
 
 pytestmark = pytest.mark.ros
@@ -36,7 +38,7 @@ def test_graph_regression_can_fail(sim_bag, ros_env, tmp_path):
 
     def edit(topic: str, t: int, data: bytes) -> bytes:
         if topic == "/mrm/joint_1/effort_command" and t == target:
-            c = msg.effort_command_from_cdr(data)
+            c = MD.effort_command_from_cdr(data)
             return msg.encode_joint_state(c.stamp_ns, ["joint_1"], effort=[c.effort - 1e-3])
         return data
 

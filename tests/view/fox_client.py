@@ -20,6 +20,8 @@ from websockets.sync.client import connect
 
 from mrm_common import messages as M
 
+from mrm_common import message_decoding as MD
+
 
 @dataclass
 class Received:
@@ -45,7 +47,7 @@ def _decoder(channel: dict):
         return lambda b: json.loads(b)
     if enc == "cdr":
         assert channel["schemaEncoding"] == "ros2msg" and channel["schema"].strip(), channel
-        return lambda b, t=channel["schemaName"]: M.decode(t, b)
+        return lambda b, t=channel["schemaName"]: MD.decode(t, b)
     raise AssertionError(f"unknown encoding {enc}")
 
 

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from mrm_common import messages as M
+
+from mrm_common import message_decoding as MD
 from mrm_tools.view.display import header_stamp, newest_pair
 from mrm_tools.view.live_node import PollThread
 
@@ -23,7 +25,7 @@ def _wr(t: int) -> bytes:
 def test_header_stamp_reads_sec_and_nanosec():
     t = 12 * 1_000_000_000 + 345_678_901
     assert header_stamp(_js(t)) == t == header_stamp(_wr(t))
-    assert M.decode(M.JOINT_STATE, _js(t)).header.stamp.sec == 12   # the same bytes, the full decoder agrees
+    assert MD.decode(M.JOINT_STATE, _js(t)).header.stamp.sec == 12   # the same bytes, the full decoder agrees
     assert header_stamp(b"\x00\x01") is None
 
 

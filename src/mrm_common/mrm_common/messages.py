@@ -1,14 +1,12 @@
-"""ROS-free CDR encoding and decoding of every contract message type.
+"""ROS-free CDR encoding of every contract message type (decoding: :mod:`mrm_common.message_decoding`).
 
 Encoders take plain values (stamps in integer nanoseconds, SI units) or the
 signal dataclasses of :mod:`mrm_common.signals` and return the CDR bytes a ROS 2
 Jazzy publisher would send (little-endian, zero padding). They are hand-written
 because they are ≈5× faster than building rosbags message objects and calling
 ``typestore.serialize_cdr`` (see ``mrm bench``, section ``bag``); tests check them
-byte for byte against rosbags and value for value against rclpy.
-
-Decoders use rosbags (Stores.ROS2_JAZZY): :func:`decode` returns the rosbags
-message object; the ``*_from_cdr`` helpers return the signal dataclasses.
+byte for byte against rosbags and value for value against rclpy. The signal
+encoders (``joint_state_to_cdr`` …) write the plain encoders' bytes by template.
 
 Contract mapping (topic → type → signal):
   joint_states → sensor_msgs/JointState ← JointStateSample (names ``joint_1..n``)
@@ -34,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from mrm_common.bag import cdr
+from mrm_common.bag.cdr_template import CdrTemplate
 from mrm_common.errors import ProtocolError
 from mrm_common.signals import CriticState, EffortCommand, IntentionSample, JointStateSample, PlayerState, WrenchSample
 
@@ -159,39 +158,138 @@ def encode_clock(stamp_ns: int) -> bytes:
 
 
 # ---------------------------------------------------------------- signal encoders
+# The cycle's messages keep their shape from one cycle to the next: each signal encoder writes by a
+# CdrTemplate of that shape (bag/cdr_template.py: the plain encoder's bytes, ≈ 1.5 µs less per message),
+# built on first use; any input the template cannot take (another length, a non-float) goes to the
+# plain encoder, which encodes it or raises as before.
+_TEMPLATES: dict[tuple, CdrTemplate | None] = {}
+_MAX_TEMPLATES = 1024
+"""Shapes kept (a process sees a handful; a run that keeps inventing new ones starts the cache over)."""
+
+
+def _template(key: tuple) -> CdrTemplate | None:
+    try:
+        return _TEMPLATES[key]
+    except KeyError:
+        pass
+    if len(_TEMPLATES) >= _MAX_TEMPLATES:
+        _TEMPLATES.clear()
+    tpl: CdrTemplate | None
+    try:
+        tpl = _build_template(key)
+    except ProtocolError:  # a shape whose values cannot be located: always the plain encoder
+        tpl = None
+    _TEMPLATES[key] = tpl
+    return tpl
+
+
+def _build_template(key: tuple) -> CdrTemplate:
+    kind = key[0]
+    if kind == "joint_state":
+        _, names, a, b, c = key
+        return CdrTemplate(lambda t, v: encode_joint_state(t, names, v[:a], v[a:a + b], v[a + b:]), a + b + c)
+    if kind == "trajectory":
+        _, names, a, b, c, d = key
+        return CdrTemplate(lambda t, v: encode_joint_trajectory(t, names, v[:a], v[a:a + b], v[a + b:a + b + c],
+                                                                v[a + b + c:]), a + b + c + d)
+    if kind == "point":
+        return CdrTemplate(lambda t, v: encode_point_stamped(t, v), 3)
+    if kind == "wrench":
+        return CdrTemplate(lambda t, v: encode_wrench_stamped(t, v), 3)
+    if kind == "effort_command":
+        _, names, text_length = key
+        if text_length:
+            return CdrTemplate(lambda t, v, text: encode_joint_state(t, names, _EMPTY, _EMPTY, v, text, False), 1,
+                               text_length=text_length)
+        return CdrTemplate(lambda t, v: encode_joint_state(t, names, _EMPTY, _EMPTY, v), 1)
+    if kind == "critic":
+        _, labels, count = key
+        return CdrTemplate(lambda t, v: _critic_cdr(v[:count], v[count], v[count + 1], labels), count + 2,
+                           stamped=False)
+    raise ValueError(f"no CDR template kind {kind!r}")
+
+
+def _values(x: Any) -> list:
+    return x.tolist() if type(x) is np.ndarray else list(x)
+
+
 def joint_state_to_cdr(sample: JointStateSample, names: Sequence[str] | None = None) -> bytes:
     """``joint_states``: q, q̇, τ_s of a JointStateSample."""
+    try:
+        p, v, e = _values(sample.position), _values(sample.velocity), _values(sample.effort)
+        tpl = _template(("joint_state", tuple(names) if names else joint_names(len(p)), len(p), len(v), len(e)))
+        if tpl is not None:
+            return tpl.encode(sample.stamp_ns, p + v + e)
+    except (TypeError, struct.error):
+        pass
     return encode_joint_state(sample.stamp_ns, names or joint_names(len(sample.position)),
                               sample.position, sample.velocity, sample.effort)
 
 
+def force_to_cdr(stamp_ns: int, force: Any) -> bytes:
+    """geometry_msgs/WrenchStamped of a force [N] in ``base_link`` (torque zero): ``wrench``, ``human/force_true``."""
+    tpl = _template(("wrench",))
+    try:
+        return tpl.encode(stamp_ns, _values(force))  # type: ignore[union-attr]
+    except (TypeError, struct.error, AttributeError):
+        return encode_wrench_stamped(stamp_ns, force)
+
+
+def point_to_cdr(stamp_ns: int, point: Any) -> bytes:
+    """geometry_msgs/PointStamped of a point [m] in ``base_link``: ``intention_cartesian``, ``human/intention_true``."""
+    tpl = _template(("point",))
+    try:
+        return tpl.encode(stamp_ns, _values(point))  # type: ignore[union-attr]
+    except (TypeError, struct.error, AttributeError):
+        return encode_point_stamped(stamp_ns, point)
+
+
 def wrench_to_cdr(sample: WrenchSample) -> bytes:
     """``wrench``: the human force in ``base_link`` (torque zero)."""
-    return encode_wrench_stamped(sample.stamp_ns, sample.force)
+    return force_to_cdr(sample.stamp_ns, sample.force)
 
 
 def intention_to_cdr(sample: IntentionSample, names: Sequence[str] | None = None) -> bytes:
     """``intention``: q̂, q̂̇, q̂̈ as one trajectory point."""
+    try:
+        p, v, a = _values(sample.position), _values(sample.velocity), _values(sample.acceleration)
+        tpl = _template(("trajectory", tuple(names) if names else joint_names(len(p)), len(p), len(v), len(a), 0))
+        if tpl is not None:
+            return tpl.encode(sample.stamp_ns, p + v + a)
+    except (TypeError, struct.error):
+        pass
     return encode_joint_trajectory(sample.stamp_ns, names or joint_names(len(sample.position)),
                                    sample.position, sample.velocity, sample.acceleration)
 
 
 def intention_cartesian_to_cdr(sample: IntentionSample) -> bytes:
     """``intention_cartesian``: ẑ_Hd [m] in ``base_link``."""
-    return encode_point_stamped(sample.stamp_ns, sample.cartesian)
+    return point_to_cdr(sample.stamp_ns, sample.cartesian)
 
 
 def player_state_to_cdr(state: PlayerState) -> bytes:
     """``joint_<i>/player_state``: q_i, q̇_i, q̈_i, effort = û_i2."""
-    return encode_joint_trajectory(state.stamp_ns, (f"joint_{state.joint_index}",), (state.position,),
-                                   (state.velocity,), (state.acceleration,), (state.u2,))
+    names = _command_names(state.joint_index)
+    values = (state.position, state.velocity, state.acceleration, state.u2)
+    tpl = _template(("trajectory", names, 1, 1, 1, 1))
+    try:
+        return tpl.encode(state.stamp_ns, values)  # type: ignore[union-attr]
+    except (TypeError, struct.error, AttributeError):
+        return encode_joint_trajectory(state.stamp_ns, names, values[:1], values[1:2], values[2:3], values[3:])
 
 
 def effort_command_to_cdr(command: EffortCommand, credential: str = "") -> bytes:
     """``joint_<i>/effort_command``: effort = γ_i·u_i, position and velocity empty; ``header.frame_id`` =
     the command's credential (:class:`mrm_common.command_authority.CommandSigner`, ``""`` unsigned)."""
-    return encode_joint_state(command.stamp_ns, _command_names(command.joint_index), _EMPTY, _EMPTY, (command.effort,),
-                              credential, frame_repeats=not credential)
+    names = _command_names(command.joint_index)
+    try:
+        tpl = _template(("effort_command", names, len(credential))) if credential.isascii() else None
+        if tpl is not None:
+            return tpl.encode(command.stamp_ns, (command.effort,), credential)
+    except (TypeError, struct.error):
+        pass
+    return encode_joint_state(command.stamp_ns, names, _EMPTY, _EMPTY, (command.effort,), credential,
+                              frame_repeats=not credential)
 
 
 @lru_cache(maxsize=64)
@@ -201,17 +299,33 @@ def _command_names(joint_index: int) -> tuple[str]:
 
 def critic_layout(critic: CriticState) -> tuple[tuple[str, int, int], ...]:
     """The (label, size, stride) dimensions naming the blocks of ``critic_to_cdr``'s data."""
-    blocks = critic.labels or (("weights", len(critic.weights)),)
-    return tuple((label, size, size) for label, size in blocks) + (("cost", 1, 1), ("residual", 1, 1))
+    return _critic_layout(critic.labels, len(critic.weights))
 
 
 def critic_to_cdr(critic: CriticState) -> bytes:
     """``joint_<i>/critic``: data = [Ŵ_ic…, Ĵ_i, e_ic] with labelled blocks."""
-    raw, count = cdr.f64_bytes(critic.weights)
-    if critic.labels and sum(size for _, size in critic.labels) != count:
-        raise ProtocolError(f"critic labels {critic.labels} do not add up to {count} weights")
-    buf = bytearray(_layout_bytes(critic_layout(critic)))
-    cdr.put_f64_raw_seq(buf, raw + _TWO_DOUBLES.pack(critic.cost, critic.residual), count + 2)
+    try:
+        w = _values(critic.weights)
+        tpl = _template(("critic", critic.labels, len(w)))
+        if tpl is not None:  # (labels that do not add up have no template: the plain encoder raises)
+            return tpl.encode(0, w + [critic.cost, critic.residual])
+    except (TypeError, struct.error):
+        pass
+    return _critic_cdr(critic.weights, critic.cost, critic.residual, critic.labels)
+
+
+def _critic_layout(labels: tuple[tuple[str, int], ...], count: int) -> tuple[tuple[str, int, int], ...]:
+    blocks = labels or (("weights", count),)
+    return tuple((label, size, size) for label, size in blocks) + (("cost", 1, 1), ("residual", 1, 1))
+
+
+def _critic_cdr(weights: Any, cost: float, residual: float, labels: tuple[tuple[str, int], ...]) -> bytes:
+    """The plain encoder of ``critic_to_cdr``."""
+    raw, count = cdr.f64_bytes(weights)
+    if labels and sum(size for _, size in labels) != count:
+        raise ProtocolError(f"critic labels {labels} do not add up to {count} weights")
+    buf = bytearray(_layout_bytes(_critic_layout(labels, count)))
+    cdr.put_f64_raw_seq(buf, raw + _TWO_DOUBLES.pack(cost, residual), count + 2)
     return bytes(buf)
 
 
@@ -228,108 +342,7 @@ def _layout_bytes(dims: tuple[tuple[str, int, int], ...], data_offset: int = 0) 
     return bytes(buf)
 
 
-# ---------------------------------------------------------------- decoders (rosbags)
-@lru_cache(maxsize=1)
-def typestore() -> Any:
-    """The rosbags type store for ROS 2 Jazzy (created once)."""
-    from rosbags.typesys import Stores, get_typestore
-
-    return get_typestore(Stores.ROS2_JAZZY)
-
-
-def decode(msgtype: str, data: bytes | memoryview) -> Any:
-    """CDR bytes → rosbags message object of ``msgtype`` (e.g. ``sensor_msgs/msg/JointState``).
-
-    Unlike ``typestore.deserialize_cdr`` this accepts trailing bytes after the message:
-    rclpy's ``serialize_message`` leaves up to 8 of them after empty float64 sequences.
-    """
-    raw = bytes(data)
-    if len(raw) < 4 or raw[:2] not in (b"\x00\x00", b"\x00\x01"):
-        raise ProtocolError(f"cannot decode {msgtype}: not a CDR encapsulation header")
-    store = typestore()
-    try:
-        msgdef = store.get_msgdef(msgtype)
-        func = msgdef.deserialize_cdr_le if raw[1] else msgdef.deserialize_cdr_be
-        message, _ = func(memoryview(raw)[4:], 0, msgdef.cls, store)
-    except Exception as exc:  # rosbags raises several types for malformed data
-        raise ProtocolError(f"cannot decode {msgtype} from {len(raw)} bytes: {exc}") from exc
-    return message
-
-
-def stamp_ns(msg: Any) -> int:
-    """Header stamp (or Time) of a decoded message → integer nanoseconds."""
-    time = msg.header.stamp if hasattr(msg, "header") else msg
-    return int(time.sec) * cdr.NS_PER_S + int(time.nanosec)
-
-
-def joint_state_from_cdr(data: bytes) -> JointStateSample:
-    """``joint_states`` bytes → JointStateSample."""
-    msg = decode(JOINT_STATE, data)
-    return JointStateSample(stamp_ns(msg), np.asarray(msg.position, float), np.asarray(msg.velocity, float),
-                            np.asarray(msg.effort, float))
-
-
-def wrench_from_cdr(data: bytes) -> WrenchSample:
-    """``wrench`` bytes → WrenchSample (``estimated`` is not in the message: False)."""
-    msg = decode(WRENCH_STAMPED, data)
-    force = msg.wrench.force
-    return WrenchSample(stamp_ns(msg), np.array([force.x, force.y, force.z]))
-
-
-def intention_from_cdr(trajectory: bytes, cartesian: bytes | None = None) -> IntentionSample:
-    """``intention`` (and optionally ``intention_cartesian``) bytes → IntentionSample."""
-    msg = decode(JOINT_TRAJECTORY, trajectory)
-    if len(msg.points) != 1:
-        raise ProtocolError(f"intention must have exactly one point, got {len(msg.points)}")
-    point = msg.points[0]
-    xyz = np.full(3, np.nan)
-    if cartesian is not None:
-        p = decode(POINT_STAMPED, cartesian).point
-        xyz = np.array([p.x, p.y, p.z])
-    return IntentionSample(stamp_ns(msg), np.asarray(point.positions, float), np.asarray(point.velocities, float),
-                           np.asarray(point.accelerations, float), xyz)
-
-
-def player_state_from_cdr(data: bytes) -> PlayerState:
-    """``joint_<i>/player_state`` bytes → PlayerState (joint index from the joint name)."""
-    msg = decode(JOINT_TRAJECTORY, data)
-    if len(msg.points) != 1 or len(msg.joint_names) != 1:
-        raise ProtocolError("player_state must have one joint and one point")
-    point = msg.points[0]
-    values = [point.positions, point.velocities, point.accelerations, point.effort]
-    if any(len(v) != 1 for v in values):
-        raise ProtocolError("player_state point must have one position, velocity, acceleration and effort")
-    return PlayerState(stamp_ns(msg), _joint_index(msg.joint_names[0]), *(float(v[0]) for v in values))
-
-
-def effort_command_from_cdr(data: bytes) -> EffortCommand:
-    """``joint_<i>/effort_command`` bytes → EffortCommand."""
-    msg = decode(JOINT_STATE, data)
-    if len(msg.name) != 1 or len(msg.effort) != 1:
-        raise ProtocolError("effort_command must name one joint and carry one effort")
-    return EffortCommand(stamp_ns(msg), _joint_index(msg.name[0]), float(msg.effort[0]))
-
-
-def critic_from_cdr(data: bytes, joint_index: int, stamp: int = 0) -> CriticState:
-    """``joint_<i>/critic`` bytes → CriticState (the message has no stamp: pass the log time)."""
-    msg = decode(FLOAT64_MULTI_ARRAY, data)
-    dims = [(d.label, int(d.size)) for d in msg.layout.dim]
-    values = np.asarray(msg.data, float)
-    if len(dims) < 2 or [d[0] for d in dims[-2:]] != ["cost", "residual"] or sum(s for _, s in dims) != len(values):
-        raise ProtocolError(f"critic layout {dims} does not describe {len(values)} values")
-    blocks = tuple(dims[:-2])
-    labels = () if blocks == (("weights", len(values) - 2),) else blocks
-    return CriticState(stamp, joint_index, values[:-2].copy(), float(values[-2]), float(values[-1]), labels)
-
-
 def _three(values: Any, what: str) -> Any:
     if len(values) != 3:
         raise ProtocolError(f"{what} must have 3 components, got {len(values)}")
     return values
-
-
-def _joint_index(name: str) -> int:
-    prefix, _, number = name.partition("_")
-    if prefix != "joint" or not number.isdigit() or int(number) < 1:
-        raise ProtocolError(f"joint name {name!r} is not joint_<i> with i >= 1")
-    return int(number)

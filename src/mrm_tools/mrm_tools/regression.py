@@ -25,6 +25,8 @@ import numpy as np
 import yaml
 
 from mrm_common import messages as msg
+
+from mrm_common import message_decoding as MD
 from mrm_common import topics as T
 from mrm_common.bag import iter_raw
 from mrm_common.errors import BagError, ConfigError
@@ -120,19 +122,19 @@ def read_recorded_run(path: Path | str) -> RecordedRun:
     for raw in iter_raw(path):
         topic = raw.topic
         if topic == T.JOINT_STATES.name:
-            s = msg.joint_state_from_cdr(raw.data)
+            s = MD.joint_state_from_cdr(raw.data)
             js.setdefault(s.stamp_ns, s)
         elif topic == T.WRENCH.name:
-            w = msg.wrench_from_cdr(raw.data)
+            w = MD.wrench_from_cdr(raw.data)
             wrench.setdefault(w.stamp_ns, w)
         elif topic.endswith(T.UNSAFE_TO_REPLAY_SUFFIX) and topic.startswith(T.NAMESPACE + "/joint_"):
-            c = msg.effort_command_from_cdr(raw.data)
+            c = MD.effort_command_from_cdr(raw.data)
             commands.setdefault(c.joint_index, {}).setdefault(c.stamp_ns, c.effort)
         elif topic == T.INTENTION.name:
-            i = msg.intention_from_cdr(raw.data)
+            i = MD.intention_from_cdr(raw.data)
             intention.setdefault(i.stamp_ns, i.position)
         elif topic == T.RUN_INFO.name:
-            info = yaml.safe_load(msg.decode(msg.STRING, raw.data).data) or {}
+            info = yaml.safe_load(MD.decode(msg.STRING, raw.data).data) or {}
     if not js:
         raise BagError(f"{path}: no {T.JOINT_STATES.name} messages; nothing to regress")
     if not info.get("scenario"):

@@ -10,13 +10,18 @@ The result is byte-identical to the real encoder (tests/bag/test_cdr_template.py
 for every template it builds with random values); a shape the template cannot locate (a
 sentinel not found exactly once) raises ProtocolError at construction, never a wrong message.
 
-Used by the in-process recorder (``mrm sim``), which encodes ≈ 13 messages per cycle.
+A fixed-length text field (a command's credential: a hex tag of constant length) is located the
+same way, with a sentinel text, and written in place as ASCII.
+
+Used by the signal encoders of :mod:`mrm_common.messages` (``joint_state_to_cdr`` …), i.e. by every
+publisher of the cycle's messages and by the in-process recorder (``mrm sim``).
 """
 
 from __future__ import annotations
 
 import struct
 from collections.abc import Callable, Sequence
+from typing import Any
 
 from mrm_common.errors import ProtocolError
 
@@ -24,6 +29,8 @@ NS_PER_S = 1_000_000_000
 _TIME = struct.Struct("<iI")
 _SENTINEL_SEC, _SENTINEL_NSEC = 0x3C5A3C5A, 0x1D2B3C4D  # nsec < 1e9
 _SENTINEL_STAMP = _SENTINEL_SEC * NS_PER_S + _SENTINEL_NSEC
+_STAMP, _TEXT, _RUN = "stamp", "text", "run"
+_SENTINEL_TEXT = "~|}{`^"  # printable ASCII that no name, frame id or hex tag of the contract contains
 
 
 def _sentinel(i: int) -> float:
@@ -39,25 +46,53 @@ class CdrTemplate:
             of ``n_values`` floats placed into the message (each exactly once).
         n_values: how many float64 values vary per message.
         stamped: the message carries the stamp (a header or a Time); False for e.g. Float64MultiArray.
+        text_length: > 0: ``build(stamp_ns, values, text)`` also places an ASCII text of exactly this
+            many characters (:meth:`encode`'s ``text``), e.g. a command's credential.
     """
 
-    def __init__(self, build: Callable[[int, list[float]], bytes], n_values: int, stamped: bool = True) -> None:
+    def __init__(self, build: Callable[..., bytes], n_values: int, stamped: bool = True,
+                 text_length: int = 0) -> None:
         self.n_values = int(n_values)
+        self.text_length = int(text_length)
         values = [_sentinel(i) for i in range(self.n_values)]
-        raw = build(_SENTINEL_STAMP, values)
+        if self.text_length > 0:
+            sentinel_text = (_SENTINEL_TEXT * (self.text_length // len(_SENTINEL_TEXT) + 1))[:self.text_length]
+            raw = build(_SENTINEL_STAMP, values, sentinel_text)
+        else:
+            raw = build(_SENTINEL_STAMP, values)
         self.template = bytes(raw)
         self._stamp_at = self._find(_TIME.pack(_SENTINEL_SEC, _SENTINEL_NSEC), "stamp") if stamped else None
+        self._text_at = self._find(sentinel_text.encode("ascii"), "text") if self.text_length > 0 else None
         offsets = [self._find(struct.pack("<d", v), f"value {i}") for i, v in enumerate(values)]
-        # contiguous runs of values: one pack_into each
-        self._runs: list[tuple[int, int, int, struct.Struct]] = []  # (offset, first value, count, packer)
+        # the message = constant segments between the fields written per message: the stamp, the text and
+        # each contiguous run of values (one pack each), joined in byte order
+        fields: list[tuple[int, int, object]] = []  # (offset, size, what: _STAMP, _TEXT or (first, count, packer))
+        if self._stamp_at is not None:
+            fields.append((self._stamp_at, _TIME.size, _STAMP))
+        if self._text_at is not None:
+            fields.append((self._text_at, self.text_length, _TEXT))
         i = 0
         while i < len(offsets):
             j = i + 1
             while j < len(offsets) and offsets[j] == offsets[j - 1] + 8:
                 j += 1
-            self._runs.append((offsets[i], i, j - i, struct.Struct(f"<{j - i}d")))
+            fields.append((offsets[i], 8 * (j - i), (i, j - i, struct.Struct(f"<{j - i}d"))))
             i = j
-        self._one_run = self._runs[0] if len(self._runs) == 1 else None
+        fields.sort(key=lambda f: f[0])
+        self._segments: list[bytes] = []
+        end = 0
+        for off, size, _ in fields:
+            self._segments.append(self.template[end:off])
+            end = off + size
+        self._segments.append(self.template[end:])
+        self._fields: list[Any] = [what for _, _, what in fields]
+        # the common shapes: the stamp (or nothing) first, then only runs of values
+        kinds = [w if w is _STAMP or w is _TEXT else _RUN for w in self._fields]
+        lead = 1 if kinds[:1] == [_STAMP] else 0
+        self._shape = (1 if lead else 2) if kinds[lead:] and set(kinds[lead:]) == {_RUN} else 0
+        self._runs_plan = [(what[0], what[0] + what[1], what[2], self._segments[lead + k + 1])
+                           for k, what in enumerate(self._fields[lead:])] if self._shape else []
+        self._packer = self._runs_plan[0][2] if len(self._runs_plan) == 1 else None
 
     def _find(self, pattern: bytes, what: str) -> int:
         at = self.template.find(pattern)
@@ -65,16 +100,43 @@ class CdrTemplate:
             raise ProtocolError(f"CDR template: the {what} is not found exactly once in the message")
         return at
 
-    def encode(self, stamp_ns: int, values: Sequence[float] = ()) -> bytes:
-        """The message of ``stamp_ns`` [ns] (>= 0) with ``values`` (``n_values`` floats)."""
-        buf = bytearray(self.template)
-        if self._stamp_at is not None:
+    def encode(self, stamp_ns: int, values: Sequence[float] = (), text: str = "") -> bytes:
+        """The message of ``stamp_ns`` [ns] (>= 0) with ``values`` (``n_values`` floats) and, for a template
+        with a text field, ``text`` (ASCII, exactly ``text_length`` characters).
+
+        Raises:
+            ProtocolError: a text of another length, not ASCII or with a NUL (a CDR string cannot hold one).
+            struct.error: another number of values, or a value that is not a number.
+        """
+        shape, seg = self._shape, self._segments
+        packer = self._packer
+        if shape == 1:   # the stamp, then runs of values
             sec, nsec = divmod(stamp_ns, NS_PER_S)
-            _TIME.pack_into(buf, self._stamp_at, sec, nsec)
-        if self._one_run is not None:
-            off, _, _, packer = self._one_run
-            packer.pack_into(buf, off, *values)
-        else:
-            for off, first, count, packer in self._runs:
-                packer.pack_into(buf, off, *values[first:first + count])
-        return bytes(buf)
+            if packer is not None:
+                return b"".join((seg[0], _TIME.pack(sec, nsec), seg[1], packer.pack(*values), seg[2]))
+            if len(values) != self.n_values:
+                raise struct.error(f"CDR template: {self.n_values} values expected, got {len(values)}")
+            parts = [seg[0], _TIME.pack(sec, nsec), seg[1]]
+            for first, end, run, after in self._runs_plan:
+                parts.append(run.pack(*values[first:end]))
+                parts.append(after)
+            return b"".join(parts)
+        if shape == 2 and packer is not None:   # one run of values, no stamp
+            return b"".join((seg[0], packer.pack(*values), seg[1]))
+        if self.n_values and len(values) != self.n_values:  # (a template without values ignores them)
+            raise struct.error(f"CDR template: {self.n_values} values expected, got {len(values)}")
+        parts = [seg[0]]
+        for k, what in enumerate(self._fields):
+            if what is _STAMP:
+                sec, nsec = divmod(stamp_ns, NS_PER_S)
+                parts.append(_TIME.pack(sec, nsec))
+            elif what is _TEXT:
+                if len(text) != self.text_length or not text.isascii() or "\x00" in text:
+                    raise ProtocolError(f"CDR template: a text of {self.text_length} ASCII characters "
+                                        f"(no NUL) expected, got {text!r}")
+                parts.append(text.encode("ascii"))
+            else:
+                first, size, run = what
+                parts.append(run.pack(*values[first:first + size]))
+            parts.append(seg[k + 1])
+        return b"".join(parts)

@@ -15,7 +15,6 @@ import threading
 import time
 
 import can
-import numpy as np
 from geometry_msgs.msg import PointStamped, WrenchStamped
 
 from mrm_common import messages as M
@@ -88,8 +87,8 @@ class ModuleEmulatorNode(MrmNode):
         lockstep_stamp = self.emu.stamp_ns if self.p["lockstep"] else None  # set by the SYNC that got us here
         stamp = lockstep_stamp if lockstep_stamp is not None else self.get_clock().now().nanoseconds
         truth = self.emu.truth
-        self.pub_truth.publish(M.encode_point_stamped(stamp, truth.z_hd))
-        self.pub_force_true.publish(M.encode_wrench_stamped(stamp, np.asarray(truth.f, dtype=float)))
+        self.pub_truth.publish(M.point_to_cdr(stamp, truth.z_hd))
+        self.pub_force_true.publish(M.force_to_cdr(stamp, truth.f))
 
     def _report_timeouts(self) -> None:
         trips = self.emu.timeouts

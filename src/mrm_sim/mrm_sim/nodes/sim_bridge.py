@@ -132,8 +132,8 @@ class SimBridge(MrmNode):
             self.pub_clock.publish(M.encode_clock(s.stamp_ns))
         self.pub_js.publish(M.joint_state_to_cdr(s.joint_state, self.names), s.joint_state)
         self.pub_wr.publish(M.wrench_to_cdr(s.wrench), s.wrench)
-        self.pub_true.publish(M.encode_point_stamped(s.stamp_ns, s.z_hd))
-        self.pub_force_true.publish(M.encode_wrench_stamped(s.stamp_ns, s.force_true))
+        self.pub_true.publish(M.point_to_cdr(s.stamp_ns, s.z_hd))
+        self.pub_force_true.publish(M.force_to_cdr(s.stamp_ns, s.force_true))
         self.rate.tick()
 
     # ---------------------------------------------------------------- diagnostics

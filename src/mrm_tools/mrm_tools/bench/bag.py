@@ -21,6 +21,8 @@ from typing import Any
 import numpy as np
 
 from mrm_common import messages as M
+
+from mrm_common import message_decoding as MD
 from mrm_common.bag import BagWriter, TopicSpec
 from mrm_common.command_authority import CommandAuthority, CommandSigner
 from mrm_common.ros import wire
@@ -40,7 +42,7 @@ def _per_call_us(func: Callable[[], Any], batches: int, batch: int) -> tuple[flo
 
 def _rosbags_builders() -> dict[str, Callable[[], Any]]:
     """The same messages built and serialised with rosbags (objects built each call, as a node would)."""
-    store = M.typestore()
+    store = MD.typestore()
     T = store.types
     time_ = T["builtin_interfaces/msg/Time"]
     header = T["std_msgs/msg/Header"]

@@ -32,6 +32,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from mrm_bringup.graph_description import ROLE_CONTROLLER, ROLE_ESTIMATOR, describe_graph
 from mrm_common import messages as msg
+from mrm_common import message_decoding as MD
 from mrm_common import topics as T
 from mrm_common.bag import iter_raw
 from mrm_common.errors import LockstepTimeout
@@ -100,11 +101,11 @@ class Driver:
                                      topic_qos(topic), raw=True)
 
     def _on_cmd(self, i: int, data: bytes) -> None:
-        c = msg.effort_command_from_cdr(data)
+        c = MD.effort_command_from_cdr(data)
         self.commands[i].setdefault(c.stamp_ns, c.effort)
 
     def _on_intention(self, data: bytes) -> None:
-        s = msg.intention_from_cdr(data)
+        s = MD.intention_from_cdr(data)
         self.intention.setdefault(s.stamp_ns, list(s.position))
 
     def matched(self) -> list[str]:

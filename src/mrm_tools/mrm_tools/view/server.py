@@ -20,6 +20,8 @@ import foxglove
 from foxglove.channels import FrameTransformsChannel, SceneUpdateChannel
 
 from mrm_common import messages as M
+
+from mrm_common import message_decoding as MD
 from mrm_common import topics as T
 from mrm_common.bag.msgdefs import message_definition
 from mrm_common.errors import MrmError
@@ -128,7 +130,7 @@ class ViewServer:
 
     def _derive(self, topic: str, data: bytes, when: int) -> None:
         if topic == T.ROBOT_DESCRIPTION.name:
-            text = str(M.decode(T.ROBOT_DESCRIPTION.msgtype, data).data)
+            text = str(MD.decode(T.ROBOT_DESCRIPTION.msgtype, data).data)
             if text != self.urdf:
                 scene = self.scene = RobotScene(text)
                 self.urdf = text
@@ -149,7 +151,7 @@ class ViewServer:
                 self.errors.log({"stamp_ns": stamp, "error_rad": err.tolist(), "error_mrad": (1e3 * err).tolist()},
                                 log_time=when)
         elif topic == T.HUMAN_INTENTION_TRUE.name:
-            p = M.decode(T.HUMAN_INTENTION_TRUE.msgtype, data).point
+            p = MD.decode(T.HUMAN_INTENTION_TRUE.msgtype, data).point
             self.join.intention_true = np.array([p.x, p.y, p.z])
 
     def _show(self, frame: CycleFrame | None) -> None:
