@@ -25,7 +25,7 @@ so computing it is wasted time a player that fell behind does not have.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable
 
 from mrm_common.signals import IntentionSample, JointMeasurement, PlayerState
 
@@ -81,62 +81,79 @@ class PlayerScheduler:
         self._meas: dict[int, JointMeasurement] = {}
         self._intent: dict[int, IntentionSample] = {}
         self._states: dict[int, dict[int, PlayerState]] = {j: {} for j in self.neighbours}
+        # the newest stamp of each input stream (None: none yet), kept on arrival (the buffers only lose their oldest)
+        self._newest_intent: int | None = None
+        self._newest_state: dict[int, int | None] = {j: None for j in self.neighbours}
 
     def add_measurement(self, m: JointMeasurement) -> None:
         self._meas[m.stamp_ns] = m
-        self._prune(self._meas)
+        if len(self._meas) > self.keep:
+            self._prune(self._meas)
 
     def add_intention(self, s: IntentionSample) -> None:
-        self._intent[s.stamp_ns] = s
-        self._prune(self._intent)
+        t = s.stamp_ns
+        self._intent[t] = s
+        if self._newest_intent is None or t > self._newest_intent:
+            self._newest_intent = t
+        if len(self._intent) > self.keep:
+            self._prune(self._intent)
 
     def add_state(self, s: PlayerState) -> None:
-        buf = self._states.get(s.joint_index)
+        j = s.joint_index
+        buf = self._states.get(j)
         if buf is not None:
-            buf[s.stamp_ns] = s
-            self._prune(buf)
+            t = s.stamp_ns
+            buf[t] = s
+            newest = self._newest_state[j]
+            if newest is None or t > newest:
+                self._newest_state[j] = t
+            if len(buf) > self.keep:
+                self._prune(buf)
 
     def _prune(self, buf: dict) -> None:
         while len(buf) > self.keep:
             del buf[min(buf)]
 
     def ready(self, now_ns: int = 0, late_ns: float | None = None, on_late: Callable[[], None] | None = None,
-              ) -> Iterator[tuple[JointMeasurement, IntentionSample | None, dict[int, PlayerState]]]:
-        """Yield every tick that can be computed now, oldest first (each exactly once).
+              ) -> list[tuple[JointMeasurement, IntentionSample | None, dict[int, PlayerState]]]:
+        """Every tick that can be computed now, oldest first (each exactly once).
 
         Real time with ``late_ns``: a tick older than ``late_ns`` at ``now_ns`` [ns] with newer ones in is
         skipped (``on_late`` is called for it), see :func:`skip_late`; a tick whose previous tick's inputs
         are still coming is held back (:meth:`awaits_inputs`).
         """
-        while self._meas:
-            stamp = min(self._meas)
+        out: list[tuple[JointMeasurement, IntentionSample | None, dict[int, PlayerState]]] = []
+        meas = self._meas
+        while meas:
+            stamp = min(meas)
             if self.prev_stamp is not None and stamp <= self.prev_stamp:
-                del self._meas[stamp]
+                del meas[stamp]
                 continue
             late = False
             if self.lockstep:
                 got = self._inputs_lockstep(stamp)
                 if got is None:
-                    return
+                    return out
             else:
-                newer = sum(1 for t in self._meas if t > stamp)
+                newer = len(meas) - 1   # stamp is the oldest: every other one is newer
                 late = skip_late(stamp, now_ns, late_ns, newer)
                 if not late and not newer and self.awaits_inputs(stamp):
                     if self._waiting != stamp:
                         self._waiting = stamp
                         self.waited_ticks += 1
-                    return
+                    return out
                 if self._waiting == stamp and newer:
                     self.wait_ended_by_newer += 1
                 got = self._inputs_newest(stamp)
-            m = self._meas.pop(stamp)
+            m = meas.pop(stamp)
             self.prev_stamp = stamp
             self._ticks.append(stamp)
             if late:
                 if on_late is not None:
                     on_late()
                 continue
-            yield m, got[0], got[1]
+            out.append((m, got[0], got[1]))
+        return out
 
     def awaits_inputs(self, stamp: int) -> bool:
         """Real time: tick ``stamp`` still waits for the intention it is due (of this tick with lag 0, of
@@ -153,17 +170,13 @@ class PlayerScheduler:
             return self.intention_lag == 0 and stamp not in self._intent
         oldest_alive = self._ticks[0]  # the tick alive_ticks before this one (or the oldest seen)
         young = len(self._ticks) < self.alive_ticks  # a stream not heard from yet may still be starting
-        due_intent = stamp if self.intention_lag == 0 else prev
-        streams: list[tuple[int, Iterable[int]]] = [(due_intent, self._intent.keys()),
-                                                    *((prev, b.keys()) for b in self._states.values())]
-        for due, stamps in streams:
-            newest = max(stamps, default=None)
-            if newest is None:
-                if young:
-                    return True
-                continue
-            # at or past the due stamp already (in, or that one was skipped), or dead
-            if due > newest >= oldest_alive:
+        due = stamp if self.intention_lag == 0 else prev
+        newest = self._newest_intent
+        # at or past the due stamp already (in, or that one was skipped), or dead: not waited for
+        if (young if newest is None else due > newest >= oldest_alive):
+            return True
+        for newest in self._newest_state.values():
+            if (young if newest is None else prev > newest >= oldest_alive):
                 return True
         return False
 
@@ -192,13 +205,29 @@ class PlayerScheduler:
         return intent, states
 
     def _inputs_newest(self, stamp: int):
-        older = [t for t in self._intent if t < stamp + (1 if self.intention_lag == 0 else 0)]
-        intent = self._intent[max(older)] if older else None
+        """The newest intention at or before the tick (lag 0; before it with lag 1) and each neighbour's newest
+        state before it (the newest ones, in the usual case, without a scan)."""
+        bound = stamp + (1 if self.intention_lag == 0 else 0)
+        newest = self._newest_intent
+        intent = None
+        if newest is not None:
+            if newest < bound:
+                intent = self._intent.get(newest)
+            if intent is None:
+                older = [t for t in self._intent if t < bound]
+                intent = self._intent[max(older)] if older else None
         states = {}
         for j, buf in self._states.items():
-            ts = [t for t in buf if t < stamp]
-            if ts:
-                states[j] = buf[max(ts)]
+            newest = self._newest_state[j]
+            if newest is None:
+                continue
+            s = buf.get(newest) if newest < stamp else None
+            if s is None:
+                ts = [t for t in buf if t < stamp]
+                if not ts:
+                    continue
+                s = buf[max(ts)]
+            states[j] = s
         return intent, states
 
 
