@@ -20,7 +20,7 @@ import json
 import time
 import traceback
 from pathlib import Path
-from time import perf_counter_ns
+from time import monotonic_ns, perf_counter_ns
 from collections.abc import Callable
 
 import rclpy
@@ -30,10 +30,13 @@ from rclpy.qos import QoSProfile
 
 from mrm_common.errors import MrmError
 from mrm_common.ros import intra_process, record_link
+from mrm_common.ros.cycle_timer import CycleTimer, next_due_ns
 from mrm_common.ros.qos import writer_qos
 from mrm_common.topics import NAMESPACE
 
 PROFILE_DIR_ENV = "MRM_PROFILE_DIR"
+SPIN_TIMEOUT_S = 0.1
+"""The spin loop's longest wait for an event [s]: how soon it notices a stop request."""
 """Set to a folder: every mrm process profiles its spin with cProfile into ``<folder>/<process>.prof``
 (``python -m pstats``; for tuning: cProfile roughly doubles the callbacks' cost)."""
 
@@ -90,6 +93,16 @@ class MrmNode(Node):
     def dds_subscription(self, msg_type, topic, callback, qos_profile, *, raw: bool = False, **kwargs):
         """rclpy's own ``create_subscription`` (always DDS)."""
         return super().create_subscription(msg_type, topic, callback, qos_profile, raw=raw, **kwargs)
+
+    def create_cycle_timer(self, period_s: float, callback) -> CycleTimer:
+        """The control-rate timer (:mod:`mrm_common.ros.cycle_timer`): fired by :func:`run_nodes`' spin loop
+        itself; an rclpy timer with the same period and callback stands in until (unless) the loop adopts it."""
+        timer = CycleTimer(int(round(period_s * 1e9)), callback, self.create_timer(period_s, callback))
+        self.__dict__.setdefault("_mrm_cycle_timers", []).append(timer)
+        return timer
+
+    def cycle_timers(self) -> list[CycleTimer]:
+        return self.__dict__.get("_mrm_cycle_timers", [])
 
     def publish_counts(self) -> dict[str, int]:
         """Messages published per topic so far (the launcher compares them with the bag)."""
@@ -226,9 +239,12 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
             executor.add_node(node)
         stopped: int | None = None
         profiler = _profiler()
+        timers = [t for node in nodes for t in node.cycle_timers()]
+        for t in timers:
+            t.adopt()
         try:
             while rclpy.ok() and (stopped := stop_when(nodes)) is None:
-                executor.spin_once(timeout_sec=0.1)
+                _spin_once(executor, timers)
         finally:
             if profiler is not None:
                 _dump_profile(profiler, process())
@@ -255,6 +271,20 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
             intra_process.deactivate()
         rclpy.try_shutdown()
     return code
+
+
+def _spin_once(executor, timers: list[CycleTimer], now_ns: Callable[[], int] = monotonic_ns) -> None:
+    """One turn of the spin loop: an executor event, or the wait until the next cycle tick and the tick."""
+    due = next_due_ns(timers)
+    if due is None:
+        executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+        return
+    now = now_ns()
+    if due > now:
+        executor.spin_once(timeout_sec=min(SPIN_TIMEOUT_S, (due - now) * 1e-9))
+        now = now_ns()
+    for t in timers:
+        t.fire_if_due(now)
 
 
 def _release(executor, nodes: list[MrmNode]) -> None:

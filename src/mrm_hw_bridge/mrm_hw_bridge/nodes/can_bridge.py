@@ -108,7 +108,7 @@ class CanBridgeNode(MrmNode):
         if self.lockstep:
             self.create_timer(0.05, self.guard(self.check_timeout))
         else:
-            self.create_timer(self.T_ns * 1e-9, self.guard(self.run.on_timer))
+            self.create_cycle_timer(self.T_ns * 1e-9, self.guard(self.run.on_timer))
         self.create_timer(0.1, self.guard(self.on_idle_timer))
         self.get_logger().info(f"{self.scenario.name}: {self.n} modules {self.core.config.module_ids}, force sensor "
                                f"{self.core.config.force_id}, {1e9 / self.T_ns:g} Hz, "

@@ -105,7 +105,7 @@ class SimBridge(MrmNode):
         if self.lockstep:
             self.create_timer(0.05, self.guard(self.run.check_timeout))
         else:
-            self.timer = self.create_timer(self.core.period_ns * 1e-9, self.guard(self.run.on_timer))
+            self.timer = self.create_cycle_timer(self.core.period_ns * 1e-9, self.guard(self.run.on_timer))
         self.get_logger().info(f"{self.scenario.name}: {self.n} joints, {self.scenario.rate_hz:g} Hz, "
                                f"{'lockstep' if self.lockstep else 'real time'}, {self.core.n_cycles} cycles, "
                                f"command lifetime {p['command_lifetime_s'] * 1e3:g} ms; waiting for enable")
