@@ -410,3 +410,29 @@ def test_lockstep_and_minus_one_make_no_request_and_a_refusal_is_logged(tmp_path
     assert [t for lvl, t in logs if lvl == "warn" and "not held" in t and "absent" in t]
     assert run.values()["cpu_latency"].startswith("refused: ")
     run.close()
+
+
+def test_real_time_start_aligns_the_tick_source_to_the_grid_origin():
+    """The tick source is told the run's origin at the start (monotonic, read beside the node clock), so it
+    fires on the ticks; lockstep has none to tell."""
+    import time
+
+    class Source:
+        def __init__(self):
+            self.origins = []
+
+        def align(self, origin_monotonic_ns):
+            self.origins.append(origin_monotonic_ns)
+
+    run, cyc, clock, _, _ = make(False, n_cycles=100)
+    run.tick_source = src = Source()
+    run.on_estop(False)
+    run.on_enable(True, 1)
+    before = time.monotonic_ns()
+    run.on_timer()
+    assert run.started and len(src.origins) == 1 and before <= src.origins[0] <= time.monotonic_ns()
+    lock, _, _, _, _ = make(True, n_cycles=5)
+    lock.tick_source = src2 = Source()
+    lock.on_estop(False)
+    lock.on_enable(True, 1)
+    assert lock.started and src2.origins == []

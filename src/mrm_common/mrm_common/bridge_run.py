@@ -43,6 +43,7 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 from mrm_common import bridge_figures
 from mrm_common.bridge_cycle import BridgeCycle
@@ -98,6 +99,13 @@ class RunEnd:
     message: str
 
 
+class TickSource(Protocol):
+    """What calls :meth:`BridgeRun.on_timer` in real time (:class:`mrm_common.ros.cycle_timer.CycleTimer`)."""
+
+    def align(self, origin_monotonic_ns: int) -> None:
+        """Fire on ``origin + k·period`` [ns, monotonic] from now on."""
+
+
 class BridgeRun:
     """Drives a :class:`BridgeCycle` through a run (see module docstring).
 
@@ -126,6 +134,9 @@ class BridgeRun:
         self.p = params
         self.on_end, self.log, self.wait_s = on_end, log, wait_s
         self.clock_ns, self.monotonic = clock_ns, monotonic
+        self.tick_source: TickSource | None = None
+        """Real time: what calls :meth:`on_timer` (a :class:`~mrm_common.ros.cycle_timer.CycleTimer`), told the
+        grid at the start (``align(monotonic_ns)``): it then fires on the ticks, ±½ period of margin both ways."""
         self.T = cycle.period_ns
         self.started = self.done = False
         self.start_pending = False
@@ -241,6 +252,10 @@ class BridgeRun:
         self.started = True
         self.ticks.armed = True
         origin = 0 if self.lockstep else self.clock_ns()
+        if not self.lockstep and self.tick_source is not None:
+            # the tick due is the grid point nearest the clock: a tick source firing at a phase φ after the grid
+            # has ½ − φ periods of margin left before a late wake-up counts a tick too many (slips, misses)
+            self.tick_source.align(time.monotonic_ns())
         self.cycle.begin(origin, self.wait_s())
         self._published()
         self.t_start = self.monotonic()

@@ -53,7 +53,9 @@ __all__ = ["Plant", "PlantTruth"]
 
 SIGN_WIDTH_MIN = 1e-3      # rad/s, floor of the friction sign regularisation
 SIGN_STABILITY_GAIN = 1.5  # λ_max·h kept ≤ this (RK4 real-axis limit 2.78)
-_TABLE_PERIODS = 1000      # z_Hd table length [control periods]
+_TABLE_PERIODS = 100       # z_Hd table length [control periods]
+# (a refill is one vectorised call: 1000 periods took ≈ 0.54 ms at once — in real time at 1 kHz it slipped
+# the tick before every second of the run; 100 periods ≈ 0.11 ms every 0.1 s, +0.5 µs per period amortised)
 
 
 class Plant:
@@ -194,7 +196,7 @@ class Plant:
     # -------------------------------------------------------------- dynamics
     def _z_hd_period(self, k: int) -> list:
         """z_Hd on the stage grid of period k, t = k·T + i·h/2 for i = 0..2·substeps (a list of
-        2·substeps + 1 rows), from a table filled 1000 periods at a time; None rows without a human."""
+        2·substeps + 1 rows), from a table filled _TABLE_PERIODS periods at a time; None rows without a human."""
         if self.human is None:
             return self._no_human
         per = self._per

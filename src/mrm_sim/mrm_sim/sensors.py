@@ -23,7 +23,9 @@ import numpy as np
 
 from mrm_common import can_scaling
 
-NOISE_BLOCK = 1000  # periods of noise drawn at once
+NOISE_BLOCK = 100  # periods of noise drawn at once
+# (1000 periods cost ≈ 0.1 ms for q/τ_s and ≈ 0.15 ms for the force in one cycle — with the z_Hd table's
+# refill, the slipped tick before every second of a 1 kHz real-time run; 100: ≈ 11 + 15 µs every 0.1 s)
 
 
 def quantise_array(x: np.ndarray, scale: tuple[float, float, float]) -> np.ndarray:

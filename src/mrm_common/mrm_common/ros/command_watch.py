@@ -59,4 +59,4 @@ def watch_command_publishers(node, authority: CommandAuthority, period_s: float 
 
     for i in topics:
         query(i)
-    return node.create_timer(period_s, node.guard(poll))
+    return getattr(node, "create_background_timer", node.create_timer)(period_s, node.guard(poll))

@@ -77,13 +77,15 @@ class Diagnostics:
         self.collect = collect
         self.parts = parts
         self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS.relative, topic_qos(DIAGNOSTICS))
-        self.timer = node.create_timer(period_s, node.guard(self.publish))
+        # housekeeping: into the slack after a tick where the process has a cycle timer (ros/cycle_timer.py)
+        timer = getattr(node, "create_background_timer", node.create_timer)
+        self.timer = timer(period_s, node.guard(self.publish))
         self.worst_publish_ms = 0.0  # longest publish [ms] (collect() included): must stay far below T
         # start-up: the launcher's readiness gate waits for fresh matched:<topic> counts; at one status a
         # second it waited 1-3 s after discovery had matched everything. A change is published at once.
         self._matched_seen: dict[str, str] | None = None
         self._matched_changed = time.monotonic()
-        self._watch = node.create_timer(MATCH_POLL_S, node.guard(self._watch_matches))
+        self._watch = timer(MATCH_POLL_S, node.guard(self._watch_matches))
 
     def matched(self) -> dict[str, str]:
         """Readiness: ``matched:<topic>`` = subscriptions matched by each of the node's publishers,

@@ -30,7 +30,7 @@ from rclpy.qos import QoSProfile
 
 from mrm_common.errors import MrmError
 from mrm_common.ros import intra_process, record_link
-from mrm_common.ros.cycle_timer import CycleTimer, next_due_ns
+from mrm_common.ros.cycle_timer import CycleTimer, next_due_ns, run_background
 from mrm_common.ros.qos import writer_qos
 from mrm_common.topics import NAMESPACE
 
@@ -101,8 +101,19 @@ class MrmNode(Node):
         self.__dict__.setdefault("_mrm_cycle_timers", []).append(timer)
         return timer
 
+    def create_background_timer(self, period_s: float, callback) -> CycleTimer:
+        """A periodic housekeeping callback (diagnostics, polls): in a process with a cycle timer,
+        :func:`run_nodes` runs it right after a tick, one per tick (:mod:`mrm_common.ros.cycle_timer`);
+        otherwise the rclpy timer standing in for it runs it."""
+        timer = CycleTimer(int(round(period_s * 1e9)), callback, self.create_timer(period_s, callback))
+        self.__dict__.setdefault("_mrm_background_timers", []).append(timer)
+        return timer
+
     def cycle_timers(self) -> list[CycleTimer]:
         return self.__dict__.get("_mrm_cycle_timers", [])
+
+    def background_timers(self) -> list[CycleTimer]:
+        return self.__dict__.get("_mrm_background_timers", [])
 
     def publish_counts(self) -> dict[str, int]:
         """Messages published per topic so far (the launcher compares them with the bag)."""
@@ -240,11 +251,13 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
         stopped: int | None = None
         profiler = _profiler()
         timers = [t for node in nodes for t in node.cycle_timers()]
-        for t in timers:
+        # housekeeping goes into the slack after the ticks, where there are ticks
+        background = [t for node in nodes for t in node.background_timers()] if timers else []
+        for t in timers + background:
             t.adopt()
         try:
             while rclpy.ok() and (stopped := stop_when(nodes)) is None:
-                _spin_once(executor, timers)
+                _spin_once(executor, timers, background)
         finally:
             if profiler is not None:
                 _dump_profile(profiler, process())
@@ -273,8 +286,10 @@ def run_nodes(factories: list[Callable[[], MrmNode]], args: list[str] | None = N
     return code
 
 
-def _spin_once(executor, timers: list[CycleTimer], now_ns: Callable[[], int] = monotonic_ns) -> None:
-    """One turn of the spin loop: an executor event, or the wait until the next cycle tick and the tick."""
+def _spin_once(executor, timers: list[CycleTimer], background: list[CycleTimer] | None = None,
+               now_ns: Callable[[], int] = monotonic_ns) -> None:
+    """One turn of the spin loop: an executor event, or the wait until the next cycle tick and the tick, then
+    at most one due background timer."""
     due = next_due_ns(timers)
     if due is None:
         executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
@@ -283,8 +298,11 @@ def _spin_once(executor, timers: list[CycleTimer], now_ns: Callable[[], int] = m
     if due > now:
         executor.spin_once(timeout_sec=min(SPIN_TIMEOUT_S, (due - now) * 1e-9))
         now = now_ns()
+    fired = False
     for t in timers:
-        t.fire_if_due(now)
+        fired = t.fire_if_due(now) or fired
+    if fired and background:
+        run_background(background, now_ns())
 
 
 def _release(executor, nodes: list[MrmNode]) -> None:

@@ -104,12 +104,12 @@ class CanBridgeNode(MrmNode):
         watch_command_publishers(self, self.authority)
         self.diag = Diagnostics(self, self.collect, self.p["diagnostics_period_s"],
                                 parts=lambda: module_diagnostics(self.core))
-        self.create_timer(0.02, self.guard(lambda: self.run.poll_enable(self.count_publishers(T.ESTOP.relative))))
+        self.create_background_timer(0.02, self.guard(lambda: self.run.poll_enable(self.count_publishers(T.ESTOP.relative))))
         if self.lockstep:
             self.create_timer(0.05, self.guard(self.check_timeout))
         else:
-            self.create_cycle_timer(self.T_ns * 1e-9, self.guard(self.run.on_timer))
-        self.create_timer(0.1, self.guard(self.on_idle_timer))
+            self.run.tick_source = self.create_cycle_timer(self.T_ns * 1e-9, self.guard(self.run.on_timer))
+        self.create_background_timer(0.1, self.guard(self.on_idle_timer))
         self.get_logger().info(f"{self.scenario.name}: {self.n} modules {self.core.config.module_ids}, force sensor "
                                f"{self.core.config.force_id}, {1e9 / self.T_ns:g} Hz, "
                                f"{'lockstep' if self.lockstep else 'real time'}, command lifetime "

@@ -101,11 +101,11 @@ class SimBridge(MrmNode):
         self.create_subscription(Bool, T.ESTOP.relative, self.guard(self.on_estop), topic_qos(T.ESTOP))
         watch_command_publishers(self, self.authority)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
-        self.create_timer(0.02, self.guard(lambda: self.run.poll_enable(self.count_publishers(T.ESTOP.relative))))
+        self.create_background_timer(0.02, self.guard(lambda: self.run.poll_enable(self.count_publishers(T.ESTOP.relative))))
         if self.lockstep:
             self.create_timer(0.05, self.guard(self.run.check_timeout))
         else:
-            self.timer = self.create_cycle_timer(self.core.period_ns * 1e-9, self.guard(self.run.on_timer))
+            self.run.tick_source = self.create_cycle_timer(self.core.period_ns * 1e-9, self.guard(self.run.on_timer))
         self.get_logger().info(f"{self.scenario.name}: {self.n} joints, {self.scenario.rate_hz:g} Hz, "
                                f"{'lockstep' if self.lockstep else 'real time'}, {self.core.n_cycles} cycles, "
                                f"command lifetime {p['command_lifetime_s'] * 1e3:g} ms; waiting for enable")
