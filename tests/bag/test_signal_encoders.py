@@ -94,3 +94,20 @@ def test_a_text_field_is_written_in_place_and_checked():
     for bad in ("short", "x" * 33, "ü" * 32, "\x00" * 32):
         with pytest.raises(ProtocolError, match="32 ASCII"):
             tpl.encode(0, [1.0], bad)
+
+
+def test_warm_encoders_builds_the_templates_a_cycle_then_uses():
+    M._TEMPLATES.clear()
+    labels = (("own", 5), ("mismatch", 3))
+    M.warm_encoders(2, 1, 32, (labels, 8))
+    warmed = set(M._TEMPLATES)
+    assert all(tpl is not None for tpl in M._TEMPLATES.values())
+    t = _stamp()
+    M.joint_state_to_cdr(JointStateSample(t, _values(2), _values(2), _values(2)))
+    M.intention_to_cdr(IntentionSample(t, _values(2), _values(2), _values(2), _values(3)))
+    M.intention_cartesian_to_cdr(IntentionSample(t, _values(2), _values(2), _values(2), _values(3)))
+    M.wrench_to_cdr(WrenchSample(t, _values(3)))
+    M.player_state_to_cdr(PlayerState(t, 1, 0.1, 0.2, 0.3, 0.4))
+    M.effort_command_to_cdr(EffortCommand(t, 1, 0.5), RNG.bytes(16).hex())
+    M.critic_to_cdr(CriticState(t, 1, _values(8), 0.0, 0.0, labels))
+    assert set(M._TEMPLATES) == warmed       # nothing left to build in the first cycle

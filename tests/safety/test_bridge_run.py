@@ -412,17 +412,21 @@ def test_lockstep_and_minus_one_make_no_request_and_a_refusal_is_logged(tmp_path
     run.close()
 
 
+class Source:
+    """A tick source that records what the run asked (``on_grid``: whether it can fire on the grid)."""
+
+    def __init__(self, on_grid=True):
+        self.origins, self.on_grid = [], on_grid
+
+    def align(self, origin_monotonic_ns):
+        self.origins.append(origin_monotonic_ns)
+        return self.on_grid
+
+
 def test_real_time_start_aligns_the_tick_source_to_the_grid_origin():
     """The tick source is told the run's origin at the start (monotonic, read beside the node clock), so it
     fires on the ticks; lockstep has none to tell."""
     import time
-
-    class Source:
-        def __init__(self):
-            self.origins = []
-
-        def align(self, origin_monotonic_ns):
-            self.origins.append(origin_monotonic_ns)
 
     run, cyc, clock, _, _ = make(False, n_cycles=100)
     run.tick_source = src = Source()
@@ -436,3 +440,20 @@ def test_real_time_start_aligns_the_tick_source_to_the_grid_origin():
     lock.on_estop(False)
     lock.on_enable(True, 1)
     assert lock.started and src2.origins == []
+
+
+@pytest.mark.parametrize("on_grid", [True, False])
+def test_a_late_wake_up_serves_its_own_tick_when_the_ticks_are_on_the_grid(on_grid):
+    """On the grid (aligned) a tick 0.7 periods late is still its own tick, nothing missed; without (the rclpy
+    timer's own phase) the nearest grid point is due, and 0.7 periods late is the next tick: one missed."""
+    run, cyc, clock, _, _ = make(False, n_cycles=100)
+    run.tick_source = Source(on_grid)
+    run.on_estop(False)
+    run.on_enable(True, 1)
+    run.on_timer()
+    for k in range(1, 4):
+        answer(run, cyc)
+        clock.ns = cyc.origin_ns + k * T + (7 * T // 10 if k == 2 else 0)
+        run.on_timer()
+    assert run.missed == (0 if on_grid else 1)
+    assert cyc.published == ([0, 1, 2, 3] if on_grid else [0, 1, 3])

@@ -102,8 +102,8 @@ class RunEnd:
 class TickSource(Protocol):
     """What calls :meth:`BridgeRun.on_timer` in real time (:class:`mrm_common.ros.cycle_timer.CycleTimer`)."""
 
-    def align(self, origin_monotonic_ns: int) -> None:
-        """Fire on ``origin + k·period`` [ns, monotonic] from now on."""
+    def align(self, origin_monotonic_ns: int) -> bool:
+        """Fire on ``origin + k·period`` [ns, monotonic] from now on; False if it cannot (keeps its own phase)."""
 
 
 class BridgeRun:
@@ -138,6 +138,7 @@ class BridgeRun:
         """Real time: what calls :meth:`on_timer` (a :class:`~mrm_common.ros.cycle_timer.CycleTimer`), told the
         grid at the start (``align(monotonic_ns)``): it then fires on the ticks, ±½ period of margin both ways."""
         self.T = cycle.period_ns
+        self._due_offset = self.T // 2
         self.started = self.done = False
         self.start_pending = False
         self.pending_enable: float | None = None
@@ -252,10 +253,11 @@ class BridgeRun:
         self.started = True
         self.ticks.armed = True
         origin = 0 if self.lockstep else self.clock_ns()
-        if not self.lockstep and self.tick_source is not None:
-            # the tick due is the grid point nearest the clock: a tick source firing at a phase φ after the grid
-            # has ½ − φ periods of margin left before a late wake-up counts a tick too many (slips, misses)
-            self.tick_source.align(time.monotonic_ns())
+        self._due_offset = self.T // 2
+        if not self.lockstep and self.tick_source is not None and self.tick_source.align(time.monotonic_ns()):
+            # fired on the grid: a wake-up ε late is due tick ⌊ε/T⌋, a whole period of margin (with the nearest
+            # grid point and a timer at a phase φ after the grid, ½ − φ: a late wake-up counted a tick too many)
+            self._due_offset = 0
         self.cycle.begin(origin, self.wait_s())
         self._published()
         self.t_start = self.monotonic()
@@ -313,7 +315,9 @@ class BridgeRun:
         if not self.started or self.done or self.end is not None:
             return
         origin = self.cycle.origin_ns
-        due = (self.clock_ns() - origin + self.T // 2) // self.T  # nearest tick: robust to jitter
+        # the tick due: with a tick source on the grid (aligned at the start) the last grid point passed — a wake-up
+        # up to a period late still serves its own tick; otherwise the nearest one (robust to the timer's phase)
+        due = (self.clock_ns() - origin + self._due_offset) // self.T
         if due <= self.cycle.cycle:
             return
         if self.command_wait.enabled:

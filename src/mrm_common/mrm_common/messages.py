@@ -292,6 +292,27 @@ def effort_command_to_cdr(command: EffortCommand, credential: str = "") -> bytes
                               frame_repeats=not credential)
 
 
+def warm_encoders(n_joints: int, joint_index: int | None = None, credential_length: int = 0,
+                  critic: tuple[tuple[tuple[str, int], ...], int] | None = None) -> None:
+    """Build now the templates a node's cycle will encode by (a template costs ≈ 0.04-0.2 ms to build; built
+    on first use they all fell into the run's first cycle, ≈ 1.3 ms for a planar graph, and slipped it):
+    ``joint_states``, ``wrench`` and the points and forces for ``n_joints``; with ``joint_index`` that
+    joint's ``player_state`` and ``effort_command`` (credential of ``credential_length`` characters); with
+    ``critic`` = (labels, number of weights) its ``critic``."""
+    z3 = (0.0, 0.0, 0.0)
+    zn = np.zeros(n_joints)
+    joint_state_to_cdr(JointStateSample(0, zn, zn, zn))
+    intention_to_cdr(IntentionSample(0, zn, zn, zn, np.zeros(3)))
+    force_to_cdr(0, z3)
+    point_to_cdr(0, z3)
+    if joint_index is not None:
+        player_state_to_cdr(PlayerState(0, joint_index, 0.0, 0.0, 0.0, 0.0))
+        effort_command_to_cdr(EffortCommand(0, joint_index, 0.0), "0" * credential_length)
+        if critic is not None:
+            labels, size = critic
+            critic_to_cdr(CriticState(0, joint_index, np.zeros(size), 0.0, 0.0, labels))
+
+
 @lru_cache(maxsize=64)
 def _command_names(joint_index: int) -> tuple[str]:
     return (f"joint_{joint_index}",)

@@ -160,6 +160,11 @@ class FuzzyNzsgPlayer(LearningPlayer):
         self.guard.check_learning(self.critic.w, 0.0, 0.0)
 
     @property
+    def labels(self) -> tuple[tuple[str, int], ...]:
+        """The blocks of :attr:`weights` (label, size), as the ``critic`` message names them."""
+        return self._labels
+
+    @property
     def weights(self) -> list[float]:
         """Everything learned: the critic's Ŵ, then the mismatch weights θ."""
         return self.critic.w + self.identifier.theta

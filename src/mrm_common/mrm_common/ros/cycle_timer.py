@@ -78,15 +78,16 @@ class CycleTimer:
     def is_canceled(self) -> bool:
         return self.cancelled
 
-    def align(self, origin_monotonic_ns: int) -> None:
+    def align(self, origin_monotonic_ns: int) -> bool:
         """Fire on the grid ``origin + k·period`` [ns, monotonic] from now on (the next point after now), as the
-        bridge's run asks at its start (:class:`mrm_common.bridge_run.TickSource`). A timer not adopted
-        (the rclpy timer standing in) keeps its own phase: rclpy timers cannot be re-phased."""
-        if self.cancelled:
-            return
+        bridge's run asks at its start (:class:`mrm_common.bridge_run.TickSource`); True if it will. A timer not
+        adopted (the rclpy timer standing in) keeps its own phase: rclpy timers cannot be re-phased."""
+        if self.cancelled or not self.adopted:
+            return False
         now = self.now_ns()
         k = max(0, (now - int(origin_monotonic_ns)) // self.period_ns + 1)
         self.next_ns = int(origin_monotonic_ns) + k * self.period_ns
+        return True
 
     def fire_if_due(self, now_ns: int) -> bool:
         """Call the callback if its time came (``now_ns`` [ns], monotonic); True if it was called."""

@@ -61,6 +61,7 @@ class IntentionEstimatorNode(MrmNode):
         self.create_subscription(JointState, T.JOINT_STATES.relative, self.guard(self.on_js), topic_qos(T.JOINT_STATES), raw=True)
         self.create_subscription(WrenchStamped, T.WRENCH.relative, self.guard(self.on_wrench), topic_qos(T.WRENCH), raw=True)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
+        M.warm_encoders(self.n)   # the cycle's CDR templates now, not in the first cycle
         self.get_logger().info(f"{type(self.estimator).__name__}: {self.n} joints, {sc.rate_hz:g} Hz")
 
     def _stale(self, stamp: int, last: int | None) -> bool:

@@ -30,7 +30,7 @@ from mrm_common.ros.qos import topic_qos
 from mrm_common.ros.run_params import declare_common, load_node_scenario
 from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S
 from mrm_common.schema import Field
-from mrm_common.signals import JointMeasurement
+from mrm_common.signals import EffortCommand, JointMeasurement
 from mrm_control.nodes.player_core import NewRunDetector, PlayerScheduler
 from mrm_control.factory import controller_params_schema, make_player, scenario_controller_params
 from mrm_description.robot_spec import load_robot
@@ -92,6 +92,9 @@ class JointController(MrmNode):
             self.create_subscription(JointTrajectory, topic.relative, self.guard(lambda m, j=j: self.on_state(j, m)),
                                      topic_qos(topic), raw=True)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
+        labels, weights = getattr(self.player, "labels", None), getattr(self.player, "weights", None)
+        M.warm_encoders(self.n, i, len(self.signer.credential(EffortCommand(0, i, 0.0))),
+                        (labels, len(weights)) if labels is not None and weights is not None else None)
         self.get_logger().info(f"player {i}/{self.n}: {name}, neighbours {list(self.player.neighbours)}, "
                                f"{'lockstep' if p['lockstep'] else 'real time'}")
 

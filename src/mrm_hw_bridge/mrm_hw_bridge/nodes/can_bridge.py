@@ -102,6 +102,7 @@ class CanBridgeNode(MrmNode):
         self.create_subscription(Bool, T.ENABLE.relative, self.guard(self.on_enable), topic_qos(T.ENABLE))
         self.create_subscription(Bool, T.ESTOP.relative, self.guard(self.on_estop), topic_qos(T.ESTOP))
         watch_command_publishers(self, self.authority)
+        M.warm_encoders(self.n)   # the cycle's CDR templates now, not in the first cycle
         self.diag = Diagnostics(self, self.collect, self.p["diagnostics_period_s"],
                                 parts=lambda: module_diagnostics(self.core))
         self.create_background_timer(0.02, self.guard(lambda: self.run.poll_enable(self.count_publishers(T.ESTOP.relative))))

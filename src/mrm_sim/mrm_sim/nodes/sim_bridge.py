@@ -101,6 +101,7 @@ class SimBridge(MrmNode):
         self.create_subscription(Bool, T.ESTOP.relative, self.guard(self.on_estop), topic_qos(T.ESTOP))
         watch_command_publishers(self, self.authority)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
+        M.warm_encoders(self.n)   # the cycle's CDR templates now, not in the first cycle
         self.create_background_timer(0.02, self.guard(lambda: self.run.poll_enable(self.count_publishers(T.ESTOP.relative))))
         if self.lockstep:
             self.create_timer(0.05, self.guard(self.run.check_timeout))
