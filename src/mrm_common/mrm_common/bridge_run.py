@@ -14,8 +14,11 @@ Lifecycle:
 * **lockstep.** Cycle k+1 starts once every joint's command for t_k arrived; waiting longer
   than ``lockstep_timeout_s`` stops the run with an error (exit code 3, torque off).
 * **real time.** A timer calls :meth:`BridgeRun.on_timer` at the control rate; cycle 0 is the
-  first timer tick after the enable (the grid follows the timer's phase). The tick due is the
-  nearest grid point to the wall clock (robust to jitter). Ticks the bridge itself missed: on
+  first timer tick after the enable, and its time is the grid's origin. A tick source that can
+  fire on the grid (:attr:`BridgeRun.tick_source`, the process' cycle timer,
+  :mod:`mrm_common.ros.cycle_timer`) is aligned to it; the tick due is then the last grid point
+  passed (a wake-up up to a period late serves its own tick). Otherwise (an rclpy timer at its own
+  phase) it is the nearest grid point to the wall clock (robust to that phase). Ticks the bridge itself missed: on
   hardware (CAN) time went on, so they are stepped unpublished (counted as ``missed_cycles``);
   an emulator (:attr:`BridgeCycle.slips`) *slips* instead: nothing is integrated for them, the
   next sample is stamped at the tick due (counted as ``slipped_cycles``; the emulated time falls
