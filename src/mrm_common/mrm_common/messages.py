@@ -24,7 +24,7 @@ Contract mapping (topic → type → signal):
 from __future__ import annotations
 
 import struct
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any
@@ -228,20 +228,22 @@ def joint_state_to_cdr(sample: JointStateSample, names: Sequence[str] | None = N
 
 def force_to_cdr(stamp_ns: int, force: Any) -> bytes:
     """geometry_msgs/WrenchStamped of a force [N] in ``base_link`` (torque zero): ``wrench``, ``human/force_true``."""
-    tpl = _template(("wrench",))
-    try:
-        return tpl.encode(stamp_ns, _values(force))  # type: ignore[union-attr]
-    except (TypeError, struct.error, AttributeError):
-        return encode_wrench_stamped(stamp_ns, force)
+    return _vector3("wrench", encode_wrench_stamped, stamp_ns, force)
 
 
 def point_to_cdr(stamp_ns: int, point: Any) -> bytes:
     """geometry_msgs/PointStamped of a point [m] in ``base_link``: ``intention_cartesian``, ``human/intention_true``."""
-    tpl = _template(("point",))
+    return _vector3("point", encode_point_stamped, stamp_ns, point)
+
+
+def _vector3(kind: str, plain: Callable[[int, Any], bytes], stamp_ns: int, vector: Any) -> bytes:
+    tpl = _template((kind,))
     try:
-        return tpl.encode(stamp_ns, _values(point))  # type: ignore[union-attr]
-    except (TypeError, struct.error, AttributeError):
-        return encode_point_stamped(stamp_ns, point)
+        if tpl is not None:
+            return tpl.encode(stamp_ns, _values(vector))
+    except (TypeError, struct.error):
+        pass
+    return plain(stamp_ns, vector)
 
 
 def wrench_to_cdr(sample: WrenchSample) -> bytes:
@@ -273,9 +275,11 @@ def player_state_to_cdr(state: PlayerState) -> bytes:
     values = (state.position, state.velocity, state.acceleration, state.u2)
     tpl = _template(("trajectory", names, 1, 1, 1, 1))
     try:
-        return tpl.encode(state.stamp_ns, values)  # type: ignore[union-attr]
-    except (TypeError, struct.error, AttributeError):
-        return encode_joint_trajectory(state.stamp_ns, names, values[:1], values[1:2], values[2:3], values[3:])
+        if tpl is not None:
+            return tpl.encode(state.stamp_ns, values)
+    except (TypeError, struct.error):
+        pass
+    return encode_joint_trajectory(state.stamp_ns, names, values[:1], values[1:2], values[2:3], values[3:])
 
 
 def effort_command_to_cdr(command: EffortCommand, credential: str = "") -> bytes:
