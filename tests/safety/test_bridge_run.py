@@ -61,6 +61,7 @@ class FakeCycle(BridgeCycle):
 class Clock:
     def __init__(self) -> None:
         self.ns = 5 * T + 123  # the grid origin is wherever the first tick falls
+        self.slew = 0          # how far the node's (system) clock ran ahead of the monotonic one [ns]
 
     def mono(self) -> float:
         return self.ns * 1e-9
@@ -73,7 +74,7 @@ def make(lockstep: bool, **over):
     ends, logs = [], []
     clock = Clock()
     run = BridgeRun(cyc, lockstep, params, ends.append, lambda lvl, text: logs.append((lvl, text)),
-                    clock_ns=lambda: clock.ns, monotonic=clock.mono)
+                    clock_ns=lambda: clock.ns, monotonic=clock.mono, monotonic_ns=lambda: clock.ns - clock.slew)
     return run, cyc, clock, ends, logs
 
 
@@ -426,15 +427,13 @@ class Source:
 def test_real_time_start_aligns_the_tick_source_to_the_grid_origin():
     """The tick source is told the run's origin at the start (monotonic, read beside the node clock), so it
     fires on the ticks; lockstep has none to tell."""
-    import time
-
     run, cyc, clock, _, _ = make(False, n_cycles=100)
     run.tick_source = src = Source()
     run.on_estop(False)
     run.on_enable(True, 1)
-    before = time.monotonic_ns()
+    clock.slew = 777
     run.on_timer()
-    assert run.started and len(src.origins) == 1 and before <= src.origins[0] <= time.monotonic_ns()
+    assert run.started and src.origins == [clock.ns - 777] and cyc.origin_ns == clock.ns
     lock, _, _, _, _ = make(True, n_cycles=5)
     lock.tick_source = src2 = Source()
     lock.on_estop(False)
@@ -457,3 +456,21 @@ def test_a_late_wake_up_serves_its_own_tick_when_the_ticks_are_on_the_grid(on_gr
         run.on_timer()
     assert run.missed == (0 if on_grid else 1)
     assert cyc.published == ([0, 1, 2, 3] if on_grid else [0, 1, 3])
+
+
+def test_on_the_grid_the_tick_due_follows_the_monotonic_clock_not_a_slewed_system_clock():
+    """NTP slews the system clock (the stamps' clock): counted on it, a tick source firing on the monotonic grid
+    would drift against the grid and serve ticks a period late or skip one; counted on the monotonic clock it
+    serves each tick once, whatever the slew."""
+    run, cyc, clock, _, _ = make(False, n_cycles=100)
+    run.tick_source = Source(True)
+    run.on_estop(False)
+    run.on_enable(True, 1)
+    run.on_timer()
+    mono0 = clock.ns - clock.slew
+    for k in range(1, 40):
+        answer(run, cyc)
+        clock.slew += T // 8                     # the system clock gains ⅛ period per tick (absurdly fast)
+        clock.ns = mono0 + k * T + 20_000 + clock.slew   # each tick 20 µs after its monotonic grid point
+        run.on_timer()
+    assert run.missed == 0 and cyc.published == list(range(40))

@@ -17,7 +17,7 @@ Lifecycle:
   first timer tick after the enable, and its time is the grid's origin. A tick source that can
   fire on the grid (:attr:`BridgeRun.tick_source`, the process' cycle timer,
   :mod:`mrm_common.ros.cycle_timer`) is aligned to it; the tick due is then the last grid point
-  passed (a wake-up up to a period late serves its own tick). Otherwise (an rclpy timer at its own
+  passed on the monotonic clock it fires by (a wake-up up to a period late serves its own tick). Otherwise (an rclpy timer at its own
   phase) it is the nearest grid point to the wall clock (robust to that phase). Ticks the bridge itself missed: on
   hardware (CAN) time went on, so they are stepped unpublished (counted as ``missed_cycles``);
   an emulator (:attr:`BridgeCycle.slips`) *slips* instead: nothing is integrated for them, the
@@ -119,8 +119,10 @@ class BridgeRun:
         on_end: called once when the run ends (node: stop with that exit code).
         log: ``log(level, text)`` with level ``info``/``warn``/``error``.
         wait_s: ``wait_s(lockstep)`` how long a cycle may wait for its sample [s] (CAN feedback; sim 0).
-        clock_ns: the node's clock [ns] (real time: the grid origin).
+        clock_ns: the node's clock [ns] (real time: the grid origin, the stamps).
         monotonic: wall clock [s] for timeouts.
+        monotonic_ns: the clock the ticks run on when the tick source is aligned [ns] (the node's clock is
+            the system time, which NTP may slew by up to 500 ppm: 15 ms over a 30 s run).
         command_wait_s: real time, an emulator (``cycle.slips``): the longest wait for the answers to
             the newest sample at a due tick [s] (0 = hold at once, as hardware; ignored otherwise).
         cpu_latency_device: the PM QoS device of the ``cpu_latency_us`` request (a test passes a file).
@@ -130,18 +132,22 @@ class BridgeRun:
                  log: Callable[[str, str], None], wait_s: Callable[[], float] = lambda: 0.0,
                  clock_ns: Callable[[], int] = time.monotonic_ns,
                  monotonic: Callable[[], float] = time.monotonic, command_wait_s: float = 0.0,
-                 cpu_latency_device: str = CPU_LATENCY_DEVICE) -> None:
+                 cpu_latency_device: str = CPU_LATENCY_DEVICE,
+                 monotonic_ns: Callable[[], int] = time.monotonic_ns) -> None:
         self.cycle = cycle
         self.sup = cycle.supervisor
         self.lockstep = bool(lockstep)
         self.p = params
         self.on_end, self.log, self.wait_s = on_end, log, wait_s
         self.clock_ns, self.monotonic = clock_ns, monotonic
+        self.monotonic_ns = monotonic_ns
         self.tick_source: TickSource | None = None
         """Real time: what calls :meth:`on_timer` (a :class:`~mrm_common.ros.cycle_timer.CycleTimer`), told the
-        grid at the start (``align(monotonic_ns)``): it then fires on the ticks, ±½ period of margin both ways."""
+        grid at the start (``align(monotonic_ns)``): it then fires on the ticks, a whole period of margin."""
+        self._grid: tuple[int, int] | None = None
+        """With an aligned tick source: (the monotonic time, the origin) at the start; the tick due is counted on
+        the monotonic clock the ticks fire by (the stamps stay origin + k·T)."""
         self.T = cycle.period_ns
-        self._due_offset = self.T // 2
         self.started = self.done = False
         self.start_pending = False
         self.pending_enable: float | None = None
@@ -256,11 +262,13 @@ class BridgeRun:
         self.started = True
         self.ticks.armed = True
         origin = 0 if self.lockstep else self.clock_ns()
-        self._due_offset = self.T // 2
-        if not self.lockstep and self.tick_source is not None and self.tick_source.align(time.monotonic_ns()):
-            # fired on the grid: a wake-up ε late is due tick ⌊ε/T⌋, a whole period of margin (with the nearest
-            # grid point and a timer at a phase φ after the grid, ½ − φ: a late wake-up counted a tick too many)
-            self._due_offset = 0
+        self._grid = None
+        if not self.lockstep and self.tick_source is not None:
+            mono = self.monotonic_ns()
+            if self.tick_source.align(mono):
+                # fired on the grid: a wake-up ε late is due tick ⌊ε/T⌋, a whole period of margin (with the nearest
+                # grid point and a timer at a phase φ after the grid, ½ − φ: a late wake-up counted a tick too many)
+                self._grid = (mono, origin)
         self.cycle.begin(origin, self.wait_s())
         self._published()
         self.t_start = self.monotonic()
@@ -318,9 +326,14 @@ class BridgeRun:
         if not self.started or self.done or self.end is not None:
             return
         origin = self.cycle.origin_ns
-        # the tick due: with a tick source on the grid (aligned at the start) the last grid point passed — a wake-up
-        # up to a period late still serves its own tick; otherwise the nearest one (robust to the timer's phase)
-        due = (self.clock_ns() - origin + self._due_offset) // self.T
+        # the tick due: with a tick source on the grid (aligned at the start) the last grid point passed on its
+        # clock — a wake-up up to a period late still serves its own tick (an emulator's slips move the origin);
+        # otherwise the nearest grid point on the node's clock (robust to the timer's phase)
+        if self._grid is not None:
+            mono0, origin0 = self._grid
+            due = (self.monotonic_ns() - mono0 - (origin - origin0)) // self.T
+        else:
+            due = (self.clock_ns() - origin + self.T // 2) // self.T
         if due <= self.cycle.cycle:
             return
         if self.command_wait.enabled:

@@ -35,10 +35,10 @@ from mrm_common.ros.qos import writer_qos
 from mrm_common.topics import NAMESPACE
 
 PROFILE_DIR_ENV = "MRM_PROFILE_DIR"
-SPIN_TIMEOUT_S = 0.1
-"""The spin loop's longest wait for an event [s]: how soon it notices a stop request."""
 """Set to a folder: every mrm process profiles its spin with cProfile into ``<folder>/<process>.prof``
 (``python -m pstats``; for tuning: cProfile roughly doubles the callbacks' cost)."""
+SPIN_TIMEOUT_S = 0.1
+"""The spin loop's longest wait for an event [s]: how soon it notices a stop request."""
 
 
 def make_executor(kind: str | None = None):
