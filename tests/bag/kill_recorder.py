@@ -17,6 +17,8 @@ import time
 import numpy as np
 
 from mrm_common import messages as M
+
+from mrm_common import signal_cdr
 from mrm_common.bag import BagWriter, TopicSpec
 from mrm_common.bag.finaliser import install_signal_finaliser
 from mrm_common.signals import CriticState, EffortCommand, IntentionSample, JointStateSample, PlayerState, WrenchSample
@@ -51,15 +53,15 @@ def main() -> None:
         t = 10**9 + k * 1_000_000
         q = np.array([np.sin(k * 1e-3), np.cos(k * 1e-3)])
         write("/clock", t, M.encode_clock(t))
-        write("/mrm/joint_states", t, M.joint_state_to_cdr(JointStateSample(t, q, q, q)))
-        write("/mrm/wrench", t, M.wrench_to_cdr(WrenchSample(t, np.array([k, 0.0, 1.0]))))
+        write("/mrm/joint_states", t, signal_cdr.joint_state_to_cdr(JointStateSample(t, q, q, q)))
+        write("/mrm/wrench", t, signal_cdr.wrench_to_cdr(WrenchSample(t, np.array([k, 0.0, 1.0]))))
         intent = IntentionSample(t, q, q, q, np.array([0.3, 0.0, 0.1]))
-        write("/mrm/intention", t, M.intention_to_cdr(intent))
-        write("/mrm/intention_cartesian", t, M.intention_cartesian_to_cdr(intent))
+        write("/mrm/intention", t, signal_cdr.intention_to_cdr(intent))
+        write("/mrm/intention_cartesian", t, signal_cdr.intention_cartesian_to_cdr(intent))
         for i in (1, 2):
-            write(f"/mrm/joint_{i}/player_state", t, M.player_state_to_cdr(PlayerState(t, i, k, 0.0, 0.0, 1.0)))
-            write(f"/mrm/joint_{i}/effort_command", t, M.effort_command_to_cdr(EffortCommand(t, i, float(k))))
-            write(f"/mrm/joint_{i}/critic", t, M.critic_to_cdr(CriticState(t, i, np.full(6, k), k, 0.0)))
+            write(f"/mrm/joint_{i}/player_state", t, signal_cdr.player_state_to_cdr(PlayerState(t, i, k, 0.0, 0.0, 1.0)))
+            write(f"/mrm/joint_{i}/effort_command", t, signal_cdr.effort_command_to_cdr(EffortCommand(t, i, float(k))))
+            write(f"/mrm/joint_{i}/critic", t, signal_cdr.critic_to_cdr(CriticState(t, i, np.full(6, k), k, 0.0)))
         if not announced and os.path.getsize(writer.mcap_path) > 100_000:
             print("recording", flush=True)
             announced = True

@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 
 from mrm_common import messages as msg
+
+from mrm_common import signal_cdr
 from mrm_common.bag.cdr_template import CdrTemplate
 from mrm_common.errors import ProtocolError
 from mrm_common.signals import CriticState, EffortCommand, PlayerState
@@ -23,9 +25,9 @@ def _cases(n: int):
         "wrench": (lambda t, v: msg.encode_wrench_stamped(t, v), 3),
         "point": (lambda t, v: msg.encode_point_stamped(t, v), 3),
         "trajectory": (lambda t, v: msg.encode_joint_trajectory(t, names, v[:n], v[n:2 * n], v[2 * n:]), 3 * n),
-        "player_state": (lambda t, v: msg.player_state_to_cdr(PlayerState(t, n, *v)), 4),
-        "effort_command": (lambda t, v: msg.effort_command_to_cdr(EffortCommand(t, n, v[0])), 1),
-        "critic": (lambda t, v: msg.critic_to_cdr(CriticState(t, n, np.array(v[:8]), v[8], v[9], labels)), 10),
+        "player_state": (lambda t, v: signal_cdr.player_state_to_cdr(PlayerState(t, n, *v)), 4),
+        "effort_command": (lambda t, v: signal_cdr.effort_command_to_cdr(EffortCommand(t, n, v[0])), 1),
+        "critic": (lambda t, v: signal_cdr.critic_to_cdr(CriticState(t, n, np.array(v[:8]), v[8], v[9], labels)), 10),
     }
 
 
@@ -83,7 +85,7 @@ def test_sim_recorder_bag_equals_the_encoders(tmp_path):
                     o.command.stamp_ns, (f"joint_{i}",), (), (), (o.command.effort,))))
                 if c is not None:
                     expected.append((T.CRITIC.for_joint(i).name, t, msg.encode_float64_multi_array(
-                        list(c.weights) + [c.cost, c.residual], msg.critic_layout(c))))
+                        list(c.weights) + [c.cost, c.residual], signal_cdr.critic_layout(c))))
             rec.on_cycle(k, js, wr, intent, outs, truth)
 
     run_scenario(sc, observer=Tee(), components=comps, true_intention_ik=lambda z, q: q)

@@ -10,6 +10,8 @@ from mcap.records import Chunk
 from mcap.stream_reader import StreamReader, breakup_chunk
 
 from mrm_common import messages as M
+
+from mrm_common import signal_cdr
 from mrm_common.bag import BagWriter, TopicSpec, read_bag, read_series
 from mrm_common.bag.columns import decode_columns
 from mrm_common.bag.reader import ChunkMessage, chunk_records, iter_raw, mcap_files
@@ -37,18 +39,18 @@ def _write(path, n: int, odd_at: int | None = None, seed: int = 3) -> None:
             nj = 3 if odd else 2
             q, v, e = rng.normal(size=nj), rng.normal(size=nj), rng.normal(size=nj)
             bag.write("/clock", t, M.encode_clock(t))
-            bag.write("/mrm/joint_states", t + 3, M.joint_state_to_cdr(JointStateSample(t, q, v, e)))
+            bag.write("/mrm/joint_states", t + 3, signal_cdr.joint_state_to_cdr(JointStateSample(t, q, v, e)))
             bag.write("/mrm/wrench", t + 4, M.encode_wrench_stamped(t, rng.normal(size=3), rng.normal(size=3)))
             # the credential changes every message: columns must not take it for structure
             bag.write("/mrm/joint_1/effort_command", t + 5,
-                      M.effort_command_to_cdr(EffortCommand(t, 1, float(e[0])), f"{k:032x}"))
-            bag.write("/mrm/intention", t + 5, M.intention_to_cdr(
+                      signal_cdr.effort_command_to_cdr(EffortCommand(t, 1, float(e[0])), f"{k:032x}"))
+            bag.write("/mrm/intention", t + 5, signal_cdr.intention_to_cdr(
                 IntentionSample(t, q, v, e, np.zeros(3)), names=("a", "b", "c")[:nj] if odd else None))
             bag.write("/mrm/joint_1/player_state", t + 6,
-                      M.player_state_to_cdr(PlayerState(t, 1, *rng.normal(size=4))))
+                      signal_cdr.player_state_to_cdr(PlayerState(t, 1, *rng.normal(size=4))))
             labels = (("own", 3), ("neighbours", 3)) if odd else (("own", 3), ("neighbours", 2))
             bag.write("/mrm/joint_1/critic", t + 6,
-                      M.critic_to_cdr(CriticState(t, 1, rng.normal(size=6 if odd else 5), float(k), -1.0, labels)))
+                      signal_cdr.critic_to_cdr(CriticState(t, 1, rng.normal(size=6 if odd else 5), float(k), -1.0, labels)))
             bag.write("/mrm/intention_cartesian", t + 6, M.encode_point_stamped(t, rng.normal(size=3)))
             bag.write("/mrm/estop", t + 7, M.encode_bool(k % 3 == 0))
 

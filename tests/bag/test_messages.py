@@ -16,6 +16,8 @@ from hypothesis import strategies as st
 
 from mrm_common import messages as M
 
+from mrm_common import signal_cdr
+
 from mrm_common import message_decoding as MD
 from mrm_common.errors import ProtocolError
 from mrm_common.signals import CriticState, EffortCommand, IntentionSample, JointStateSample, PlayerState, WrenchSample
@@ -116,36 +118,36 @@ def test_numpy_and_tuple_inputs_encode_identically():
 
 def test_signal_round_trips():
     js = JointStateSample(123_000_000_456, np.array([0.1, 0.2]), np.array([-1.0, 2.0]), np.array([3.0, 4.0]))
-    back = MD.joint_state_from_cdr(M.joint_state_to_cdr(js))
+    back = MD.joint_state_from_cdr(signal_cdr.joint_state_to_cdr(js))
     assert back.stamp_ns == js.stamp_ns and np.array_equal(back.position, js.position)
     assert np.array_equal(back.velocity, js.velocity) and np.array_equal(back.effort, js.effort)
-    assert _store().deserialize_cdr(M.joint_state_to_cdr(js), M.JOINT_STATE).name == ["joint_1", "joint_2"]
+    assert _store().deserialize_cdr(signal_cdr.joint_state_to_cdr(js), M.JOINT_STATE).name == ["joint_1", "joint_2"]
 
-    w = MD.wrench_from_cdr(M.wrench_to_cdr(WrenchSample(9, np.array([1.0, 2.0, -3.0]))))
+    w = MD.wrench_from_cdr(signal_cdr.wrench_to_cdr(WrenchSample(9, np.array([1.0, 2.0, -3.0]))))
     assert w.stamp_ns == 9 and np.array_equal(w.force, [1.0, 2.0, -3.0])
 
     intent = IntentionSample(11, np.array([1.0, 2.0]), np.array([3.0, 4.0]), np.array([5.0, 6.0]),
                              np.array([0.3, 0.0, 0.1]))
-    back_i = MD.intention_from_cdr(M.intention_to_cdr(intent), M.intention_cartesian_to_cdr(intent))
+    back_i = MD.intention_from_cdr(signal_cdr.intention_to_cdr(intent), signal_cdr.intention_cartesian_to_cdr(intent))
     for field in ("position", "velocity", "acceleration", "cartesian"):
         assert np.array_equal(getattr(back_i, field), getattr(intent, field))
 
     ps = PlayerState(13, 2, 0.5, -0.25, 4.0, 0.75)
-    assert MD.player_state_from_cdr(M.player_state_to_cdr(ps)) == ps
+    assert MD.player_state_from_cdr(signal_cdr.player_state_to_cdr(ps)) == ps
     ec = EffortCommand(15, 3, -2.5)
-    assert MD.effort_command_from_cdr(M.effort_command_to_cdr(ec)) == ec
+    assert MD.effort_command_from_cdr(signal_cdr.effort_command_to_cdr(ec)) == ec
 
     critic = CriticState(17, 1, np.arange(5.0), 2.5, -0.5, (("own", 3), ("neighbours", 2)))
-    back_c = MD.critic_from_cdr(M.critic_to_cdr(critic), joint_index=1, stamp=17)
+    back_c = MD.critic_from_cdr(signal_cdr.critic_to_cdr(critic), joint_index=1, stamp=17)
     assert np.array_equal(back_c.weights, critic.weights) and back_c.labels == critic.labels
     assert (back_c.cost, back_c.residual) == (2.5, -0.5)
     unlabelled = CriticState(0, 2, np.ones(3), 1.0, 0.0)
-    assert MD.critic_from_cdr(M.critic_to_cdr(unlabelled), 2).labels == ()
+    assert MD.critic_from_cdr(signal_cdr.critic_to_cdr(unlabelled), 2).labels == ()
 
 
 def test_critic_layout_labels_blocks():
     critic = CriticState(0, 1, np.zeros(4), 0.0, 0.0, (("own", 3), ("neighbours", 1)))
-    msg = MD.decode(M.FLOAT64_MULTI_ARRAY, M.critic_to_cdr(critic))
+    msg = MD.decode(M.FLOAT64_MULTI_ARRAY, signal_cdr.critic_to_cdr(critic))
     assert [(d.label, d.size) for d in msg.layout.dim] == [("own", 3), ("neighbours", 1), ("cost", 1),
                                                           ("residual", 1)]
     assert len(msg.data) == 6
@@ -153,7 +155,7 @@ def test_critic_layout_labels_blocks():
 
 def test_bad_inputs_raise_protocol_error():
     with pytest.raises(ProtocolError, match="labels"):
-        M.critic_to_cdr(CriticState(0, 1, np.zeros(4), 0.0, 0.0, (("own", 3),)))
+        signal_cdr.critic_to_cdr(CriticState(0, 1, np.zeros(4), 0.0, 0.0, (("own", 3),)))
     with pytest.raises(ProtocolError, match="force"):
         M.encode_wrench_stamped(0, (1.0, 2.0))
     with pytest.raises(ProtocolError, match="NUL"):
@@ -181,11 +183,11 @@ def test_uncached_frame_id_gives_the_cached_encoders_bytes():
     before = len(cdr._PREFIX_CACHE)
     for k, cred in enumerate(("", "0" * 32, "ab" * 16, "x", "übung")):
         cmd = EffortCommand(1_000_000 * k + 7, 2, 0.25 * k)
-        fast = M.effort_command_to_cdr(cmd, cred)
+        fast = signal_cdr.effort_command_to_cdr(cmd, cred)
         cached = M.encode_joint_state(cmd.stamp_ns, ("joint_2",), (), (), (cmd.effort,), cred)
         assert fast == cached
         msg = typestore().deserialize_cdr(fast, M.JOINT_STATE)
         assert msg.header.frame_id == cred and list(msg.name) == ["joint_2"] and list(msg.effort) == [cmd.effort]
     assert len(cdr._PREFIX_CACHE) <= before + 5  # the cached calls above only
     with pytest.raises(ProtocolError):
-        M.effort_command_to_cdr(EffortCommand(0, 1, 0.0), "a\x00b")
+        signal_cdr.effort_command_to_cdr(EffortCommand(0, 1, 0.0), "a\x00b")

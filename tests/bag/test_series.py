@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from mrm_common import messages as M
+
+from mrm_common import signal_cdr
 from mrm_common.bag import BagWriter, TopicSpec, read_series
 from mrm_common.signals import CriticState, EffortCommand, JointStateSample, PlayerState, WrenchSample
 
@@ -28,13 +30,13 @@ def test_series_of_contract_topics(tmp_path):
         for k in range(n):
             t = t0 + k * 1_000_000
             bag.write("/clock", t, M.encode_clock(t))
-            bag.write("/mrm/joint_states", t + 7, M.joint_state_to_cdr(JointStateSample(t, q[k], qd[k], tau[k])))
-            bag.write("/mrm/wrench", t + 8, M.wrench_to_cdr(WrenchSample(t, force[k])))
-            bag.write("/mrm/joint_1/effort_command", t + 9, M.effort_command_to_cdr(EffortCommand(t, 1, tau[k, 0])))
+            bag.write("/mrm/joint_states", t + 7, signal_cdr.joint_state_to_cdr(JointStateSample(t, q[k], qd[k], tau[k])))
+            bag.write("/mrm/wrench", t + 8, signal_cdr.wrench_to_cdr(WrenchSample(t, force[k])))
+            bag.write("/mrm/joint_1/effort_command", t + 9, signal_cdr.effort_command_to_cdr(EffortCommand(t, 1, tau[k, 0])))
             bag.write("/mrm/joint_1/player_state", t + 9,
-                      M.player_state_to_cdr(PlayerState(t, 1, q[k, 0], qd[k, 0], 0.5, -tau[k, 1])))
+                      signal_cdr.player_state_to_cdr(PlayerState(t, 1, q[k, 0], qd[k, 0], 0.5, -tau[k, 1])))
             bag.write("/mrm/joint_1/critic", t + 9,
-                      M.critic_to_cdr(CriticState(t, 1, w[k], float(k), -1.0, (("own", 3), ("neighbours", 2)))))
+                      signal_cdr.critic_to_cdr(CriticState(t, 1, w[k], float(k), -1.0, (("own", 3), ("neighbours", 2)))))
             bag.write("/mrm/intention_cartesian", t + 9, M.encode_point_stamped(t, z[k]))
             bag.write("/mrm/estop", t + 9, M.encode_bool(k == n - 1))
     series = read_series(path)

@@ -11,7 +11,8 @@ import pytest
 from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
-from mrm_common.messages import encode_joint_trajectory, intention_to_cdr, player_state_to_cdr
+from mrm_common.messages import encode_joint_trajectory
+from mrm_common.signal_cdr import intention_to_cdr, player_state_to_cdr
 from mrm_common.ros import wire
 from mrm_common.ros.cdr_layout import FixedLayout
 from mrm_common.signals import IntentionSample, PlayerState

@@ -12,7 +12,7 @@ from mrm_common.command_authority import (COMMAND_KEY_ENV, CONTESTED, IN_PROCESS
                                           CommandAuthority, CommandSigner, PublisherInfo, command_key_from_env,
                                           new_command_key)
 from mrm_common.errors import ConfigError
-from mrm_common.messages import effort_command_to_cdr
+from mrm_common.signal_cdr import effort_command_to_cdr
 from mrm_common.ros import wire
 from mrm_common.ros.command_intake import intake_command
 from mrm_common.ros.diagnostics import DropCounter

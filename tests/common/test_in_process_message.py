@@ -9,7 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from mrm_common import messages as M
+
+from mrm_common import signal_cdr
 from mrm_common.command_authority import IN_PROCESS, UNAUTHORISED, CommandAuthority, CommandSigner
 from mrm_common.ros import intra_process as ip
 from mrm_common.ros import wire
@@ -33,12 +34,12 @@ def _intention(n=2):
 
 # (encoder, reader, sample maker) per per-cycle message of the graph
 CASES = {
-    "joint_states": (lambda s: M.joint_state_to_cdr(s), lambda d: wire.joint_state_in(d, 2), _joint_state),
-    "wrench": (M.wrench_to_cdr, wire.wrench_in, lambda: WrenchSample(STAMP, RNG.normal(size=3), True)),
-    "intention": (lambda s: M.intention_to_cdr(s), lambda d: wire.intention_in(d, 2), _intention),
-    "player_state": (M.player_state_to_cdr, lambda d: wire.player_state_in(d, 2),
+    "joint_states": (lambda s: signal_cdr.joint_state_to_cdr(s), lambda d: wire.joint_state_in(d, 2), _joint_state),
+    "wrench": (signal_cdr.wrench_to_cdr, wire.wrench_in, lambda: WrenchSample(STAMP, RNG.normal(size=3), True)),
+    "intention": (lambda s: signal_cdr.intention_to_cdr(s), lambda d: wire.intention_in(d, 2), _intention),
+    "player_state": (signal_cdr.player_state_to_cdr, lambda d: wire.player_state_in(d, 2),
                      lambda: PlayerState(STAMP, 2, *map(float, RNG.normal(size=4)))),
-    "effort_command": (lambda s: M.effort_command_to_cdr(s, "cred"), lambda d: wire.effort_command_in(d, 1),
+    "effort_command": (lambda s: signal_cdr.effort_command_to_cdr(s, "cred"), lambda d: wire.effort_command_in(d, 1),
                        lambda: EffortCommand(STAMP, 1, float(RNG.normal()))),
 }
 
@@ -77,23 +78,23 @@ def test_the_handed_sample_is_read_not_the_bytes():
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 def test_non_finite_handed_values_are_refused_like_their_bytes(bad):
     s = _joint_state(bad=bad)
-    data = M.joint_state_to_cdr(s)
+    data = signal_cdr.joint_state_to_cdr(s)
     assert wire.joint_state_in(in_process_message(data, s), 2) == (None, wire.NOT_FINITE)
     assert wire.joint_state_in(bytes(data), 2) == (None, wire.NOT_FINITE)
     c = EffortCommand(STAMP, 1, bad)
-    assert wire.effort_command_in(in_process_message(M.effort_command_to_cdr(c), c), 1) == (None, wire.NOT_FINITE)
+    assert wire.effort_command_in(in_process_message(signal_cdr.effort_command_to_cdr(c), c), 1) == (None, wire.NOT_FINITE)
     p = PlayerState(STAMP, 2, 0.0, bad, 0.0, 0.0)
-    assert wire.player_state_in(in_process_message(M.player_state_to_cdr(p), p), 2) == (None, wire.NOT_FINITE)
+    assert wire.player_state_in(in_process_message(signal_cdr.player_state_to_cdr(p), p), 2) == (None, wire.NOT_FINITE)
 
 
 def test_wrong_length_joint_or_form_falls_back_to_the_bytes_and_their_reason():
     s = _joint_state(n=3)
-    assert wire.joint_state_in(in_process_message(M.joint_state_to_cdr(s), s), 2) == (None, wire.WRONG_LENGTH)
+    assert wire.joint_state_in(in_process_message(signal_cdr.joint_state_to_cdr(s), s), 2) == (None, wire.WRONG_LENGTH)
     c = EffortCommand(STAMP, 2, 0.5)
-    assert wire.effort_command_in(in_process_message(M.effort_command_to_cdr(c), c), 1) == (None, wire.WRONG_JOINT)
+    assert wire.effort_command_in(in_process_message(signal_cdr.effort_command_to_cdr(c), c), 1) == (None, wire.WRONG_JOINT)
     # a sample of another form (float32 arrays) is not trusted: the bytes are decoded
     s2 = _joint_state()
-    data = M.joint_state_to_cdr(s2)
+    data = signal_cdr.joint_state_to_cdr(s2)
     odd = JointStateSample(STAMP, s2.position.astype(np.float32), s2.velocity, s2.effort)
     got, _ = wire.joint_state_in(in_process_message(data, odd), 2)
     assert got.position.dtype == np.float64 and np.array_equal(got.position, s2.position)
@@ -102,7 +103,7 @@ def test_wrong_length_joint_or_form_falls_back_to_the_bytes_and_their_reason():
 
 def test_a_published_sample_cannot_change_under_its_readers():
     s = _intention()
-    handed = in_process_message(M.intention_to_cdr(s), s)
+    handed = in_process_message(signal_cdr.intention_to_cdr(s), s)
     with pytest.raises(ValueError):
         s.position[0] = 99.0  # the publisher reusing its arrays after publishing
     got, _ = wire.intention_in(handed, 2)
@@ -115,12 +116,12 @@ def test_a_handed_command_is_in_process_and_taken_without_its_credential():
     key = bytes(range(32))
     auth = CommandAuthority(2, key)
     c = EffortCommand(STAMP, 1, 0.25)
-    forged = M.effort_command_to_cdr(c, "0" * 32)
+    forged = signal_cdr.effort_command_to_cdr(c, "0" * 32)
     assert wire.command_credential(in_process_message(forged, c)) is IN_PROCESS
     assert auth.check(c, wire.command_credential(in_process_message(forged, c))) is None
     # the same bytes over DDS (plain bytes) are judged by their credential
     assert auth.check(c, wire.command_credential(forged)) == UNAUTHORISED
-    good = M.effort_command_to_cdr(c, CommandSigner(key).credential(c))
+    good = signal_cdr.effort_command_to_cdr(c, CommandSigner(key).credential(c))
     assert auth.check(c, wire.command_credential(good)) is None
 
 
@@ -166,7 +167,7 @@ def test_publisher_hands_the_sample_in_process_and_plain_bytes_to_dds_and_the_re
     m.add_subscription(_Node(), None, "/mrm/joint_states", got.append, None, True, {})
     m.finalize(_Node())
     s = _joint_state()
-    data = M.joint_state_to_cdr(s)
+    data = signal_cdr.joint_state_to_cdr(s)
     m.enter()
     pub.publish(data, s)
     m.exit()

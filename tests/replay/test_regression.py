@@ -10,6 +10,8 @@ from replay_bags import record_sim_bag
 
 from mrm_common import messages as msg
 
+from mrm_common import signal_cdr
+
 from mrm_common import message_decoding as MD
 from mrm_common.bag import BagWriter, TopicSpec, iter_raw
 from mrm_common.bag.reader import McapScan, mcap_files
@@ -71,7 +73,7 @@ def test_a_changed_input_changes_the_commands(sim_bag, tmp_path):
     def edit(topic: str, t: int, data: bytes) -> bytes:
         if topic == "/mrm/joint_states" and t == target:
             js = MD.joint_state_from_cdr(data)
-            return msg.joint_state_to_cdr(type(js)(js.stamp_ns, js.position + 1e-6, js.velocity, js.effort))
+            return signal_cdr.joint_state_to_cdr(type(js)(js.stamp_ns, js.position + 1e-6, js.velocity, js.effort))
         return data
 
     report = regress_bag(_copy_bag(sim_bag, tmp_path / "js", edit))

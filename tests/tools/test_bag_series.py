@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from mrm_common import messages as msg
+
+from mrm_common import signal_cdr
 from mrm_common import topics as T
 from mrm_common.bag import BagWriter, TopicSpec
 from mrm_common.signals import CriticState, EffortCommand
@@ -25,9 +27,9 @@ def _write_graph_like_bag(path, K=40, period_ns=1_000_000):
             w.write(T.JOINT_STATES.name, recv, msg.encode_joint_state(t, ("joint_1",), q, [0.0], [0.0]))
             w.write(T.INTENTION.name, recv, msg.encode_joint_trajectory(t, ("joint_1",), [0.0], [0.0], [0.0]))
             w.write(T.WRENCH.name, recv, msg.encode_wrench_stamped(t, [0.0, 0.1, 0.0]))
-            w.write(T.EFFORT_COMMAND.for_joint(1).name, recv, msg.effort_command_to_cdr(EffortCommand(t, 1, 0.5 * k)))
+            w.write(T.EFFORT_COMMAND.for_joint(1).name, recv, signal_cdr.effort_command_to_cdr(EffortCommand(t, 1, 0.5 * k)))
             w.write(T.CRITIC.for_joint(1).name, recv + 7,
-                    msg.critic_to_cdr(CriticState(t, 1, np.array([float(k), 1.0]), 0.0, 0.0)))
+                    signal_cdr.critic_to_cdr(CriticState(t, 1, np.array([float(k), 1.0]), 0.0, 0.0)))
 
 
 def test_topics_align_on_header_stamps_and_critic_on_its_command(tmp_path):

@@ -18,7 +18,6 @@ from google.protobuf.json_format import MessageToDict
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
-from mrm_common import messages as M
 
 from mrm_common import message_decoding as MD
 

@@ -10,6 +10,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from mrm_common import messages as msg
+
+from mrm_common import signal_cdr
 from mrm_common import topics as T
 from mrm_common.bag import BagWriter, TopicSpec
 from mrm_common.scenario import Scenario
@@ -66,18 +68,18 @@ class SimRecorder:
         t = js.stamp_ns
         batch = [
             (T.CLOCK.name, msg.encode_clock(t)),
-            (T.JOINT_STATES.name, msg.joint_state_to_cdr(js, self.names)),
-            (T.WRENCH.name, msg.wrench_to_cdr(wr)),
-            (T.HUMAN_INTENTION_TRUE.name, msg.point_to_cdr(t, truth.z_hd)),
-            (T.HUMAN_FORCE_TRUE.name, msg.force_to_cdr(t, truth.f)),
-            (T.INTENTION.name, msg.intention_to_cdr(intent, self.names)),
-            (T.INTENTION_CARTESIAN.name, msg.intention_cartesian_to_cdr(intent)),
+            (T.JOINT_STATES.name, signal_cdr.joint_state_to_cdr(js, self.names)),
+            (T.WRENCH.name, signal_cdr.wrench_to_cdr(wr)),
+            (T.HUMAN_INTENTION_TRUE.name, signal_cdr.point_to_cdr(t, truth.z_hd)),
+            (T.HUMAN_FORCE_TRUE.name, signal_cdr.force_to_cdr(t, truth.f)),
+            (T.INTENTION.name, signal_cdr.intention_to_cdr(intent, self.names)),
+            (T.INTENTION_CARTESIAN.name, signal_cdr.intention_cartesian_to_cdr(intent)),
         ]
         for (ps_topic, cmd_topic, critic_topic), o in zip(self._per_joint, outs):
-            batch.append((ps_topic, msg.player_state_to_cdr(o.player_state)))
-            batch.append((cmd_topic, msg.effort_command_to_cdr(o.command)))
+            batch.append((ps_topic, signal_cdr.player_state_to_cdr(o.player_state)))
+            batch.append((cmd_topic, signal_cdr.effort_command_to_cdr(o.command)))
             if o.critic is not None:
-                batch.append((critic_topic, msg.critic_to_cdr(o.critic)))
+                batch.append((critic_topic, signal_cdr.critic_to_cdr(o.critic)))
         if k % self._diag_every == 0:
             batch.append((T.DIAGNOSTICS.name, msg.encode_diagnostic_array(t, self._diagnostics(outs))))
         if self.ns != T.NAMESPACE:

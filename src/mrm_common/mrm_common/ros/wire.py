@@ -24,7 +24,8 @@ from typing import Any
 import numpy as np
 
 from mrm_common.command_authority import IN_PROCESS
-from mrm_common.messages import BASE_FRAME, intention_to_cdr, joint_names, joint_state_to_cdr, player_state_to_cdr
+from mrm_common.messages import BASE_FRAME, joint_names
+from mrm_common.signal_cdr import intention_to_cdr, joint_state_to_cdr, player_state_to_cdr
 from mrm_common.ros.cdr_layout import FixedLayout
 from mrm_common.bag.cdr_reader import CdrReader, Malformed, decode_joint_state, decode_joint_trajectory, \
     decode_wrench_stamped

@@ -16,7 +16,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from mrm_common import topics as T
-from mrm_common import messages as M
+from mrm_common import signal_cdr
 from mrm_common.messages import joint_names
 from mrm_common.ros import convert, wire
 from mrm_common.safety import DEFAULT_COMMAND_LIFETIME_S
@@ -61,7 +61,7 @@ class IntentionEstimatorNode(MrmNode):
         self.create_subscription(JointState, T.JOINT_STATES.relative, self.guard(self.on_js), topic_qos(T.JOINT_STATES), raw=True)
         self.create_subscription(WrenchStamped, T.WRENCH.relative, self.guard(self.on_wrench), topic_qos(T.WRENCH), raw=True)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
-        M.warm_encoders(self.n)   # the cycle's CDR templates now, not in the first cycle
+        signal_cdr.warm_encoders(self.n)   # the cycle's CDR templates now, not in the first cycle
         self.get_logger().info(f"{type(self.estimator).__name__}: {self.n} joints, {sc.rate_hz:g} Hz")
 
     def _stale(self, stamp: int, last: int | None) -> bool:
@@ -106,8 +106,8 @@ class IntentionEstimatorNode(MrmNode):
                 self.drops.drop(T.JOINT_STATES.name, "late")
                 continue
             s = self.estimator.update(js, wr)
-            self.pub_int.publish(M.intention_to_cdr(s, self.names), s)
-            self.pub_cart.publish(M.intention_cartesian_to_cdr(s))
+            self.pub_int.publish(signal_cdr.intention_to_cdr(s, self.names), s)
+            self.pub_cart.publish(signal_cdr.intention_cartesian_to_cdr(s))
             self.rate.tick()
             self.last_done = stamp
 

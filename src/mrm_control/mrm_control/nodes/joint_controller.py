@@ -21,7 +21,7 @@ from trajectory_msgs.msg import JointTrajectory
 from mrm_common import topics as T
 from mrm_common.command_authority import CommandSigner, command_key_from_env
 from mrm_common.errors import ParameterError
-from mrm_common import messages as M
+from mrm_common import signal_cdr
 from mrm_common.ros import convert, wire
 from mrm_common.ros.diagnostics import OK, WARN, Diagnostics, DropCounter, RateMeter
 from mrm_common.ros.node import MrmNode, run_node
@@ -93,7 +93,7 @@ class JointController(MrmNode):
                                      topic_qos(topic), raw=True)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
         labels, weights = getattr(self.player, "labels", None), getattr(self.player, "weights", None)
-        M.warm_encoders(self.n, i, len(self.signer.credential(EffortCommand(0, i, 0.0))),
+        signal_cdr.warm_encoders(self.n, i, len(self.signer.credential(EffortCommand(0, i, 0.0))),
                         (labels, len(weights)) if labels is not None and weights is not None else None)
         self.get_logger().info(f"player {i}/{self.n}: {name}, neighbours {list(self.player.neighbours)}, "
                                f"{'lockstep' if p['lockstep'] else 'real time'}")
@@ -157,10 +157,10 @@ class JointController(MrmNode):
     def compute(self) -> None:
         for meas, intent, states in self.sched.ready(time.time_ns(), self.late_ns, self._late):
             out = self.player.update(meas, intent, states)
-            self.pub_cmd.publish(M.effort_command_to_cdr(out.command, self.signer.credential(out.command)), out.command)
-            self.pub_state.publish(M.player_state_to_cdr(out.player_state), out.player_state)
+            self.pub_cmd.publish(signal_cdr.effort_command_to_cdr(out.command, self.signer.credential(out.command)), out.command)
+            self.pub_state.publish(signal_cdr.player_state_to_cdr(out.player_state), out.player_state)
             if out.critic is not None:
-                self.pub_critic.publish(M.critic_to_cdr(out.critic))
+                self.pub_critic.publish(signal_cdr.critic_to_cdr(out.critic))
             self.rate.tick()
             self.status_counts[out.status] = self.status_counts.get(out.status, 0) + 1
 

@@ -26,6 +26,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 
 from mrm_common import messages as M
+
+from mrm_common import signal_cdr
 from mrm_common import topics as T
 from mrm_common.bridge_run import BridgeRun, RunEnd
 from mrm_common.messages import joint_names
@@ -102,7 +104,7 @@ class CanBridgeNode(MrmNode):
         self.create_subscription(Bool, T.ENABLE.relative, self.guard(self.on_enable), topic_qos(T.ENABLE))
         self.create_subscription(Bool, T.ESTOP.relative, self.guard(self.on_estop), topic_qos(T.ESTOP))
         watch_command_publishers(self, self.authority)
-        M.warm_encoders(self.n)   # the cycle's CDR templates now, not in the first cycle
+        signal_cdr.warm_encoders(self.n)   # the cycle's CDR templates now, not in the first cycle
         self.diag = Diagnostics(self, self.collect, self.p["diagnostics_period_s"],
                                 parts=lambda: module_diagnostics(self.core))
         self.create_background_timer(0.02, self.guard(lambda: self.run.poll_enable(self.count_publishers(T.ESTOP.relative))))
@@ -161,8 +163,8 @@ class CanBridgeNode(MrmNode):
 
     def _publish_sample(self, js, wr) -> None:
         """The sample as CDR bytes (the contract's encoders: no message objects on the cycle's path)."""
-        self.pub_js.publish(M.joint_state_to_cdr(js, self.names), js)
-        self.pub_wr.publish(M.wrench_to_cdr(wr), wr)
+        self.pub_js.publish(signal_cdr.joint_state_to_cdr(js, self.names), js)
+        self.pub_wr.publish(signal_cdr.wrench_to_cdr(wr), wr)
 
     # ------------------------------------------------------------------ inputs
     def on_command(self, i: int, data: bytes) -> None:

@@ -17,7 +17,8 @@ import time
 import can
 from geometry_msgs.msg import PointStamped, WrenchStamped
 
-from mrm_common import messages as M
+
+from mrm_common import signal_cdr
 from mrm_common import topics
 from mrm_common.errors import MrmError
 from mrm_common.ros.diagnostics import Diagnostics
@@ -87,8 +88,8 @@ class ModuleEmulatorNode(MrmNode):
         lockstep_stamp = self.emu.stamp_ns if self.p["lockstep"] else None  # set by the SYNC that got us here
         stamp = lockstep_stamp if lockstep_stamp is not None else self.get_clock().now().nanoseconds
         truth = self.emu.truth
-        self.pub_truth.publish(M.point_to_cdr(stamp, truth.z_hd))
-        self.pub_force_true.publish(M.force_to_cdr(stamp, truth.f))
+        self.pub_truth.publish(signal_cdr.point_to_cdr(stamp, truth.z_hd))
+        self.pub_force_true.publish(signal_cdr.force_to_cdr(stamp, truth.f))
 
     def _report_timeouts(self) -> None:
         trips = self.emu.timeouts

@@ -19,6 +19,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 
 from mrm_common import messages as M
+
+from mrm_common import signal_cdr
 from mrm_common import topics as T
 from mrm_common.bridge_run import RUN_FIELDS, BridgeRun, RunEnd, arm_after_commands
 from mrm_common.messages import joint_names
@@ -101,7 +103,7 @@ class SimBridge(MrmNode):
         self.create_subscription(Bool, T.ESTOP.relative, self.guard(self.on_estop), topic_qos(T.ESTOP))
         watch_command_publishers(self, self.authority)
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
-        M.warm_encoders(self.n)   # the cycle's CDR templates now, not in the first cycle
+        signal_cdr.warm_encoders(self.n)   # the cycle's CDR templates now, not in the first cycle
         self.create_background_timer(0.02, self.guard(lambda: self.run.poll_enable(self.count_publishers(T.ESTOP.relative))))
         if self.lockstep:
             self.create_timer(0.05, self.guard(self.run.check_timeout))
@@ -131,10 +133,10 @@ class SimBridge(MrmNode):
     def publish(self, s) -> None:
         if self.pub_clock is not None:
             self.pub_clock.publish(M.encode_clock(s.stamp_ns))
-        self.pub_js.publish(M.joint_state_to_cdr(s.joint_state, self.names), s.joint_state)
-        self.pub_wr.publish(M.wrench_to_cdr(s.wrench), s.wrench)
-        self.pub_true.publish(M.point_to_cdr(s.stamp_ns, s.z_hd))
-        self.pub_force_true.publish(M.force_to_cdr(s.stamp_ns, s.force_true))
+        self.pub_js.publish(signal_cdr.joint_state_to_cdr(s.joint_state, self.names), s.joint_state)
+        self.pub_wr.publish(signal_cdr.wrench_to_cdr(s.wrench), s.wrench)
+        self.pub_true.publish(signal_cdr.point_to_cdr(s.stamp_ns, s.z_hd))
+        self.pub_force_true.publish(signal_cdr.force_to_cdr(s.stamp_ns, s.force_true))
         self.rate.tick()
 
     # ---------------------------------------------------------------- diagnostics

@@ -22,6 +22,8 @@ import numpy as np
 
 from mrm_common import messages as M
 
+from mrm_common import signal_cdr
+
 from mrm_common import message_decoding as MD
 from mrm_common.bag import BagWriter, TopicSpec
 from mrm_common.command_authority import CommandAuthority, CommandSigner
@@ -81,14 +83,14 @@ def _encode_cases() -> list[tuple[str, Callable[[], Any], str | None]]:
     critic = CriticState(10**9, 1, np.linspace(0, 1, 33), 1.0, 0.1, (("own", 27), ("neighbours", 6)))
     diag = [M.DiagnosticStatusEntry(0, "sim_bridge", "ok", "mrm", {"rate_hz": "1000", "dropped": "0"})]
     return [
-        ("encode JointState (2 joints)", lambda: M.joint_state_to_cdr(js2), "joint_state"),
-        ("encode JointState (7 joints)", lambda: M.joint_state_to_cdr(js7), None),
-        ("encode WrenchStamped", lambda: M.wrench_to_cdr(wrench), "wrench"),
-        ("encode intention JointTrajectory (2)", lambda: M.intention_to_cdr(intent), None),
-        ("encode player_state JointTrajectory", lambda: M.player_state_to_cdr(player), "player_state"),
-        ("encode effort_command JointState", lambda: M.effort_command_to_cdr(command), None),
-        ("encode critic Float64MultiArray (33)", lambda: M.critic_to_cdr(critic), None),
-        ("encode PointStamped", lambda: M.intention_cartesian_to_cdr(intent), None),
+        ("encode JointState (2 joints)", lambda: signal_cdr.joint_state_to_cdr(js2), "joint_state"),
+        ("encode JointState (7 joints)", lambda: signal_cdr.joint_state_to_cdr(js7), None),
+        ("encode WrenchStamped", lambda: signal_cdr.wrench_to_cdr(wrench), "wrench"),
+        ("encode intention JointTrajectory (2)", lambda: signal_cdr.intention_to_cdr(intent), None),
+        ("encode player_state JointTrajectory", lambda: signal_cdr.player_state_to_cdr(player), "player_state"),
+        ("encode effort_command JointState", lambda: signal_cdr.effort_command_to_cdr(command), None),
+        ("encode critic Float64MultiArray (33)", lambda: signal_cdr.critic_to_cdr(critic), None),
+        ("encode PointStamped", lambda: signal_cdr.intention_cartesian_to_cdr(intent), None),
         ("encode Bool", lambda: M.encode_bool(True), None),
         ("encode Clock", lambda: M.encode_clock(10**9), None),
         ("encode DiagnosticArray (1 status)", lambda: M.encode_diagnostic_array(10**9, diag), None),
@@ -108,12 +110,12 @@ def _read_cases() -> list[tuple[str, Callable[[bytes], Any], Callable[[], tuple[
         return auth.check(cmd, wire.command_credential(data)) if cmd is not None else why
 
     return [
-        ("read joint_states (2 joints)", lambda d: wire.joint_state_in(d, 2), lambda: (M.joint_state_to_cdr(js), js)),
-        ("read wrench", wire.wrench_in, lambda: (M.wrench_to_cdr(WrenchSample(10**9, np.ones(3))), WrenchSample(10**9, np.ones(3)))),
-        ("read intention (2 joints)", lambda d: wire.intention_in(d, 2), lambda: (M.intention_to_cdr(intent), intent)),
-        ("read player_state", lambda d: wire.player_state_in(d, 1), lambda: (M.player_state_to_cdr(player), player)),
+        ("read joint_states (2 joints)", lambda d: wire.joint_state_in(d, 2), lambda: (signal_cdr.joint_state_to_cdr(js), js)),
+        ("read wrench", wire.wrench_in, lambda: (signal_cdr.wrench_to_cdr(WrenchSample(10**9, np.ones(3))), WrenchSample(10**9, np.ones(3)))),
+        ("read intention (2 joints)", lambda d: wire.intention_in(d, 2), lambda: (signal_cdr.intention_to_cdr(intent), intent)),
+        ("read player_state", lambda d: wire.player_state_in(d, 1), lambda: (signal_cdr.player_state_to_cdr(player), player)),
         ("read effort_command + credential", command_in,
-         lambda: (M.effort_command_to_cdr(command, signer.credential(command)), command)),
+         lambda: (signal_cdr.effort_command_to_cdr(command, signer.credential(command)), command)),
     ]
 
 
@@ -138,8 +140,8 @@ def _write_rows(quick: bool) -> list[dict]:
     cycles = 300 if quick else 3000
     topics = [TopicSpec("/mrm/joint_states", M.JOINT_STATE), TopicSpec("/mrm/wrench", M.WRENCH_STAMPED),
               TopicSpec("/clock", M.CLOCK)]
-    per_cycle = [("/mrm/joint_states", M.joint_state_to_cdr(JointStateSample(1, np.ones(2), np.ones(2), np.ones(2)))),
-                 ("/mrm/wrench", M.wrench_to_cdr(WrenchSample(1, np.ones(3)))), ("/clock", M.encode_clock(1))] * 4
+    per_cycle = [("/mrm/joint_states", signal_cdr.joint_state_to_cdr(JointStateSample(1, np.ones(2), np.ones(2), np.ones(2)))),
+                 ("/mrm/wrench", signal_cdr.wrench_to_cdr(WrenchSample(1, np.ones(3)))), ("/clock", M.encode_clock(1))] * 4
     for threaded in (False, True):
         with tempfile.TemporaryDirectory() as tmp:
             writer = BagWriter(Path(tmp) / "bench", topics, threaded=threaded)
