@@ -13,7 +13,7 @@ sentinel not found exactly once) raises ProtocolError at construction, never a w
 A fixed-length text field (a command's credential: a hex tag of constant length) is located the
 same way, with a sentinel text, and written in place as ASCII.
 
-Used by the signal encoders of :mod:`mrm_common.messages` (``joint_state_to_cdr`` …), i.e. by every
+Used by the signal encoders of :mod:`mrm_common.signal_cdr` (``joint_state_to_cdr`` …), i.e. by every
 publisher of the cycle's messages and by the in-process recorder (``mrm sim``).
 """
 
