@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Callable, Sequence
-from typing import Any
 
 from mrm_common.errors import ProtocolError
 
@@ -66,33 +65,32 @@ class CdrTemplate:
         offsets = [self._find(struct.pack("<d", v), f"value {i}") for i, v in enumerate(values)]
         # the message = constant segments between the fields written per message: the stamp, the text and
         # each contiguous run of values (one pack each), joined in byte order
-        fields: list[tuple[int, int, object]] = []  # (offset, size, what: _STAMP, _TEXT or (first, count, packer))
+        fields: list[tuple[int, int, str, int, int, struct.Struct | None]] = []  # (offset, size, kind, values, packer)
         if self._stamp_at is not None:
-            fields.append((self._stamp_at, _TIME.size, _STAMP))
+            fields.append((self._stamp_at, _TIME.size, _STAMP, 0, 0, None))
         if self._text_at is not None:
-            fields.append((self._text_at, self.text_length, _TEXT))
+            fields.append((self._text_at, self.text_length, _TEXT, 0, 0, None))
         i = 0
         while i < len(offsets):
             j = i + 1
             while j < len(offsets) and offsets[j] == offsets[j - 1] + 8:
                 j += 1
-            fields.append((offsets[i], 8 * (j - i), (i, j - i, struct.Struct(f"<{j - i}d"))))
+            fields.append((offsets[i], 8 * (j - i), _RUN, i, j, struct.Struct(f"<{j - i}d")))
             i = j
         fields.sort(key=lambda f: f[0])
         self._segments: list[bytes] = []
         end = 0
-        for off, size, _ in fields:
+        for off, size, *_ in fields:
             self._segments.append(self.template[end:off])
             end = off + size
         self._segments.append(self.template[end:])
-        self._fields: list[Any] = [what for _, _, what in fields]
-        # the common shapes: the stamp (or nothing) first, then only runs of values
-        kinds = [w if w is _STAMP or w is _TEXT else _RUN for w in self._fields]
-        lead = 1 if kinds[:1] == [_STAMP] else 0
-        self._shape = (1 if lead else 2) if kinds[lead:] and set(kinds[lead:]) == {_RUN} else 0
-        self._runs_plan = [(what[0], what[0] + what[1], what[2], self._segments[lead + k + 1])
-                           for k, what in enumerate(self._fields[lead:])] if self._shape else []
-        self._packer = self._runs_plan[0][2] if len(self._runs_plan) == 1 else None
+        # per field: (kind, first value, end value, packer, the segment after it)
+        self._plan = [(kind, first, stop, packer, self._segments[k + 1])
+                      for k, (_, _, kind, first, stop, packer) in enumerate(fields)]
+        # the common shapes, written without the loop: one run of values, after the stamp or alone
+        kinds = [f[2] for f in fields]
+        self._one_run = fields[-1][5] if kinds in ([_RUN], [_STAMP, _RUN]) else None
+        self._stamped_run = kinds == [_STAMP, _RUN]
 
     def _find(self, pattern: bytes, what: str) -> int:
         at = self.template.find(pattern)
@@ -108,35 +106,25 @@ class CdrTemplate:
             ProtocolError: a text of another length, not ASCII or with a NUL (a CDR string cannot hold one).
             struct.error: another number of values, or a value that is not a number.
         """
-        shape, seg = self._shape, self._segments
-        packer = self._packer
-        if shape == 1:   # the stamp, then runs of values
-            sec, nsec = divmod(stamp_ns, NS_PER_S)
-            if packer is not None:
+        seg, packer = self._segments, self._one_run
+        if packer is not None:
+            if self._stamped_run:
+                sec, nsec = divmod(stamp_ns, NS_PER_S)
                 return b"".join((seg[0], _TIME.pack(sec, nsec), seg[1], packer.pack(*values), seg[2]))
-            if len(values) != self.n_values:
-                raise struct.error(f"CDR template: {self.n_values} values expected, got {len(values)}")
-            parts = [seg[0], _TIME.pack(sec, nsec), seg[1]]
-            for first, end, run, after in self._runs_plan:
-                parts.append(run.pack(*values[first:end]))
-                parts.append(after)
-            return b"".join(parts)
-        if shape == 2 and packer is not None:   # one run of values, no stamp
             return b"".join((seg[0], packer.pack(*values), seg[1]))
         if self.n_values and len(values) != self.n_values:  # (a template without values ignores them)
             raise struct.error(f"CDR template: {self.n_values} values expected, got {len(values)}")
         parts = [seg[0]]
-        for k, what in enumerate(self._fields):
-            if what is _STAMP:
+        for kind, first, stop, run, after in self._plan:
+            if run is not None:
+                parts.append(run.pack(*values[first:stop]))
+            elif kind is _STAMP:
                 sec, nsec = divmod(stamp_ns, NS_PER_S)
                 parts.append(_TIME.pack(sec, nsec))
-            elif what is _TEXT:
+            else:
                 if len(text) != self.text_length or not text.isascii() or "\x00" in text:
                     raise ProtocolError(f"CDR template: a text of {self.text_length} ASCII characters "
                                         f"(no NUL) expected, got {text!r}")
                 parts.append(text.encode("ascii"))
-            else:
-                first, size, run = what
-                parts.append(run.pack(*values[first:first + size]))
-            parts.append(seg[k + 1])
+            parts.append(after)
         return b"".join(parts)
