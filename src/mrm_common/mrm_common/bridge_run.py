@@ -17,8 +17,9 @@ Lifecycle:
   first timer tick after the enable, and its time is the grid's origin. A tick source that can
   fire on the grid (:attr:`BridgeRun.tick_source`, the process' cycle timer,
   :mod:`mrm_common.ros.cycle_timer`) is aligned to it; the tick due is then the last grid point
-  passed on the monotonic clock it fires by (a wake-up up to a period late serves its own tick). Otherwise (an rclpy timer at its own
-  phase) it is the nearest grid point to the wall clock (robust to that phase). Ticks the bridge itself missed: on
+  passed on the monotonic clock it fires by (a wake-up up to a period late serves its own tick).
+  Otherwise (an rclpy timer at its own phase) it is the nearest grid point to the wall clock
+  (robust to that phase). Ticks the bridge itself missed: on
   hardware (CAN) time went on, so they are stepped unpublished (counted as ``missed_cycles``);
   an emulator (:attr:`BridgeCycle.slips`) *slips* instead: nothing is integrated for them, the
   next sample is stamped at the tick due (counted as ``slipped_cycles``; the emulated time falls

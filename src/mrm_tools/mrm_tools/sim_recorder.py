@@ -10,7 +10,6 @@ from __future__ import annotations
 from pathlib import Path
 
 from mrm_common import messages as msg
-
 from mrm_common import signal_cdr
 from mrm_common import topics as T
 from mrm_common.bag import BagWriter, TopicSpec

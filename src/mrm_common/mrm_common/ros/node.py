@@ -97,16 +97,17 @@ class MrmNode(Node):
     def create_cycle_timer(self, period_s: float, callback) -> CycleTimer:
         """The control-rate timer (:mod:`mrm_common.ros.cycle_timer`): fired by :func:`run_nodes`' spin loop
         itself; an rclpy timer with the same period and callback stands in until (unless) the loop adopts it."""
-        timer = CycleTimer(int(round(period_s * 1e9)), callback, self.create_timer(period_s, callback))
-        self.__dict__.setdefault("_mrm_cycle_timers", []).append(timer)
-        return timer
+        return self._loop_timer("_mrm_cycle_timers", period_s, callback)
 
     def create_background_timer(self, period_s: float, callback) -> CycleTimer:
         """A periodic housekeeping callback (diagnostics, polls): in a process with a cycle timer,
         :func:`run_nodes` runs it right after a tick, one per tick (:mod:`mrm_common.ros.cycle_timer`);
         otherwise the rclpy timer standing in for it runs it."""
+        return self._loop_timer("_mrm_background_timers", period_s, callback)
+
+    def _loop_timer(self, registry: str, period_s: float, callback) -> CycleTimer:
         timer = CycleTimer(int(round(period_s * 1e9)), callback, self.create_timer(period_s, callback))
-        self.__dict__.setdefault("_mrm_background_timers", []).append(timer)
+        self.__dict__.setdefault(registry, []).append(timer)
         return timer
 
     def cycle_timers(self) -> list[CycleTimer]:

@@ -94,7 +94,7 @@ class JointController(MrmNode):
         self.diag = Diagnostics(self, self.collect, p["diagnostics_period_s"])
         labels, weights = getattr(self.player, "labels", None), getattr(self.player, "weights", None)
         signal_cdr.warm_encoders(self.n, i, len(self.signer.credential(EffortCommand(0, i, 0.0))),
-                        (labels, len(weights)) if labels is not None and weights is not None else None)
+                                 (labels, len(weights)) if labels is not None and weights is not None else None)
         self.get_logger().info(f"player {i}/{self.n}: {name}, neighbours {list(self.player.neighbours)}, "
                                f"{'lockstep' if p['lockstep'] else 'real time'}")
 

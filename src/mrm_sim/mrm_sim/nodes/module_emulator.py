@@ -17,7 +17,6 @@ import time
 import can
 from geometry_msgs.msg import PointStamped, WrenchStamped
 
-
 from mrm_common import signal_cdr
 from mrm_common import topics
 from mrm_common.errors import MrmError

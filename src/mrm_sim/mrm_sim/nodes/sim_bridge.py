@@ -19,7 +19,6 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 
 from mrm_common import messages as M
-
 from mrm_common import signal_cdr
 from mrm_common import topics as T
 from mrm_common.bridge_run import RUN_FIELDS, BridgeRun, RunEnd, arm_after_commands
