@@ -65,8 +65,9 @@ def _build_template(key: tuple) -> CdrTemplate:
     if kind == "joint_state":
         _, names, a, b, c = key
         return CdrTemplate(lambda t, v: encode_joint_state(t, names, v[:a], v[a:a + b], v[a + b:]), a + b + c)
-    if kind == "trajectory":
-        _, names, a, b, c, d = key
+    if kind == "trajectory":   # three sequences (intention) or four (player_state: effort too)
+        _, names, a, b, c, *rest = key
+        d = rest[0] if rest else 0
         return CdrTemplate(lambda t, v: encode_joint_trajectory(t, names, v[:a], v[a:a + b], v[a + b:a + b + c],
                                                                 v[a + b + c:]), a + b + c + d)
     if kind == "point":
@@ -92,15 +93,22 @@ def _values(x: Any) -> list:
 
 def joint_state_to_cdr(sample: JointStateSample, names: Sequence[str] | None = None) -> bytes:
     """``joint_states``: q, q̇, τ_s of a JointStateSample."""
+    return _three_sequences("joint_state", encode_joint_state, sample.stamp_ns, names,
+                            sample.position, sample.velocity, sample.effort)
+
+
+def _three_sequences(kind: str, plain: Callable[..., bytes], stamp_ns: int, names: Sequence[str] | None,
+                     a: Any, b: Any, c: Any) -> bytes:
+    """A message of joint names and three float64 sequences (joint_states, intention) by template, or by
+    ``plain(stamp_ns, names, a, b, c)`` for what a template cannot take."""
     try:
-        p, v, e = _values(sample.position), _values(sample.velocity), _values(sample.effort)
-        tpl = _template(("joint_state", tuple(names) if names else joint_names(len(p)), len(p), len(v), len(e)))
+        x, y, z = _values(a), _values(b), _values(c)
+        tpl = _template((kind, tuple(names) if names else joint_names(len(x)), len(x), len(y), len(z)))
         if tpl is not None:
-            return tpl.encode(sample.stamp_ns, p + v + e)
+            return tpl.encode(stamp_ns, x + y + z)
     except (TypeError, struct.error):
         pass
-    return encode_joint_state(sample.stamp_ns, names or joint_names(len(sample.position)),
-                              sample.position, sample.velocity, sample.effort)
+    return plain(stamp_ns, names or joint_names(len(a)), a, b, c)
 
 
 def force_to_cdr(stamp_ns: int, force: Any) -> bytes:
@@ -130,15 +138,8 @@ def wrench_to_cdr(sample: WrenchSample) -> bytes:
 
 def intention_to_cdr(sample: IntentionSample, names: Sequence[str] | None = None) -> bytes:
     """``intention``: q̂, q̂̇, q̂̈ as one trajectory point."""
-    try:
-        p, v, a = _values(sample.position), _values(sample.velocity), _values(sample.acceleration)
-        tpl = _template(("trajectory", tuple(names) if names else joint_names(len(p)), len(p), len(v), len(a), 0))
-        if tpl is not None:
-            return tpl.encode(sample.stamp_ns, p + v + a)
-    except (TypeError, struct.error):
-        pass
-    return encode_joint_trajectory(sample.stamp_ns, names or joint_names(len(sample.position)),
-                                   sample.position, sample.velocity, sample.acceleration)
+    return _three_sequences("trajectory", encode_joint_trajectory, sample.stamp_ns, names,
+                            sample.position, sample.velocity, sample.acceleration)
 
 
 def intention_cartesian_to_cdr(sample: IntentionSample) -> bytes:
